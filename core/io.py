@@ -139,12 +139,12 @@ def _read_table(path, what):
             rows = [ln.split() for ln in path.read_text().splitlines() if ln.strip()]
     except OSError as err:
         raise CWFError(f"{path}: cannot read {what} ({err.strerror})") from None
+    widths = {len(r) for r in rows}
+    if len(widths) > 1:
+        w = len(rows[0])
+        bad = next(i for i, r in enumerate(rows) if len(r) != w)
+        raise CWFError(f"{path}:{bad + 1}: expected {w} columns, got {len(rows[bad])}")
     try:
-        widths = {len(r) for r in rows}
-        if len(widths) > 1:
-            w = len(rows[0])
-            bad = next(i for i, r in enumerate(rows) if len(r) != w)
-            raise CWFError(f"{path}:{bad + 1}: expected {w} columns, got {len(rows[bad])}")
         arr = np.array(rows, dtype=np.float64).reshape(len(rows), -1)
     except ValueError:
         raise CWFError(f"{path}: {what} file holds non-numeric values") from None
