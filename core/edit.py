@@ -1,0 +1,423 @@
+"""Region edits of a CWF keyframe (paper §6.2, ALGORITHMS.md A §3.3–3.6).
+
+Pipeline
+--------
+1. Per-vertex operations (:class:`VertexOps`): rotate the frequency by an angle about the face
+   normal, scale the frequency, scale the amplitude, optional amplitude–frequency coupling.
+2. Edited ω and a (A §3.3): the reference's corner loop, vectorised with its exact order
+   semantics (:func:`edited_omega_amp`).
+3. ω blended into the interface edges E_int (A §3.4, :func:`blend_omega`).
+4. a blended into the interface-only vertices V_int (A §3.5, :func:`blend_amp`).
+5. New z by the fixed-region amplitude-weighted Knöppel solve (A §3.6, :func:`target_z`).
+
+Entry points: :func:`edit_keyframe` (general: any number of :class:`RegionEdit`, regions given
+as per-vertex weights, face masks, :class:`~core.regions.Region` objects or the whole mesh),
+and :func:`edit_from_reference` (data.json's ``region_local_details`` /
+``region_global_details``, reproducing the reference's target keyframe).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.linalg import splu
+
+from .cwf import corner_vectors, validate_cwf
+from .errors import CWFError, SolverError
+from .regions import (Region, RegionLabels, labels_from_reference, labels_from_regions,
+                      region_from_faces, region_from_weights)
+from .stripes import StripeSolver
+
+__all__ = ["VertexOps", "RegionEdit", "Keyframe", "edited_omega_amp", "blend_omega",
+           "blend_amp", "target_z", "edit_keyframe", "edit_from_reference",
+           "ops_from_reference", "REG"]
+
+REG = 1e-3
+"""Weight of the ‖x − x⁰‖² regulariser of the interface blends (A §3.4, §3.5)."""
+
+
+class Keyframe(NamedTuple):
+    """A keyframe: omega (e,) float64, amp (n,) float64, z (n,) complex128 unit phase z̃."""
+    omega: np.ndarray
+    amp: np.ndarray
+    z: np.ndarray
+
+
+@dataclass
+class VertexOps:
+    """Per-vertex edit operations (A §3.2).
+
+    Attributes
+    ----------
+    edited : (n,) bool      vertices with an operation (the reference's type ≠ None)
+    angle : (n,) float64    rotation of the frequency about the face normal, radians, CCW
+    freq_scale : (n,) float64   frequency factor (> 0); wavelength is divided by it
+    amp_scale : (n,) float64    amplitude factor m (>= 0), used when not coupled
+    coupled : (n,) bool     amplitude follows frequency: a ← a⁰·amp_scale / freq_scale
+    """
+    edited: np.ndarray
+    angle: np.ndarray
+    freq_scale: np.ndarray
+    amp_scale: np.ndarray
+    coupled: np.ndarray
+
+    @classmethod
+    def none(cls, n):
+        return cls(np.zeros(n, bool), np.zeros(n), np.ones(n), np.ones(n), np.zeros(n, bool))
+
+    def set(self, mask, angle=0.0, freq_scale=1.0, amp_scale=1.0, coupled=False):
+        """Give the vertices in ``mask`` (n,) bool one operation (in place)."""
+        self.edited[mask] = True
+        self.angle[mask] = angle
+        self.freq_scale[mask] = freq_scale
+        self.amp_scale[mask] = amp_scale
+        self.coupled[mask] = coupled
+
+
+def _check_op(rotate_deg, freq_scale, amp_scale, where):
+    for name, val in (("rotate_deg", rotate_deg), ("freq_scale", freq_scale),
+                      ("amp_scale", amp_scale)):
+        if isinstance(val, bool) or not isinstance(val, (int, float, np.floating, np.integer)) \
+                or not np.isfinite(val):
+            raise CWFError(f"{where}{name}: expected a finite number, got {val!r}")
+    if freq_scale <= 0:
+        raise CWFError(f"{where}freq_scale: expected > 0, got {freq_scale}")
+    if amp_scale < 0:
+        raise CWFError(f"{where}amp_scale: expected >= 0, got {amp_scale}")
+
+
+@dataclass
+class RegionEdit:
+    """One edit: an operation applied in a region.
+
+    Parameters
+    ----------
+    region : Region, (n,) float weights in [0, 1], (m,) bool face mask, face indices, or None
+        None means the whole mesh (a global edit, no interface). Weights follow
+        :func:`core.regions.region_from_weights` (vertex painted when weight ≥ 0.5, face
+        selected when all its corners are painted).
+    rotate_deg : float   rotation of the wrinkle direction, degrees, CCW about the normal
+    freq_scale : float   frequency factor (2 = half the wavelength), > 0
+    amp_scale : float    amplitude factor, >= 0
+    coupled : bool       amplitude follows frequency (a ← a·amp_scale/freq_scale)
+    interface_width : int   interface rings when ``region`` is weights or faces
+    """
+    region: object = None
+    rotate_deg: float = 0.0
+    freq_scale: float = 1.0
+    amp_scale: float = 1.0
+    coupled: bool = False
+    interface_width: int = 3
+
+    def resolve(self, mesh, index=0):
+        """The :class:`Region` of this edit on ``mesh`` (None for a global edit)."""
+        where = f"regions[{index}]: "
+        _check_op(self.rotate_deg, self.freq_scale, self.amp_scale, where)
+        r = self.region
+        if r is None or isinstance(r, Region):
+            return r
+        a = np.asarray(r)
+        try:
+            if a.dtype == bool or a.dtype.kind in "iu":
+                return region_from_faces(mesh, a, self.interface_width)
+            if a.dtype.kind == "f" and a.shape == (mesh.n_vertices,):
+                return region_from_weights(mesh, a, interface_width=self.interface_width)
+        except CWFError as err:
+            raise CWFError(f"{where}{err}") from None
+        raise CWFError(f"{where}region: expected a Region, ({mesh.n_vertices},) weights or "
+                       f"face indices/mask, got array of shape {a.shape} and dtype {a.dtype}")
+
+
+# ------------------------------------------------------------------ A §3.3
+def _rotate(U, n, theta):
+    """Rotate vectors U (k, 3) about unit axes n (k, 3) by angles theta (k,) (Rodrigues)."""
+    c, s = np.cos(theta)[:, None], np.sin(theta)[:, None]
+    return U * c + np.cross(n, U) * s + n * np.sum(n * U, axis=1, keepdims=True) * (1 - c)
+
+
+def edited_omega_amp(mesh, omega0, amp0, ops):
+    """Edited ω and amplitude before blending: the literal corner loop of A §3.3.
+
+    Parameters
+    ----------
+    mesh : TriMesh
+    omega0 : (e,) float64, amp0 : (n,) float64
+    ops : VertexOps
+
+    Returns
+    -------
+    omega_edit : (e,) float64, amp_edit : (n,) float64
+
+    Notes
+    -----
+    The reference loops faces f = 0..m−1 and corners c = 0..2; an edited corner *adds*
+    s·(u·r)/(2 d_e) to both its edges (u = rotated/scaled corner vector of ω⁰), an unedited
+    corner *assigns* ω⁰ to both. We reproduce it exactly without a Python loop: per edge, the
+    value is ω⁰ if some unedited corner touches it (else 0) plus the additions made after the
+    last such corner, summed in corner order (so even the rounding is the loop's).
+    Amplitude: a⁰ at unedited vertices; a⁰·amp_scale if not coupled; a⁰·amp_scale/freq_scale
+    if coupled (the reference ignores amp_scale when coupled: :func:`ops_from_reference`
+    passes 1; its Rotate + coupled keeps a⁰, which is freq_scale = 1 here).
+    """
+    omega0, amp0, _ = validate_cwf(mesh, omega0, amp0)
+    F, m = mesh.F, mesh.n_faces
+    e0, e1, r0, r1, s0, s1 = mesh.corner_frames()
+    d = np.where(mesh.boundary_edges, 1.0, 2.0)
+    ed = ops.edited[F]                                   # (m, 3) corner edited?
+    U = corner_vectors(mesh, omega0)                     # (m, 3, 3)
+    nrm = np.repeat(mesh.face_normals[:, None, :], 3, axis=1)
+    Ur = _rotate(U.reshape(-1, 3), nrm.reshape(-1, 3), ops.angle[F].ravel()).reshape(U.shape)
+    Ur = Ur * ops.freq_scale[F][..., None]
+    c0 = s0 * np.einsum("fck,fck->fc", Ur, r0) / (2.0 * d[e0])
+    c1 = s1 * np.einsum("fck,fck->fc", Ur, r1) / (2.0 * d[e1])
+    # Events in loop order: corner k = 3f + c handles e0 then e1 (different edges).
+    edge = np.stack([e0, e1], axis=2).reshape(-1)        # (6m,)
+    val = np.stack([c0, c1], axis=2).reshape(-1)
+    add = np.repeat(ed.reshape(-1), 2)
+    order = np.arange(edge.size)
+    ne = mesh.n_edges
+    last_assign = np.full(ne, -1, dtype=np.int64)
+    np.maximum.at(last_assign, edge[~add], order[~add])
+    keep = add & (order > last_assign[edge])
+    omega_edit = np.where(last_assign >= 0, omega0, 0.0)
+    ke, kv = edge[keep], val[keep]                       # already in loop order
+    # rank of each kept event among its edge's kept events (stable in loop order)
+    srt = np.argsort(ke, kind="stable")
+    ke_s = ke[srt]
+    start = np.r_[0, np.flatnonzero(ke_s[1:] != ke_s[:-1]) + 1]
+    rank_s = np.arange(ke_s.size) - np.repeat(start, np.diff(np.r_[start, ke_s.size]))
+    rank = np.empty_like(rank_s)
+    rank[srt] = rank_s
+    for k in range(int(rank.max()) + 1 if rank.size else 0):
+        sel = rank == k
+        omega_edit[ke[sel]] += kv[sel]                   # one event per edge per pass
+    amp_edit = np.where(ops.coupled, amp0 * ops.amp_scale / ops.freq_scale,
+                        amp0 * ops.amp_scale)
+    amp_edit = np.where(ops.edited, amp_edit, amp0)
+    return omega_edit, amp_edit
+
+
+# ------------------------------------------------------------------ A §3.4 / §3.5
+def _solve_free(H, free, x_fixed_full, rhs_extra, what):
+    """Solve H_ff x_f = −H_fc x_c + rhs_extra_f; returns the full vector."""
+    x = x_fixed_full.copy()
+    if not free.any():
+        return x
+    fi = np.flatnonzero(free)
+    ci = np.flatnonzero(~free)
+    H = H.tocsc()
+    Hff = H[fi][:, fi]
+    b = rhs_extra[fi] - H[fi][:, ci] @ x_fixed_full[ci]
+    try:
+        x[fi] = splu(Hff.tocsc()).solve(b)
+    except RuntimeError as err:
+        raise SolverError(f"{what}: singular interface system ({err})") from None
+    return x
+
+
+def blend_omega(mesh, labels, omega_edit, omega0):
+    """Blend ω into the interface edges (A §3.4; paper Eq. 26 with the code's factors).
+
+    Minimise ½Σ_{f interface} curl_f² + ½Σ_{v ∈ interface faces} (Σ_{e∋v} σ_{v,e} c_e ω_e)²
+    + (10⁻³/2)‖ω − ω⁰‖² over ω on E_int; every other edge keeps ω_edit.
+
+    Returns omega1 : (e,) float64 (= ω_edit if there are no interface faces).
+    """
+    free = labels.E_int
+    inter = labels.interface_faces
+    if not inter.any() or not free.any():
+        return np.array(omega_edit, dtype=np.float64)
+    C = mesh.d1[np.flatnonzero(inter)]
+    iv = np.zeros(mesh.n_vertices, dtype=bool)
+    iv[mesh.F[inter].ravel()] = True
+    D = (mesh.d0.T @ sp.diags(mesh.cot_weights)).tocsr()[np.flatnonzero(iv)]
+    H = (C.T @ C + D.T @ D + REG * sp.identity(mesh.n_edges)).tocsr()
+    return _solve_free(H, free, np.asarray(omega_edit, dtype=np.float64),
+                       REG * np.asarray(omega0, dtype=np.float64), "omega blend")
+
+
+def blend_amp(mesh, labels, amp_edit, amp0, omega1):
+    """Blend the amplitude into the interface-only vertices V_int (A §3.5; paper Eq. 27).
+
+    Minimise −½aᵀLa + (10⁻³/2)‖a − a⁰‖² + Σ_{f interface} curl_f(ω¹)²/12·Σ_{v∈f} a_v²
+    over a on V_int; every other vertex keeps a_edit.
+
+    Returns amp1 : (n,) float64 (= a_edit if there are no interface faces).
+    """
+    free = labels.V_int
+    inter = labels.interface_faces
+    if not inter.any() or not free.any():
+        return np.array(amp_edit, dtype=np.float64)
+    curl = mesh.d1 @ np.asarray(omega1, dtype=np.float64)
+    w = np.where(inter, curl ** 2 / 6.0, 0.0)
+    diag = np.bincount(mesh.F.ravel(), np.repeat(w, 3), minlength=mesh.n_vertices)
+    H = (-mesh.cotan_laplacian + sp.diags(REG + diag)).tocsr()
+    return _solve_free(H, free, np.asarray(amp_edit, dtype=np.float64),
+                       REG * np.asarray(amp0, dtype=np.float64), "amplitude blend")
+
+
+# ------------------------------------------------------------------ A §3.6
+def target_z(mesh, labels, omega1, amp1, z0_full, solver=None):
+    """New full z: fixed-region amplitude-weighted Knöppel solve (A §3.6).
+
+    Parameters
+    ----------
+    labels : RegionLabels   V_fix vertices keep ``z0_full``; V_sel ∪ V_int are free
+    omega1 : (e,), amp1 : (n,)   blended target ω and amplitude (weights r = amp1)
+    z0_full : (n,) complex128    keyframe-0 full values a⁰·z̃⁰
+    solver : StripeSolver or None
+
+    Returns
+    -------
+    z1_full : (n,) complex128 = a¹ e^{i arg u} on free vertices, z⁰ on fixed ones
+    phase : (n,) complex128   unit e^{i arg u} on free vertices, z⁰/|z⁰| on fixed ones
+    """
+    solver = solver or StripeSolver(mesh)
+    u = solver.solve_fixed(omega1, labels.V_fix, z0_full, amp1, raw=True)
+    unit = np.exp(1j * np.angle(u))
+    z1 = np.where(labels.V_fix, z0_full, amp1 * unit)
+    a0 = np.abs(z0_full)
+    fixed_unit = np.where(a0 > 0, z0_full / np.where(a0 > 0, a0, 1.0), 0.0)
+    return z1, np.where(labels.V_fix, fixed_unit, unit)
+
+
+# ------------------------------------------------------------------ drivers
+def _run(mesh, omega0, amp0, z0_full, ops, labels, whole_mesh, solver):
+    omega_edit, amp_edit = edited_omega_amp(mesh, omega0, amp0, ops)
+    if whole_mesh:
+        solver = solver or StripeSolver(mesh)
+        x = solver.eigenvector(omega_edit, amp_edit)
+        unit = np.exp(1j * np.angle(x))
+        return Keyframe(omega_edit, amp_edit, unit)
+    omega1 = blend_omega(mesh, labels, omega_edit, omega0)
+    amp1 = blend_amp(mesh, labels, amp_edit, amp0, omega1)
+    z1, unit = target_z(mesh, labels, omega1, amp1, z0_full, solver)
+    return Keyframe(omega1, np.abs(z1), unit)
+
+
+def edit_keyframe(mesh, omega, amp, z, regions, *, solver=None):
+    """Edit a keyframe in one or more regions and return a valid new keyframe.
+
+    Parameters
+    ----------
+    mesh : TriMesh
+    omega : (e,) float64   keyframe one-form
+    amp : (n,) float64     keyframe amplitude (>= 0)
+    z : (n,) complex128    keyframe unit phase z̃ (the full value is amp·z)
+    regions : RegionEdit or list of RegionEdit
+        Local edits (``region`` given) define the selected / interface / fixed labels and
+        must not overlap. A global edit (``region=None``, at most one) gives every vertex
+        outside the local regions its operation; with no local edit the whole mesh is
+        re-solved (no interface, no fixed vertices, A §3.1 ``select_all``).
+    solver : StripeSolver, optional   reused across calls on the same mesh
+
+    Returns
+    -------
+    Keyframe(omega1 (e,), amp1 (n,), z1 (n,) unit)
+        Outside the edited regions and their interfaces (V_fix, E_fix) the input is kept bit
+        for bit; inside, z1 comes from the fixed-region Knöppel solve against omega1.
+    """
+    omega, amp, z = validate_cwf(mesh, omega, amp, z)
+    if isinstance(regions, RegionEdit):
+        regions = [regions]
+    regions = list(regions)
+    if not regions:
+        raise CWFError("regions: expected at least one RegionEdit, got none")
+    ops = VertexOps.none(mesh.n_vertices)
+    local, glob = [], []
+    for i, r in enumerate(regions):
+        if not isinstance(r, RegionEdit):
+            raise CWFError(f"regions[{i}]: expected a RegionEdit, got {type(r).__name__}")
+        reg = r.resolve(mesh, i)
+        (glob if reg is None else local).append((r, reg))
+    if len(glob) > 1:
+        raise CWFError(f"regions: at most one global edit (region=None), got {len(glob)}")
+    for r, _ in glob:
+        ops.set(np.ones(mesh.n_vertices, bool), np.deg2rad(r.rotate_deg), r.freq_scale,
+                r.amp_scale, r.coupled)
+    labels = labels_from_regions(mesh, [reg for _, reg in local])
+    for r, reg in local:
+        ops.set(reg.vertices(mesh), np.deg2rad(r.rotate_deg), r.freq_scale, r.amp_scale,
+                r.coupled)
+    return _run(mesh, omega, amp, amp * z, ops, labels, whole_mesh=not local, solver=solver)
+
+
+_MOTIONS = ("None", "Rotate", "Enlarge")
+
+
+def _ref_op(ent, value_key, where):
+    motion = ent.get("omega_operation_motion", "None")
+    if motion not in _MOTIONS:
+        motion = "None"              # the reference: any other string → None (A §3.2)
+    try:
+        value = float(ent.get(value_key, 0.0 if motion == "Rotate" else 1.0))
+        m = float(ent.get("amp_operation_value", 1.0))
+    except (TypeError, ValueError):
+        raise CWFError(f"{where}: {value_key}/amp_operation_value must be numbers") from None
+    coupled = bool(ent.get("amp_omega_coupling", False))
+    if motion == "Enlarge" and value <= 0:
+        raise CWFError(f"{where}.{value_key}: Enlarge factor must be > 0, got {value}")
+    if m < 0:
+        raise CWFError(f"{where}.amp_operation_value: expected >= 0, got {m}")
+    if motion == "None":
+        return None
+    angle = np.deg2rad(value) if motion == "Rotate" else 0.0
+    scale = value if motion == "Enlarge" else 1.0
+    return angle, scale, (1.0 if coupled else m), coupled
+
+
+def ops_from_reference(mesh, config):
+    """Vertex operations, labels and the whole-mesh flag of a data.json (A §3.1–3.2).
+
+    Returns (ops : VertexOps, labels : RegionLabels, whole_mesh : bool)."""
+    labels, regions = labels_from_reference(mesh, config)
+    glob = config.get("region_global_details") or {}
+    if not isinstance(glob, dict):
+        raise CWFError("region_global_details: expected an object")
+    ops = VertexOps.none(mesh.n_vertices)
+    select_all = bool(glob.get("select_all", False))
+    if select_all:
+        op = _ref_op(glob, "omega_operation_value", "region_global_details")
+        if op is not None:
+            ops.set(np.ones(mesh.n_vertices, bool), *op)
+    for i, (ent, reg) in enumerate(zip(config.get("region_local_details") or [], regions)):
+        where = f"region_local_details[{i}]"
+        if "omega_opereation_value" not in ent:
+            raise CWFError(f"{where}: missing key 'omega_opereation_value' (sic)")
+        op = _ref_op(ent, "omega_opereation_value", where)
+        vm = reg.vertices(mesh)
+        if op is None:
+            ops.edited[vm] = False
+        else:
+            ops.set(vm, *op)
+    if not regions and not select_all:
+        raise CWFError("data.json: no region_local_details and select_all is false: "
+                       "empty region, nothing to edit")
+    return ops, labels, (select_all and not regions)
+
+
+def edit_from_reference(mesh, omega0, z0_full, config, *, solver=None):
+    """The reference's target keyframe from data.json's region details (A §3).
+
+    Parameters
+    ----------
+    mesh : TriMesh
+    omega0 : (e,) float64      keyframe-0 ω (omega.txt)
+    z0_full : (n,) complex128  keyframe-0 full z (zvals.txt); a⁰ = |z⁰|
+    config : dict              :func:`core.io.read_data_json` output
+
+    Returns
+    -------
+    omega1 (e,), amp1 (n,), z1_full (n,) complex128 — the reference formats' target
+    (refOmega/omega_{K−1}, refAmp/amp_{K−1}, optZvals/zvals_{K−1}).
+    """
+    omega0, _, z0_full = validate_cwf(mesh, omega0, None, z0_full)
+    ops, labels, whole = ops_from_reference(mesh, config)
+    amp0 = np.abs(z0_full)
+    kf = _run(mesh, omega0, amp0, z0_full, ops, labels, whole, solver)
+    if whole:
+        return kf.omega, kf.amp, kf.amp * kf.z
+    z1 = np.where(labels.V_fix, z0_full, kf.amp * kf.z)
+    return kf.omega, kf.amp, z1
