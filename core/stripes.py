@@ -80,7 +80,9 @@ def normalise_phase(z, tol=_PHASE_TOL):
     if top == 0.0:
         return z.copy()
     k = int(np.argmax(mag > tol * top))
-    return z * (np.conj(z[k]) / mag[k])
+    out = z * (np.conj(z[k]) / mag[k])
+    out[k] = mag[k]
+    return out
 
 
 class StripeSolver:

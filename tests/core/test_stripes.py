@@ -1,0 +1,162 @@
+"""Knöppel stripe solve (ALGORITHMS.md B.7, A §3.6)."""
+import numpy as np
+import pytest
+
+from core.errors import CWFError, SolverError
+from core.io import load_reference
+from core.mesh import TriMesh
+from core.stripes import (StripeSolver, knoppel_matrix, normalise_phase, stripes,
+                          stripes_fixed)
+from tests.core.fixtures import BUNNY, flat_grid, icosphere, one_triangle
+
+K = np.array([9.0, 4.0, 0.0])
+
+
+def plane_wave_mesh(n=12, jitter=0.3):
+    V, F = flat_grid(n, 1.0, jitter=jitter)
+    mesh = TriMesh(V, F)
+    E = mesh.E
+    omega = (mesh.V[E[:, 1]] - mesh.V[E[:, 0]]) @ K
+    return mesh, omega, np.exp(1j * mesh.V @ K)
+
+
+def phase_error(z, ref):
+    """max |arg(z/ref)| after removing the best global phase."""
+    d = z * np.conj(ref)
+    d = d * np.conj(d.sum()) / abs(d.sum())
+    return np.abs(np.angle(d)).max()
+
+
+@pytest.fixture(scope="module")
+def bunny_ref():
+    ref = load_reference(BUNNY / "data.json")
+    return TriMesh(ref.V, ref.F), ref
+
+
+def test_energy_matches_definition_and_real_form():
+    rng = np.random.default_rng(1)
+    mesh = TriMesh(*icosphere(1))
+    omega = rng.uniform(-2, 2, mesh.n_edges)
+    amp = rng.uniform(0.1, 2, mesh.n_vertices)
+    z = rng.standard_normal(mesh.n_vertices) + 1j * rng.standard_normal(mesh.n_vertices)
+    x = np.empty(2 * z.size)
+    x[0::2], x[1::2] = z.real, z.imag
+    a, b = mesh.E.T
+    w = mesh.edge_areas
+    for r in (None, amp):
+        rr = np.ones(mesh.n_vertices) if r is None else r
+        energy = np.sum(w * np.abs(rr[b] * z[a] * np.exp(1j * omega) - rr[a] * z[b]) ** 2)
+        A = knoppel_matrix(mesh, omega, r)
+        Ar = knoppel_matrix(mesh, omega, r, real=True)
+        assert abs((A - A.conj().T)).max() < 1e-15          # Hermitian
+        assert abs(np.vdot(z, A @ z) - energy) < 1e-12 * energy
+        assert abs(x @ (Ar @ x) - energy) < 1e-12 * energy
+        assert abs(Ar - Ar.T).max() < 1e-15                  # symmetric
+
+
+def test_real_form_blocks_as_in_B7():
+    V, F = one_triangle()
+    mesh = TriMesh(V, F)
+    omega = np.array([0.3, -1.1, 0.7])
+    Ar = knoppel_matrix(mesh, omega, real=True).toarray()
+    a, b = mesh.E[0]
+    w = mesh.edge_areas[0]
+    c, s = np.cos(omega[0]), np.sin(omega[0])
+    np.testing.assert_allclose(Ar[2 * a:2 * a + 2, 2 * b:2 * b + 2],
+                               -w * np.array([[c, s], [-s, c]]), atol=1e-16)
+    # diagonal: each vertex has two edges of weight A_e = A_f / 2 (boundary)
+    np.testing.assert_allclose(np.diag(Ar), np.repeat(2 * mesh.face_areas[0] / 2, 6))
+
+
+def test_plane_wave_reproduced_whole_mesh():
+    mesh, omega, zt = plane_wave_mesh()
+    z = stripes(mesh, omega)
+    assert phase_error(z, zt) < 1e-8
+    # plain version is B-normalised and has constant modulus here
+    assert abs(np.sum(mesh.vertex_areas * np.abs(z) ** 2) - 1) < 1e-12
+    assert np.ptp(np.abs(z)) < 1e-8 * np.abs(z).max()
+    amp = np.full(mesh.n_vertices, 0.3)
+    za = stripes(mesh, omega, amp)
+    np.testing.assert_allclose(np.abs(za), 0.3, rtol=1e-14)
+    assert phase_error(za, zt) < 1e-8
+
+
+def test_phase_convention_and_determinism():
+    mesh, omega, _ = plane_wave_mesh()
+    z1 = stripes(mesh, omega)
+    z2 = StripeSolver(mesh).solve(omega)
+    assert np.array_equal(z1, z2)                            # bit for bit
+    assert z1[0].imag == 0 and z1[0].real > 0
+    z3 = normalise_phase(z1 * np.exp(2.1j))
+    np.testing.assert_allclose(z3, z1, atol=1e-15)
+
+
+def test_bunny_zvals_is_amplitude_version_phase(bunny_ref):
+    mesh, ref = bunny_ref
+    z = stripes(mesh, ref.omega0, ref.amp0)
+    err = phase_error(z, ref.z0)
+    assert err < 2e-7                                        # ALGORITHMS.md B.7: 1.05e-7
+    np.testing.assert_allclose(np.abs(z), ref.amp0, rtol=1e-14)
+
+
+def test_fixed_region_keeps_fixed_values_and_recovers_plane_wave():
+    mesh, omega, zt = plane_wave_mesh()
+    fixed = mesh.V[:, 0] < 0.4
+    c = np.where(fixed, 0.7 * zt, 0)
+    u = stripes_fixed(mesh, omega, fixed, c, raw=True)
+    assert np.array_equal(u[fixed], c[fixed])                # exactly
+    np.testing.assert_allclose(u[~fixed], 0.7 * zt[~fixed], atol=1e-8)
+    amp = np.full(mesh.n_vertices, 0.7)
+    z = StripeSolver(mesh).solve_fixed(omega, fixed, c, amp)
+    assert np.array_equal(z[fixed], c[fixed])
+    np.testing.assert_allclose(z[~fixed], 0.7 * zt[~fixed], atol=1e-8)
+    # the same through the one-off function, and deterministic
+    assert np.array_equal(z, stripes_fixed(mesh, omega, fixed, c, amp))
+
+
+def test_fixed_region_zero_values_design_variant():
+    mesh, omega, zt = plane_wave_mesh()
+    fixed = np.linalg.norm(mesh.V[:, :2] - 0.5, axis=1) > 0.35
+    amp = np.where(fixed, 0.0, 1.0)
+    z = stripes_fixed(mesh, omega, fixed, np.zeros(mesh.n_vertices), amp,
+                      weight_by_amp=False)
+    assert np.all(z[fixed] == 0)
+    assert phase_error(z[~fixed], zt[~fixed]) < 1e-8
+    np.testing.assert_allclose(np.abs(z[~fixed]), 1.0, rtol=1e-14)
+
+
+def test_fixed_region_degenerate_s_is_an_error():
+    # two disconnected grids: the first fixed with incompatible values, the second free with
+    # a compatible ω; the minimiser then puts no weight on the fixed part (s = 0).
+    V1, F1 = flat_grid(4)
+    V2, F2 = flat_grid(4)
+    V = np.vstack([V1, V2 + [3.0, 0, 0]])
+    F = np.vstack([F1, F2 + len(V1)])
+    mesh = TriMesh(V, F)
+    omega = (mesh.V[mesh.E[:, 1]] - mesh.V[mesh.E[:, 0]]) @ K
+    rng = np.random.default_rng(0)
+    fixed = np.arange(mesh.n_vertices) < len(V1)
+    c = np.where(fixed, np.exp(1j * rng.uniform(0, 6, mesh.n_vertices)), 0)
+    with pytest.raises(SolverError, match="fixed values carry no weight"):
+        stripes_fixed(mesh, omega, fixed, c)
+
+
+def test_bad_input_messages():
+    mesh, omega, _ = plane_wave_mesh(4)
+    n = mesh.n_vertices
+    with pytest.raises(CWFError, match=rf"omega: expected shape \({mesh.n_edges},\), got \(3,\)"):
+        stripes(mesh, omega[:3])
+    amp = np.ones(n)
+    amp[5] = -1
+    with pytest.raises(CWFError, match="amp: expected values >= 0, got -1.0 at vertex 5"):
+        stripes(mesh, omega, amp)
+    bad = omega.copy()
+    bad[2] = np.nan
+    with pytest.raises(CWFError, match="omega: non-finite value at index 2"):
+        stripes(mesh, bad)
+    with pytest.raises(CWFError, match="every vertex is fixed"):
+        stripes_fixed(mesh, omega, np.ones(n, bool), np.ones(n))
+    with pytest.raises(CWFError, match=rf"fixed_mask: expected shape \({n},\)"):
+        stripes_fixed(mesh, omega, np.ones(3, bool), np.ones(n))
+    with pytest.raises(CWFError, match=rf"z_fixed: expected shape \({n},\)"):
+        stripes_fixed(mesh, omega, np.zeros(n, bool), np.ones(2))
