@@ -24,7 +24,7 @@ from .errors import CWFError
 
 __all__ = ["ray_cast", "surface_point", "barycentric", "face_normals_of", "tangent_direction",
            "frequency_vector", "wavelength_of", "ray_plane", "drag_to_arrow", "arrow_tip",
-           "pick_arrow", "nearest_vertex"]
+           "pick_arrow", "nearest_vertex", "closest_point"]
 
 _EPS = 1e-12
 
@@ -238,3 +238,44 @@ def nearest_vertex(F, face, bary):
     design sources sit on vertices, ALGORITHMS.md B.9)."""
     face = _face_arg(F, face)
     return int(np.asarray(F)[face][int(np.argmax(_vec3(bary, "bary")))])
+
+
+def closest_point(V, F, point):
+    """Closest surface point of a triangle mesh to ``point`` (snaps scripted source locations).
+
+    Returns
+    -------
+    face : int            triangle containing the closest point (lowest index on ties)
+    bary : (3,) float64   its barycentric coordinates (≥ 0, sum 1)
+    distance : float      |closest − point|
+    """
+    p = _vec3(point, "point")
+    V = np.asarray(V, dtype=np.float64)
+    T = V[np.asarray(F, dtype=np.int64)]                       # (m, 3, 3)
+    # candidate 1: projection onto the plane, kept where it falls inside the triangle
+    e1, e2, r = T[:, 1] - T[:, 0], T[:, 2] - T[:, 0], p - T[:, 0]
+    g11, g12, g22 = (np.einsum("ij,ij->i", a, b) for a, b in ((e1, e1), (e1, e2), (e2, e2)))
+    r1, r2 = np.einsum("ij,ij->i", r, e1), np.einsum("ij,ij->i", r, e2)
+    det = g11 * g22 - g12 ** 2
+    ok = det > _EPS * np.maximum(g11 * g22, _EPS)
+    dsafe = np.where(ok, det, 1.0)
+    u, v = (g22 * r1 - g12 * r2) / dsafe, (g11 * r2 - g12 * r1) / dsafe
+    inside = ok & (u >= 0) & (v >= 0) & (u + v <= 1)
+    B = [np.stack([1 - u - v, u, v], axis=1)]
+    # candidates 2-4: the three edges (k, k+1), parameter clamped to [0, 1]
+    for k in range(3):
+        a, b = T[:, k], T[:, (k + 1) % 3]
+        d = b - a
+        dd = np.einsum("ij,ij->i", d, d)
+        s = np.clip(np.einsum("ij,ij->i", p - a, d) / np.where(dd > 0, dd, 1.0), 0.0, 1.0)
+        bk = np.zeros((len(T), 3))
+        bk[:, k], bk[:, (k + 1) % 3] = 1 - s, s
+        B.append(bk)
+    B = np.stack(B, axis=1)                                    # (m, 4, 3)
+    P = np.einsum("mck,mkj->mcj", B, T)
+    dist = np.linalg.norm(P - p, axis=2)
+    dist[:, 0] = np.where(inside, dist[:, 0], np.inf)
+    c = np.argmin(dist, axis=1)
+    dm = dist[np.arange(len(T)), c]
+    f = int(np.argmin(dm))
+    return f, B[f, c[f]].copy(), float(dm[f])

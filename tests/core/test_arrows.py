@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from core.arrows import (arrow_tip, barycentric, drag_to_arrow, face_normals_of,
+from core.arrows import (arrow_tip, closest_point, barycentric, drag_to_arrow, face_normals_of,
                          frequency_vector, nearest_vertex, pick_arrow, ray_cast, ray_plane,
                          surface_point, tangent_direction, wavelength_of)
 from core.cwf import vector_field_to_omega
@@ -92,6 +92,24 @@ def test_nearest_vertex_and_barycentric_roundtrip():
     assert nearest_vertex(F, 0, (0.1, 0.2, 0.7)) == 2
     b = barycentric(V, F, 0, (0.25, 0.25, 0.0))
     np.testing.assert_allclose(b, [0.5, 0.25, 0.25], atol=1e-15)
+
+
+def test_closest_point_snaps_onto_plane_and_sphere():
+    V, F = flat_grid(6, 1.0, jitter=0.2, seed=3)
+    f, b, d = closest_point(V, F, (0.31, 0.62, 0.4))
+    np.testing.assert_allclose(surface_point(V, F, f, b), [0.31, 0.62, 0.0], atol=1e-12)
+    assert d == pytest.approx(0.4, abs=1e-12)
+    f, b, d = closest_point(V, F, (1.5, 0.5, 0.0))             # outside: snaps to the border
+    np.testing.assert_allclose(surface_point(V, F, f, b), [1.0, 0.5, 0.0], atol=1e-12)
+    assert d == pytest.approx(0.5, abs=1e-12)
+    V, F = icosphere(2)
+    q = np.array([0.3, -0.5, 0.8])
+    f, b, d = closest_point(V, F, 2 * q)
+    p = surface_point(V, F, f, b)
+    # agrees with the ray cast from outside towards the centre within the faceting error
+    f2, _, b2 = ray_cast(V, F, 2 * q, -q)
+    assert np.linalg.norm(p - surface_point(V, F, f2, b2)) < 0.05
+    assert np.linalg.norm(p) > 0.95 and d == pytest.approx(np.linalg.norm(2 * q - p))
 
 
 @pytest.mark.parametrize("call, match", [
