@@ -260,41 +260,42 @@ def blend_amp(mesh, labels, amp_edit, amp0, omega1):
 
 # ------------------------------------------------------------------ A §3.6
 def target_z(mesh, labels, omega1, amp1, z0_full, solver=None):
-    """New full z: fixed-region amplitude-weighted Knöppel solve (A §3.6).
+    """New z: fixed-region amplitude-weighted Knöppel solve (A §3.6).
 
     Parameters
     ----------
     labels : RegionLabels   V_fix vertices keep ``z0_full``; V_sel ∪ V_int are free
     omega1 : (e,), amp1 : (n,)   blended target ω and amplitude (weights r = amp1)
-    z0_full : (n,) complex128    keyframe-0 full values a⁰·z̃⁰
+    z0_full : (n,) complex128    keyframe-0 full values a⁰·z̃⁰ (the fixed block, as the code)
     solver : StripeSolver or None
 
     Returns
     -------
-    z1_full : (n,) complex128 = a¹ e^{i arg u} on free vertices, z⁰ on fixed ones
-    phase : (n,) complex128   unit e^{i arg u} on free vertices, z⁰/|z⁰| on fixed ones
+    z1_full : (n,) complex128   a¹ e^{i arg u} on free vertices, exactly z⁰ on fixed ones
+    unit : (n,) complex128      e^{i arg u} on free vertices (undefined on fixed ones: 1)
     """
     solver = solver or StripeSolver(mesh)
     u = solver.solve_fixed(omega1, labels.V_fix, z0_full, amp1, raw=True)
-    unit = np.exp(1j * np.angle(u))
+    unit = np.where(labels.V_fix, 1.0, np.exp(1j * np.angle(u)))
     z1 = np.where(labels.V_fix, z0_full, amp1 * unit)
-    a0 = np.abs(z0_full)
-    fixed_unit = np.where(a0 > 0, z0_full / np.where(a0 > 0, a0, 1.0), 0.0)
-    return z1, np.where(labels.V_fix, fixed_unit, unit)
+    return z1, unit
 
 
 # ------------------------------------------------------------------ drivers
-def _run(mesh, omega0, amp0, z0_full, ops, labels, whole_mesh, solver):
+def _run(mesh, omega0, amp0, z0_unit, z0_full, ops, labels, whole_mesh, solver):
+    """Shared pipeline; returns (Keyframe with unit z, full z¹)."""
     omega_edit, amp_edit = edited_omega_amp(mesh, omega0, amp0, ops)
     if whole_mesh:
         solver = solver or StripeSolver(mesh)
         x = solver.eigenvector(omega_edit, amp_edit)
         unit = np.exp(1j * np.angle(x))
-        return Keyframe(omega_edit, amp_edit, unit)
+        return Keyframe(omega_edit, amp_edit, unit), amp_edit * unit
     omega1 = blend_omega(mesh, labels, omega_edit, omega0)
     amp1 = blend_amp(mesh, labels, amp_edit, amp0, omega1)
     z1, unit = target_z(mesh, labels, omega1, amp1, z0_full, solver)
-    return Keyframe(omega1, np.abs(z1), unit)
+    fix = labels.V_fix
+    # a¹ = |z¹| (A §3.6): on V_fix that is a⁰, kept bit for bit; likewise z̃⁰ there.
+    return Keyframe(omega1, np.where(fix, amp0, amp1), np.where(fix, z0_unit, unit)), z1
 
 
 def edit_keyframe(mesh, omega, amp, z, regions, *, solver=None):
@@ -341,7 +342,8 @@ def edit_keyframe(mesh, omega, amp, z, regions, *, solver=None):
     for r, reg in local:
         ops.set(reg.vertices(mesh), np.deg2rad(r.rotate_deg), r.freq_scale, r.amp_scale,
                 r.coupled)
-    return _run(mesh, omega, amp, amp * z, ops, labels, whole_mesh=not local, solver=solver)
+    kf, _ = _run(mesh, omega, amp, z, amp * z, ops, labels, not local, solver)
+    return kf
 
 
 _MOTIONS = ("None", "Rotate", "Enlarge")
@@ -416,8 +418,6 @@ def edit_from_reference(mesh, omega0, z0_full, config, *, solver=None):
     omega0, _, z0_full = validate_cwf(mesh, omega0, None, z0_full)
     ops, labels, whole = ops_from_reference(mesh, config)
     amp0 = np.abs(z0_full)
-    kf = _run(mesh, omega0, amp0, z0_full, ops, labels, whole, solver)
-    if whole:
-        return kf.omega, kf.amp, kf.amp * kf.z
-    z1 = np.where(labels.V_fix, z0_full, kf.amp * kf.z)
+    z0_unit = np.where(amp0 > 0, z0_full / np.where(amp0 > 0, amp0, 1.0), 0.0)
+    kf, z1 = _run(mesh, omega0, amp0, z0_unit, z0_full, ops, labels, whole, solver)
     return kf.omega, kf.amp, z1

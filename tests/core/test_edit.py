@@ -1,0 +1,255 @@
+"""Region edits (ALGORITHMS.md A §3.3–3.6, paper §6.2)."""
+import numpy as np
+import pytest
+
+from core.cwf import CWF, corner_vectors, validate_cwf
+from core.edit import (RegionEdit, VertexOps, edit_from_reference, edit_keyframe,
+                       edited_omega_amp)
+from core.errors import CWFError
+from core.io import load_reference, read_amp, read_omega, read_zvals
+from core.mesh import TriMesh
+from core.regions import labels_from_regions, region_from_seed, region_from_weights
+from tests.core.fixtures import BUNNY, disc, flat_grid, icosphere
+
+
+@pytest.fixture(scope="module")
+def bunny_ref():
+    ref = load_reference(BUNNY / "data.json")
+    return TriMesh(ref.V, ref.F), ref
+
+
+@pytest.fixture(scope="module")
+def grid():
+    return TriMesh(*flat_grid(50, 1.0, jitter=0.2))
+
+
+def plane_wave(mesh, k):
+    dx = mesh.V[mesh.E[:, 1]] - mesh.V[mesh.E[:, 0]]
+    return dx @ k, np.exp(1j * mesh.V @ k)
+
+
+def disc_weights(mesh, radius):
+    return (np.linalg.norm(mesh.V[:, :2] - 0.5, axis=1) < radius).astype(float)
+
+
+def literal_corner_loop(mesh, omega0, amp0, ops):
+    """A §3.3 transcribed loop by loop (the oracle for the vectorised version)."""
+    e0, e1, r0, r1, s0, s1 = mesh.corner_frames()
+    d = np.where(mesh.boundary_edges, 1.0, 2.0)
+    U = corner_vectors(mesh, omega0)
+    om = np.zeros(mesh.n_edges)
+    a = amp0.copy()
+    visited = np.zeros(mesh.n_vertices, bool)
+    for f in range(mesh.n_faces):
+        n = mesh.face_normals[f]
+        for c in range(3):
+            v = mesh.F[f, c]
+            if not ops.coupled[v] and not visited[v]:
+                a[v] = ops.amp_scale[v] * amp0[v]
+            if not ops.edited[v]:
+                a[v] = amp0[v]
+                om[e0[f, c]] = omega0[e0[f, c]]
+                om[e1[f, c]] = omega0[e1[f, c]]
+            else:
+                u = U[f, c]
+                t = ops.angle[v]
+                u = (u * np.cos(t) + np.cross(n, u) * np.sin(t)
+                     + n * np.dot(n, u) * (1 - np.cos(t)))
+                u = ops.freq_scale[v] * u
+                if ops.coupled[v] and not visited[v]:
+                    a[v] = a[v] * ops.amp_scale[v] / ops.freq_scale[v]
+                om[e0[f, c]] += s0[f, c] * np.dot(u, r0[f, c]) / (2 * d[e0[f, c]])
+                om[e1[f, c]] += s1[f, c] * np.dot(u, r1[f, c]) / (2 * d[e1[f, c]])
+            visited[v] = True
+    return om, a
+
+
+@pytest.mark.parametrize("which", ["bunny", "disc"])
+def test_vectorised_corner_loop_equals_literal_loop(bunny_ref, which):
+    rng = np.random.default_rng(3)
+    if which == "bunny":
+        mesh, ref = bunny_ref
+        omega0, amp0 = ref.omega0, ref.amp0
+    else:                                                   # boundary: d_e = 1 edges
+        mesh = TriMesh(*disc(5, seed=1))
+        omega0 = rng.uniform(-1, 1, mesh.n_edges)
+        amp0 = rng.uniform(0.1, 1, mesh.n_vertices)
+    n = mesh.n_vertices
+    ops = VertexOps(rng.random(n) < 0.5, rng.uniform(-3, 3, n), rng.uniform(0.5, 2, n),
+                    rng.uniform(0, 2, n), rng.random(n) < 0.3)
+    om, a = edited_omega_amp(mesh, omega0, amp0, ops)
+    om_ref, a_ref = literal_corner_loop(mesh, omega0, amp0, ops)
+    # the order semantics are O(1) effects; what remains is rounding of the dot products
+    np.testing.assert_allclose(om, om_ref, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(a, a_ref, rtol=1e-15, atol=0)
+
+
+def test_bunny_frame50_reproduced(bunny_ref):
+    mesh, ref = bunny_ref
+    om, amp, z = edit_from_reference(mesh, ref.omega0, ref.z0, ref.config)
+    ro = read_omega(BUNNY / "refOmega" / "omega_50.txt")
+    ra = read_amp(BUNNY / "refAmp" / "amp_50.txt")
+    rz = read_zvals(BUNNY / "optZvals" / "zvals_50.txt")
+    assert np.abs(om - ro).max() < 1e-6                      # measured 8.65e-8
+    assert np.abs(amp - ra).max() < 1e-9                     # measured 1.68e-11
+    assert np.abs(z - rz).max() < 1e-8                       # measured 5.9e-10
+    assert np.abs(np.angle(z * np.conj(rz))).max() < 1e-6    # measured 1.5e-7 rad
+    np.testing.assert_allclose(np.abs(z), amp, rtol=1e-12)   # a¹ = |z¹|
+    # the general API gives the same keyframe
+    c = CWF.from_full_z(mesh, ref.omega0, ref.z0)
+    kf = edit_keyframe(mesh, c.omega, c.amp, c.z,
+                       RegionEdit(region_from_seed(mesh, 532, 7, 3), rotate_deg=90))
+    assert np.abs(kf.omega - om).max() < 1e-12
+    assert np.abs(kf.amp * kf.z - z).max() < 1e-12
+
+
+def test_rotate_plane_wave_90_in_region(grid):
+    k = np.array([40.0, 0, 0])
+    omega, z = plane_wave(grid, k)
+    amp = np.full(grid.n_vertices, 0.1)
+    w = disc_weights(grid, 0.3)
+    kf = edit_keyframe(grid, omega, amp, z, RegionEdit(w, rotate_deg=90, interface_width=3))
+    L = labels_from_regions(grid, [region_from_weights(grid, w, interface_width=3)])
+    kr = np.array([0.0, 40.0, 0])
+    omega_r, z_r = plane_wave(grid, kr)
+    # inside: ω is the rotated plane wave's
+    assert np.abs(kf.omega - omega_r)[L.E_sel].max() < 1e-12
+    # outside: bit for bit unchanged
+    assert np.array_equal(kf.omega[L.E_fix], omega[L.E_fix])
+    assert np.array_equal(kf.z[L.V_fix], z[L.V_fix])
+    assert np.array_equal(kf.amp[L.V_fix], amp[L.V_fix])
+    assert np.all(kf.amp[L.V_sel] == 0.1)                   # m = 1 keeps the amplitude
+    assert np.all(kf.amp[L.V_int] <= 0.1)                   # blend: curl term lowers it
+    # deep inside z is the rotated wave up to a constant phase (measured 0.068 rad)
+    deep = np.linalg.norm(grid.V[:, :2] - 0.5, axis=1) < 0.15
+    d = kf.z[deep] * np.conj(z_r[deep])
+    d *= np.conj(d.mean()) / abs(d.mean())
+    assert np.abs(np.angle(d)).max() < 0.1
+    np.testing.assert_allclose(np.abs(kf.z), 1.0, rtol=1e-14)
+
+
+def _measured_wavenumber(mesh, z, edges, axis=0):
+    dx = mesh.V[mesh.E[:, 1]] - mesh.V[mesh.E[:, 0]]
+    sel = edges & (np.abs(dx[:, axis]) > 0.5 * mesh.mean_edge_length)
+    E = mesh.E[sel]
+    return np.median(np.angle(z[E[:, 1]] * np.conj(z[E[:, 0]])) / dx[sel, axis])
+
+
+def test_frequency_scale_two_halves_wavelength(grid):
+    k = np.array([25.0, 0, 0])
+    omega, z = plane_wave(grid, k)
+    amp = np.full(grid.n_vertices, 0.1)
+    everywhere = np.ones(grid.n_edges, bool)
+    kf = edit_keyframe(grid, omega, amp, z, RegionEdit(None, freq_scale=2))
+    lam0 = 2 * np.pi / _measured_wavenumber(grid, z, everywhere)
+    lam1 = 2 * np.pi / _measured_wavenumber(grid, kf.z, everywhere)
+    assert abs(lam1 / lam0 - 0.5) < 1e-9                     # global: exact
+    np.testing.assert_allclose(kf.omega, 2 * omega, rtol=1e-12, atol=1e-14)
+    # coupled: a ← a / 2
+    kc = edit_keyframe(grid, omega, amp, z, RegionEdit(None, freq_scale=2, coupled=True))
+    np.testing.assert_allclose(kc.amp, 0.05, rtol=1e-15)
+    # local, region spanning ~6 wavelengths: measured in its core (0.17 % here)
+    w = disc_weights(grid, 0.4)
+    kl = edit_keyframe(grid, omega, amp, z, RegionEdit(w, freq_scale=2, amp_scale=1.5))
+    mid = 0.5 * (grid.V[grid.E[:, 0]] + grid.V[grid.E[:, 1]])
+    core = np.linalg.norm(mid[:, :2] - 0.5, axis=1) < 0.25
+    lam_l = 2 * np.pi / _measured_wavenumber(grid, kl.z, core)
+    assert abs(lam_l / lam0 - 0.5) < 0.02 * 0.5
+    L = labels_from_regions(grid, [region_from_weights(grid, w)])
+    np.testing.assert_allclose(kl.amp[L.V_sel], 0.15, rtol=1e-15)
+    np.testing.assert_allclose(kl.omega[L.E_sel], 2 * omega[L.E_sel], rtol=1e-12, atol=1e-14)
+
+
+@pytest.mark.parametrize("which", ["grid", "sphere"])
+def test_edits_compose(which):
+    if which == "grid":
+        mesh = TriMesh(*flat_grid(40, 1.0, jitter=0.2))
+        phi = 30 * mesh.V[:, 0] + 10 * mesh.V[:, 0] * mesh.V[:, 1] + 5 * mesh.V[:, 1] ** 2
+        w = disc_weights(mesh, 0.3)
+    else:
+        mesh = TriMesh(*icosphere(4))
+        phi = 12 * mesh.V[:, 2]
+        w = (mesh.V[:, 0] > 0.3).astype(float)
+    omega = phi[mesh.E[:, 1]] - phi[mesh.E[:, 0]]
+    amp = np.full(mesh.n_vertices, 0.1)
+    z = np.exp(1j * phi)
+    r = region_from_weights(mesh, w)
+    L = labels_from_regions(mesh, [r])
+    a = edit_keyframe(mesh, omega, amp, z, RegionEdit(r, rotate_deg=30))
+    b = edit_keyframe(mesh, a.omega, a.amp, a.z, RegionEdit(r, rotate_deg=30))
+    c = edit_keyframe(mesh, omega, amp, z, RegionEdit(r, rotate_deg=60))
+    # edges whose two faces are selected: their corner vectors see only edited edges
+    EF = mesh.edge_faces
+    inner = (EF >= 0).all(1) & L.selected_faces[np.maximum(EF, 0)].all(1)
+    scale = np.abs(c.omega[inner]).max()
+    assert np.abs(b.omega - c.omega)[inner].max() < 2e-3 * scale   # grid 8e-4, sphere 2e-4
+    assert np.array_equal(b.omega[L.E_fix], c.omega[L.E_fix])
+    # a plane wave composes exactly
+    mesh = TriMesh(*flat_grid(20, 1.0, jitter=0.2))
+    omega, z = plane_wave(mesh, np.array([20.0, 5.0, 0]))
+    r = region_from_weights(mesh, disc_weights(mesh, 0.3))
+    L = labels_from_regions(mesh, [r])
+    a = edit_keyframe(mesh, omega, amp[:mesh.n_vertices], z, RegionEdit(r, rotate_deg=30))
+    b = edit_keyframe(mesh, a.omega, a.amp, a.z, RegionEdit(r, rotate_deg=30))
+    c = edit_keyframe(mesh, omega, amp[:mesh.n_vertices], z, RegionEdit(r, rotate_deg=60))
+    inner = (mesh.edge_faces >= 0).all(1) & L.selected_faces[np.maximum(mesh.edge_faces, 0)].all(1)
+    assert np.abs(b.omega - c.omega)[inner].max() < 1e-12
+
+
+def test_result_is_valid_keyframe(bunny_ref):
+    mesh, ref = bunny_ref
+    c = CWF.from_full_z(mesh, ref.omega0, ref.z0)
+    kf = edit_keyframe(mesh, c.omega, c.amp, c.z, [
+        RegionEdit(region_from_seed(mesh, 532, 4, 2), rotate_deg=45, amp_scale=2),
+        RegionEdit(region_from_seed(mesh, 10, 2, 2), freq_scale=1.5, coupled=True)])
+    om, amp, z = validate_cwf(mesh, *kf)
+    assert np.all(amp >= 0)
+    np.testing.assert_allclose(np.abs(z), 1.0, rtol=1e-12)
+
+
+def test_edit_errors(grid):
+    k = np.array([10.0, 0, 0])
+    omega, z = plane_wave(grid, k)
+    amp = np.full(grid.n_vertices, 0.1)
+    w = disc_weights(grid, 0.3)
+    with pytest.raises(CWFError, match=r"regions\[0\]: freq_scale: expected > 0, got 0"):
+        edit_keyframe(grid, omega, amp, z, RegionEdit(w, freq_scale=0))
+    with pytest.raises(CWFError, match=r"regions\[0\]: amp_scale: expected >= 0, got -1"):
+        edit_keyframe(grid, omega, amp, z, RegionEdit(w, amp_scale=-1))
+    with pytest.raises(CWFError, match=r"regions\[0\]: vertices: empty region"):
+        edit_keyframe(grid, omega, amp, z, RegionEdit(np.zeros(grid.n_vertices)))
+    with pytest.raises(CWFError, match="at least one RegionEdit"):
+        edit_keyframe(grid, omega, amp, z, [])
+    with pytest.raises(CWFError, match="at most one global edit"):
+        edit_keyframe(grid, omega, amp, z, [RegionEdit(None), RegionEdit(None)])
+    with pytest.raises(CWFError, match=r"regions\[1\]: selected faces overlap"):
+        edit_keyframe(grid, omega, amp, z, [RegionEdit(w), RegionEdit(w)])
+    with pytest.raises(CWFError, match=r"omega: expected shape"):
+        edit_keyframe(grid, omega[:5], amp, z, RegionEdit(w))
+    with pytest.raises(CWFError, match=r"regions\[0\]: region: expected a Region"):
+        edit_keyframe(grid, omega, amp, z, RegionEdit(np.zeros((3, 3))))
+
+
+def test_reference_config_errors_and_global(bunny_ref):
+    mesh, ref = bunny_ref
+    cfg = dict(ref.config)
+    cfg["region_local_details"] = []
+    cfg["region_global_details"] = {"select_all": False}
+    with pytest.raises(CWFError, match="empty region"):
+        edit_from_reference(mesh, ref.omega0, ref.z0, cfg)
+    cfg["region_local_details"] = [dict(ref.config["region_local_details"][0])]
+    del cfg["region_local_details"][0]["omega_opereation_value"]
+    with pytest.raises(CWFError, match=r"missing key 'omega_opereation_value'"):
+        edit_from_reference(mesh, ref.omega0, ref.z0, cfg)
+    # select_all with Enlarge 2: whole-mesh solve, ω doubled by the exact corner loop
+    cfg = dict(ref.config)
+    cfg["region_local_details"] = []
+    cfg["region_global_details"] = {"select_all": True, "omega_operation_motion": "Enlarge",
+                                    "omega_operation_value": 2.0, "amp_operation_value": 3.0}
+    om, amp, z = edit_from_reference(mesh, ref.omega0, ref.z0, cfg)
+    np.testing.assert_allclose(om, 2 * ref.omega0, rtol=1e-12, atol=1e-13)
+    np.testing.assert_allclose(amp, 3 * ref.amp0, rtol=1e-15)
+    np.testing.assert_allclose(np.abs(z), amp, rtol=1e-12)
+    cfg["region_global_details"]["omega_operation_value"] = -1.0
+    with pytest.raises(CWFError, match="Enlarge factor must be > 0"):
+        edit_from_reference(mesh, ref.omega0, ref.z0, cfg)
