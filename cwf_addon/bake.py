@@ -1,0 +1,381 @@
+"""Bake: interpolate the keyframes, upsample every frame, write ``<name>_wrinkles``.
+
+Three steps, so that a cancel or an error leaves the scene exactly as it was:
+
+1. :func:`gather` (main thread) reads everything from Blender into a :class:`BakeInput`
+   (rest mesh, keyframes with the topology check, the evaluated base positions per frame
+   when the base deforms; the current frame is restored afterwards).
+2. :func:`compute` (any thread; numpy only, no ``bpy``) is the job: one space-time
+   interpolation over all keyframes (core.interpolate), then per frame the CWF upsampling
+   (core.subdivision.Upsampler, cached) and the displacement ``x + s·Re(z')·n`` along the
+   normals of the (deformed) fine surface. Returns a :class:`BakeResult` of float32 arrays.
+3. :func:`write` (main thread) creates the result object (shape keys with CONSTANT
+   F-curves, or a PC2 file + Mesh Cache modifier) and only then removes the previous result.
+   On failure everything it created is removed again and the PC2 temporary file deleted.
+
+:func:`bake_object` runs the three in a row (headless); the modal operator runs step 2 in a
+worker thread (:mod:`cwf_addon.jobs`).
+"""
+from __future__ import annotations
+
+import contextlib
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import _core, bridge, cache, pc2, shapekeys, storage
+
+RESULT_SUFFIX = "_wrinkles"
+AMP_ATTR, PHASE_ATTR = "cwf_amplitude", "cwf_phase"
+
+
+# ------------------------------------------------------------------------ data
+@dataclass
+class BakeInput:
+    """Everything the job needs, as plain arrays (no bpy).
+
+    V : (n, 3) float64 rest positions, F : (m, 3) int64 fan triangles
+    keyframes : list of (frame, core.cwf.CWF), sorted by frame
+    frames : (k,) int64 scene frames to bake, increasing
+    deformed : (k, n, 3) float64 evaluated base positions per frame, or None (rest)
+    sequence : optional list of k CWFs that replaces the interpolation (precomputed)
+    """
+    name: str
+    V: np.ndarray
+    F: np.ndarray
+    keyframes: list
+    frames: np.ndarray
+    levels: int
+    scale: float = 1.0
+    deformed: np.ndarray | None = None
+    sequence: list | None = None
+    pc2_path: str | None = None
+    frame_attributes: bool = False
+    attr_frame: int | None = None
+    interp_options: dict = field(default_factory=dict)
+
+
+@dataclass
+class BakeResult:
+    """Output of :func:`compute`.
+
+    Vf : (nf, 3) float32 rest fine positions (Loop surface), Ff : (mf, 3) int32
+    positions : (k, nf, 3) float32 wrinkled positions, one row per frame
+    amp, phase : (k, nf) float32 |z'| and arg z' per frame
+    """
+    frames: np.ndarray
+    Vf: np.ndarray
+    Ff: np.ndarray
+    positions: np.ndarray
+    amp: np.ndarray
+    phase: np.ndarray
+    core_seconds: float = 0.0
+    timings: dict = field(default_factory=dict)
+
+
+# ---------------------------------------------------------------- plain logic
+def parse_frames(text):
+    """'A:B' (inclusive) or 'A' -> (A, B); CWFError otherwise."""
+    try:
+        parts = [int(p) for p in str(text).split(":")]
+    except ValueError:
+        raise _core.CWFError(f"--frames: expected A:B (integers), got {text!r}") from None
+    if len(parts) == 1:
+        parts = parts * 2
+    if len(parts) != 2 or parts[1] < parts[0]:
+        raise _core.CWFError(f"--frames: expected A:B with A <= B, got {text!r}")
+    return parts[0], parts[1]
+
+
+def frames_to_bake(scene_range, settings_range=None, override=None):
+    """(k,) int64 frames: ``override`` (A, B) wins, then the object's custom range, then
+    the scene range; all inclusive."""
+    a, b = override or settings_range or scene_range
+    if b < a:
+        raise _core.CWFError(f"frames: end {b} is before start {a}")
+    return np.arange(int(a), int(b) + 1, dtype=np.int64)
+
+
+def interpolate_sequence(mesh, keyframes, frames, progress, should_cancel, **options):
+    """Per-frame CWFs for ``frames`` from ``keyframes`` [(frame, CWF)] (one space-time solve).
+
+    Frames before the first keyframe hold the first keyframe, frames after the last hold the
+    last; with a single keyframe every frame is that keyframe."""
+    if not keyframes:
+        raise _core.CWFError("keyframes: the object has no wrinkle keyframes (add one first)")
+    kf_frames = np.array([f for f, _ in keyframes], dtype=np.int64)
+    if np.any(np.diff(kf_frames) <= 0):
+        dup = kf_frames[np.flatnonzero(np.diff(kf_frames) <= 0)[0]]
+        raise _core.CWFError(f"keyframes: two keyframes at frame {dup}")
+    frames = np.asarray(frames, dtype=np.int64)
+    if len(keyframes) == 1:
+        progress(1.0, "one keyframe: constant")
+        return [keyframes[0][1]] * frames.size
+    interp = _core.submodule("interpolate")
+    if interp is None or not hasattr(interp, "interpolate_keyframes"):
+        raise _core.CWFError("core.interpolate is not available in this build: "
+                             "bake with a single keyframe or a precomputed sequence")
+    solved = interp.interpolate_keyframes(mesh, keyframes, progress=progress,
+                                          should_cancel=should_cancel, **options)
+    by_frame = _sequence_by_frame(solved, kf_frames)
+    first, last = int(kf_frames[0]), int(kf_frames[-1])
+    return [by_frame[min(max(int(f), first), last)] for f in frames]
+
+
+def _sequence_by_frame(solved, kf_frames):
+    """Map the interpolation output to {frame: CWF} (frames first..last keyframe)."""
+    CWF = _core.core.cwf.CWF
+    if isinstance(solved, dict):
+        return solved
+    fr = getattr(solved, "frames", None)
+    if fr is not None:
+        omega, amp, z = solved.omega, solved.amp, solved.z
+        return {int(f): CWF(omega[i], amp[i], z[i]) for i, f in enumerate(fr)}
+    seq = list(solved)
+    expect = int(kf_frames[-1] - kf_frames[0] + 1)
+    if len(seq) != expect:
+        raise _core.CWFError(f"interpolation: expected {expect} frames, got {len(seq)}")
+    return {int(kf_frames[0]) + i: c for i, c in enumerate(seq)}
+
+
+def compute(inp: BakeInput, progress, should_cancel):
+    """The bake job (numpy only). See the module docstring."""
+    t0 = time.perf_counter()
+    timings = {}
+    mesh = _core.TriMesh(inp.V, inp.F)
+    frames = np.asarray(inp.frames, dtype=np.int64)
+    k = frames.size
+    if inp.deformed is not None and inp.deformed.shape != (k,) + mesh.V.shape:
+        raise _core.CWFError(f"deformed: expected shape {(k,) + mesh.V.shape}, "
+                             f"got {inp.deformed.shape}")
+
+    def sub(a, b):
+        return lambda f, msg="": progress(a + (b - a) * f, msg)
+
+    if inp.sequence is not None:
+        seq = list(inp.sequence)
+        if len(seq) != k:
+            raise _core.CWFError(f"sequence: expected {k} frames, got {len(seq)}")
+    else:
+        seq = interpolate_sequence(mesh, inp.keyframes, frames, sub(0.0, 0.6),
+                                   should_cancel, **inp.interp_options)
+    timings["interpolate"] = time.perf_counter() - t0
+    if should_cancel():
+        raise _core.Cancelled()
+    t1 = time.perf_counter()
+    up = cache.upsampler(mesh, inp.levels)
+    timings["operators"] = time.perf_counter() - t1
+    Vf = np.asarray(up.V)
+    Ff = np.asarray(up.F)
+    nf = Vf.shape[0]
+    positions = np.empty((k, nf, 3), dtype=np.float32)
+    amp = np.empty((k, nf), dtype=np.float32)
+    phase = np.empty((k, nf), dtype=np.float32)
+    vertex_normals = _core.core.subdivision.vertex_normals
+    s = float(inp.scale)
+    t2 = time.perf_counter()
+    prev = None
+    for i in range(k):
+        if should_cancel():
+            raise _core.Cancelled()
+        c = seq[i]
+        if prev is not None and c is prev:
+            positions[i], amp[i], phase[i] = positions[i - 1], amp[i - 1], phase[i - 1]
+        else:
+            r = up(c.omega, c.amp, c.z)
+            zr = r.z.real
+            amp[i] = r.amp
+            phase[i] = np.angle(r.z)
+        if inp.deformed is not None:
+            X = inp.deformed[i]
+            for S in up.S0:
+                X = S @ X
+            N = vertex_normals(X, Ff)
+            positions[i] = X + (s * zr)[:, None] * N
+        elif prev is None or c is not prev:
+            positions[i] = Vf + (s * zr)[:, None] * np.asarray(up.N)
+        prev = c
+        progress(0.6 + 0.4 * (i + 1) / k, f"frame {frames[i]} ({i + 1}/{k})")
+    timings["upsample"] = time.perf_counter() - t2
+    return BakeResult(frames=frames, Vf=Vf.astype(np.float32), Ff=Ff.astype(np.int32),
+                      positions=positions, amp=amp, phase=phase,
+                      core_seconds=time.perf_counter() - t0, timings=timings)
+
+
+# ---------------------------------------------------------------- Blender side
+def result_name(obj):
+    return f"{obj.name}{RESULT_SUFFIX}"
+
+
+def gather(obj, scene=None, frames=None, levels=None, pc2_path=None, use_pc2=None,
+           sequence=None, deform=None):
+    """Read a :class:`BakeInput` from ``obj`` (main thread; the scene is left unchanged).
+
+    Parameters
+    ----------
+    frames : (A, B) inclusive, or None for the object's custom range / the scene range
+    levels : int or None (object setting)
+    pc2_path : path or None; ``use_pc2`` None means the object's setting
+    sequence : optional list of per-frame CWFs replacing the interpolation
+    deform : 'AUTO' | 'ON' | 'OFF' or None (object setting)
+    """
+    import bpy
+    scene = bpy.context.scene if scene is None else scene
+    if obj is None or obj.type != 'MESH':
+        raise _core.CWFError("object: expected a mesh object")
+    s = obj.cwf
+    mesh = bridge.mesh_to_trimesh(obj)
+    keyframes = [(f, c) for f, _kind, c in storage.get_keyframes(obj, mesh=mesh)]
+    if sequence is None and not keyframes:
+        raise _core.CWFError(f"object '{obj.name}': has no wrinkle keyframes (add one first)")
+    settings_range = (s.frame_start, s.frame_end) if s.use_frame_range else None
+    fr = frames_to_bake((scene.frame_start, scene.frame_end), settings_range, frames)
+    levels = s.levels if levels is None else int(levels)
+    if levels < 0:
+        raise _core.CWFError(f"levels: expected an integer >= 0, got {levels}")
+    use_pc2 = s.use_pc2 if use_pc2 is None else bool(use_pc2)
+    if pc2_path is not None:
+        use_pc2 = True
+    path = None
+    if use_pc2:
+        path = bpy.path.abspath(pc2_path if pc2_path is not None else s.pc2_path)
+        if not path or path.endswith(os.sep):
+            raise _core.CWFError("pc2_path: expected a file path")
+        parent = Path(path).parent
+        if not parent.is_dir():
+            raise _core.CWFError(f"pc2_path: folder {parent} does not exist")
+    deform = s.deform if deform is None else deform
+    deformed = None
+    if deform == 'ON' or (deform == 'AUTO' and bridge.is_deforming(obj)):
+        deformed = _evaluated_frames(obj, scene, fr, mesh)
+    return BakeInput(name=obj.name, V=np.array(mesh.V), F=np.array(mesh.F),
+                     keyframes=keyframes, frames=fr, levels=levels,
+                     scale=float(s.amplitude_scale), deformed=deformed, sequence=sequence,
+                     pc2_path=path, frame_attributes=bool(s.store_frame_attributes),
+                     attr_frame=int(scene.frame_current))
+
+
+def _evaluated_frames(obj, scene, frames, mesh):
+    """(k, n, 3) evaluated positions at each frame; the current frame is restored."""
+    import bpy
+    _, _, cv_rest = bridge.mesh_corners(obj.data)
+    cur, sub = scene.frame_current, scene.frame_subframe
+    out = np.empty((len(frames),) + mesh.V.shape)
+    try:
+        for i, f in enumerate(frames):
+            scene.frame_set(int(f))
+            dg = bpy.context.evaluated_depsgraph_get()
+            out[i] = bridge.evaluated_positions(obj, dg, cv_rest.astype(np.int32))
+    finally:
+        scene.frame_set(cur, subframe=sub)
+    if np.all(out == out[:1]) and np.array_equal(out[0], mesh.V):
+        return None  # modifiers present but nothing moves: rest path (bit-identical)
+    return out
+
+
+def _collections_of(obj, scene):
+    cols = list(obj.users_collection)
+    return cols if cols else [scene.collection]
+
+
+def _remove_result(obj_res):
+    import bpy
+    me = obj_res.data
+    key = me.shape_keys if me is not None else None
+    action = shapekeys.shape_key_action(key)
+    bpy.data.objects.remove(obj_res, do_unlink=True)
+    if me is not None and me.users == 0:
+        bpy.data.meshes.remove(me)
+    if action is not None and action.users == 0:
+        bpy.data.actions.remove(action)
+
+
+def find_result(obj):
+    """The previous bake result of ``obj`` (pointer first, then by name), or None."""
+    import bpy
+    res = obj.cwf.result
+    if res is not None and res.name in bpy.data.objects:
+        return res
+    return bpy.data.objects.get(result_name(obj))
+
+
+def write(obj, inp: BakeInput, result: BakeResult, scene=None):
+    """Create ``<name>_wrinkles`` from ``result`` and replace the previous one (main thread)."""
+    import bpy
+    scene = bpy.context.scene if scene is None else scene
+    t0 = time.perf_counter()
+    name = result_name(obj)
+    created = {"obj": None, "mesh": None, "action": None}
+    tmp_pc2 = None
+    try:
+        me = bridge.new_mesh(name + ".cwf_tmp", result.Vf, result.Ff)
+        created["mesh"] = me
+        k = result.frames.size
+        j = 0
+        if inp.attr_frame is not None:
+            j = shapekeys.active_key_index(result.frames, inp.attr_frame)
+        bridge.set_point_attribute(me, AMP_ATTR, result.amp[j])
+        bridge.set_point_attribute(me, PHASE_ATTR, result.phase[j])
+        if inp.frame_attributes:
+            for i, f in enumerate(result.frames):
+                bridge.set_point_attribute(me, f"{AMP_ATTR}_{int(f):04d}", result.amp[i])
+                bridge.set_point_attribute(me, f"{PHASE_ATTR}_{int(f):04d}", result.phase[i])
+        me["cwf_frames"] = [int(result.frames[0]), int(result.frames[-1])]
+        me["cwf_levels"] = int(inp.levels)
+        ob = bpy.data.objects.new(name + ".cwf_tmp", me)
+        created["obj"] = ob
+        if inp.pc2_path:
+            final = Path(inp.pc2_path)
+            tmp_pc2 = final.with_name(f".{final.name}.cwf_tmp")
+            pc2.write_pc2(tmp_pc2, result.positions, start_frame=float(result.frames[0]))
+            pc2.add_mesh_cache(ob, final, result.frames[0])
+        else:
+            created["action"] = shapekeys.write_shape_keys(ob, result.frames, result.positions)
+            ob.active_shape_key_index = 0
+        for col in _collections_of(obj, scene):
+            col.objects.link(ob)
+        ob.parent = obj
+        ob.matrix_parent_inverse.identity()
+        ob.matrix_basis.identity()
+        old = find_result(obj)
+        if tmp_pc2 is not None:
+            os.replace(tmp_pc2, inp.pc2_path)
+            tmp_pc2 = None
+    except BaseException:
+        if created["obj"] is not None:
+            bpy.data.objects.remove(created["obj"], do_unlink=True)
+        if created["mesh"] is not None and created["mesh"].users == 0:
+            bpy.data.meshes.remove(created["mesh"])
+        if created["action"] is not None:
+            bpy.data.actions.remove(created["action"])
+        if tmp_pc2 is not None:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp_pc2)
+        raise
+    # Success: nothing below can fail on valid data.
+    if old is not None:
+        _remove_result(old)
+    ob.name = name
+    me.name = name
+    if created["action"] is not None:
+        created["action"].name = f"{name}_frames"
+    obj.cwf.result = ob
+    result.timings["write"] = time.perf_counter() - t0
+    return ob
+
+
+def bake_object(obj, frames=None, levels=None, pc2_path=None, use_pc2=None, sequence=None,
+                progress=None, should_cancel=None, scene=None, deform=None):
+    """Gather, compute and write in this thread; returns (result object, BakeResult).
+
+    ``progress(fraction, message)`` and ``should_cancel()`` as in :mod:`cwf_addon.jobs`."""
+    progress = (lambda f, m="": None) if progress is None else progress
+    should_cancel = (lambda: False) if should_cancel is None else should_cancel
+    inp = gather(obj, scene=scene, frames=frames, levels=levels, pc2_path=pc2_path,
+                 use_pc2=use_pc2, sequence=sequence, deform=deform)
+    result = compute(inp, progress, should_cancel)
+    ob = write(obj, inp, result, scene=scene)
+    return ob, result

@@ -1,0 +1,42 @@
+"""The bake panel in the 3D viewport sidebar, tab "Wrinkles"."""
+import bpy
+
+
+class CWF_PT_bake(bpy.types.Panel):
+    bl_label = "Bake"
+    bl_idname = "CWF_PT_bake"
+    bl_space_type = 'VIEW_3D'
+    bl_region_type = 'UI'
+    bl_category = "Wrinkles"
+    bl_order = 100
+
+    @classmethod
+    def poll(cls, context):
+        return context.object is not None and context.object.type == 'MESH'
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        s = context.object.cwf
+        col = layout.column()
+        col.prop(s, "levels")
+        col.prop(s, "amplitude_scale")
+        col.prop(s, "deform")
+        col.prop(s, "use_frame_range")
+        sub = col.column(align=True)
+        sub.active = s.use_frame_range
+        sub.prop(s, "frame_start")
+        sub.prop(s, "frame_end")
+        col.prop(s, "store_frame_attributes")
+        col.prop(s, "use_pc2")
+        row = col.row()
+        row.active = s.use_pc2
+        row.prop(s, "pc2_path")
+        col.label(text=f"{len(s.keyframes)} keyframe(s)", icon='KEYFRAME')
+        layout.operator("cwf.bake", icon='RENDER_ANIMATION')
+        if s.result is not None:
+            layout.label(text=f"Result: {s.result.name}", icon='OUTLINER_OB_MESH')
+
+
+CLASSES = (CWF_PT_bake,)
