@@ -26,7 +26,7 @@ def is_registered():
 
 def register(cli=True):
     import bpy
-    from . import cache, props
+    from . import api, bake, bridge, cache, jobs, pc2, props, shapekeys, storage  # noqa: F401
     for cls in _classes():
         bpy.utils.register_class(cls)
     bpy.types.Object.cwf = bpy.props.PointerProperty(type=props.CWFObjectSettings)

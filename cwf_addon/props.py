@@ -22,6 +22,9 @@ import bpy
 from bpy.props import (BoolProperty, CollectionProperty, EnumProperty, FloatProperty,
                        FloatVectorProperty, IntProperty, PointerProperty, StringProperty)
 
+# Blender 4.5+ warns on "//" paths unless the property says it supports them.
+_PATH_OPTIONS = {'PATH_SUPPORTS_BLEND_RELATIVE'} if bpy.app.version >= (4, 5, 0) else set()
+
 KEYFRAME_KINDS = (
     ("DESIGNED", "Designed", "Designed from sources/arrows (paper §6.1)"),
     ("EDIT", "Edit", "An edit of the previous keyframe in regions (paper §6.2)"),
@@ -123,7 +126,7 @@ class CWFObjectSettings(bpy.types.PropertyGroup):
                           description="Write a PC2 file and a Mesh Cache modifier instead of "
                                       "shape keys (for long bakes)")
     pc2_path: StringProperty(name="PC2 File", subtype='FILE_PATH', default="//wrinkles.pc2",
-                             options=set())
+                             options=_PATH_OPTIONS)
     store_frame_attributes: BoolProperty(
         name="Per-Frame Attributes", default=False, options=set(),
         description="Also store amplitude and phase of every frame as attributes "
