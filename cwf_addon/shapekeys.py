@@ -22,7 +22,8 @@ def key_name(frame):
 
 def has_layered_actions():
     import bpy
-    return hasattr(bpy.types, "ActionKeyframeStrip") and hasattr(bpy.types.Action, "slots")
+    props = bpy.types.Action.bl_rna.properties
+    return hasattr(bpy.types, "ActionKeyframeStrip") and "slots" in props and "layers" in props
 
 
 def new_action_fcurves(id_data, name, layered=None):

@@ -1,0 +1,277 @@
+"""Bake: shape keys with CONSTANT switching, positions = core output, deforming base, re-bake,
+PC2, and cancel / error leaving the scene and the files unchanged."""
+import math
+import os
+
+import numpy as np
+import pytest
+
+bpy = pytest.importorskip("bpy")
+
+from tests.addon.helpers import data_snapshot, plane_wave, sphere_object  # noqa: E402
+
+
+def _sequence(ext, mesh, n):
+    """n different plane waves (direction turning, amplitude growing): one CWF per frame."""
+    out = []
+    for i in range(n):
+        a = math.pi * i / (2 * max(n - 1, 1))
+        out.append(plane_wave(ext, mesh, (12 * math.cos(a), 12 * math.sin(a), 3.0),
+                              amp=0.01 * (1 + i)))
+    return out
+
+
+def _loop_counts(mesh, levels):
+    nv, ne, nf = mesh.n_vertices, mesh.n_edges, mesh.n_faces
+    for _ in range(levels):
+        nv, ne, nf = nv + ne, 2 * ne + 3 * nf, 4 * nf
+    return nv, nf
+
+
+def _key_positions(ob, name):
+    kb = ob.data.shape_keys.key_blocks[name]
+    buf = np.empty(len(kb.data) * 3, dtype=np.float32)
+    kb.data.foreach_get("co", buf)
+    return buf.reshape(-1, 3)
+
+
+def _evaluated(ob):
+    dg = bpy.context.evaluated_depsgraph_get()
+    ev = ob.evaluated_get(dg)
+    me = ev.to_mesh()
+    buf = np.empty(len(me.vertices) * 3, dtype=np.float32)
+    me.vertices.foreach_get("co", buf)
+    ev.to_mesh_clear()
+    return buf.reshape(-1, 3)
+
+
+def test_shape_keys_switch_and_positions_equal_the_core(ext):
+    api, sk = ext.cwf_addon.api, ext.cwf_addon.shapekeys
+    ob, mesh = sphere_object(ext, level=1)
+    ob.cwf.amplitude_scale = 2.0
+    n, levels = 5, 2
+    seq = _sequence(ext, mesh, n)
+    api.add_keyframe(ob, 3, seq[0])
+    res_ob, res = api.bake_object(ob, frames=(3, 3 + n - 1), levels=levels, sequence=seq)
+    assert res_ob.name == "Base_wrinkles" and ob.cwf.result == res_ob
+    nv, nf = _loop_counts(mesh, levels)
+    assert len(res_ob.data.vertices) == nv and len(res_ob.data.polygons) == nf
+    blocks = res_ob.data.shape_keys.key_blocks
+    assert [b.name for b in blocks] == ["Basis"] + [f"frame_{f:04d}" for f in range(3, 3 + n)]
+    up = ext.core.subdivision.Upsampler(mesh, levels)
+    for i in range(n):
+        r = up(seq[i].omega, seq[i].amp, seq[i].z)
+        want = r.wrinkled(2.0).astype(np.float32)
+        assert np.array_equal(_key_positions(res_ob, f"frame_{3 + i:04d}"), want)
+        assert np.array_equal(res.amp[i], r.amp.astype(np.float32))
+    assert np.array_equal(_key_positions(res_ob, "Basis"), up.V.astype(np.float32))
+    # Exactly one key at value 1 at every frame and half frame, including outside the range.
+    action = sk.shape_key_action(res_ob.data.shape_keys)
+    fcs = {fc.data_path: fc for fc in sk.action_fcurves(action, res_ob.data.shape_keys)}
+    assert len(fcs) == n
+    for t in np.arange(0.0, 3 + n + 2, 0.5):
+        vals = np.array([fcs[f'key_blocks["frame_{f:04d}"].value'].evaluate(t)
+                         for f in range(3, 3 + n)])
+        assert np.sort(vals).tolist() == [0.0] * (n - 1) + [1.0], t
+        assert int(np.argmax(vals)) == sk.active_key_index(range(3, 3 + n), t)
+    # The evaluated mesh follows, at whole and half frames.
+    for f, sub in ((3, 0.0), (4, 0.5), (7, 0.0), (6, 0.5)):
+        bpy.context.scene.frame_set(f, subframe=sub)
+        want = _key_positions(res_ob, f"frame_{f:04d}")
+        assert np.max(np.abs(_evaluated(res_ob) - want)) < 1e-6
+    # Amplitude and phase attributes for shading (frame of the bake's current frame).
+    amp = ext.cwf_addon.bridge.get_point_attribute(res_ob.data, "cwf_amplitude")
+    assert amp.shape == (nv,) and np.all(amp >= 0)
+    assert "cwf_phase" in res_ob.data.attributes
+
+
+@pytest.mark.skipif("fcurves" not in bpy.types.Action.bl_rna.properties,
+                    reason="this Blender has only layered Actions")
+def test_legacy_action_fcurves_path(ext):
+    sk = ext.cwf_addon.shapekeys
+    ob, mesh = sphere_object(ext, level=0)
+    pos = np.stack([np.asarray(mesh.V) * (1 + 0.1 * i) for i in range(3)])
+    sk.write_shape_keys(ob, [1, 2, 3], pos, layered=False)
+    key = ob.data.shape_keys
+    fcs = sk.action_fcurves(key.animation_data.action, key)
+    assert len(fcs) == 3
+    for t in (0.5, 1, 1.5, 2, 2.5, 3, 9):
+        vals = [fc.evaluate(t) for fc in fcs]
+        assert sorted(vals) == [0.0, 0.0, 1.0]
+
+
+def test_rebake_replaces_the_previous_result(ext):
+    api = ext.cwf_addon.api
+    ob, mesh = sphere_object(ext, level=1)
+    api.add_keyframe(ob, 1, plane_wave(ext, mesh, (8, 0, 0)))
+    first, _ = api.bake_object(ob, frames=(1, 4), levels=1)
+    n_meshes, n_actions = len(bpy.data.meshes), len(bpy.data.actions)
+    second, _ = api.bake_object(ob, frames=(1, 6), levels=2)
+    assert [o.name for o in bpy.data.objects] == ["Base", "Base_wrinkles"]
+    assert second.name == "Base_wrinkles" and second.parent == ob
+    assert len(second.data.shape_keys.key_blocks) == 7
+    assert (len(bpy.data.meshes), len(bpy.data.actions)) == (n_meshes, n_actions)
+    assert sorted(m.name for m in bpy.data.meshes) == ["Base", "Base_wrinkles"]
+
+
+def test_deforming_base_bakes_onto_the_deformed_surface(ext):
+    """A shape key that rotates the base by 90° about z: the bake at that frame is the rest
+    bake rotated (Loop subdivision and normals commute with rotations)."""
+    api = ext.cwf_addon.api
+    ob, mesh = sphere_object(ext, level=1)
+    cwf = plane_wave(ext, mesh, (9, 2, 0))
+    api.add_keyframe(ob, 1, cwf)
+    rest_ob, rest = api.bake_object(ob, frames=(1, 3), levels=1, deform='OFF')
+    rest_pos = rest.positions[0].astype(np.float64)
+    R = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    ob.shape_key_add(name="Basis")
+    kb = ob.shape_key_add(name="Turn")
+    kb.data.foreach_set("co", (np.asarray(mesh.V) @ R.T).astype(np.float32).ravel())
+    kb.value = 0.0
+    kb.keyframe_insert("value", frame=1)
+    kb.value = 1.0
+    kb.keyframe_insert("value", frame=3)
+    bpy.context.scene.frame_set(2)
+    res_ob, res = api.bake_object(ob, frames=(1, 3), levels=1)
+    assert bpy.context.scene.frame_current == 2          # the gather restored the frame
+    assert np.max(np.abs(res.positions[0] - rest_pos)) < 1e-6
+    assert np.max(np.abs(res.positions[2] - rest_pos @ R.T)) < 1e-6
+    mid = res.positions[1]                                # halfway: a shrunk, turned sphere
+    assert np.max(np.abs(mid - rest_pos)) > 0.1
+    # and the displacement is along the deformed normals: |y - x_fine| = s |Re z'|
+    up = ext.core.subdivision.Upsampler(mesh, 1)
+    r = up(cwf.omega, cwf.amp, cwf.z)
+    Vdef = np.asarray(mesh.V) * 1.0
+    Vdef = 0.5 * Vdef + 0.5 * (Vdef @ R.T)
+    X = Vdef
+    for S in up.S0:
+        X = S @ X
+    d = np.linalg.norm(mid - X, axis=1)
+    assert np.max(np.abs(d - np.abs(r.z.real))) < 1e-6
+
+
+def test_pc2_bake_round_trip_and_mesh_cache(ext, tmp_path):
+    api, pc2 = ext.cwf_addon.api, ext.cwf_addon.pc2
+    ob, mesh = sphere_object(ext, level=1)
+    seq = _sequence(ext, mesh, 4)
+    api.add_keyframe(ob, 1, seq[0])
+    path = tmp_path / "wr.pc2"
+    res_ob, res = api.bake_object(ob, frames=(2, 5), levels=1, pc2_path=str(path), sequence=seq)
+    assert res_ob.data.shape_keys is None
+    pos, start, rate = pc2.read_pc2(path)
+    assert (start, rate) == (2.0, 1.0)
+    assert np.array_equal(pos, res.positions)
+    assert sorted(os.listdir(tmp_path)) == ["wr.pc2"]          # no temporary left
+    mod = res_ob.modifiers[0]
+    assert (mod.type, mod.cache_format, bpy.path.abspath(mod.filepath)) == \
+        ('MESH_CACHE', 'PC2', str(path))
+    for f in (2, 3, 5):
+        bpy.context.scene.frame_set(f)
+        assert np.max(np.abs(_evaluated(res_ob) - res.positions[f - 2])) < 1e-6
+
+
+def test_pc2_file_round_trip_and_errors(ext, tmp_path):
+    pc2 = ext.cwf_addon.pc2
+    rng = np.random.default_rng(0)
+    pos = rng.normal(size=(3, 7, 3)).astype(np.float32)
+    p = pc2.write_pc2(tmp_path / "a.pc2", pos, start_frame=4.0, sample_rate=0.5)
+    got, start, rate = pc2.read_pc2(p)
+    assert np.array_equal(got, pos) and (start, rate) == (4.0, 0.5)
+    assert p.stat().st_size == 32 + pos.nbytes
+    (tmp_path / "bad.pc2").write_bytes(b"NOTACACHE" * 4)
+    with pytest.raises(ext.core.CWFError, match="not a PC2 file"):
+        pc2.read_pc2(tmp_path / "bad.pc2")
+    (tmp_path / "short.pc2").write_bytes(p.read_bytes()[:-4])
+    with pytest.raises(ext.core.CWFError, match="expected 3 samples of 7 points"):
+        pc2.read_pc2(tmp_path / "short.pc2")
+    with pytest.raises(ext.core.CWFError, match=r"positions: expected shape \(k, n, 3\)"):
+        pc2.write_pc2(tmp_path / "c.pc2", pos[:, :, :2])
+    assert not (tmp_path / "c.pc2").exists()
+
+
+def _prepare_with_result(ext):
+    api = ext.cwf_addon.api
+    ob, mesh = sphere_object(ext, level=1)
+    seq = _sequence(ext, mesh, 3)
+    api.add_keyframe(ob, 1, seq[0])
+    api.bake_object(ob, frames=(1, 3), levels=1, sequence=seq)
+    return ob, seq
+
+
+def test_cancel_leaves_scene_and_files_unchanged(ext, tmp_path):
+    api, jobs = ext.cwf_addon.api, ext.cwf_addon.jobs
+    ob, seq = _prepare_with_result(ext)
+    before = data_snapshot()
+    old_key = _key_positions(ob.cwf.result, "frame_0002").copy()
+    calls = {"n": 0}
+
+    def cancel_after_two():
+        calls["n"] += 1
+        return calls["n"] > 2
+    with pytest.raises(ext.core.Cancelled):
+        api.bake_object(ob, frames=(1, 3), levels=2, sequence=seq,
+                        pc2_path=str(tmp_path / "c.pc2"), should_cancel=cancel_after_two)
+    assert data_snapshot() == before
+    assert np.array_equal(_key_positions(ob.cwf.result, "frame_0002"), old_key)
+    assert os.listdir(tmp_path) == []
+    # The same through the worker thread the modal operator uses.
+    inp = ext.cwf_addon.bake.gather(ob, frames=(1, 3), levels=2, sequence=seq)
+    runner = jobs.JobRunner(lambda p, c: ext.cwf_addon.bake.compute(inp, p, c))
+    runner.cancel()
+    runner.start()
+    assert runner.wait(60) == jobs.CANCELLED and runner.result is None
+    assert data_snapshot() == before
+
+
+def test_errors_leave_scene_and_files_unchanged(ext, tmp_path, monkeypatch):
+    api, bake = ext.cwf_addon.api, ext.cwf_addon.bake
+    ob, seq = _prepare_with_result(ext)
+    before = data_snapshot()
+    # An error inside the job (wrong sequence length).
+    with pytest.raises(ext.core.CWFError, match="sequence: expected 3 frames, got 2"):
+        api.bake_object(ob, frames=(1, 3), levels=1, sequence=seq[:2],
+                        pc2_path=str(tmp_path / "x.pc2"))
+    # An error while writing to Blender, after the PC2 temporary was written.
+    def boom(*a, **k):
+        raise ext.core.CWFError("simulated failure while adding the modifier")
+    monkeypatch.setattr(ext.cwf_addon.pc2, "add_mesh_cache", boom)
+    with pytest.raises(ext.core.CWFError, match="simulated failure"):
+        api.bake_object(ob, frames=(1, 3), levels=1, sequence=seq,
+                        pc2_path=str(tmp_path / "x.pc2"))
+    monkeypatch.undo()
+    # An error while writing shape keys (half of them written).
+    real = ext.cwf_addon.shapekeys.new_action_fcurves
+
+    def late_boom(*a, **k):
+        raise RuntimeError("simulated Blender failure")
+    monkeypatch.setattr(ext.cwf_addon.shapekeys, "new_action_fcurves", late_boom)
+    with pytest.raises(RuntimeError, match="simulated Blender failure"):
+        api.bake_object(ob, frames=(1, 3), levels=1, sequence=seq)
+    monkeypatch.setattr(ext.cwf_addon.shapekeys, "new_action_fcurves", real)
+    # Bad inputs found while gathering.
+    with pytest.raises(ext.core.CWFError, match="pc2_path: folder .* does not exist"):
+        api.bake_object(ob, frames=(1, 3), pc2_path=str(tmp_path / "no" / "x.pc2"))
+    with pytest.raises(ext.core.CWFError, match="frames: end 1 is before start 3"):
+        api.bake_object(ob, frames=(3, 1))
+    assert data_snapshot() == before
+    assert os.listdir(tmp_path) == []
+    empty, _ = sphere_object(ext, level=0, name="Empty")
+    with pytest.raises(ext.core.CWFError, match="'Empty': has no wrinkle keyframes"):
+        bake.bake_object(empty, frames=(1, 2))
+
+
+def test_bake_operator_in_background(ext):
+    api = ext.cwf_addon.api
+    ob, mesh = sphere_object(ext, level=1)
+    bpy.context.view_layer.objects.active = ob
+    assert bpy.ops.cwf.bake.poll()
+    with bpy.context.temp_override(object=ob, active_object=ob):
+        with pytest.raises(RuntimeError, match="has no wrinkle keyframes"):
+            bpy.ops.cwf.bake('INVOKE_DEFAULT')
+    assert "Base_wrinkles" not in bpy.data.objects
+    api.add_keyframe(ob, 1, plane_wave(ext, mesh, (8, 0, 0)))
+    ob.cwf.levels, ob.cwf.use_frame_range, ob.cwf.frame_start, ob.cwf.frame_end = 1, True, 1, 3
+    with bpy.context.temp_override(object=ob, active_object=ob):
+        assert bpy.ops.cwf.bake('INVOKE_DEFAULT') == {'FINISHED'}
+    res = bpy.data.objects["Base_wrinkles"]
+    assert len(res.data.shape_keys.key_blocks) == 4
