@@ -1,7 +1,8 @@
 """Operators (``bpy.ops.cwf.*``): thin wrappers over the ``cwf_addon`` API (STYLE.md 2.7)."""
-from . import bake
+from . import bake, keyframes, preview, regions, sources
 
-CLASSES = (*bake.CLASSES,)
+CLASSES = (*bake.CLASSES, *keyframes.CLASSES, *sources.CLASSES, *regions.CLASSES,
+           *preview.CLASSES)
 
 
 def register():

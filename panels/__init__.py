@@ -1,7 +1,9 @@
 """Panels: drawing only (STYLE.md 2.7). The sidebar tab is "Wrinkles"."""
-from . import bake
+from ..cwf_addon import ui_state
+from . import bake, wrinkles
 
-CLASSES = (*bake.CLASSES,)
+# ui_state first: the panels read WindowManager.cwf_ui
+CLASSES = (*ui_state.CLASSES, *wrinkles.CLASSES, *bake.CLASSES)
 
 
 def register():

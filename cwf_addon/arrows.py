@@ -1,0 +1,264 @@
+"""Sources (frequency arrows) on an object: Blender side of ``core.arrows``.
+
+A source item (``obj.cwf.sources[i]``, :class:`~cwf_addon.props.CWFSource`) stores the
+surface point as ``triangle`` (fan triangle of :func:`cwf_addon.bridge.mesh_to_arrays`),
+``face`` (its polygon), ``barycentric`` and the cached object-space ``location``; a unit
+object-space tangent ``direction``; ``wavelength``, ``amplitude`` and ``radius`` in scene units.
+The arrow is drawn from the point to ``point + wavelength·direction``.
+
+Scripts call :func:`add_source` / :func:`set_source` with an object-space location (snapped
+onto the surface) and a direction (projected onto the tangent plane); the modal tool calls
+:func:`hit_from_ray` and :func:`drag_from_ray` with mouse rays. View helpers
+(:func:`view_ray`, :func:`project_segments`) are thin wrappers over ``bpy_extras``.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import _core
+
+_arrows = _core.submodule("arrows")
+
+
+def _geometry(obj, mesh=None, depsgraph=None):
+    """(V, F, tri_poly): rest positions (or the evaluated ones when ``depsgraph`` is given and
+    the topology matches), fan triangles and their polygons."""
+    from . import bridge
+    if mesh is None:
+        mesh = bridge.mesh_to_trimesh(obj)
+    tri_poly = bridge.triangle_polygons(obj)
+    V = mesh.V
+    if depsgraph is not None:
+        try:
+            V = bridge.evaluated_positions(obj, depsgraph)
+        except _core.CWFError:
+            V = mesh.V
+    return np.asarray(V), np.asarray(mesh.F), tri_poly
+
+
+def _place(obj, triangle, bary, direction, mesh):
+    """Write-ready values of a source at (triangle, bary) with ``direction`` made tangent."""
+    V, F = np.asarray(mesh.V), np.asarray(mesh.F)
+    n = _arrows.face_normals_of(V, F, [triangle])[0]
+    d = _arrows.tangent_direction(n, direction)
+    p = _arrows.surface_point(V, F, triangle, bary)
+    return p, d
+
+
+def _write(src, triangle, face, bary, location, direction, wavelength=None, amplitude=None,
+           radius=None):
+    src.triangle, src.face = int(triangle), int(face)
+    src.barycentric = tuple(float(b) for b in bary)
+    src.location = tuple(float(x) for x in location)
+    src.direction = tuple(float(x) for x in direction)
+    if wavelength is not None:
+        src.wavelength = float(wavelength)
+    if amplitude is not None:
+        src.amplitude = float(amplitude)
+    if radius is not None:
+        src.radius = float(radius)
+
+
+def _check_positive(value, name):
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+        raise _core.CWFError(f"{name}: expected a positive length, got {value!r}")
+
+
+def add_source(obj, location, direction, wavelength=None, amplitude=None, radius=None,
+               mesh=None):
+    """Append a source at the surface point nearest to ``location`` (object space).
+
+    Parameters
+    ----------
+    location : (3,)    object-space point; snapped onto the rest surface
+    direction : (3,)   object-space direction; projected onto the tangent plane there
+    wavelength, amplitude, radius : float or None   scene units (None: object defaults;
+                       radius defaults to 4 wavelengths)
+
+    Returns the new source's index."""
+    from . import bridge
+    s = obj.cwf
+    mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
+    wavelength = s.wavelength if wavelength is None else float(wavelength)
+    amplitude = s.amplitude if amplitude is None else float(amplitude)
+    radius = 4.0 * wavelength if radius is None else float(radius)
+    _check_positive(wavelength, "wavelength")
+    _check_positive(radius, "radius")
+    if amplitude < 0:
+        raise _core.CWFError(f"amplitude: expected >= 0, got {amplitude}")
+    tri, bary, _ = _arrows.closest_point(mesh.V, mesh.F, location)
+    p, d = _place(obj, tri, bary, direction, mesh)
+    tri_poly = bridge.triangle_polygons(obj)
+    src = s.sources.add()
+    _write(src, tri, tri_poly[tri], bary, p, d, wavelength, amplitude, radius)
+    src.name = f"Source {len(s.sources)}"
+    s.active_source = len(s.sources) - 1
+    return s.active_source
+
+
+def set_source(obj, index, location=None, direction=None, wavelength=None, amplitude=None,
+               radius=None, mesh=None):
+    """Change source ``index``: any argument left None keeps its value."""
+    from . import bridge
+    s = obj.cwf
+    if not 0 <= index < len(s.sources):
+        raise _core.CWFError(f"index: source {index} out of range for {len(s.sources)} sources")
+    src = s.sources[index]
+    mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
+    if wavelength is not None:
+        _check_positive(float(wavelength), "wavelength")
+    if radius is not None:
+        _check_positive(float(radius), "radius")
+    if amplitude is not None and amplitude < 0:
+        raise _core.CWFError(f"amplitude: expected >= 0, got {amplitude}")
+    if location is None:
+        tri, bary = src.triangle, np.array(src.barycentric)
+        if not 0 <= tri < mesh.n_faces:
+            tri, bary, _ = _arrows.closest_point(mesh.V, mesh.F, tuple(src.location))
+    else:
+        tri, bary, _ = _arrows.closest_point(mesh.V, mesh.F, location)
+    p, d = _place(obj, tri, bary, src.direction if direction is None else direction, mesh)
+    _write(src, tri, bridge.triangle_polygons(obj)[tri], bary, p, d, wavelength, amplitude,
+           radius)
+
+
+def remove_source(obj, index):
+    s = obj.cwf
+    if not 0 <= index < len(s.sources):
+        raise _core.CWFError(f"index: source {index} out of range for {len(s.sources)} sources")
+    s.sources.remove(index)
+    s.active_source = min(s.active_source, max(len(s.sources) - 1, 0))
+
+
+def frequency_vector(src):
+    """(3,) object-space frequency vector (2π/λ)·direction of a source item."""
+    return _arrows.frequency_vector(tuple(src.direction), src.wavelength)
+
+
+# ---------------------------------------------------------------- mouse rays (tool)
+def hit_from_ray(obj, origin, direction, mesh=None, depsgraph=None):
+    """Surface hit of an object-space ray: (triangle, bary (3,), point (3,), normal (3,)) or
+    None when the ray misses. Casts onto the evaluated mesh when ``depsgraph`` is given."""
+    V, F, _ = _geometry(obj, mesh, depsgraph)
+    tri, _t, bary = _arrows.ray_cast(V, F, origin, direction)
+    if tri < 0:
+        return None
+    return (tri, bary, _arrows.surface_point(V, F, tri, bary),
+            _arrows.face_normals_of(V, F, [tri])[0])
+
+
+def drag_from_ray(point, normal, origin, direction):
+    """(direction (3,), wavelength) of the arrow from ``point`` to where the object-space
+    mouse ray meets the tangent plane (``normal``)."""
+    q = _arrows.ray_plane(origin, direction, point, normal)
+    return _arrows.drag_to_arrow(point, normal, q)
+
+
+def place_from_hit(obj, hit, drag_direction, wavelength, index=None, mesh=None):
+    """Create (index None) or update a source from a tool hit and drag; returns the index."""
+    from . import bridge
+    mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
+    tri, bary, _p, _n = hit
+    s = obj.cwf
+    if index is None:
+        src = s.sources.add()
+        src.name = f"Source {len(s.sources)}"
+        src.amplitude, src.radius = s.amplitude, 4.0 * float(wavelength)
+        index = len(s.sources) - 1
+    src = s.sources[index]
+    p, d = _place(obj, tri, bary, drag_direction, mesh)
+    _write(src, tri, bridge.triangle_polygons(obj)[tri], bary, p, d, wavelength)
+    s.active_source = index
+    return index
+
+
+def arrow_segments(obj):
+    """World-space (base (k, 3), tip (k, 3)) of the object's arrows."""
+    s = obj.cwf
+    k = len(s.sources)
+    P = np.empty((k, 3))
+    D = np.empty((k, 3))
+    lam = np.empty(k)
+    if k:
+        s.sources.foreach_get("location", P.ravel())
+        s.sources.foreach_get("direction", D.ravel())
+        s.sources.foreach_get("wavelength", lam)
+    T = P + lam[:, None] * D
+    M = np.array(obj.matrix_world)
+    return P @ M[:3, :3].T + M[:3, 3], T @ M[:3, :3].T + M[:3, 3]
+
+
+def view_ray(region, rv3d, coord, obj):
+    """Object-space (origin, direction) of the view ray through pixel ``coord``."""
+    from bpy_extras import view3d_utils
+    o = view3d_utils.region_2d_to_origin_3d(region, rv3d, coord)
+    d = view3d_utils.region_2d_to_vector_3d(region, rv3d, coord)
+    inv = obj.matrix_world.inverted()
+    o_obj = inv @ o
+    d_obj = (inv @ (o + d)) - o_obj
+    return np.array(o_obj), np.array(d_obj)
+
+
+def project_segments(region, rv3d, base, tip):
+    """(k, 2) pixel coordinates of world points (NaN where behind the view)."""
+    from bpy_extras import view3d_utils
+    from mathutils import Vector
+
+    def proj(X):
+        out = np.full((len(X), 2), np.nan)
+        for i, x in enumerate(X):
+            p = view3d_utils.location_3d_to_region_2d(region, rv3d, Vector(x))
+            if p is not None:
+                out[i] = (p.x, p.y)
+        return out
+    return proj(base), proj(tip)
+
+
+def pick(obj, region, rv3d, coord, radius=12.0):
+    """Index of the arrow under the mouse (tip or shaft within ``radius`` px), or -1."""
+    base, tip = arrow_segments(obj)
+    b2, t2 = project_segments(region, rv3d, base, tip)
+    return _arrows.pick_arrow(b2, t2, coord, radius)
+
+
+# ---------------------------------------------------------------- design input
+def core_sources(obj, mesh):
+    """The object's sources as plain dicts for the design: triangle, bary, vertex (nearest
+    corner), point (3,), vector (3,) frequency vector, amplitude, radius (scene units)."""
+    out = []
+    for i, src in enumerate(obj.cwf.sources):
+        tri, bary = src.triangle, np.array(src.barycentric)
+        if not 0 <= tri < mesh.n_faces:
+            tri, bary, _ = _arrows.closest_point(mesh.V, mesh.F, tuple(src.location))
+        try:
+            v = frequency_vector(src)
+        except _core.CWFError as err:
+            raise _core.CWFError(f"source {i}: {err}") from None
+        out.append(dict(triangle=int(tri), bary=bary,
+                        vertex=_arrows.nearest_vertex(mesh.F, tri, bary),
+                        point=_arrows.surface_point(mesh.V, mesh.F, tri, bary),
+                        vector=v, amplitude=float(src.amplitude), radius=float(src.radius)))
+    return out
+
+
+def radius_rings(mesh, radius):
+    """Rings of influence (int ≥ 1) of a radius in scene units: ⌈radius / mean edge length⌉
+    (the design grows regions by face rings, ALGORITHMS.md B.9)."""
+    return max(1, int(math.ceil(float(radius) / float(mesh.mean_edge_length) - 1e-9)))
+
+
+def design_from_sources(design, mesh, sources):
+    """``core.cwf.CWF`` from ``core.design`` for the dicts of :func:`core_sources`.
+
+    The ``core.design.Designer`` (vector heat + stripe solvers) is cached per mesh."""
+    from . import cache
+    src = [design.Source(wavelength=_arrows.wavelength_of(d["vector"]),
+                         amplitude=d["amplitude"], radius=radius_rings(mesh, d["radius"]),
+                         face=d["triangle"], bary=tuple(float(b) for b in d["bary"]),
+                         direction=tuple(float(x) for x in d["vector"]))
+           for d in sources]
+    key = (mesh.fingerprint, 0, ("designer", cache.positions_digest(mesh.V)))
+    k = cache.get(key, lambda: design.Designer(mesh)).design(src)
+    return _core.core.cwf.CWF(np.asarray(k.omega), np.asarray(k.amp), np.asarray(k.z))

@@ -1,0 +1,140 @@
+"""Live preview: the current keyframe upsampled (CWF Loop) and displaced on a preview object.
+
+The preview object ``<name>_cwf_preview`` holds the fine mesh of
+``core.subdivision.Upsampler(mesh, levels)`` (cached in :mod:`cwf_addon.cache`, so only the
+first build is expensive); an update writes its positions ``V_f + s·Re(z_f)·N_f`` with one
+``foreach_set`` — the same formula as the bake (s = ``amplitude_scale``).
+
+Which keyframe is shown (:func:`preview_cwf`): the active keyframe of the list; an ``EDIT``
+keyframe is recomputed from its base with the regions' *current* parameters (so dragging a
+slider shows the edit), a ``DESIGNED`` one from the *current* sources. With no keyframe, the
+sources' design is shown. Updates are driven by the operators that change sources, regions or
+keyframes and, in the UI, by a depsgraph handler (see :mod:`cwf_addon.ui_state`).
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from . import _core
+
+SUFFIX = "_cwf_preview"
+_last = {"seconds": None, "build_seconds": None}
+
+
+def preview_name(obj):
+    return f"{obj.name}{SUFFIX}"
+
+
+def is_preview(obj):
+    return obj is not None and obj.name.endswith(SUFFIX)
+
+
+def find_preview(obj):
+    import bpy
+    return bpy.data.objects.get(preview_name(obj))
+
+
+def preview_cwf(obj, mesh, live=True):
+    """The CWF the preview shows (see module doc); CWFError if there is nothing to show."""
+    from . import authoring, storage
+    s = obj.cwf
+    kfs = s.keyframes
+    if not len(kfs):
+        if live and len(s.sources):
+            return authoring.design_keyframe(obj, mesh)
+        raise _core.CWFError(f"object '{obj.name}': nothing to preview (add a keyframe or a "
+                             "source)")
+    item = kfs[min(max(s.active_keyframe, 0), len(kfs) - 1)]
+    if live and item.kind == 'EDIT' and len(s.regions):
+        base = authoring._base_before(obj, item.frame, mesh)
+        return authoring.edit_keyframe(obj, mesh, base, item.frame)
+    if live and item.kind == 'DESIGNED' and len(s.sources):
+        return authoring.design_keyframe(obj, mesh)
+    return storage.get_keyframe_arrays(obj, item, mesh=mesh)
+
+
+def preview_positions(up, cwf, scale):
+    """(n_f, 3) float64 displaced fine positions ``V_f + scale·Re(z_f)·N_f``."""
+    r = up(cwf.omega, cwf.amp, cwf.z)
+    return np.asarray(up.V) + (float(scale) * r.z.real)[:, None] * np.asarray(up.N)
+
+
+def _ensure_object(obj, up):
+    """The preview object with the upsampler's fine topology (re-created if it differs)."""
+    import bpy
+    from . import bridge
+    name = preview_name(obj)
+    ob = bpy.data.objects.get(name)
+    nf, mf = up.V.shape[0], up.F.shape[0]
+    if ob is not None and (ob.type != 'MESH' or len(ob.data.vertices) != nf
+                           or len(ob.data.polygons) != mf):
+        remove_preview(obj)
+        ob = None
+    if ob is None:
+        me = bridge.new_mesh(name, np.asarray(up.V), np.asarray(up.F))
+        ob = bpy.data.objects.new(name, me)
+        for col in (obj.users_collection or (bpy.context.scene.collection,)):
+            col.objects.link(ob)
+        ob.hide_select = True
+    ob.matrix_world = obj.matrix_world
+    return ob
+
+
+def update_preview(obj, cwf=None, mesh=None):
+    """Compute and write the preview of ``obj``; returns the preview object.
+
+    Reads and computes everything first; the preview object is only touched afterwards."""
+    from . import bridge, cache
+    t0 = time.perf_counter()
+    mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
+    cwf = preview_cwf(obj, mesh) if cwf is None else cwf
+    tb = time.perf_counter()
+    up = cache.upsampler(mesh, obj.cwf.levels)
+    tb = time.perf_counter() - tb
+    X = preview_positions(up, cwf, obj.cwf.amplitude_scale).astype(np.float32)
+    ob = _ensure_object(obj, up)
+    ob.data.vertices.foreach_set("co", X.ravel())
+    ob.data.update()
+    _last["seconds"] = time.perf_counter() - t0
+    _last["build_seconds"] = tb
+    return ob
+
+
+def remove_preview(obj):
+    import bpy
+    ob = find_preview(obj)
+    if ob is not None:
+        me = ob.data
+        bpy.data.objects.remove(ob)
+        if me is not None and me.users == 0:
+            bpy.data.meshes.remove(me)
+
+
+def set_preview(obj, show):
+    """Turn the preview on (build/update it) or off (remove it)."""
+    if show:
+        ob = update_preview(obj)
+        obj.cwf.show_preview = True
+        return ob
+    remove_preview(obj)
+    obj.cwf.show_preview = False
+    return None
+
+
+def refresh(obj):
+    """Update the preview if it is shown; errors are returned as a string (never raised), so
+    operators that changed a source or region still succeed. Returns None or the message."""
+    if obj is None or not getattr(obj.cwf, "show_preview", False):
+        return None
+    try:
+        update_preview(obj)
+    except _core.CWFError as err:
+        return str(err)
+    return None
+
+
+def last_update_seconds():
+    """Wall time of the last :func:`update_preview` (s) and of its upsampler fetch/build."""
+    return _last["seconds"], _last["build_seconds"]

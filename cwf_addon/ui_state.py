@@ -1,0 +1,100 @@
+"""UI-only state (``WindowManager.cwf_ui``, not saved) and the authoring handlers.
+
+Registering :class:`CWFUIState` (its ``register`` classmethod) also installs:
+
+* a ``depsgraph_update_post`` handler that keeps keyframes and timeline markers in sync
+  (:func:`cwf_addon.authoring.sync_all`) and, in the UI, schedules a preview refresh when an
+  object with a shown preview changed;
+* in the UI only (timers never fire in the bpy module): a 0.5 s timer running the marker sync
+  (moving a marker in the timeline does not always send a depsgraph update) and the viewport
+  overlay (:mod:`cwf_addon.overlay`).
+"""
+from __future__ import annotations
+
+import bpy
+from bpy.props import BoolProperty, EnumProperty, FloatProperty
+
+from . import _core
+
+_busy = {"sync": False, "pending": set()}
+SYNC_INTERVAL = 0.5
+
+
+class CWFUIState(bpy.types.PropertyGroup):
+    """Window-manager state of the authoring UI."""
+    new_keyframe_kind: EnumProperty(
+        name="New Keyframe", default='DESIGNED',
+        items=(('DESIGNED', "Designed", "Design from the arrows"),
+               ('EDIT', "Edit", "Edit the previous keyframe in the regions")))
+    show_overlay: BoolProperty(name="Show Arrows", default=True,
+                               description="Draw the wrinkle arrows in the viewport")
+    pick_radius: FloatProperty(name="Pick Radius", default=12.0, min=2.0, max=50.0,
+                               subtype='PIXEL', description="Arrow pick distance")
+
+    @classmethod
+    def register(cls):
+        bpy.types.WindowManager.cwf_ui = bpy.props.PointerProperty(type=cls)
+        if on_depsgraph_update not in bpy.app.handlers.depsgraph_update_post:
+            bpy.app.handlers.depsgraph_update_post.append(on_depsgraph_update)
+        if not bpy.app.background:
+            from . import overlay
+            overlay.add()
+            if not bpy.app.timers.is_registered(_sync_timer):
+                bpy.app.timers.register(_sync_timer, first_interval=SYNC_INTERVAL,
+                                        persistent=True)
+
+    @classmethod
+    def unregister(cls):
+        if not bpy.app.background:
+            from . import overlay
+            overlay.remove()
+            if bpy.app.timers.is_registered(_sync_timer):
+                bpy.app.timers.unregister(_sync_timer)
+        if on_depsgraph_update in bpy.app.handlers.depsgraph_update_post:
+            bpy.app.handlers.depsgraph_update_post.remove(on_depsgraph_update)
+        del bpy.types.WindowManager.cwf_ui
+
+
+def _sync(scene):
+    from . import authoring
+    if _busy["sync"] or scene is None:
+        return False
+    _busy["sync"] = True
+    try:
+        return authoring.sync_all(scene)
+    except _core.CWFError:
+        return False
+    finally:
+        _busy["sync"] = False
+
+
+@bpy.app.handlers.persistent
+def on_depsgraph_update(scene, depsgraph=None):
+    """Marker sync; in the UI also schedule preview refreshes of changed objects."""
+    _sync(scene)
+    if bpy.app.background or depsgraph is None:
+        return
+    from . import preview
+    for upd in depsgraph.updates:
+        ob = upd.id.original if isinstance(upd.id, bpy.types.Object) else None
+        if ob is not None and ob.type == 'MESH' and not preview.is_preview(ob) \
+                and getattr(ob.cwf, "show_preview", False):
+            _busy["pending"].add(ob.name)
+    if _busy["pending"] and not bpy.app.timers.is_registered(_refresh_timer):
+        bpy.app.timers.register(_refresh_timer, first_interval=0.05)
+
+
+def _refresh_timer():
+    from . import preview
+    names, _busy["pending"] = _busy["pending"], set()
+    for name in names:
+        preview.refresh(bpy.data.objects.get(name))
+    return None
+
+
+def _sync_timer():
+    _sync(bpy.context.scene)
+    return SYNC_INTERVAL
+
+
+CLASSES = (CWFUIState,)

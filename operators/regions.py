@@ -1,0 +1,96 @@
+"""Region operators: vertex groups for edit regions (from the face selection or the
+reference's seed-face-and-rings rule), and adding/removing regions with their edit."""
+import math
+
+import bmesh
+import bpy
+from bpy.props import EnumProperty, FloatProperty, IntProperty, StringProperty
+
+from ..cwf_addon import _core, authoring
+from ..cwf_addon.props import REGION_OPERATIONS
+from .keyframes import CWFObjectOperator
+
+
+def _selected_polygons(ob):
+    if ob.mode == 'EDIT':
+        bm = bmesh.from_edit_mesh(ob.data)
+        return [f.index for f in bm.faces if f.select]
+    return [p.index for p in ob.data.polygons if p.select]
+
+
+def _with_object_mode(ob, fn):
+    """Vertex groups are written in object mode; edit mode is restored afterwards."""
+    was_edit = ob.mode == 'EDIT'
+    if was_edit:
+        bpy.ops.object.mode_set(mode='OBJECT')
+    try:
+        return fn()
+    finally:
+        if was_edit:
+            bpy.ops.object.mode_set(mode='EDIT')
+
+
+class CWF_OT_region_group_from_selection(CWFObjectOperator, bpy.types.Operator):
+    """Create a vertex group (weight 1) on the vertices of the selected faces"""
+    bl_idname = "cwf.region_group_from_selection"
+    bl_label = "Region Group from Selection"
+    name: StringProperty(name="Name", default="Region")
+
+    def run(self, context, ob):
+        faces = _selected_polygons(ob)
+        vg = _with_object_mode(ob, lambda: authoring.create_region_group(ob, self.name, faces))
+        return f"Vertex group '{vg.name}' from {len(faces)} faces"
+
+
+class CWF_OT_region_group_from_seed(CWFObjectOperator, bpy.types.Operator):
+    """Create a vertex group: a seed face grown by face rings (the reference's rule)"""
+    bl_idname = "cwf.region_group_from_seed"
+    bl_label = "Region Group from Seed Face"
+    name: StringProperty(name="Name", default="Region")
+    seed_face: IntProperty(name="Seed Face", default=0, min=0)
+    rings: IntProperty(name="Rings", default=7, min=0)
+
+    def run(self, context, ob):
+        vg = _with_object_mode(ob, lambda: authoring.create_region_group(
+            ob, self.name, seed_face=self.seed_face, seed_rings=self.rings))
+        return f"Vertex group '{vg.name}'"
+
+
+class CWF_OT_region_add(CWFObjectOperator, bpy.types.Operator):
+    """Add an edit region for a vertex group (rotate / scale frequency / scale amplitude)"""
+    bl_idname = "cwf.region_add"
+    bl_label = "Add Wrinkle Region"
+    vertex_group: StringProperty(name="Vertex Group", description="Empty: the active group")
+    operation: EnumProperty(name="Operation", items=REGION_OPERATIONS, default='ROTATE')
+    rotate_angle: FloatProperty(name="Rotate", default=math.radians(90), subtype='ANGLE')
+    frequency_scale: FloatProperty(name="Frequency Scale", default=1.0, min=1e-3)
+    amplitude_scale: FloatProperty(name="Amplitude Scale", default=1.0, min=0.0)
+    interface_width: IntProperty(name="Interface Width", default=3, min=0)
+    threshold: FloatProperty(name="Threshold", default=0.5, min=0.0, max=1.0)
+
+    def run(self, context, ob):
+        vg = self.vertex_group or (ob.vertex_groups.active.name if ob.vertex_groups.active
+                                   else "")
+        if not vg:
+            raise _core.CWFError("vertex_group: the object has no vertex group")
+        authoring.add_region(ob, vg, self.operation, self.rotate_angle, self.frequency_scale,
+                             self.amplitude_scale, self.interface_width, self.threshold)
+
+
+class CWF_OT_region_remove(CWFObjectOperator, bpy.types.Operator):
+    """Remove an edit region (its vertex group is kept)"""
+    bl_idname = "cwf.region_remove"
+    bl_label = "Remove Wrinkle Region"
+    index: IntProperty(name="Index", default=-1, description="Region (-1: the active one)")
+
+    def run(self, context, ob):
+        s = ob.cwf
+        i = s.active_region if self.index < 0 else self.index
+        if not 0 <= i < len(s.regions):
+            raise _core.CWFError(f"index: region {i} out of range for {len(s.regions)} regions")
+        s.regions.remove(i)
+        s.active_region = min(s.active_region, max(len(s.regions) - 1, 0))
+
+
+CLASSES = (CWF_OT_region_group_from_selection, CWF_OT_region_group_from_seed,
+           CWF_OT_region_add, CWF_OT_region_remove)

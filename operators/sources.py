@@ -1,0 +1,121 @@
+"""Source (arrow) operators: add/edit/remove by properties, and the interactive arrow tool.
+
+The tool (``cwf.arrow_tool``) is modal: click on the surface to place a source and drag in
+the tangent plane to set direction and wavelength (the arrow's length is one wavelength);
+click an existing arrow to pick it and re-drag it; Enter/right-click/Esc ends the tool.
+The maths lives in ``core.arrows`` / ``cwf_addon.arrows``; only event handling is here.
+"""
+import bpy
+from bpy.props import FloatProperty, FloatVectorProperty, IntProperty
+
+from ..cwf_addon import _core, arrows
+from .keyframes import CWFObjectOperator
+
+
+class CWF_OT_source_add(CWFObjectOperator, bpy.types.Operator):
+    """Add a wrinkle source at a surface point with a direction and wavelength"""
+    bl_idname = "cwf.source_add"
+    bl_label = "Add Wrinkle Source"
+    location: FloatVectorProperty(name="Location", size=3, subtype='XYZ',
+                                  description="Object-space point (snapped onto the surface)")
+    direction: FloatVectorProperty(name="Direction", size=3, default=(1, 0, 0),
+                                   description="Wave direction (projected onto the surface)")
+    wavelength: FloatProperty(name="Wavelength", default=0.0, min=0.0, subtype='DISTANCE',
+                              description="Scene units (0: the object's default)")
+    amplitude: FloatProperty(name="Amplitude", default=-1.0, subtype='DISTANCE',
+                             description="Scene units (negative: the object's default)")
+    radius: FloatProperty(name="Radius", default=0.0, min=0.0, subtype='DISTANCE',
+                          description="Radius of influence (0: four wavelengths)")
+
+    def run(self, context, ob):
+        arrows.add_source(ob, tuple(self.location), tuple(self.direction),
+                          self.wavelength or None, None if self.amplitude < 0 else self.amplitude,
+                          self.radius or None)
+
+
+class CWF_OT_source_remove(CWFObjectOperator, bpy.types.Operator):
+    """Remove a wrinkle source"""
+    bl_idname = "cwf.source_remove"
+    bl_label = "Remove Wrinkle Source"
+    index: IntProperty(name="Index", default=-1, description="Source (-1: the active one)")
+
+    def run(self, context, ob):
+        arrows.remove_source(ob, ob.cwf.active_source if self.index < 0 else self.index)
+
+
+class CWF_OT_source_snap(CWFObjectOperator, bpy.types.Operator):
+    """Re-project a source's location and direction onto the surface after editing them"""
+    bl_idname = "cwf.source_snap"
+    bl_label = "Snap Wrinkle Source"
+    index: IntProperty(name="Index", default=-1, description="Source (-1: the active one)")
+
+    def run(self, context, ob):
+        i = ob.cwf.active_source if self.index < 0 else self.index
+        src = ob.cwf.sources[i] if 0 <= i < len(ob.cwf.sources) else None
+        arrows.set_source(ob, i, location=None if src is None else tuple(src.location))
+
+
+class CWF_OT_arrow_tool(CWFObjectOperator, bpy.types.Operator):
+    """Place wrinkle sources by clicking on the surface and dragging their direction"""
+    bl_idname = "cwf.arrow_tool"
+    bl_label = "Wrinkle Arrow Tool"
+
+    @classmethod
+    def poll(cls, context):
+        return super().poll(context) and context.area is not None \
+            and context.area.type == 'VIEW_3D'
+
+    def execute(self, context):
+        return {'FINISHED'}        # everything happens in modal(); REGISTER+UNDO push one step
+
+    def invoke(self, context, event):
+        if bpy.app.background:
+            self.report({'ERROR'}, "the arrow tool needs an interactive 3D view")
+            return {'CANCELLED'}
+        self._hit = self._index = None
+        context.window_manager.modal_handler_add(self)
+        context.workspace.status_text_set("Click: place/pick arrow, drag: direction and "
+                                          "wavelength, Enter/Esc: done")
+        return {'RUNNING_MODAL'}
+
+    def _ray(self, context, event):
+        return arrows.view_ray(context.region, context.region_data,
+                               (event.mouse_region_x, event.mouse_region_y), context.object)
+
+    def modal(self, context, event):
+        ob = context.object
+        try:
+            if event.type == 'LEFTMOUSE' and event.value == 'PRESS':
+                self._start(context, event, ob)
+            elif event.type == 'MOUSEMOVE' and self._hit is not None:
+                d, lam = arrows.drag_from_ray(self._hit[2], self._hit[3],
+                                              *self._ray(context, event))
+                self._index = arrows.place_from_hit(ob, self._hit, d, lam, self._index)
+                context.area.tag_redraw()
+            elif event.type == 'LEFTMOUSE' and event.value == 'RELEASE':
+                self._hit = self._index = None
+            elif event.type in {'RET', 'RIGHTMOUSE', 'ESC'}:
+                context.workspace.status_text_set(None)
+                return {'FINISHED'}
+            else:
+                return {'PASS_THROUGH'}
+        except _core.CWFError as err:   # e.g. zero-length drag: keep the tool running
+            self.report({'WARNING'}, str(err))
+        return {'RUNNING_MODAL'}
+
+    def _start(self, context, event, ob):
+        coord = (event.mouse_region_x, event.mouse_region_y)
+        picked = arrows.pick(ob, context.region, context.region_data, coord)
+        if picked >= 0:
+            src = ob.cwf.sources[picked]
+            V, F, _ = arrows._geometry(ob)
+            n = arrows._arrows.face_normals_of(V, F, [src.triangle])[0]
+            self._hit, self._index = (src.triangle, tuple(src.barycentric),
+                                      tuple(src.location), n), picked
+            return
+        self._hit = arrows.hit_from_ray(ob, *self._ray(context, event),
+                                        depsgraph=context.evaluated_depsgraph_get())
+        self._index = None
+
+
+CLASSES = (CWF_OT_source_add, CWF_OT_source_remove, CWF_OT_source_snap, CWF_OT_arrow_tool)

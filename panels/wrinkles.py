@@ -1,0 +1,128 @@
+"""The "Wrinkles" sidebar tab: keyframes, sources (arrows), regions, preview. Drawing only."""
+import bpy
+
+
+class CWF_UL_keyframes(bpy.types.UIList):
+    def draw_item(self, context, layout, data, item, icon, active_data, active_prop, index=0,
+                  flt_flag=0):
+        row = layout.row(align=True)
+        row.prop(item, "frame", text="", emboss=False)
+        row.label(text=item.kind.title(), icon='KEYFRAME_HLT' if item.kind != 'EDIT'
+                  else 'MOD_SMOOTH')
+        row.operator("cwf.keyframe_jump", text="", icon='TIME', emboss=False).index = index
+
+
+class CWF_UL_sources(bpy.types.UIList):
+    def draw_item(self, context, layout, data, item, icon, active_data, active_prop, index=0,
+                  flt_flag=0):
+        row = layout.row(align=True)
+        row.prop(item, "name", text="", emboss=False, icon='FORWARD')
+        row.prop(item, "wavelength", text="λ", emboss=False)
+
+
+class CWF_UL_regions(bpy.types.UIList):
+    def draw_item(self, context, layout, data, item, icon, active_data, active_prop, index=0,
+                  flt_flag=0):
+        row = layout.row(align=True)
+        row.prop_search(item, "vertex_group", context.object, "vertex_groups", text="")
+        row.label(text=item.operation.title())
+
+
+class _WrinklesPanel:
+    bl_space_type = 'VIEW_3D'
+    bl_region_type = 'UI'
+    bl_category = "Wrinkles"
+
+    @classmethod
+    def poll(cls, context):
+        ob = context.object
+        return ob is not None and ob.type == 'MESH' and hasattr(ob, "cwf")
+
+
+def _list_buttons(col, add, remove, extra=()):
+    col.operator(add, text="", icon='ADD')
+    col.operator(remove, text="", icon='REMOVE')
+    for op, icon in extra:
+        col.operator(op, text="", icon=icon)
+
+
+class CWF_PT_keyframes(_WrinklesPanel, bpy.types.Panel):
+    bl_label = "Keyframes"
+    bl_idname = "CWF_PT_keyframes"
+    bl_order = 10
+
+    def draw(self, context):
+        s, ui = context.object.cwf, context.window_manager.cwf_ui
+        self.layout.prop(ui, "new_keyframe_kind", expand=True)
+        row = self.layout.row()
+        row.template_list("CWF_UL_keyframes", "", s, "keyframes", s, "active_keyframe", rows=4)
+        col = row.column(align=True)
+        col.operator("cwf.keyframe_add", text="", icon='ADD').kind = ui.new_keyframe_kind
+        col.operator("cwf.keyframe_remove", text="", icon='REMOVE')
+        col.operator("cwf.keyframe_duplicate", text="", icon='DUPLICATE')
+        col.operator("cwf.keyframes_sync", text="", icon='SORTTIME')
+
+
+class CWF_PT_sources(_WrinklesPanel, bpy.types.Panel):
+    bl_label = "Sources"
+    bl_idname = "CWF_PT_sources"
+    bl_order = 20
+
+    def draw(self, context):
+        layout, s = self.layout, context.object.cwf
+        layout.operator("cwf.arrow_tool", icon='FORWARD')
+        row = layout.row()
+        row.template_list("CWF_UL_sources", "", s, "sources", s, "active_source", rows=3)
+        _list_buttons(row.column(align=True), "cwf.source_add", "cwf.source_remove")
+        if 0 <= s.active_source < len(s.sources):
+            src = s.sources[s.active_source]
+            col = layout.column(align=True)
+            for name in ("location", "direction", "wavelength", "amplitude", "radius"):
+                col.prop(src, name)
+            col.operator("cwf.source_snap", icon='SNAP_ON')
+        layout.prop(context.window_manager.cwf_ui, "show_overlay")
+
+
+class CWF_PT_regions(_WrinklesPanel, bpy.types.Panel):
+    bl_label = "Regions"
+    bl_idname = "CWF_PT_regions"
+    bl_order = 30
+
+    def draw(self, context):
+        layout, s = self.layout, context.object.cwf
+        row = layout.row(align=True)
+        row.operator("cwf.region_group_from_selection", text="Group from Selection")
+        row.operator("cwf.region_group_from_seed", text="Group from Seed")
+        row = layout.row()
+        row.template_list("CWF_UL_regions", "", s, "regions", s, "active_region", rows=3)
+        _list_buttons(row.column(align=True), "cwf.region_add", "cwf.region_remove")
+        if 0 <= s.active_region < len(s.regions):
+            r = s.regions[s.active_region]
+            col = layout.column()
+            col.use_property_split = True
+            col.prop_search(r, "vertex_group", context.object, "vertex_groups")
+            col.prop(r, "operation")
+            col.prop(r, "rotate_angle")          # animatable: I over the field keys it
+            col.prop(r, "frequency_scale")
+            col.prop(r, "amplitude_scale")
+            col.prop(r, "amp_omega_coupling")
+            col.prop(r, "interface_width")
+            col.prop(r, "threshold")
+
+
+class CWF_PT_preview(_WrinklesPanel, bpy.types.Panel):
+    bl_label = "Preview"
+    bl_idname = "CWF_PT_preview"
+    bl_order = 40
+
+    def draw(self, context):
+        s = context.object.cwf
+        row = self.layout.row(align=True)
+        row.operator("cwf.preview", text="Hide" if s.show_preview else "Show",
+                     icon='HIDE_OFF' if s.show_preview else 'HIDE_ON').show = not s.show_preview
+        row.operator("cwf.preview_update", text="", icon='FILE_REFRESH')
+        self.layout.prop(s, "levels")
+
+
+CLASSES = (CWF_UL_keyframes, CWF_UL_sources, CWF_UL_regions, CWF_PT_keyframes,
+           CWF_PT_sources, CWF_PT_regions, CWF_PT_preview)
