@@ -31,6 +31,10 @@ __all__ = [
 
 
 # --------------------------------------------------------------------------- atomic
+_UMASK = os.umask(0)
+os.umask(_UMASK)
+
+
 @contextlib.contextmanager
 def atomic_write(path, mode="w"):
     """Open a temporary file beside ``path``; rename it over ``path`` on success only."""
@@ -38,6 +42,7 @@ def atomic_write(path, mode="w"):
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
+        os.chmod(tmp, 0o666 & ~_UMASK)   # mkstemp makes 0600; give the usual file mode
         with os.fdopen(fd, mode) as fh:
             yield fh
             fh.flush()
