@@ -167,7 +167,9 @@ def import_reference(data_json, name=None, scene=None):
         omega1, amp1, z1 = core.edit.edit_from_reference(mesh, ref.omega0, z0, cfg)
         mod = np.abs(z1)
         kf1 = core.cwf.CWF(omega1, amp1, np.where(mod > 0, z1 / np.where(mod > 0, mod, 1), 0))
-        kind1 = 'EDIT'
+        # Stored as computed (IMPORTED): the reference's seed-face region is not exactly a
+        # vertex-group region, so the authoring tools must not re-derive this edit.
+        kind1 = 'IMPORTED'
         _, regions = core.regions.labels_from_reference(mesh, cfg)
     K = int(cfg["num_frame"])
     # Everything computed: now write.

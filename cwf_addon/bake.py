@@ -228,7 +228,7 @@ def gather(obj, scene=None, frames=None, levels=None, pc2_path=None, use_pc2=Non
         raise _core.CWFError("object: expected a mesh object")
     s = obj.cwf
     mesh = bridge.mesh_to_trimesh(obj)
-    keyframes = [(f, c) for f, _kind, c in storage.get_keyframes(obj, mesh=mesh)]
+    keyframes = wrinkle_keyframes(obj, mesh) if sequence is None else []
     if sequence is None and not keyframes:
         raise _core.CWFError(f"object '{obj.name}': has no wrinkle keyframes (add one first)")
     settings_range = (s.frame_start, s.frame_end) if s.use_frame_range else None
@@ -256,6 +256,18 @@ def gather(obj, scene=None, frames=None, levels=None, pc2_path=None, use_pc2=Non
                      scale=float(s.amplitude_scale), deformed=deformed, sequence=sequence,
                      pc2_path=path, frame_attributes=bool(s.store_frame_attributes),
                      attr_frame=int(scene.frame_current))
+
+
+def wrinkle_keyframes(obj, mesh):
+    """[(frame, CWF)] the bake interpolates: the authoring tools' wrinkle keyframes (stored
+    keyframes plus region edits, cwf_addon.authoring) when present, else the stored ones."""
+    try:
+        from . import authoring
+    except ImportError:  # pragma: no cover - authoring tools not in this build
+        authoring = None
+    if authoring is not None and hasattr(authoring, "collect_wrinkle_keyframes"):
+        return list(authoring.collect_wrinkle_keyframes(obj, mesh=mesh))
+    return [(f, c) for f, _kind, c in storage.get_keyframes(obj, mesh=mesh)]
 
 
 def _evaluated_frames(obj, scene, frames, mesh):
