@@ -65,8 +65,9 @@ class CWF_OT_arrow_tool(CWFObjectOperator, bpy.types.Operator):
         return super().poll(context) and context.area is not None \
             and context.area.type == 'VIEW_3D'
 
-    def execute(self, context):
-        return {'FINISHED'}        # everything happens in modal(); REGISTER+UNDO push one step
+    def execute(self, context):    # the work happens in modal(); UNDO pushes one step at the end
+        self.report({'ERROR'}, "the arrow tool is interactive; scripts use cwf.source_add")
+        return {'CANCELLED'}
 
     def invoke(self, context, event):
         if bpy.app.background:

@@ -1,0 +1,82 @@
+"""Keyframed edit parameters (I over the property) become wrinkle keyframes."""
+import math
+
+import bpy
+import numpy as np
+import pytest
+
+from tests.addon._authoring import ctx, designed, grid_object
+
+
+def _setup(ext):
+    ob = grid_object(ext, n=10)
+    designed(ext, ob, frame=1, wavelength=0.2, radius=5.0)
+    with ctx(ob):
+        bpy.ops.cwf.region_group_from_seed(name="R", seed_face=97, rings=2)
+        bpy.ops.cwf.region_add(vertex_group="R", operation='ROTATE', rotate_angle=0.0,
+                               interface_width=2)
+    return ob
+
+
+def _core_edit(ext, ob, base, deg, amp_scale=1.0):
+    mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
+    w = ext.cwf_addon.bridge.vertex_group_weights(ob, "R")
+    region = ext.core.regions.region_from_weights(mesh, w, 0.5, 2)
+    return ext.core.edit.edit_keyframe(
+        mesh, base.omega, base.amp, base.z,
+        [ext.core.edit.RegionEdit(region=region, rotate_deg=deg, amp_scale=amp_scale)])
+
+
+def _same(got, want):
+    np.testing.assert_allclose(got.omega, want.omega, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(got.amp, want.amp, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(got.z, want.z, rtol=0, atol=1e-10)
+
+
+def test_fcurve_keys_are_wrinkle_keyframes(ext):
+    ob = _setup(ext)
+    r = ob.cwf.regions[0]
+    for frame, deg in ((1, 0.0), (40, 90.0), (70, 45.0)):
+        r.rotate_angle = math.radians(deg)
+        assert r.keyframe_insert("rotate_angle", frame=frame)
+    r.amplitude_scale = 0.5
+    assert r.keyframe_insert("amplitude_scale", frame=70)
+    authoring = ext.cwf_addon.authoring
+    assert authoring.param_key_frames(ob) == [1, 40, 70]
+    got = authoring.collect_wrinkle_keyframes(ob)
+    assert [f for f, _ in got] == [1, 40, 70]
+    base = ext.cwf_addon.storage.get_keyframe_arrays(ob, 0)
+    _same(got[0][1], base)                         # the base keyframe keeps its arrays
+    # a one-key F-curve is constant: amplitude_scale is 0.5 at every frame
+    _same(got[1][1], _core_edit(ext, ob, base, math.degrees(np.float32(math.radians(90))), 0.5))
+    _same(got[2][1], _core_edit(ext, ob, base, math.degrees(np.float32(math.radians(45))), 0.5))
+
+
+def test_stored_edit_keyframe_uses_the_animated_value_at_its_frame(ext):
+    ob = _setup(ext)
+    r = ob.cwf.regions[0]
+    r.rotate_angle = 0.0
+    r.keyframe_insert("rotate_angle", frame=1)
+    r.rotate_angle = math.radians(80)
+    r.keyframe_insert("rotate_angle", frame=60)
+    bpy.context.scene.frame_set(1)
+    with ctx(ob):
+        bpy.ops.cwf.keyframe_add(frame=30, kind='EDIT')
+    fc = ext.cwf_addon.authoring.edit_param_fcurves(ob)[(0, "rotate_angle")]
+    deg30 = math.degrees(fc.evaluate(30))
+    assert 0.0 < deg30 < 80.0                       # Bézier in between
+    got = dict(ext.cwf_addon.authoring.collect_wrinkle_keyframes(ob))
+    assert sorted(got) == [1, 30, 60]
+    base = ext.cwf_addon.storage.get_keyframe_arrays(ob, 0)
+    _same(got[30], _core_edit(ext, ob, base, deg30))
+    _same(ext.cwf_addon.storage.get_keyframe_arrays(ob, 1), got[30])   # stored = collected
+
+
+def test_without_a_base_keyframe_the_keys_are_ignored_and_edits_refused(ext):
+    ob = grid_object(ext)
+    ob.vertex_groups.new(name="R")
+    ext.cwf_addon.authoring.add_region(ob, "R")
+    ob.cwf.regions[0].keyframe_insert("rotate_angle", frame=10)
+    assert ext.cwf_addon.authoring.collect_wrinkle_keyframes(ob) == []
+    with ctx(ob), pytest.raises(RuntimeError, match="needs a designed or imported keyframe"):
+        bpy.ops.cwf.keyframe_add(frame=10, kind='EDIT')

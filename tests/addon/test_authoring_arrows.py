@@ -1,0 +1,102 @@
+"""Arrow placement on known meshes (plane, sphere) through cwf_addon.arrows and the operators."""
+import importlib
+import math
+
+import bpy
+import numpy as np
+import pytest
+from mathutils import Matrix
+
+from tests.addon._authoring import ctx, grid_object, sphere_object
+
+
+def test_source_add_on_plane_snaps_point_and_projects_direction(ext):
+    ob = grid_object(ext, n=8, size=2.0)
+    with ctx(ob):
+        bpy.ops.cwf.source_add(location=(0.7, 1.3, 0.4), direction=(3, 4, 2), wavelength=0.25,
+                               amplitude=0.02, radius=1.0)
+    src = ob.cwf.sources[0]
+    np.testing.assert_allclose(src.location, (0.7, 1.3, 0.0), atol=1e-6)
+    np.testing.assert_allclose(src.direction, (0.6, 0.8, 0.0), atol=1e-6)
+    assert (src.wavelength, src.amplitude, src.radius) == pytest.approx((0.25, 0.02, 1.0))
+    mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
+    p = ext.core.arrows.surface_point(mesh.V, mesh.F, src.triangle, src.barycentric)
+    np.testing.assert_allclose(p, (0.7, 1.3, 0.0), atol=1e-6)
+    v = ext.cwf_addon.arrows.frequency_vector(src)
+    np.testing.assert_allclose(v, 8 * np.pi * np.array([0.6, 0.8, 0.0]), rtol=1e-6)
+
+
+def test_click_and_drag_on_plane(ext):
+    ob = grid_object(ext, n=8, size=1.0)
+    arrows = ext.cwf_addon.arrows
+    eye = np.array([0.3, -1.0, 2.0])
+    hit = arrows.hit_from_ray(ob, eye, np.array([0.4, 0.5, 0.0]) - eye)
+    tri, bary, point, normal = hit
+    np.testing.assert_allclose(point, (0.4, 0.5, 0.0), atol=1e-12)
+    np.testing.assert_allclose(np.abs(normal), (0, 0, 1), atol=1e-12)
+    d, lam = arrows.drag_from_ray(point, normal, eye, np.array([0.7, 0.9, 0.0]) - eye)
+    np.testing.assert_allclose(d, (0.6, 0.8, 0.0), atol=1e-12)
+    assert lam == pytest.approx(0.5, abs=1e-12)
+    i = arrows.place_from_hit(ob, hit, d, lam)
+    src = ob.cwf.sources[i]
+    np.testing.assert_allclose(src.location, (0.4, 0.5, 0.0), atol=1e-6)
+    assert src.wavelength == pytest.approx(0.5)
+    # re-drag the same arrow: the item is updated, not duplicated
+    d2, lam2 = arrows.drag_from_ray(point, normal, eye, np.array([0.4, 0.8, 0.0]) - eye)
+    assert arrows.place_from_hit(ob, hit, d2, lam2, index=i) == i
+    assert len(ob.cwf.sources) == 1
+    np.testing.assert_allclose(ob.cwf.sources[0].direction, (0, 1, 0), atol=1e-6)
+    assert ob.cwf.sources[0].wavelength == pytest.approx(0.3, abs=1e-6)
+    assert arrows.hit_from_ray(ob, eye, (0, -1.0, 0)) is None          # looking away
+
+
+def test_click_and_drag_on_sphere(ext):
+    ob = sphere_object(ext, level=3)
+    arrows = ext.cwf_addon.arrows
+    hit = arrows.hit_from_ray(ob, (3.0, 0.01, 0.02), (-1.0, 0.0, 0.0))
+    tri, bary, point, normal = hit
+    assert point[0] == pytest.approx(1.0, abs=0.01) and point[0] <= 1.0
+    assert normal @ np.array([1.0, 0, 0]) > 0.99
+    # drag towards +z as seen from +x: the arrow points along +z, tangent to the hit face
+    d, lam = arrows.drag_from_ray(point, normal, (3.0, 0.01, 0.32), (-1.0, 0.0, 0.0))
+    assert abs(d @ normal) < 1e-12 and d[2] > 0.99
+    assert lam == pytest.approx(0.3, rel=0.02)
+    i = arrows.place_from_hit(ob, hit, d, lam)
+    v = arrows.frequency_vector(ob.cwf.sources[i])
+    np.testing.assert_allclose(v, 2 * np.pi / lam * d, rtol=1e-5, atol=1e-5)
+
+
+def test_arrow_segments_follow_the_object_transform(ext):
+    ob = grid_object(ext)
+    with ctx(ob):
+        bpy.ops.cwf.source_add(location=(0.5, 0.5, 0), direction=(1, 0, 0), wavelength=0.2)
+    ob.matrix_world = Matrix.Translation((1, 2, 3)) @ Matrix.Rotation(math.pi / 2, 4, 'Z')
+    base, tip = ext.cwf_addon.arrows.arrow_segments(ob)
+    np.testing.assert_allclose(base, [[0.5, 2.5, 3.0]], atol=1e-6)
+    np.testing.assert_allclose(tip, [[0.5, 2.7, 3.0]], atol=1e-6)
+    overlay = importlib.import_module(f"{ext.__name__}.cwf_addon.overlay")
+    lines = overlay.arrow_lines(base, tip, normals=[[0, 0, 1]])
+    assert lines.shape == (6, 3)
+    np.testing.assert_allclose(lines[[0, 1]], [base[0], tip[0]], atol=1e-6)   # the shaft
+    np.testing.assert_allclose(lines[[2, 4]], [tip[0], tip[0]], atol=1e-6)    # head strokes
+    assert np.allclose(lines[:, 2], 3.0)                                        # tangent plane
+
+
+def test_tool_and_snap_operators(ext):
+    ob = grid_object(ext)
+    with ctx(ob), pytest.raises(RuntimeError, match="arrow tool is interactive"):
+        bpy.ops.cwf.arrow_tool('INVOKE_DEFAULT')      # no modal operators in the bpy module
+    with ctx(ob):
+        bpy.ops.cwf.source_add(location=(0.25, 0.25, 0), direction=(0, 1, 0), wavelength=0.1)
+    src = ob.cwf.sources[0]
+    src.location = (0.75, 0.5, 0.3)                 # edited in the panel, off the surface
+    src.direction = (0.0, 1.0, 1.0)
+    with ctx(ob):
+        bpy.ops.cwf.source_snap()
+    np.testing.assert_allclose(src.location, (0.75, 0.5, 0.0), atol=1e-6)
+    np.testing.assert_allclose(src.direction, (0, 1, 0), atol=1e-6)
+    with ctx(ob), pytest.raises(RuntimeError, match="no component in the tangent plane"):
+        bpy.ops.cwf.source_add(location=(0.5, 0.5, 0), direction=(0, 0, 1))
+    with ctx(ob):
+        bpy.ops.cwf.source_remove()
+    assert len(ob.cwf.sources) == 0

@@ -1,0 +1,63 @@
+"""Live preview: its geometry is the core's upsampled, displaced keyframe."""
+import bpy
+import numpy as np
+
+from tests.addon._authoring import ctx, designed, positions, sphere_object
+
+
+def _core_positions(ext, ob, cwf, levels, scale):
+    mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
+    up = ext.core.subdivision.Upsampler(mesh, levels)
+    r = up(cwf.omega, cwf.amp, cwf.z)
+    return r.wrinkled(scale), up
+
+
+def test_preview_equals_core_output_and_follows_changes(ext):
+    ob = sphere_object(ext, level=2)
+    ob.cwf.levels = 2
+    ob.cwf.amplitude_scale = 3.0
+    designed(ext, ob, frame=1, wavelength=0.3, location=(0, 0, 1), direction=(1, 0, 0),
+             radius=0.8)
+    with ctx(ob):
+        assert bpy.ops.cwf.preview(show=True) == {'FINISHED'}
+    pv = ext.cwf_addon.preview.find_preview(ob)
+    cwf = ext.cwf_addon.storage.get_keyframe_arrays(ob, 0)
+    want, up = _core_positions(ext, ob, cwf, 2, 3.0)
+    assert len(pv.data.vertices) == up.V.shape[0] == 2562
+    got_F = np.empty(3 * len(pv.data.polygons), dtype=np.int32)
+    pv.data.polygons.foreach_get("vertices", got_F)
+    np.testing.assert_array_equal(got_F.reshape(-1, 3), up.F)
+    np.testing.assert_array_equal(positions(pv), want.astype(np.float32))
+    assert np.max(np.linalg.norm(want - up.V, axis=1)) > 0.01     # it is displaced
+    # changing the arrow updates the (designed, live) preview
+    with ctx(ob):
+        bpy.ops.cwf.source_snap()
+    ob.cwf.sources[0].wavelength = 0.2
+    with ctx(ob):
+        bpy.ops.cwf.preview_update()
+    live = ext.cwf_addon.authoring.design_keyframe(ob, ext.cwf_addon.bridge.mesh_to_trimesh(ob))
+    want2, _ = _core_positions(ext, ob, live, 2, 3.0)
+    np.testing.assert_array_equal(positions(pv), want2.astype(np.float32))
+    assert not np.allclose(want2, want)
+    with ctx(ob):
+        bpy.ops.cwf.preview(show=False)
+    assert ext.cwf_addon.preview.find_preview(ob) is None and not ob.cwf.show_preview
+
+
+def test_preview_of_an_edit_keyframe_uses_the_current_region_values(ext):
+    ob = sphere_object(ext, level=2)
+    ob.cwf.levels = 1
+    designed(ext, ob, frame=1, wavelength=0.3, location=(0, 0, 1), radius=6.0)
+    with ctx(ob):
+        bpy.ops.cwf.region_group_from_seed(name="R", seed_face=0, rings=2)
+        bpy.ops.cwf.region_add(vertex_group="R", rotate_angle=0.5, interface_width=1)
+        bpy.ops.cwf.keyframe_add(frame=20, kind='EDIT')
+        bpy.ops.cwf.preview(show=True)
+        ob.cwf.regions[0].rotate_angle = 1.2           # slider moved
+        bpy.ops.cwf.preview_update()
+    mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
+    base = ext.cwf_addon.storage.get_keyframe_arrays(ob, 0)
+    live = ext.cwf_addon.authoring.edit_keyframe(ob, mesh, base, 20)
+    want, _ = _core_positions(ext, ob, live, 1, ob.cwf.amplitude_scale)
+    np.testing.assert_array_equal(positions(ext.cwf_addon.preview.find_preview(ob)),
+                                  want.astype(np.float32))
