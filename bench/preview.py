@@ -1,0 +1,95 @@
+"""Live-preview benchmark (issue 6): update time on the bunny at 2 Loop levels.
+
+Builds the bunny (502 vertices) as a Blender object with keyframe 0 of bunny_localRotation
+(optOmega/omega_0, optZvals/zvals_0) as a designed-kind base at frame 1, the data set's region
+(seed face 532, 7 rings → vertex group, interface 3, rotate 90°) and an EDIT keyframe at
+frame 50, then times (best of --repeat, in this process):
+
+* first build: the first ``preview.update_preview`` (Upsampler construction + object);
+* update, stored keyframe: upsample + displace + write positions, operators cached;
+* update, live edit: what a slider change costs — the §6.2 edit re-solved with the region's
+  current angle, then upsample + write;
+* baseline: one bare ``Upsampler.__call__`` (the core's share), and the ratios to it.
+
+Target (issue 6): an update under 0.2 s after the first build.
+
+    .venv/bin/python bench/preview.py [--levels 2] [--repeat 5]
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+DATA = ROOT.parent / "shared" / "data" / "bunny_localRotation"
+
+
+def best(fn, repeat):
+    t = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        t.append(time.perf_counter() - t0)
+    return min(t)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--levels", type=int, default=2)
+    ap.add_argument("--repeat", type=int, default=5)
+    args = ap.parse_args(argv)
+    from tests.addon import conftest as C
+    import bpy
+    ext = C._enable()
+    bpy.ops.wm.read_homefile(use_empty=True)
+    core, addon = ext.core, ext.cwf_addon
+    V, F = core.io.read_obj(DATA / "mesh.obj")
+    ob = C.new_object(ext, V, F, "Bunny")
+    mesh = addon.bridge.mesh_to_trimesh(ob)
+    omega0 = core.io.read_omega(DATA / "optOmega" / "omega_0.txt", mesh.n_edges)
+    z0 = core.io.read_zvals(DATA / "optZvals" / "zvals_0.txt", mesh.n_vertices)
+    base = core.cwf.CWF.from_full_z(mesh, omega0, z0)
+    addon.storage.add_keyframe(ob, 1, base, kind='DESIGNED', mesh=mesh)
+    ob.cwf.levels = args.levels
+    auth = addon.authoring
+    auth.create_region_group(ob, "Region", seed_face=532, seed_rings=7, mesh=mesh)
+    auth.add_region(ob, "Region", rotate_angle=math.radians(90), interface_width=3)
+    auth.add_keyframe(ob, 50, 'EDIT', mesh=mesh)
+    stored = addon.storage.get_keyframe_arrays(ob, 1, mesh=mesh)
+    ob.cwf.active_keyframe = 1
+
+    t0 = time.perf_counter()
+    addon.preview.update_preview(ob, cwf=stored, mesh=mesh)
+    first = time.perf_counter() - t0
+    up = addon.cache.upsampler(mesh, args.levels)
+    nf = up.V.shape[0]
+    t_core = best(lambda: up(stored.omega, stored.amp, stored.z), args.repeat)
+    t_stored = best(lambda: addon.preview.update_preview(ob, cwf=stored, mesh=mesh), args.repeat)
+    angles = iter(np.linspace(0.5, 2.0, args.repeat))
+
+    def live():
+        ob.cwf.regions[0].rotate_angle = next(angles)
+        addon.preview.update_preview(ob)
+    t_live = best(live, args.repeat)
+    t_edit = best(lambda: auth.edit_keyframe(ob, mesh, base, 50), args.repeat)
+    print(f"bunny {mesh.n_vertices} vertices, {args.levels} levels -> {nf} fine vertices "
+          f"(bpy {bpy.app.version_string}, best of {args.repeat})")
+    print(f"  first build (Upsampler + object) : {first:8.4f} s")
+    print(f"  baseline: Upsampler call          : {t_core:8.4f} s   (1.00)")
+    print(f"  update, stored keyframe           : {t_stored:8.4f} s   "
+          f"({t_stored / t_core:5.2f} x baseline)")
+    print(f"  update, live edit (slider moved)  : {t_live:8.4f} s   "
+          f"({t_live / t_core:5.2f} x baseline; of which edit solve {t_edit:.4f} s)")
+    print(f"  target < 0.2 s after the first build: "
+          f"{'met' if max(t_stored, t_live) < 0.2 else 'NOT met'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
