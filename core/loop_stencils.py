@@ -302,33 +302,39 @@ class LevelTopology:
 
     @cached_property
     def S1(self):
-        """(2e+3m, e) CSR: one-form subdivision (B.3); ``S1 @ d0 == d0_fine @ S0`` exactly."""
-        rows, cols, vals = [], [], []
+        """(2e+3m, e) CSR: one-form subdivision (B.3); ``S1 @ d0 == d0_fine @ S0`` exactly.
+
+        Built straight into CSR arrays (no COO sort): each even row's length is known
+        from its vertex class, and every odd row has 7 slots (unused ones dropped).
+        """
         E, FE, F = self.E, self.FE, self.F
+        ne, m = self.ne, self.nf
+        # ---- even rows 2e+i: stencil blocks per vertex class, scattered into CSR
+        blocks = []
+        length = np.zeros(2 * ne, dtype=np.int64)
         for boundary, n, verts in self._vertex_classes():
             oe, os_, te, ts = self._class_rings(verts, n, boundary)
-            # fine row of slot k: 2 e_k + (index of v in E[e_k])
-            frow = 2 * oe + (E[oe, 1] == verts[:, None])
+            frow = 2 * oe + (E[oe, 1] == verts[:, None])       # (nv, n or n+1)
             if not boundary:
                 c, d = interior_coefficients(n)
                 idx = (np.arange(n)[:, None] + np.arange(n)[None, :]) % n    # [j, k] -> j+k
-                r = np.broadcast_to(frow[:, :, None], (verts.size, n, n))
-                rows += [r.ravel(), r.ravel()]
-                cols += [oe[:, idx].ravel(), te[:, idx].ravel()]
-                vals += [(os_[:, idx] * c).ravel(), (ts[:, idx] * d).ravel()]
+                cols = np.concatenate([oe[:, idx], te[:, idx]], axis=2)      # (nv, n, 2n)
+                vals = np.concatenate([os_[:, idx] * c, ts[:, idx] * d], axis=2)
+                blocks.append((frow, cols, vals))
+                length[frow] = 2 * n
             else:
                 for j in range(n + 1):
                     c, d = boundary_coefficients(n, j, self.fix_boundary)
                     kc, kd = np.flatnonzero(c), np.flatnonzero(d)
-                    rows += [np.repeat(frow[:, j], kc.size), np.repeat(frow[:, j], kd.size)]
-                    cols += [oe[:, kc].ravel(), te[:, kd].ravel()]
-                    vals += [(os_[:, kc] * c[kc]).ravel(), (ts[:, kd] * d[kd]).ravel()]
-        # odd fine edges 2E + 3f + i (closed formula of B.3)
-        m = self.nf
-        tw = self.twin
-        bnd_e = self.boundary_edge
-        f = np.repeat(np.arange(m), 3)
-        i = np.tile(np.arange(3), m)
+                    cols = np.concatenate([oe[:, kc], te[:, kd]], axis=1)[:, None, :]
+                    vals = np.concatenate([os_[:, kc] * c[kc], ts[:, kd] * d[kd]],
+                                          axis=1)[:, None, :]
+                    blocks.append((frow[:, j:j + 1], cols, vals))
+                    length[frow[:, j]] = kc.size + kd.size
+        # ---- odd rows 2E + 3f + i (closed formula of B.3): 7 slots per row
+        tw, bnd_e = self.twin, self.boundary_edge
+        h = np.arange(3 * m)
+        f, i = h // 3, h % 3
         i1, i2 = (i + 1) % 3, (i + 2) % 3
         v0, v1, v2 = F[f, i], F[f, i1], F[f, i2]
         p, nn, o = FE[f, i], FE[f, i1], FE[f, i2]
@@ -336,34 +342,46 @@ class LevelTopology:
         w_o = np.select([bp & bn, bp, bn], [0.25, 7 / 32, 7 / 32], 3 / 16)
         w_p = np.select([bp & bn, bp, bn], [0.25, 5 / 32, 3 / 16], 3 / 32)
         w_n = np.select([bp & bn, bp, bn], [0.25, 3 / 16, 5 / 32], 3 / 32)
-        sgn = np.where(nn < p, 1.0, -1.0)
-        row = 2 * self.ne + 3 * f + i
+        sgn = np.where(nn < p, 1.0, -1.0)        # stored orientation: +ω' iff m_n < m_p
 
-        def om(a, b, e):   # coefficient sign of ω(a -> b) for edge e = {a, b}
+        def om(a, b):                             # ω(a -> b) = om(a, b) · ω[{a, b}]
             return np.where(a < b, 1.0, -1.0)
 
-        r3 = [row] * 3
-        c3 = [o, p, nn]
-        v3 = [w_o * om(v2, v0, o), -w_p * om(v0, v1, p), -w_n * om(v1, v2, nn)]
-        for he, sg, va, vb in ((3 * f + i, 1.0, v1, v0), (3 * f + i1, -1.0, v1, v2)):
+        oc = np.empty((3 * m, 7), dtype=np.int64)
+        ov = np.zeros((3 * m, 7))
+        oc[:, 0], ov[:, 0] = o, w_o * om(v2, v0)
+        oc[:, 1], ov[:, 1] = p, -w_p * om(v0, v1)
+        oc[:, 2], ov[:, 2] = nn, -w_n * om(v1, v2)
+        # face across p is (v1, v0, q_p); across n is (v2, v1, q_n) (g[kk] first)
+        for col, he, sg, va, vb in ((3, 3 * f + i, 1.0, v1, v0), (5, 3 * f + i1, -1.0, v1, v2)):
             t = tw[he]
             ok = t >= 0
-            g, kk = t[ok] // 3, t[ok] % 3
-            # twin face g = (x, y, q) with x = g[kk]; for p: (v1, v0, q_p); for n: (v2, v1, q_n)
+            t = np.where(ok, t, 0)
+            g, kk = t // 3, t % 3
             q = F[g, (kk + 2) % 3]
-            a_, b_ = va[ok], vb[ok]
-            if sg > 0:   # p: ω(v1->q) is edge (q, v1) = FE[g,kk+2]; ω(v0->q) is FE[g,kk+1]
+            if sg > 0:   # ω(v1->q_p): edge (q_p, v1) = FE[g,kk+2]; ω(v0->q_p): FE[g,kk+1]
                 e1, e2 = FE[g, (kk + 2) % 3], FE[g, (kk + 1) % 3]
-            else:        # n: ω(v1->q) is edge (v1, q) = FE[g,kk+1]; ω(v2->q) is FE[g,kk+2]
+            else:        # ω(v1->q_n): edge (v1, q_n) = FE[g,kk+1]; ω(v2->q_n): FE[g,kk+2]
                 e1, e2 = FE[g, (kk + 1) % 3], FE[g, (kk + 2) % 3]
-            r3 += [row[ok], row[ok]]
-            c3 += [e1, e2]
-            v3 += [sg * 3 / 32 * om(a_, q, e1), sg * 1 / 32 * om(b_, q, e2)]
-        rows += r3
-        cols += c3
-        vals += [v * sgn[np.asarray(r) - 2 * self.ne] for v, r in zip(v3, r3)]
-        return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                             shape=(2 * self.ne + 3 * m, self.ne))
+            oc[:, col], ov[:, col] = e1, np.where(ok, sg * 3 / 32 * om(va, q), 0.0)
+            oc[:, col + 1], ov[:, col + 1] = e2, np.where(ok, sg * 1 / 32 * om(vb, q), 0.0)
+        ov *= sgn[:, None]
+        # ---- assemble
+        indptr = np.concatenate([[0], np.cumsum(length), 0 * h])
+        indptr[2 * ne + 1:] = indptr[2 * ne] + 7 * (h + 1)
+        nnz = int(indptr[-1])
+        idx_t = np.int32 if max(nnz, ne) < 2 ** 31 else np.int64
+        indices = np.empty(nnz, dtype=idx_t)
+        data = np.empty(nnz)
+        for frow, cols, vals in blocks:
+            at = indptr[frow][:, :, None] + np.arange(cols.shape[2])[None, None, :]
+            indices[at] = cols
+            data[at] = vals
+        indices[indptr[2 * ne]:] = oc.ravel()
+        data[indptr[2 * ne]:] = ov.ravel()
+        S = sp.csr_matrix((data, indices, indptr), shape=(2 * ne + 3 * m, ne))
+        S.eliminate_zeros()
+        return S
 
     # ------------------------------------------------------------ fine level
     def fine(self):

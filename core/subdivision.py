@@ -41,160 +41,160 @@ def vertex_normals(V, F):
     return acc / np.linalg.norm(acc, axis=1, keepdims=True)
 
 
-def _csr(rows, cols, vals, shape):
+def _csr_fixed(k, cols, vals, shape):
+    """CSR whose row r holds the k entries ``cols[r*k:(r+1)*k]`` (no sorting, no merging)."""
+    indptr = np.arange(0, k * shape[0] + 1, k, dtype=np.int64)
+    return sp.csr_matrix((vals, cols, indptr), shape=shape)
+
+
+def _csr_rows(rows, cols, vals, shape):
     """CSR from triplets whose rows are already non-decreasing (no sort, duplicates kept)."""
     indptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=shape[0]))])
-    return sp.csr_matrix((vals, cols.astype(np.int32 if cols.size < 2**31 else np.int64),
-                          indptr), shape=shape)
+    return sp.csr_matrix((vals, cols, indptr), shape=shape)
 
 
 class _ZPlan:
-    """Topology-only part of the B.4 rule for one level: samples, terms, sparse maps."""
+    """Topology-only part of the B.4 rule for one level.
+
+    Samples are laid out in fine-vertex order without sorting: first the even
+    vertices (interior ones one sample per incident face at its ring position,
+    boundary ones two samples for their two boundary edges), then the odd ones
+    (interior edges: one sample in each face). Every sample gives three terms
+    ``3s + j`` (barycentric slot j = corner ``(k+j) % 3`` of the sample's face);
+    the unblended boundary rules (odd boundary edges, fixBnd even boundary) are
+    extra "direct" terms after them.
+
+    Per frame (see :func:`_zstep`) with ``wf`` the CCW value of each half-edge:
+    ``Ḡ = B @ g(wf)``, ``θ = D @ Ḡ``, ``ψ = M @ [wf; θ]``, ``z' = R @ (z[t_v] e^{iψ})``.
+    """
 
     def __init__(self, T: LevelTopology):
         F, nv, ne, m = T.F, T.nv, T.ne, T.nf
         ring = T.ring
-        nfaces = ring["nfaces"]
+        nfaces, pos, rc, rptr = ring["nfaces"], ring["pos"], ring["corner"], ring["ptr"]
         bv = T.boundary_vertex
-        corners = np.arange(3 * m)
+        be = T.boundary_edge
+        fix = T.fix_boundary
         cv = F.ravel()
-        s_P, s_c, s_b, s_w = [], [], [], []          # fine vertex, corner 3f+k, b (k,k+1,k+2), w
-        # even interior: one sample per incident face, b = 1-2γ at v, γ at the others
-        inner = ~bv[cv]
-        n_c = nfaces[cv[inner]]
+        # ---- sample counts and offsets in fine-vertex order
+        cnt = np.zeros(nv + ne, dtype=np.int64)
+        cnt[:nv] = np.where(bv, 0 if fix else 2, nfaces)
+        cnt[nv:] = np.where(be, 0, 2)
+        off = np.concatenate([[0], np.cumsum(cnt)])
+        ns = int(off[-1])
+        s_c = np.empty(ns, dtype=np.int64)        # base corner 3f+k of the sample
+        s_b = np.empty((ns, 3))                   # barycentrics at corners k, k+1, k+2
+        s_w = np.empty(ns)
+        # even interior: b = (1-2γ, γ, γ), γ = nα/2, w = 1/n
+        ci = np.flatnonzero(~bv[cv])
+        n_c = nfaces[cv[ci]]
         gam = n_c * loop_alpha(n_c) / 2.0
-        s_P.append(cv[inner]), s_c.append(corners[inner])
-        s_b.append(np.stack([1 - 2 * gam, gam, gam], 1)), s_w.append(1.0 / n_c)
-        # even boundary: one sample per boundary edge (v,u), b = 3/4 at v, 1/4 at u
-        d_P, d_v, d_h, d_c, d_w = [], [], [], [], []  # direct terms (no blend): P, vertex, half-edge, coef
+        at = off[cv[ci]] + pos[ci]
+        s_c[at] = ci
+        s_b[at, 0], s_b[at, 1], s_b[at, 2] = 1.0 - 2.0 * gam, gam, gam
+        s_w[at] = 1.0 / n_c
         bvs = np.flatnonzero(bv)
-        if T.fix_boundary:
-            d_P.append(bvs), d_v.append(bvs), d_h.append(np.zeros(bvs.size, np.int64))
-            d_c.append(np.zeros(bvs.size)), d_w.append(np.ones(bvs.size))
-        else:
-            first = ring["corner"][ring["ptr"][bvs]]
-            last = ring["corner"][ring["ptr"][bvs + 1] - 1]
-            one = np.ones(bvs.size)
-            s_P += [bvs, bvs]
-            s_c += [first, last]
-            s_b += [np.stack([0.75 * one, 0.25 * one, 0 * one], 1),
-                    np.stack([0.75 * one, 0 * one, 0.25 * one], 1)]
-            s_w += [0.5 * one, 0.5 * one]
-        # odd: interior edge -> a sample in each face (3/8, 3/8, 1/4); boundary -> Eq. 18 at 1/2
-        he_e = T.FE.ravel()
-        bnd_h = T.twin < 0
-        h_in = corners[~bnd_h]
-        s_P.append(nv + he_e[h_in]), s_c.append(h_in)
-        s_b.append(np.tile([0.375, 0.375, 0.25], (h_in.size, 1))), s_w.append(np.full(h_in.size, 0.5))
-        h_b = corners[bnd_h]
-        e_b = he_e[h_b]
-        a_b, b_b = cv[h_b], F[h_b // 3, (h_b % 3 + 1) % 3]
-        d_P += [nv + e_b, nv + e_b]
-        d_v += [a_b, b_b]
-        d_h += [h_b, h_b]
-        d_c += [np.full(h_b.size, 0.5), np.full(h_b.size, -0.5)]
-        d_w += [np.full(h_b.size, 0.5), np.full(h_b.size, 0.5)]
-
-        s_P = np.concatenate(s_P)
-        order = np.argsort(s_P, kind="stable")
-        self.s_P = s_P[order]
-        self.s_c = np.concatenate(s_c)[order]
-        self.s_b = np.concatenate(s_b)[order]
-        self.s_w = np.concatenate(s_w)[order]
-        ns = self.s_P.size
-        nfine = nv + ne
-        self.n_fine, self.n_samples = nfine, ns
-        f_s, k_s = self.s_c // 3, self.s_c % 3
-        self.s_f = f_s
-        # corner index of each barycentric slot: (3f + (k+j)%3)
+        if not fix and bvs.size:
+            # even boundary: the first ring face holds edge (v, a_0), the last (a_F, v)
+            first, last = rc[rptr[bvs]], rc[rptr[bvs + 1] - 1]
+            at = off[bvs]
+            s_c[at], s_c[at + 1] = first, last
+            s_b[at] = (0.75, 0.25, 0.0)
+            s_b[at + 1] = (0.75, 0.0, 0.25)
+            s_w[at], s_w[at + 1] = 0.5, 0.5
+        # odd interior edge (a, b): b = (3/8, 3/8, 1/4) in each face, w = 1/2
+        ei = np.flatnonzero(~be)
+        h1 = T.edge_half[ei]
+        at = off[nv + ei]
+        s_c[at], s_c[at + 1] = h1, T.twin[h1]
+        s_b[at] = (0.375, 0.375, 0.25)
+        s_b[at + 1] = (0.375, 0.375, 0.25)
+        s_w[at], s_w[at + 1] = 0.5, 0.5
+        self.n_fine, self.n_samples = nv + ne, ns
+        s_P = np.repeat(np.arange(nv + ne), cnt)
+        f_s, k_s = s_c // 3, s_c % 3
         slot = 3 * f_s[:, None] + (k_s[:, None] + np.arange(3)[None, :]) % 3   # (ns, 3)
-        self.s_slot = slot
-        # blend map: Ḡ_P = Σ_s w_s Σ_j b_j g[slot_j]  -> (nfine, 3m)
-        wb = self.s_w[:, None] * self.s_b
-        self.B = _csr(np.repeat(self.s_P, 3), slot.ravel(), wb.ravel(), (nfine, 3 * m))
-        # blend of positions P = Σ w_s p_s uses the same weights on vertex positions
-        self.Bx = _csr(np.repeat(self.s_P, 3), cv[slot].ravel(), wb.ravel(), (nfine, nv))
-        # terms: (sample, slot j) with b_j > 0; φ = b_{j+1} wf[slot j] - b_{j+2} wf[slot j+2]
-        sj = np.repeat(np.arange(ns), 3)
-        jj = np.tile(np.arange(3), ns)
-        keep = self.s_b.ravel() > 0
-        sj, jj = sj[keep], jj[keep]
-        t_P = self.s_P[sj]
-        t_v = cv[slot[sj, jj]]
-        t_W = wb[sj, jj]
-        phi_r = np.repeat(np.arange(sj.size), 2)
-        phi_c = np.stack([slot[sj, jj], slot[sj, (jj + 2) % 3]], 1).ravel()
-        phi_v = np.stack([self.s_b[sj, (jj + 1) % 3], -self.s_b[sj, (jj + 2) % 3]], 1).ravel()
-        t_s = sj
-        # direct terms appended, then everything sorted by fine vertex
-        if d_P:
-            dP = np.concatenate(d_P)
-            nd = dP.size
-            t_P = np.concatenate([t_P, dP])
-            t_v = np.concatenate([t_v, np.concatenate(d_v)])
-            t_W = np.concatenate([t_W, np.concatenate(d_w)])
-            t_s = np.concatenate([t_s, np.full(nd, ns)])        # θ = 0 (extra slot)
-            dc = np.concatenate(d_c)
-            dh = np.concatenate(d_h)
-            # wf[h] = ω(a -> b) along the boundary half-edge h itself
-            phi_r = np.concatenate([phi_r, sj.size + np.arange(nd)])
-            phi_c = np.concatenate([phi_c, dh])
-            phi_v = np.concatenate([phi_v, dc])
-        nt = t_P.size
-        perm = np.argsort(t_P, kind="stable")
-        inv = np.empty(nt, dtype=np.int64)
-        inv[perm] = np.arange(nt)
-        self.t_P, self.t_v, self.t_W, self.t_s = t_P[perm], t_v[perm], t_W[perm], t_s[perm]
-        pr = inv[phi_r]
-        o2 = np.argsort(pr, kind="stable")
-        self.Phi = _csr(pr[o2], phi_c[o2], phi_v[o2], (nt, 3 * m))
-        self.R = _csr(self.t_P, np.arange(nt), self.t_W, (nfine, nt))
-        # ω -> wf (oriented CCW value per half-edge): wf[3f+k] = σ_{f,k} ω[FE[f,k]]
+        wb = s_w[:, None] * s_b
+        self.s_P, self.s_slot, self.s_b = s_P, slot, s_b
+        # Ḡ_P = Σ_s w_s Σ_j b_j g[slot_j]; also P = Σ_s w_s p_s with the same weights
+        self.B = _csr_rows(np.repeat(s_P, 3), slot.ravel(), wb.ravel(), (nv + ne, 3 * m))
+        # θ_s = Ḡ_{P_s} · d_s: D has the pattern; its values are the geometry's d_s
+        self.D_cols = (3 * s_P[:, None] + np.arange(3)[None, :]).ravel()
+        # ---- terms
+        bh = T.edge_half[np.flatnonzero(be)]                 # boundary half-edges, edge order
+        e_b = T.FE.ravel()[bh]
+        a_b, b_b = cv[bh], F[bh // 3, (bh % 3 + 1) % 3]
+        nst = 3 * ns
+        if fix:
+            dP = np.concatenate([bvs, np.repeat(nv + e_b, 2)])
+            dv = np.concatenate([bvs, np.stack([a_b, b_b], 1).ravel()])
+            dW = np.concatenate([np.ones(bvs.size), np.full(2 * bh.size, 0.5)])
+            dh = np.concatenate([np.zeros(bvs.size, np.int64), np.repeat(bh, 2)])
+            dc = np.concatenate([np.zeros(bvs.size), np.tile([0.5, -0.5], bh.size)])
+        else:
+            dP = np.repeat(nv + e_b, 2)
+            dv = np.stack([a_b, b_b], 1).ravel()
+            dW = np.full(2 * bh.size, 0.5)
+            dh = np.repeat(bh, 2)
+            dc = np.tile([0.5, -0.5], bh.size)     # ω(a->b)/2 = wf[h]/2 for z_a, -wf[h]/2 for z_b
+        nd = dP.size
+        self.n_terms = nst + nd
+        self.t_v = np.concatenate([cv[slot].ravel(), dv])
+        # ψ = M @ [wf; θ]: sample term 3s+j -> b_{j+1} wf[slot_j] - b_{j+2} wf[slot_{j+2}] + θ_s
+        j = np.arange(3)
+        mc = np.stack([slot[:, j], slot[:, (j + 2) % 3],
+                       np.broadcast_to(3 * m + np.arange(ns)[:, None], (ns, 3))], axis=2)
+        mv = np.stack([s_b[:, (j + 1) % 3], -s_b[:, (j + 2) % 3], np.ones((ns, 3))], axis=2)
+        indptr = np.concatenate([np.arange(0, 3 * nst + 1, 3), 3 * nst + 1 + np.arange(nd)])
+        self.M = sp.csr_matrix((np.concatenate([mv.ravel(), dc]),
+                                np.concatenate([mc.ravel(), dh]), indptr),
+                               shape=(self.n_terms, 3 * m + ns))
+        # z' = R @ terms, terms ordered by fine vertex within each block; CSC: one entry per term
+        t_P = np.concatenate([np.repeat(s_P, 3), dP])
+        t_W = np.concatenate([wb.ravel(), dW]).astype(np.complex128)
+        self.R = sp.csc_matrix((t_W, t_P, np.arange(self.n_terms + 1)),
+                               shape=(nv + ne, self.n_terms))
+        # ω -> wf (CCW value of each half-edge): wf[3f+k] = σ_{f,k} ω[FE[f,k]]
         a, b = F.ravel(), np.roll(F, -1, axis=1).ravel()
         self.sigma = np.where(a < b, 1.0, -1.0)
-        self.he_e = he_e
+        self.he_e = T.FE.ravel()
+        self.next2 = (3 * (np.arange(3 * m) // 3) + (np.arange(3 * m) + 2) % 3)   # corner k -> k+2
 
 
 class _ZGeometry:
-    """Geometry-dependent part of B.4 for one level: corner gradient solves, P − p_s."""
+    """Geometry-dependent part of B.4 for one level: corner gradient solves and P − p_s."""
 
     def __init__(self, plan: _ZPlan, T: LevelTopology, X):
-        F = T.F
-        x = X[F]                                        # (m, 3, 3) corners
+        x = X[T.F]                                      # (m, 3, 3) corners
         e1 = np.roll(x, -1, axis=1) - x                 # x_{k+1} - x_k
         e2 = np.roll(x, -2, axis=1) - x                 # x_{k+2} - x_k
         g11 = np.einsum("fkc,fkc->fk", e1, e1)
         g12 = np.einsum("fkc,fkc->fk", e1, e2)
         g22 = np.einsum("fkc,fkc->fk", e2, e2)
         det = g11 * g22 - g12 * g12
-        # g·e1 = a, g·e2 = c, g = [e1 e2] G^{-1} (a, c); a = w_k, c = -w_{k+2}
+        # g·e1 = a, g·e2 = c  =>  g = [e1 e2] G^{-1} (a, c);  a = w_k, c = -w_{k+2}
         self.u = ((g22 / det)[..., None] * e1 - (g12 / det)[..., None] * e2).reshape(-1, 3)
-        self.up = -((-g12 / det)[..., None] * e1 + (g11 / det)[..., None] * e2).reshape(-1, 3)
-        # samples: p_s = Σ_j b_j x[slot_j], P = Σ w_s p_s, d_s = P - p_s
-        xs = X[F.ravel()]
-        p_s = np.einsum("sj,sjc->sc", plan.s_b, xs[plan.s_slot])
-        P = plan.Bx @ X
+        self.up = ((g12 / det)[..., None] * e1 - (g11 / det)[..., None] * e2).reshape(-1, 3)
+        xc = x.reshape(-1, 3)                           # corner positions (3m, 3)
+        P = plan.B @ xc                                 # Σ_s w_s p_s (the Loop position)
+        p_s = np.einsum("sj,sjc->sc", plan.s_b, xc[plan.s_slot])
         d = P[plan.s_P] - p_s
-        self.d = np.ascontiguousarray(d)
-        self.P = P
+        ns = plan.n_samples
+        self.D = sp.csr_matrix((d.ravel(), plan.D_cols, np.arange(0, 3 * ns + 1, 3)),
+                               shape=(ns, 3 * plan.n_fine))
 
 
 def _zstep(plan, geo, omega, z):
-    """One level of the B.4 rule: fine z (n_fine,) complex from level values."""
-    wf = plan.sigma * omega[plan.he_e]                  # (3m,)
-    w3 = wf.reshape(-1, 3)
-    wnext = w3[:, [2, 0, 1]].ravel()                    # w_{k+2} at corner k
-    g = geo.u * wf[:, None] + geo.up * wnext[:, None]   # (3m, 3) corner gradients
+    """One level of the B.4 rule: fine z (n_fine,) complex from the level's ω (SEC) and z."""
+    wf = plan.sigma * omega[plan.he_e]                  # (3m,) ω(F[f,k] -> F[f,k+1])
+    g = geo.u * wf[:, None] + geo.up * wf[plan.next2][:, None]   # (3m, 3) corner gradients
     Gbar = plan.B @ g                                   # (n_fine, 3)
-    theta = np.einsum("sc,sc->s", Gbar[plan.s_P], geo.d)
-    theta = np.append(theta, 0.0)
-    psi = theta[plan.t_s] + plan.Phi @ wf
-    zt = z[plan.t_v]
-    c, s = np.cos(psi), np.sin(psi)
-    zr, zi = zt.real, zt.imag
-    re = plan.R @ (zr * c - zi * s)
-    im = plan.R @ (zr * s + zi * c)
-    return re + 1j * im
+    theta = geo.D @ Gbar.ravel()                        # (ns,)
+    psi = plan.M @ np.concatenate([wf, theta])          # (n_terms,)
+    e = np.multiply(psi, 1j)
+    np.exp(e, out=e)
+    e *= z[plan.t_v]
+    return plan.R @ e
 
 
 @dataclass
