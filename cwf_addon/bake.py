@@ -325,6 +325,8 @@ def write(obj, inp: BakeInput, result: BakeResult, scene=None):
     try:
         me = bridge.new_mesh(name + ".cwf_tmp", result.Vf, result.Ff)
         created["mesh"] = me
+        if hasattr(me, "shade_smooth"):   # 4.1+
+            me.shade_smooth()
         k = result.frames.size
         j = 0
         if inp.attr_frame is not None:
