@@ -39,6 +39,7 @@ class CWF_OT_bake(bpy.types.Operator):
             self.report({'ERROR'}, str(err))
             return {'CANCELLED'}
         inp = self._input
+        self._object_name = context.object.name
         self._runner = jobs.JobRunner(lambda p, c: bake.compute(inp, p, c)).start()
         wm = context.window_manager
         self._timer = wm.event_timer_add(0.1, window=context.window)
@@ -50,6 +51,7 @@ class CWF_OT_bake(bpy.types.Operator):
         r = self._runner
         if event.type == 'ESC':
             r.cancel()
+            return {'RUNNING_MODAL'}
         if event.type != 'TIMER' and not r.done:
             return {'PASS_THROUGH'}
         context.window_manager.progress_update(r.fraction)
@@ -58,8 +60,12 @@ class CWF_OT_bake(bpy.types.Operator):
             return {'PASS_THROUGH'}
         self._finish(context)
         if r.state == jobs.DONE:
+            base = bpy.data.objects.get(self._object_name)
             try:
-                ob = bake.write(context.object, self._input, r.result, scene=context.scene)
+                if base is None:
+                    raise _core.CWFError(f"object '{self._object_name}' was deleted during "
+                                         "the bake")
+                ob = bake.write(base, self._input, r.result, scene=context.scene)
             except _core.CWFError as err:
                 self.report({'ERROR'}, str(err))
                 return {'CANCELLED'}

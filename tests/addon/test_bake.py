@@ -275,3 +275,42 @@ def test_bake_operator_in_background(ext):
         assert bpy.ops.cwf.bake('INVOKE_DEFAULT') == {'FINISHED'}
     res = bpy.data.objects["Base_wrinkles"]
     assert len(res.data.shape_keys.key_blocks) == 4
+
+
+def test_job_runner_done_error_and_progress(ext):
+    jobs = ext.cwf_addon.jobs
+    seen = []
+
+    def job(progress, should_cancel):
+        for i in range(3):
+            progress((i + 1) / 3, f"step {i}")
+            seen.append(should_cancel())
+        return 42
+    r = jobs.JobRunner(job).start()
+    assert r.wait(30) == jobs.DONE and r.result == 42 and r.done
+    assert (r.fraction, r.message, seen) == (1.0, "step 2", [False] * 3)
+
+    def bad(progress, should_cancel):
+        raise ext.core.CWFError("omega: expected shape (3,), got (2,)")
+    r = jobs.JobRunner(bad).start()
+    assert r.wait(30) == jobs.ERROR and "omega: expected shape" in str(r.error)
+
+
+def test_per_frame_attributes(ext):
+    api, bridge = ext.cwf_addon.api, ext.cwf_addon.bridge
+    ob, mesh = sphere_object(ext, level=1)
+    seq = _sequence(ext, mesh, 3)
+    api.add_keyframe(ob, 1, seq[0])
+    ob.cwf.store_frame_attributes = True
+    bpy.context.scene.frame_set(2)
+    res_ob, res = api.bake_object(ob, frames=(1, 3), levels=1, sequence=seq)
+    up = ext.core.subdivision.Upsampler(mesh, 1)
+    for i, f in enumerate((1, 2, 3)):
+        r = up(seq[i].omega, seq[i].amp, seq[i].z)
+        amp = bridge.get_point_attribute(res_ob.data, f"cwf_amplitude_{f:04d}")
+        ph = bridge.get_point_attribute(res_ob.data, f"cwf_phase_{f:04d}")
+        assert np.array_equal(amp, r.amp.astype(np.float32).astype(np.float64))
+        assert np.array_equal(ph, np.angle(r.z).astype(np.float32).astype(np.float64))
+    # The unsuffixed pair is the frame that was current when baking (frame 2).
+    assert np.array_equal(bridge.get_point_attribute(res_ob.data, "cwf_amplitude"),
+                          bridge.get_point_attribute(res_ob.data, "cwf_amplitude_0002"))
