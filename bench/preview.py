@@ -9,6 +9,8 @@ frame 50, then times (best of --repeat, in this process):
 * update, stored keyframe: upsample + displace + write positions, operators cached;
 * update, live edit: what a slider change costs — the §6.2 edit re-solved with the region's
   current angle, then upsample + write;
+* update, live design: an arrow changed — the §6.1 design re-solved (cached solvers), then
+  upsample + write;
 * baseline: one bare ``Upsampler.__call__`` (the core's share), and the ratios to it.
 
 Target (issue 6): an update under 0.2 s after the first build.
@@ -78,6 +80,17 @@ def main(argv=None):
         addon.preview.update_preview(ob)
     t_live = best(live, args.repeat)
     t_edit = best(lambda: auth.edit_keyframe(ob, mesh, base, 50), args.repeat)
+    # a designed keyframe follows its arrows: one source on the bunny, keyframe 0 active
+    addon.arrows.add_source(ob, tuple(mesh.V[100]), (1.0, 0.0, 0.0), wavelength=0.02,
+                            amplitude=0.002, radius=0.1, mesh=mesh)
+    ob.cwf.active_keyframe = 0
+    addon.preview.update_preview(ob)                      # builds the cached Designer
+    lams = iter(np.linspace(0.02, 0.03, args.repeat))
+
+    def live_design():
+        ob.cwf.sources[0].wavelength = next(lams)
+        addon.preview.update_preview(ob)
+    t_design = best(live_design, args.repeat)
     print(f"bunny {mesh.n_vertices} vertices, {args.levels} levels -> {nf} fine vertices "
           f"(bpy {bpy.app.version_string}, best of {args.repeat})")
     print(f"  first build (Upsampler + object) : {first:8.4f} s")
@@ -86,8 +99,10 @@ def main(argv=None):
           f"({t_stored / t_core:5.2f} x baseline)")
     print(f"  update, live edit (slider moved)  : {t_live:8.4f} s   "
           f"({t_live / t_core:5.2f} x baseline; of which edit solve {t_edit:.4f} s)")
+    print(f"  update, live design (arrow moved) : {t_design:8.4f} s   "
+          f"({t_design / t_core:5.2f} x baseline)")
     print(f"  target < 0.2 s after the first build: "
-          f"{'met' if max(t_stored, t_live) < 0.2 else 'NOT met'}")
+          f"{'met' if max(t_stored, t_live, t_design) < 0.2 else 'NOT met'}")
     return 0
 
 

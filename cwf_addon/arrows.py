@@ -174,6 +174,52 @@ def place_from_hit(obj, hit, drag_direction, wavelength, index=None, mesh=None):
     return index
 
 
+class ArrowDrag:
+    """State of the arrow tool between mouse press and release (no Blender events here).
+
+    ``press(ray, picked)`` starts a drag: on the picked arrow (index ≥ 0; its point and
+    surface stay) or at a new surface hit of the object-space ``ray = (origin, direction)``;
+    ``move(ray)`` sets direction and wavelength from where the ray meets the tangent plane,
+    creating the source on the first move; ``release()`` ends the drag. Returns of ``press``:
+    False when the ray misses the surface (nothing happens)."""
+
+    def __init__(self, obj, mesh=None, depsgraph=None):
+        from . import bridge
+        self.obj = obj
+        self.mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
+        self.depsgraph = depsgraph
+        self.hit = self.index = None
+
+    @property
+    def active(self):
+        return self.hit is not None
+
+    def press(self, ray, picked=-1):
+        if picked >= 0:
+            src = self.obj.cwf.sources[picked]
+            tri, bary = src.triangle, np.array(src.barycentric)
+            V, F = np.asarray(self.mesh.V), np.asarray(self.mesh.F)
+            self.hit = (tri, bary, _arrows.surface_point(V, F, tri, bary),
+                        _arrows.face_normals_of(V, F, [tri])[0])
+            self.index = picked
+            return True
+        self.hit = hit_from_ray(self.obj, *ray, mesh=self.mesh, depsgraph=self.depsgraph)
+        self.index = None
+        return self.hit is not None
+
+    def move(self, ray):
+        """Update (or create) the dragged source; returns its index."""
+        if self.hit is None:
+            return None
+        d, lam = drag_from_ray(self.hit[2], self.hit[3], *ray)
+        self.index = place_from_hit(self.obj, self.hit, d, lam, self.index, mesh=self.mesh)
+        return self.index
+
+    def release(self):
+        index, self.hit, self.index = self.index, None, None
+        return index
+
+
 def arrow_segments(obj):
     """World-space (base (k, 3), tip (k, 3)) of the object's arrows."""
     s = obj.cwf

@@ -73,50 +73,35 @@ class CWF_OT_arrow_tool(CWFObjectOperator, bpy.types.Operator):
         if bpy.app.background:
             self.report({'ERROR'}, "the arrow tool needs an interactive 3D view")
             return {'CANCELLED'}
-        self._hit = self._index = None
+        self._drag = arrows.ArrowDrag(context.object,
+                                      depsgraph=context.evaluated_depsgraph_get())
         context.window_manager.modal_handler_add(self)
         context.workspace.status_text_set("Click: place/pick arrow, drag: direction and "
                                           "wavelength, Enter/Esc: done")
         return {'RUNNING_MODAL'}
 
-    def _ray(self, context, event):
-        return arrows.view_ray(context.region, context.region_data,
-                               (event.mouse_region_x, event.mouse_region_y), context.object)
-
     def modal(self, context, event):
-        ob = context.object
+        coord = (event.mouse_region_x, event.mouse_region_y)
+        ray = arrows.view_ray(context.region, context.region_data, coord, context.object)
         try:
             if event.type == 'LEFTMOUSE' and event.value == 'PRESS':
-                self._start(context, event, ob)
-            elif event.type == 'MOUSEMOVE' and self._hit is not None:
-                d, lam = arrows.drag_from_ray(self._hit[2], self._hit[3],
-                                              *self._ray(context, event))
-                self._index = arrows.place_from_hit(ob, self._hit, d, lam, self._index)
+                picked = arrows.pick(context.object, context.region, context.region_data,
+                                     coord, context.window_manager.cwf_ui.pick_radius)
+                if not self._drag.press(ray, picked):
+                    return {'PASS_THROUGH'}
+            elif event.type == 'MOUSEMOVE' and self._drag.active:
+                self._drag.move(ray)
                 context.area.tag_redraw()
             elif event.type == 'LEFTMOUSE' and event.value == 'RELEASE':
-                self._hit = self._index = None
+                self._drag.release()
             elif event.type in {'RET', 'RIGHTMOUSE', 'ESC'}:
                 context.workspace.status_text_set(None)
                 return {'FINISHED'}
             else:
                 return {'PASS_THROUGH'}
-        except _core.CWFError as err:   # e.g. zero-length drag: keep the tool running
+        except _core.CWFError as err:   # e.g. a zero-length drag: keep the tool running
             self.report({'WARNING'}, str(err))
         return {'RUNNING_MODAL'}
-
-    def _start(self, context, event, ob):
-        coord = (event.mouse_region_x, event.mouse_region_y)
-        picked = arrows.pick(ob, context.region, context.region_data, coord)
-        if picked >= 0:
-            src = ob.cwf.sources[picked]
-            V, F, _ = arrows._geometry(ob)
-            n = arrows._arrows.face_normals_of(V, F, [src.triangle])[0]
-            self._hit, self._index = (src.triangle, tuple(src.barycentric),
-                                      tuple(src.location), n), picked
-            return
-        self._hit = arrows.hit_from_ray(ob, *self._ray(context, event),
-                                        depsgraph=context.evaluated_depsgraph_get())
-        self._index = None
 
 
 CLASSES = (CWF_OT_source_add, CWF_OT_source_remove, CWF_OT_source_snap, CWF_OT_arrow_tool)

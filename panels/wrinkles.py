@@ -124,5 +124,36 @@ class CWF_PT_preview(_WrinklesPanel, bpy.types.Panel):
         self.layout.prop(s, "levels")
 
 
-CLASSES = (CWF_UL_keyframes, CWF_UL_sources, CWF_UL_regions, CWF_PT_keyframes,
+class CWF_MT_wrinkles(bpy.types.Menu):
+    """Object > Wrinkles: every authoring operator, so F3 menu search finds them all."""
+    bl_label = "Wrinkles"
+    bl_idname = "CWF_MT_wrinkles"
+    OPERATORS = ("cwf.arrow_tool", "cwf.source_add", "cwf.source_remove", "cwf.source_snap",
+                 None, "cwf.keyframe_add", "cwf.keyframe_remove", "cwf.keyframe_duplicate",
+                 "cwf.keyframe_move", "cwf.keyframe_jump", "cwf.keyframes_sync", None,
+                 "cwf.region_group_from_selection", "cwf.region_group_from_seed",
+                 "cwf.region_add", "cwf.region_remove", None, "cwf.preview",
+                 "cwf.preview_update", None, "cwf.bake")
+
+    def draw(self, context):
+        for op in self.OPERATORS:
+            if op is None:
+                self.layout.separator()
+            else:
+                self.layout.operator(op)
+
+    @staticmethod
+    def draw_entry(self, context):
+        self.layout.menu(CWF_MT_wrinkles.bl_idname)
+
+    @classmethod
+    def register(cls):
+        bpy.types.VIEW3D_MT_object.append(cls.draw_entry)
+
+    @classmethod
+    def unregister(cls):
+        bpy.types.VIEW3D_MT_object.remove(cls.draw_entry)
+
+
+CLASSES = (CWF_MT_wrinkles, CWF_UL_keyframes, CWF_UL_sources, CWF_UL_regions, CWF_PT_keyframes,
            CWF_PT_sources, CWF_PT_regions, CWF_PT_preview)

@@ -100,3 +100,29 @@ def test_tool_and_snap_operators(ext):
     with ctx(ob):
         bpy.ops.cwf.source_remove()
     assert len(ob.cwf.sources) == 0
+
+
+def test_tool_drag_state_places_picks_and_redrags(ext):
+    ob = grid_object(ext, n=8, size=1.0)
+    drag = ext.cwf_addon.arrows.ArrowDrag(ob)
+    eye = np.array([0.5, 0.5, 2.0])
+
+    def ray(x, y):
+        return eye, np.array([x, y, 0.0]) - eye
+    assert not drag.press(ray(3.0, 3.0)) and len(ob.cwf.sources) == 0      # missed
+    assert drag.press(ray(0.25, 0.25)) and len(ob.cwf.sources) == 0        # nothing yet
+    drag.move(ray(0.35, 0.25))
+    assert drag.move(ray(0.25, 0.65)) == 0 and len(ob.cwf.sources) == 1
+    assert drag.release() == 0 and not drag.active
+    src = ob.cwf.sources[0]
+    np.testing.assert_allclose(src.location, (0.25, 0.25, 0), atol=1e-6)
+    np.testing.assert_allclose(src.direction, (0, 1, 0), atol=1e-6)
+    assert src.wavelength == pytest.approx(0.4, abs=1e-6)
+    # pick it again (as the screen-space pick would) and drag it to a new direction
+    assert drag.press(ray(0.9, 0.9), picked=0)
+    drag.move(ray(0.55, 0.25))
+    drag.release()
+    assert len(ob.cwf.sources) == 1
+    np.testing.assert_allclose(src.location, (0.25, 0.25, 0), atol=1e-6)     # point kept
+    np.testing.assert_allclose(src.direction, (1, 0, 0), atol=1e-6)
+    assert src.wavelength == pytest.approx(0.3, abs=1e-6)

@@ -98,7 +98,12 @@ def test_every_operator_is_undoable_and_searchable(ext):
     assert len(ops) >= 17
     for op in ops:
         assert {'REGISTER', 'UNDO'} <= set(op.bl_options), op.bl_idname
-        assert op.bl_idname.startswith("cwf.") and op.__doc__, op.bl_idname   # F3 shows these
+        assert op.bl_idname.startswith("cwf.") and op.__doc__, op.bl_idname
+    # F3 (menu search) finds operators through menus: Object > Wrinkles lists them all
+    listed = {o for o in bpy.types.CWF_MT_wrinkles.OPERATORS if o}
+    assert listed == {op.bl_idname for op in ops}
+    assert any(getattr(f, "__func__", f) is bpy.types.CWF_MT_wrinkles.draw_entry
+               for f in bpy.types.VIEW3D_MT_object._dyn_ui_initialize())
 
 
 def test_undo_restores_keyframes_sources_and_markers(ext):
