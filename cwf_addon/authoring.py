@@ -22,8 +22,8 @@ Markers
 Every keyframe has one timeline marker named ``cwf:<object>:<uid>``. The keyframe remembers
 the frame of the last sync (ID property ``_marker_frame``), so :func:`plan_marker_sync` can
 tell which side moved: a moved marker moves its keyframe, a changed keyframe frame moves its
-marker, and a marker dropped onto a frame that another keyframe of the object already uses is
-put back. Missing markers are re-created and markers of deleted keyframes removed.
+marker, and a marker dropped (or a keyframe frame typed) onto a frame that another keyframe of
+the object already uses is put back. The keyframe list is kept sorted by frame. Missing markers are re-created and markers of deleted keyframes removed.
 """
 from __future__ import annotations
 
@@ -98,6 +98,20 @@ def plan_marker_sync(obj_name, keys, markers):
     for m in markers:
         if m.name.startswith(prefix):
             by_name.setdefault(m.name, m)
+    # a keyframe whose frame was changed onto another keyframe's frame goes back
+    counts = {}
+    for k in keys:
+        counts[k.frame] = counts.get(k.frame, 0) + 1
+    fixed = []
+    for k in keys:
+        if counts[k.frame] > 1 and k.synced is not None and k.frame != k.synced \
+                and counts.get(k.synced, 0) == 0:
+            plan.key_frames[k.uid] = k.synced
+            counts[k.frame] -= 1
+            counts[k.synced] = 1
+            k = KeyState(k.uid, k.synced, k.synced)
+        fixed.append(k)
+    keys = fixed
     wanted = {marker_name(obj_name, k.uid): k for k in keys}
     taken = {k.frame for k in keys}
     for name, k in wanted.items():
@@ -200,7 +214,9 @@ def sync_markers(obj, scene):
     keys = [KeyState(k.uid, k.frame, k.get("_marker_frame")) for k in s.keyframes]
     markers = [MarkerState(m.name, m.frame) for m in scene.timeline_markers]
     plan = plan_marker_sync(obj.name, keys, markers)
-    if not plan.changes_anything and all(k.synced == k.frame for k in keys):
+    frames = [k.frame for k in keys]
+    if not plan.changes_anything and all(k.synced == k.frame for k in keys) \
+            and frames == sorted(frames):
         return plan
     for name in plan.remove:
         m = scene.timeline_markers.get(name)
@@ -215,7 +231,8 @@ def sync_markers(obj, scene):
         by_uid[uid].frame = frame
     for uid, frame in plan.synced.items():
         by_uid[uid]["_marker_frame"] = frame
-    if plan.key_frames:
+    frames = [k.frame for k in s.keyframes]
+    if frames != sorted(frames):
         storage.sort_keyframes(obj)
     return plan
 

@@ -2,8 +2,8 @@
 reference's seed-face-and-rings rule), and adding/removing regions with their edit."""
 import math
 
-import bmesh
 import bpy
+import numpy as np
 from bpy.props import EnumProperty, FloatProperty, IntProperty, StringProperty
 
 from ..cwf_addon import _core, authoring
@@ -13,9 +13,10 @@ from .keyframes import CWFObjectOperator
 
 def _selected_polygons(ob):
     if ob.mode == 'EDIT':
-        bm = bmesh.from_edit_mesh(ob.data)
-        return [f.index for f in bm.faces if f.select]
-    return [p.index for p in ob.data.polygons if p.select]
+        ob.update_from_editmode()
+    sel = np.zeros(len(ob.data.polygons), dtype=bool)
+    ob.data.polygons.foreach_get("select", sel)
+    return np.flatnonzero(sel)
 
 
 def _with_object_mode(ob, fn):

@@ -55,6 +55,16 @@ def test_moving_a_marker_moves_the_keyframe_and_back(ext):
     with ctx(ob):
         bpy.ops.cwf.keyframes_sync()
     assert dict(markers())[f"cwf:Grid:{uid10}"] == 8
+    # typed in the list onto the other keyframe's frame: refused, and the list stays sorted.
+    # (A UI edit sends a depsgraph update; a Python assignment does not, so call the handler.)
+    handler = ext.cwf_addon.ui_state.on_depsgraph_update
+    assert handler in bpy.app.handlers.depsgraph_update_post
+    ob.cwf.keyframes[1].frame = 8
+    handler(bpy.context.scene)
+    assert [f for f, _ in keys(ob)] == [8, 20]
+    ob.cwf.keyframes[1].frame = 2
+    handler(bpy.context.scene)
+    assert [f for f, _ in keys(ob)] == [2, 8] and ob.cwf.keyframes[1].uid == uid10
 
 
 def test_marker_onto_another_keyframe_is_refused_and_stale_markers_removed(ext):

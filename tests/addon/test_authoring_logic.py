@@ -43,6 +43,13 @@ def test_marker_dropped_on_another_keyframe_is_put_back():
     assert plan.synced == {1: 10, 2: 20}
 
 
+def test_keyframe_frame_typed_onto_another_keyframe_goes_back():
+    keys = [KeyState(1, 10, synced=10), KeyState(2, 10, synced=20)]
+    plan = plan_marker_sync("Cube", keys, [_m(1, 10), _m(2, 20)])
+    assert plan.key_frames == {2: 20} and plan.marker_frames == {}
+    assert plan.synced == {1: 10, 2: 20}
+
+
 def test_duplicate_markers_of_one_keyframe_are_reduced_to_one():
     plan = plan_marker_sync("Cube", [KeyState(1, 10, synced=10)], [_m(1, 10), _m(1, 10)])
     assert plan.remove == ["cwf:Cube:1"] and not plan.create
