@@ -140,3 +140,14 @@ def test_undo_restores_keyframes_sources_and_markers(ext):
         bpy.ops.ed.redo()
         bpy.ops.ed.redo()
         assert state() == s2
+    ob = bpy.data.objects["Grid"]                         # the override's object was replaced
+    with ctx(ob):
+        bpy.ops.cwf.region_group_from_seed(name="R", seed_face=3, rings=1)
+        bpy.ops.cwf.region_add(vertex_group="R", rotate_angle=1.0)
+        bpy.ops.ed.undo_push(message="regions")
+        ob = bpy.data.objects["Grid"]
+        assert len(ob.cwf.regions) == 1 and "R" in ob.vertex_groups
+        bpy.ops.ed.undo()
+        ob = bpy.data.objects["Grid"]
+        assert len(ob.cwf.regions) == 0 and "R" not in ob.vertex_groups
+        assert state() == s2

@@ -62,6 +62,20 @@ def test_group_from_selected_quads(ext):
     want = np.zeros(16)
     want[list(quads[0]) + list(quads[4])] = 1.0
     np.testing.assert_array_equal(_weights(ext, ob, "Sel"), want)
+    # in edit mode the edit-mesh selection counts, and edit mode is restored afterwards
+    import bmesh
+    with ctx(ob):
+        bpy.ops.object.mode_set(mode='EDIT')
+        bm = bmesh.from_edit_mesh(me)
+        bm.faces.ensure_lookup_table()
+        for f in bm.faces:
+            f.select_set(f.index == 8)
+        bpy.ops.cwf.region_group_from_selection(name="EditSel")
+        assert ob.mode == 'EDIT'
+        bpy.ops.object.mode_set(mode='OBJECT')
+    want = np.zeros(16)
+    want[list(quads[8])] = 1.0
+    np.testing.assert_array_equal(_weights(ext, ob, "EditSel"), want)
     for p in me.polygons:
         p.select = False
     with ctx(ob), pytest.raises(RuntimeError, match="faces: no face selected"):
