@@ -238,20 +238,23 @@ def sync_markers(obj, scene):
 
 
 def sync_all(scene):
-    """:func:`sync_markers` for every mesh object of ``scene`` that has keyframes, and removal
-    of ``cwf:`` markers whose object is gone. Returns True if anything changed."""
+    """:func:`sync_markers` for every mesh object of ``scene`` that has keyframes or markers,
+    and removal of ``cwf:`` markers whose object is gone (deleted or renamed: the renamed
+    object gets new markers). Returns True if anything changed."""
+    owners = {m.name[len(MARKER_PREFIX):].rsplit(":", 1)[0]
+              for m in scene.timeline_markers if m.name.startswith(MARKER_PREFIX)}
     changed = False
-    names = set()
+    synced = set()
     for obj in scene.objects:
-        if obj.type == 'MESH' and hasattr(obj, "cwf") and len(obj.cwf.keyframes):
-            names.add(obj.name)
+        if obj.type == 'MESH' and hasattr(obj, "cwf") \
+                and (len(obj.cwf.keyframes) or obj.name in owners):
+            synced.add(obj.name)
             changed |= sync_markers(obj, scene).changes_anything
     for m in list(scene.timeline_markers):
-        if m.name.startswith(MARKER_PREFIX):
-            owner = m.name[len(MARKER_PREFIX):].rsplit(":", 1)[0]
-            if owner not in names and scene.objects.get(owner) is None:
-                scene.timeline_markers.remove(m)
-                changed = True
+        if m.name.startswith(MARKER_PREFIX) \
+                and m.name[len(MARKER_PREFIX):].rsplit(":", 1)[0] not in synced:
+            scene.timeline_markers.remove(m)
+            changed = True
     return changed
 
 

@@ -77,9 +77,14 @@ def test_marker_onto_another_keyframe_is_refused_and_stale_markers_removed(ext):
     scene.timeline_markers.new("cwf:Grid:999", frame=30)      # no such keyframe
     scene.timeline_markers.new("user marker", frame=30)
     scene.timeline_markers.remove(scene.timeline_markers[f"cwf:Grid:{u1}"])
+    scene.timeline_markers.new("cwf:Gone:1", frame=3)          # its object was deleted
     ext.cwf_addon.authoring.sync_all(scene)
     assert keys(ob) == [(1, 'DESIGNED'), (10, 'DESIGNED')]
     assert markers() == sorted([(f"cwf:Grid:{u1}", 1), (f"cwf:Grid:{u10}", 10),
+                                ("user marker", 30)])
+    ob.name = "Renamed"                                          # markers follow the name
+    ext.cwf_addon.authoring.sync_all(scene)
+    assert markers() == sorted([(f"cwf:Renamed:{u1}", 1), (f"cwf:Renamed:{u10}", 10),
                                 ("user marker", 30)])
 
 
