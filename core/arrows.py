@@ -94,7 +94,7 @@ def ray_cast(V, F, origin, direction):
 
 
 def surface_point(V, F, face, bary):
-    """(3,) point Σ_k bary_k · V[F[face, k]]; ``bary`` must be finite, ≥ 0 and sum to 1 (±1e-6)."""
+    """(3,) point Σ_k bary_k · V[F[face, k]]; ``bary`` finite, ≥ 0, summing to 1 (±1e-6)."""
     face = _face_arg(F, face)
     b = _vec3(bary, "bary")
     if np.any(b < -1e-9) or abs(b.sum() - 1.0) > 1e-6:

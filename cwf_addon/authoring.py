@@ -23,7 +23,8 @@ Every keyframe has one timeline marker named ``cwf:<object>:<uid>``. The keyfram
 the frame of the last sync (ID property ``_marker_frame``), so :func:`plan_marker_sync` can
 tell which side moved: a moved marker moves its keyframe, a changed keyframe frame moves its
 marker, and a marker dropped (or a keyframe frame typed) onto a frame that another keyframe of
-the object already uses is put back. The keyframe list is kept sorted by frame. Missing markers are re-created and markers of deleted keyframes removed.
+the object already uses is put back. The keyframe list is kept sorted by frame. Missing
+markers are re-created and markers of deleted keyframes removed.
 """
 from __future__ import annotations
 

@@ -43,13 +43,32 @@ def arrow_lines(base, tip, normals=None):
     return out.reshape(-1, 3).astype(np.float32)
 
 
+def wavelength_label(wavelength, units=None):
+    """Text drawn at an arrow's tip: "λ <wavelength>" in the scene's length unit."""
+    if units is None or units.system == 'NONE':
+        return f"λ {wavelength:.4g}"
+    import bpy
+    return "λ " + bpy.utils.units.to_string(units.system, 'LENGTH',
+                                            wavelength * units.scale_length, precision=3)
+
+
+def _visible_object():
+    import bpy
+    ui = getattr(bpy.context.window_manager, "cwf_ui", None)
+    ob = bpy.context.object
+    if ui is None or not ui.show_overlay or ob is None or ob.type != 'MESH' \
+            or not hasattr(ob, "cwf") or not len(ob.cwf.sources):
+        return None
+    return ob
+
+
 def _draw_3d():
     import bpy
     import gpu
     from gpu_extras.batch import batch_for_shader
     from . import arrows
-    ob = bpy.context.object
-    if ob is None or ob.type != 'MESH' or not hasattr(ob, "cwf") or not len(ob.cwf.sources):
+    ob = _visible_object()
+    if ob is None:
         return
     base, tip = arrows.arrow_segments(ob)
     shader = gpu.shader.from_builtin('UNIFORM_COLOR')
@@ -69,8 +88,8 @@ def _draw_2d():
     from bpy_extras import view3d_utils
     from mathutils import Vector
     from . import arrows
-    ob = bpy.context.object
-    if ob is None or ob.type != 'MESH' or not hasattr(ob, "cwf") or not len(ob.cwf.sources):
+    ob = _visible_object()
+    if ob is None:
         return
     region, rv3d = bpy.context.region, bpy.context.region_data
     base, tip = arrows.arrow_segments(ob)
@@ -79,13 +98,10 @@ def _draw_2d():
         p = view3d_utils.location_3d_to_region_2d(region, rv3d, Vector(t))
         if p is None:
             continue
-        text = bpy.utils.units.to_string(units.system, 'LENGTH', src.wavelength * units.scale_length,
-                                         precision=3) if units.system != 'NONE' \
-            else f"{src.wavelength:.4g}"
         blf.position(0, p.x + 6, p.y + 6, 0)
         blf.size(0, 12)
         blf.color(0, *COLOR)
-        blf.draw(0, f"λ {text}")
+        blf.draw(0, wavelength_label(src.wavelength, units))
 
 
 def add():

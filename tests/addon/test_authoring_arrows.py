@@ -80,6 +80,10 @@ def test_arrow_segments_follow_the_object_transform(ext):
     np.testing.assert_allclose(lines[[0, 1]], [base[0], tip[0]], atol=1e-6)   # the shaft
     np.testing.assert_allclose(lines[[2, 4]], [tip[0], tip[0]], atol=1e-6)    # head strokes
     assert np.allclose(lines[:, 2], 3.0)                                        # tangent plane
+    assert overlay.wavelength_label(0.25) == "λ 0.25"
+    units = bpy.context.scene.unit_settings
+    units.system = 'METRIC'
+    assert overlay.wavelength_label(0.25, units) == "λ 25 cm"
 
 
 def test_tool_and_snap_operators(ext):
