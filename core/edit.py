@@ -24,7 +24,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
-from .cwf import corner_vectors, validate_cwf
+from .cwf import validate_cwf
 from .errors import CWFError, SolverError
 from .regions import (Region, RegionLabels, labels_from_reference, labels_from_regions,
                       region_from_faces, region_from_weights)
@@ -131,6 +131,17 @@ class RegionEdit:
 
 
 # ------------------------------------------------------------------ A §3.3
+def _corner_vectors(r0, r1, b0, b1):
+    """cwf.corner_vectors on a subset of corners (same operations, same rounding)."""
+    g00 = np.einsum("fck,fck->fc", r0, r0)
+    g01 = np.einsum("fck,fck->fc", r0, r1)
+    g11 = np.einsum("fck,fck->fc", r1, r1)
+    det = g00 * g11 - g01 * g01
+    x0 = (g11 * b0 - g01 * b1) / det
+    x1 = (g00 * b1 - g01 * b0) / det
+    return x0[..., None] * r0 + x1[..., None] * r1
+
+
 def _rotate(U, n, theta):
     """Rotate vectors U (k, 3) about unit axes n (k, 3) by angles theta (k,) (Rodrigues)."""
     c, s = np.cos(theta)[:, None], np.sin(theta)[:, None]
@@ -162,37 +173,45 @@ def edited_omega_amp(mesh, omega0, amp0, ops):
     passes 1; its Rotate + coupled keeps a⁰, which is freq_scale = 1 here).
     """
     omega0, amp0, _ = validate_cwf(mesh, omega0, amp0)
-    F, m = mesh.F, mesh.n_faces
+    F = mesh.F
     e0, e1, r0, r1, s0, s1 = mesh.corner_frames()
     d = np.where(mesh.boundary_edges, 1.0, 2.0)
-    ed = ops.edited[F]                                   # (m, 3) corner edited?
-    U = corner_vectors(mesh, omega0)                     # (m, 3, 3)
-    nrm = np.repeat(mesh.face_normals[:, None, :], 3, axis=1)
-    Ur = _rotate(U.reshape(-1, 3), nrm.reshape(-1, 3), ops.angle[F].ravel()).reshape(U.shape)
-    Ur = Ur * ops.freq_scale[F][..., None]
-    c0 = s0 * np.einsum("fck,fck->fc", Ur, r0) / (2.0 * d[e0])
-    c1 = s1 * np.einsum("fck,fck->fc", Ur, r1) / (2.0 * d[e1])
-    # Events in loop order: corner k = 3f + c handles e0 then e1 (different edges).
-    edge = np.stack([e0, e1], axis=2).reshape(-1)        # (6m,)
-    val = np.stack([c0, c1], axis=2).reshape(-1)
-    add = np.repeat(ed.reshape(-1), 2)
-    order = np.arange(edge.size)
-    ne = mesh.n_edges
-    last_assign = np.full(ne, -1, dtype=np.int64)
-    np.maximum.at(last_assign, edge[~add], order[~add])
-    keep = add & (order > last_assign[edge])
-    omega_edit = np.where(last_assign >= 0, omega0, 0.0)
-    ke, kv = edge[keep], val[keep]                       # already in loop order
-    # rank of each kept event among its edge's kept events (stable in loop order)
-    srt = np.argsort(ke, kind="stable")
-    ke_s = ke[srt]
-    start = np.r_[0, np.flatnonzero(ke_s[1:] != ke_s[:-1]) + 1]
-    rank_s = np.arange(ke_s.size) - np.repeat(start, np.diff(np.r_[start, ke_s.size]))
-    rank = np.empty_like(rank_s)
-    rank[srt] = rank_s
-    for k in range(int(rank.max()) + 1 if rank.size else 0):
-        sel = rank == k
-        omega_edit[ke[sel]] += kv[sel]                   # one event per edge per pass
+    ed_all = ops.edited[F]                               # (m, 3) corner edited?
+    # Only faces with an edited corner matter: every other corner assigns ω⁰, and every event
+    # of an edge touched by an edited corner comes from a face containing that corner's vertex.
+    act = np.flatnonzero(ed_all.any(axis=1))             # ascending: loop order kept
+    omega_edit = np.array(omega0, dtype=np.float64)
+    if act.size:
+        e0, e1, r0, r1, s0, s1 = (x[act] for x in (e0, e1, r0, r1, s0, s1))
+        Fa, ed = F[act], ed_all[act]
+        U = _corner_vectors(r0, r1, s0 * omega0[e0], s1 * omega0[e1])
+        nrm = np.repeat(mesh.face_normals[act][:, None, :], 3, axis=1)
+        Ur = _rotate(U.reshape(-1, 3), nrm.reshape(-1, 3),
+                     ops.angle[Fa].ravel()).reshape(U.shape)
+        Ur = Ur * ops.freq_scale[Fa][..., None]
+        c0 = s0 * np.einsum("fck,fck->fc", Ur, r0) / (2.0 * d[e0])
+        c1 = s1 * np.einsum("fck,fck->fc", Ur, r1) / (2.0 * d[e1])
+        # Events in loop order: corner k handles e0 then e1 (different edges).
+        edge = np.stack([e0, e1], axis=2).reshape(-1)
+        val = np.stack([c0, c1], axis=2).reshape(-1)
+        add = np.repeat(ed.reshape(-1), 2)
+        order = np.arange(edge.size)
+        touched = np.unique(edge[add])
+        last_assign = np.full(mesh.n_edges, -1, dtype=np.int64)
+        np.maximum.at(last_assign, edge[~add], order[~add])
+        keep = add & (order > last_assign[edge])
+        omega_edit[touched] = np.where(last_assign[touched] >= 0, omega0[touched], 0.0)
+        ke, kv = edge[keep], val[keep]                   # already in loop order
+        # rank of each kept event among its edge's kept events (stable in loop order)
+        srt = np.argsort(ke, kind="stable")
+        ke_s = ke[srt]
+        start = np.r_[0, np.flatnonzero(ke_s[1:] != ke_s[:-1]) + 1]
+        rank_s = np.arange(ke_s.size) - np.repeat(start, np.diff(np.r_[start, ke_s.size]))
+        rank = np.empty_like(rank_s)
+        rank[srt] = rank_s
+        for k in range(int(rank.max()) + 1 if rank.size else 0):
+            sel = rank == k
+            omega_edit[ke[sel]] += kv[sel]               # one event per edge per pass
     amp_edit = np.where(ops.coupled, amp0 * ops.amp_scale / ops.freq_scale,
                         amp0 * ops.amp_scale)
     amp_edit = np.where(ops.edited, amp_edit, amp0)

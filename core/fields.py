@@ -176,7 +176,7 @@ def smoothest_vector_field(mesh, vh=None):
     rng = np.random.default_rng(12345)
     v0 = rng.standard_normal(mesh.n_vertices) + 1j * rng.standard_normal(mesh.n_vertices)
     try:
-        _, X = eigsh(L, k=1, M=M, sigma=SIGMA, which="LM", v0=v0, tol=0)
+        _, X = eigsh(L, k=1, M=M, sigma=SIGMA, which="LM", v0=v0, tol=1e-12)
     except (RuntimeError, np.linalg.LinAlgError) as err:
         raise SolverError(f"smoothest field eigen-solve failed: {err}") from None
     u = normalise_phase(X[:, 0])

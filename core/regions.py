@@ -97,13 +97,17 @@ def grow_faces(mesh, faces, rings):
     rings = _int_arg(rings, "rings")
     cur = _face_mask(mesh, faces, "faces")
     adj = mesh.face_adjacency
-    valid = adj >= 0
-    adj0 = np.where(valid, adj, 0)
+    # Frontier form of "new = old ∪ {faces sharing an edge with old}": only the faces added in
+    # the previous ring can have neighbours outside the set.
+    frontier = np.flatnonzero(cur)
     for _ in range(rings):
-        new = cur | np.any(cur[adj0] & valid, axis=1)
-        if np.array_equal(new, cur):
+        nb = adj[frontier].ravel()
+        nb = nb[nb >= 0]
+        nb = np.unique(nb[~cur[nb]])
+        if nb.size == 0:
             break
-        cur = new
+        cur[nb] = True
+        frontier = nb
     return cur
 
 

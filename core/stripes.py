@@ -36,6 +36,8 @@ SIGMA = -1e-6
 """Shift of the shift-invert eigen-solve (the reference's value, B.7)."""
 
 _PHASE_TOL = 1e-6
+_TOL = 1e-12
+"""ARPACK relative tolerance (eigenvectors then agree with tol=0 to ~1e-13, twice as fast)."""
 
 
 def _as_vector(x, n, name, dtype=np.float64):
@@ -163,7 +165,7 @@ class StripeSolver:
                 w, X = sla.eigh(A.toarray(), B.toarray())
                 x = X[:, 0]
             else:
-                w, X = eigsh(A, k=1, M=B, sigma=SIGMA, which="LM", v0=v0, tol=0,
+                w, X = eigsh(A, k=1, M=B, sigma=SIGMA, which="LM", v0=v0, tol=_TOL,
                              maxiter=max(1000, 10 * n))
                 x = X[:, 0]
         except (ArpackNoConvergence, RuntimeError, np.linalg.LinAlgError) as err:
