@@ -394,6 +394,41 @@ def add_region(obj, vertex_group, operation='ROTATE', rotate_angle=math.pi / 2,
     return s.active_region
 
 
+def remove_region(obj, index):
+    """Remove region ``index`` (its vertex group stays) and keep the F-curves of the edit
+    parameters pointing at the right regions: the removed region's curves are deleted, the
+    later regions' curves are renumbered."""
+    s = _settings(obj)
+    if not 0 <= index < len(s.regions):
+        raise _core.CWFError(f"index: region {index} out of range for {len(s.regions)} regions")
+    for curves, fc in list(_fcurve_owners(obj)):
+        key = _region_index(fc.data_path)
+        if key is None:
+            continue
+        j, prop = key
+        if j == index:
+            curves.remove(fc)
+        elif j > index:
+            fc.data_path = f"cwf.regions[{j - 1}].{prop}"
+    s.regions.remove(index)
+    s.active_region = min(s.active_region, max(len(s.regions) - 1, 0))
+
+
+def _fcurve_owners(obj):
+    """(collection, F-curve) pairs of ``obj``'s action, for removing curves (legacy
+    ``Action.fcurves`` or the layered channelbags of the object's slot)."""
+    ad = obj.animation_data
+    if ad is None or ad.action is None:
+        return []
+    act = ad.action
+    if hasattr(act, "layers") and len(act.layers):
+        slot = getattr(ad, "action_slot", None)
+        return [(bag.fcurves, fc) for layer in act.layers for strip in layer.strips
+                for bag in strip.channelbags if slot is None or bag.slot == slot
+                for fc in bag.fcurves]
+    return [(act.fcurves, fc) for fc in getattr(act, "fcurves", ())]
+
+
 # ---------------------------------------------------------------- animated edit parameters
 def _region_index(data_path):
     """Region index and parameter of an F-curve path ``cwf.regions[i].<param>``, or None."""
@@ -414,9 +449,10 @@ def edit_param_fcurves(obj):
     if ad is None or ad.action is None:
         return {}
     out = {}
+    n = len(obj.cwf.regions)
     for fc in action_fcurves(ad.action, obj):
         key = _region_index(fc.data_path)
-        if key is not None:
+        if key is not None and key[0] < n:        # curves of removed regions are ignored
             out[key] = fc
     return out
 

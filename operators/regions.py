@@ -85,12 +85,7 @@ class CWF_OT_region_remove(CWFObjectOperator, bpy.types.Operator):
     index: IntProperty(name="Index", default=-1, description="Region (-1: the active one)")
 
     def run(self, context, ob):
-        s = ob.cwf
-        i = s.active_region if self.index < 0 else self.index
-        if not 0 <= i < len(s.regions):
-            raise _core.CWFError(f"index: region {i} out of range for {len(s.regions)} regions")
-        s.regions.remove(i)
-        s.active_region = min(s.active_region, max(len(s.regions) - 1, 0))
+        authoring.remove_region(ob, ob.cwf.active_region if self.index < 0 else self.index)
 
 
 CLASSES = (CWF_OT_region_group_from_selection, CWF_OT_region_group_from_seed,

@@ -80,3 +80,23 @@ def test_without_a_base_keyframe_the_keys_are_ignored_and_edits_refused(ext):
     assert ext.cwf_addon.authoring.collect_wrinkle_keyframes(ob) == []
     with ctx(ob), pytest.raises(RuntimeError, match="needs a designed or imported keyframe"):
         bpy.ops.cwf.keyframe_add(frame=10, kind='EDIT')
+
+
+def test_removing_a_region_keeps_its_neighbours_animation(ext):
+    ob = _setup(ext)
+    auth = ext.cwf_addon.authoring
+    ob.vertex_groups.new(name="S")
+    auth.add_region(ob, "S")
+    r0, r1 = ob.cwf.regions
+    r0.keyframe_insert("rotate_angle", frame=10)
+    r1.rotate_angle = 0.7
+    r1.keyframe_insert("rotate_angle", frame=20)
+    r1.keyframe_insert("amplitude_scale", frame=30)
+    assert auth.param_key_frames(ob) == [10, 20, 30]
+    with bpy.context.temp_override(object=ob, active_object=ob):
+        bpy.ops.cwf.region_remove(index=0)
+    assert [r.vertex_group for r in ob.cwf.regions] == ["S"]
+    curves = auth.edit_param_fcurves(ob)
+    assert sorted(curves) == [(0, "amplitude_scale"), (0, "rotate_angle")]
+    assert auth.param_key_frames(ob) == [20, 30]
+    assert curves[(0, "rotate_angle")].evaluate(20) == pytest.approx(0.7)
