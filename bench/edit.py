@@ -10,6 +10,7 @@ Printed (best of ``--repeat`` runs in this process):
 * edit fields: regions + edited ω/a (A §3.3) + ω and a interface blends (A §3.4–3.5), i.e.
   everything but the stripe solve; ratio to the baseline;
 * edit stripes: the fixed-region Knöppel solve (A §3.6);
+* global stripes: the whole-mesh amplitude-weighted solve (select_all edits, whole-mesh design);
 * design setup: ``Designer(mesh)`` (vector-heat and geodesic precomputation, once per mesh);
 * design fields: vector heat extension + ω + amplitude solve for 3 sources;
 * design stripes: the fixed-region stripe solve (c = 0);
@@ -106,6 +107,10 @@ def main(argv=None):
     t_es, _ = best(lambda: target_z(mesh, labels, om1, a1, z0, solver), args.repeat)
     print(f"edit      stripes (fixed region):   {t_es * 1e3:8.1f} ms  "
           f"({t_es / t_base:.2f} x baseline; {labels.free_vertices.sum()} free vertices)")
+
+    t_ws, _ = best(lambda: solver.solve(omega0, amp0), args.repeat)
+    print(f"global    stripes (whole mesh):     {t_ws * 1e3:8.1f} ms  ({t_ws / t_base:.2f} x baseline; "
+          f"select_all edits, design_from_field)")
 
     t_ds, des = best(lambda: Designer(mesh), args.repeat)
     print(f"design    setup (vector heat):      {t_ds * 1e3:8.1f} ms  ({t_ds / t_base:.2f} x)")
