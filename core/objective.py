@@ -287,6 +287,36 @@ class HessianStructure:
         self._base_data = M.data.copy()
         self._base_data[self._dpos] += self._const_diag_vals
 
+    def _frame_maps(self):
+        M, n2 = self.const, 2 * self.q
+        rows = np.repeat(np.arange(M.shape[0]), np.diff(M.indptr))
+        cols = M.indices
+        sel = np.flatnonzero(rows // n2 == cols // n2)
+        r, c = rows[sel], cols[sel]
+        bounds = np.searchsorted(r, np.arange(self.P + 1) * n2)
+        counts = np.bincount(r, minlength=M.shape[0]).reshape(self.P, n2)
+        indptr = np.zeros((self.P, n2 + 1), dtype=np.int64)
+        indptr[:, 1:] = np.cumsum(counts, axis=1)
+        self._fmaps = (sel, (c % n2).astype(M.indices.dtype), bounds, indptr)
+
+    def frame_blocks(self, H):
+        """The P diagonal (2q, 2q) CSR blocks of a Hessian returned by :meth:`matrix`."""
+        if not hasattr(self, "_fmaps"):
+            self._frame_maps()
+        sel, loc, bounds, indptr = self._fmaps
+        n2 = 2 * self.q
+        d = H.data[sel]
+        return [sp.csr_matrix((d[bounds[p]:bounds[p + 1]], loc[bounds[p]:bounds[p + 1]],
+                               indptr[p]), shape=(n2, n2)) for p in range(self.P)]
+
+    def coupling(self):
+        """(P, q): kinetic coupling c_p between free frames p−1 and p (0 if not adjacent)."""
+        c = np.zeros((self.P, self.q))
+        if self.kin_coupling is not None:
+            cons, kc = self.kin_coupling
+            c[cons + 1] = kc
+        return c
+
     def unit_blocks(self, Z, project):
         """(P, q, 2, 2) unit-term Hessian blocks at the variables of a full Z (K, n)."""
         zz = Z[self.frames][:, self.var]

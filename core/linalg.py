@@ -1,0 +1,267 @@
+"""Sparse linear algebra helpers: one factorisation entry point, a space-time preconditioner, PCG.
+
+Only numpy/scipy (runs inside Blender on every platform): SuperLU is scipy's only sparse
+direct solver, so large space-time systems are solved by preconditioned CG with
+:class:`BlockTridiagonalPreconditioner`, an incomplete block factorisation in time.
+"""
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from .errors import Cancelled, SolverError
+
+__all__ = ["factorize", "Factor", "BlockTridiagonalPreconditioner", "pcg", "PCGResult"]
+
+
+class Factor:
+    """A sparse LU factorisation (SuperLU, symmetric mode) with ``solve`` and a PD test.
+
+    ``positive_definite`` is True when no pivoting happened and every pivot is positive,
+    which for a symmetric matrix is exactly the LLᵀ (Cholesky) success test.
+    """
+
+    def __init__(self, A):
+        A = sp.csc_matrix(A)
+        try:
+            self._lu = spla.splu(A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                                 options={"SymmetricMode": True})
+        except RuntimeError as err:   # exactly singular
+            raise SolverError(f"factorize: matrix of size {A.shape[0]} is singular ({err})") \
+                from None
+        self.shape = A.shape
+
+    @property
+    def positive_definite(self):
+        lu = self._lu
+        if not np.array_equal(lu.perm_r, lu.perm_c):
+            return False
+        d = lu.U.diagonal()
+        return bool(np.all(d > 0) and np.all(np.isfinite(d)))
+
+    def solve(self, b):
+        return self._lu.solve(np.asarray(b, dtype=np.float64))
+
+
+def factorize(A, spd=True):
+    """Factorise a sparse (symmetric) matrix once; ``.solve(rhs)`` reuses it (STYLE.md 2.4).
+
+    Parameters
+    ----------
+    A : (N, N) sparse matrix
+    spd : bool   if True, raise :class:`SolverError` when A is not positive definite
+
+    Returns
+    -------
+    Factor
+    """
+    f = Factor(A)
+    if spd and not f.positive_definite:
+        raise SolverError(f"factorize: matrix of size {A.shape[0]} is not positive definite")
+    return f
+
+
+class BlockTridiagonalPreconditioner:
+    """Incomplete block LDLᵀ of a block-tridiagonal SPD matrix with diagonal off-blocks.
+
+    The matrix has diagonal blocks D_p (sparse, n×n, p = 0..P−1) and off-diagonal blocks
+    −diag(c_p) between p−1 and p (the kinetic coupling in time). The exact block
+    factorisation needs the Schur complements S_p = D_p − C_p S_{p−1}⁻¹ C_p, which are
+    dense; here S_{p−1}⁻¹ is replaced by the inverse of the 2×2 diagonal blocks of
+    S̃_{p−1} (Concus–Golub–Meurant style), so every S̃_p keeps D_p's sparsity and is
+    factorised by SuperLU. Cost and memory are linear in P·n.
+
+    Parameters
+    ----------
+    blocks : list of P sparse (n, n) matrices D_p (n even: 2×2 blocks per vertex)
+    diag2 : (P, n/2, 2, 2) float64   the 2×2 diagonal blocks of each D_p
+    coupling : (P, n/2) float64      c_p ≥ 0 per vertex (row 0 unused)
+    """
+
+    def __init__(self, blocks, diag2, coupling):
+        P = len(blocks)
+        q = diag2.shape[1]
+        self.P, self.n = P, 2 * q
+        self.c = np.repeat(coupling, 2, axis=1)                        # (P, n)
+        Bt = diag2.copy()
+        corr = np.zeros_like(Bt)
+        for p in range(1, P):
+            inv = _inv2(Bt[p - 1])
+            corr[p] = (coupling[p] ** 2)[:, None, None] * inv
+            Bt[p] = diag2[p] - corr[p]
+        self._lus = []
+        idx = 2 * np.arange(q)
+        for p in range(P):
+            S = sp.csc_matrix(blocks[p], copy=True)
+            if p > 0 and np.any(corr[p]):
+                S = S - sp.csc_matrix(_blockdiag(corr[p], idx, self.n))
+            try:
+                self._lus.append(spla.splu(S, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                                           options={"SymmetricMode": True}))
+            except RuntimeError as err:
+                raise SolverError(f"preconditioner: frame block {p} is singular ({err})") from None
+
+    def solve(self, r):
+        """Apply M⁻¹ to r (P·n,) (forward sweep in time, then backward)."""
+        P, n = self.P, self.n
+        r = np.asarray(r, dtype=np.float64).reshape(P, n)
+        y = np.empty_like(r)
+        y[0] = self._lus[0].solve(r[0])
+        for p in range(1, P):
+            y[p] = self._lus[p].solve(r[p] + self.c[p] * y[p - 1])
+        x = y
+        for p in range(P - 2, -1, -1):
+            x[p] = y[p] + self._lus[p].solve(self.c[p + 1] * x[p + 1])
+        return x.reshape(-1)
+
+
+def _inv2(B):
+    """Inverse of (k, 2, 2) blocks."""
+    a, b, c, d = B[:, 0, 0], B[:, 0, 1], B[:, 1, 0], B[:, 1, 1]
+    det = a * d - b * c
+    out = np.empty_like(B)
+    out[:, 0, 0], out[:, 0, 1] = d / det, -b / det
+    out[:, 1, 0], out[:, 1, 1] = -c / det, a / det
+    return out
+
+
+def _blockdiag(B, idx, n):
+    rows = np.concatenate([idx, idx, idx + 1, idx + 1])
+    cols = np.concatenate([idx, idx + 1, idx, idx + 1])
+    vals = np.concatenate([B[:, 0, 0], B[:, 0, 1], B[:, 1, 0], B[:, 1, 1]])
+    return sp.coo_matrix((vals, (rows, cols)), shape=(n, n))
+
+
+class PCGResult:
+    """x, iterations, converged, negative_curvature (pᵀAp ≤ 0 met), residual (relative)."""
+
+    def __init__(self, x, iterations, converged, negative_curvature, residual):
+        self.x, self.iterations = x, iterations
+        self.converged, self.negative_curvature = converged, negative_curvature
+        self.residual = residual
+
+
+def pcg(matvec, b, precond, *, rtol=1e-8, maxiter=500, x0=None, should_cancel=None):
+    """Preconditioned conjugate gradients for A x = b, A symmetric.
+
+    Stops at ‖r‖ ≤ rtol·‖b‖, after ``maxiter`` iterations, or when a direction of
+    non-positive curvature appears (A not PD; x is then the last iterate, or None if
+    it happens at the first step).
+
+    Parameters
+    ----------
+    matvec, precond : callables (N,) -> (N,)
+    b : (N,) float64
+    """
+    x = np.zeros_like(b) if x0 is None else x0.copy()
+    r = b - matvec(x) if x0 is not None else b.copy()
+    nb = np.linalg.norm(b)
+    if nb == 0:
+        return PCGResult(x, 0, True, False, 0.0)
+    zv = precond(r)
+    p = zv.copy()
+    rz = r @ zv
+    for k in range(1, maxiter + 1):
+        if should_cancel is not None and should_cancel():
+            raise Cancelled("interpolation cancelled")
+        Ap = matvec(p)
+        pAp = p @ Ap
+        if not pAp > 0:
+            return PCGResult(x if k > 1 else None, k, False, True, np.linalg.norm(r) / nb)
+        a = rz / pAp
+        x += a * p
+        r -= a * Ap
+        res = np.linalg.norm(r) / nb
+        if res <= rtol:
+            return PCGResult(x, k, True, False, res)
+        zv = precond(r)
+        rz_new = r @ zv
+        p = zv + (rz_new / rz) * p
+        rz = rz_new
+    return PCGResult(x, maxiter, False, False, np.linalg.norm(r) / nb)
+
+
+def steihaug_cg(matvec, g, precond, radius, *, rtol=1e-8, maxiter=500, should_cancel=None):
+    """Preconditioned Steihaug–Toint truncated CG for min gᵀp + ½pᵀHp, ‖p‖_M ≤ radius.
+
+    The trust region is measured in the preconditioner's norm ‖p‖_M = √(pᵀMp), with the
+    norms of the iterates updated by recurrences (Conn, Gould & Toint 2000, Alg. 7.5.1),
+    so M itself is never needed, only M⁻¹ (``precond``). Stops on a direction of
+    non-positive curvature or at the boundary (the step then lies on it), or when
+    ‖r‖ ≤ rtol·‖g‖.
+
+    Returns (p (N,), model decrease −(gᵀp + ½pᵀHp) ≥ 0, iterations, hit_boundary).
+    """
+    p = np.zeros_like(g)
+    r = -g.copy()
+    z = precond(r)
+    d = z.copy()
+    rz = float(r @ z)
+    ng = float(np.linalg.norm(g))
+    pMp, pMd, dMd = 0.0, 0.0, rz
+    Hp = np.zeros_like(g)
+    for k in range(1, maxiter + 1):
+        if should_cancel is not None and should_cancel():
+            raise Cancelled("interpolation cancelled")
+        Hd = matvec(d)
+        kappa = float(d @ Hd)
+        alpha = rz / kappa if kappa > 0 else np.inf
+        if kappa <= 0 or pMp + 2 * alpha * pMd + alpha * alpha * dMd >= radius * radius:
+            # τ ≥ 0 with ‖p + τd‖_M = radius
+            disc = pMd * pMd + dMd * (radius * radius - pMp)
+            tau = (-pMd + np.sqrt(max(disc, 0.0))) / dMd
+            p = p + tau * d
+            Hp = Hp + tau * Hd
+            return p, -float(g @ p + 0.5 * (p @ Hp)), k, True
+        p = p + alpha * d
+        Hp = Hp + alpha * Hd
+        r = r - alpha * Hd
+        pMp = pMp + 2 * alpha * pMd + alpha * alpha * dMd
+        if np.linalg.norm(r) <= rtol * ng:
+            return p, -float(g @ p + 0.5 * (p @ Hp)), k, False
+        z = precond(r)
+        rz_new = float(r @ z)
+        beta = rz_new / rz
+        pMd = beta * (pMd + alpha * dMd)
+        dMd = rz_new + beta * beta * dMd
+        d = z + beta * d
+        rz = rz_new
+    return p, -float(g @ p + 0.5 * (p @ Hp)), maxiter, False
+
+
+class ChainPreconditioner:
+    """Exact solve of independent per-vertex chains in time (batched block Thomas).
+
+    Each of k chains is block tridiagonal over P frames with 2×2 diagonal blocks
+    B[p, j] and off-diagonal −c[p, j]·I between frames p−1 and p (the kinetic term of a
+    vertex whose spatial coupling is negligible next to its time coupling).
+
+    Parameters
+    ----------
+    diag2 : (P, k, 2, 2) float64
+    coupling : (P, k) float64 (row 0 unused)
+    """
+
+    def __init__(self, diag2, coupling):
+        P = diag2.shape[0]
+        self.c = coupling
+        inv = np.empty_like(diag2)
+        S = diag2[0]
+        inv[0] = _inv2(S)
+        for p in range(1, P):
+            S = diag2[p] - (coupling[p] ** 2)[:, None, None] * inv[p - 1]
+            inv[p] = _inv2(S)
+        self.inv = inv
+
+    def solve(self, r):
+        """r : (P, k, 2) -> (P, k, 2)."""
+        P = r.shape[0]
+        inv, c = self.inv, self.c[..., None]
+        y = np.empty_like(r)
+        y[0] = np.einsum("kab,kb->ka", inv[0], r[0])
+        for p in range(1, P):
+            y[p] = np.einsum("kab,kb->ka", inv[p], r[p] + c[p] * y[p - 1])
+        for p in range(P - 2, -1, -1):
+            y[p] = y[p] + np.einsum("kab,kb->ka", inv[p], c[p + 1] * y[p + 1])
+        return y

@@ -1,0 +1,343 @@
+"""Globalised Newton solvers for the space-time objective (ALGORITHMS.md A §2.8).
+
+Two solvers share the objective and the Hessian structure of :mod:`core.objective`:
+
+* :func:`newton_reference` — the reference's schedule literally (projected Hessian with
+  regularisation loop, Armijo halving, switch to the exact Hessian on stagnation), one
+  sparse direct factorisation (SuperLU) per iteration. Slow on big problems; used as the
+  baseline and for small systems.
+* :func:`newton_pcg` — the fast solver: each Newton system is solved by preconditioned CG
+  with the incomplete block-tridiagonal (in time) factorisation of the projected Hessian
+  (:class:`core.linalg.BlockTridiagonalPreconditioner`), linear in frames × vertices.
+  It uses the exact Hessian whenever CG finds it positive definite along its Krylov space
+  (quadratic convergence) and falls back to the projected Hessian otherwise.
+
+Both work on a full (K, n) complex array Z (keyframe rows fixed) and return a
+:class:`NewtonResult`.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+
+from .errors import Cancelled, SolverError
+from .linalg import BlockTridiagonalPreconditioner, ChainPreconditioner, Factor, pcg
+
+__all__ = ["NewtonResult", "newton_reference", "newton_pcg"]
+
+
+@dataclass
+class NewtonResult:
+    """Z (K, n) complex solution; energy; grad_norm; iterations; reason (why it stopped);
+    history: one dict per iteration (energy, grad_norm, step, alpha, projected, cg)."""
+    Z: np.ndarray
+    energy: float
+    grad_norm: float
+    iterations: int
+    reason: str
+    seconds: float = 0.0
+    history: list = field(default_factory=list)
+    linear_iterations: int = 0
+
+
+def _line_search(obj, hs, Z, f, gdx, dx, c1=0.2, min_alpha=1e-12):
+    """Armijo backtracking by halving from α = 1 (A §2.8 step 3). Returns (α, Z_new, f_new)."""
+    alpha = 1.0
+    while True:
+        Zn = hs.add_step(Z, dx, alpha)
+        fn = obj.energy(Zn)
+        if fn <= f + c1 * alpha * gdx or alpha < min_alpha:
+            return alpha, Zn, fn
+        alpha *= 0.5
+
+
+def _check_cancel(should_cancel):
+    if should_cancel is not None and should_cancel():
+        raise Cancelled("interpolation cancelled")
+
+
+def _report(progress, it, max_iter, f, gn):
+    if progress is not None:
+        progress(min(1.0, it / max(1, max_iter)),
+                 f"Newton iteration {it}: E = {f:.6f}, |grad| = {gn:.3e}")
+
+
+def newton_reference(obj, Z0, hs=None, *, max_iter=1000, grad_tol=1e-6, x_tol=1e-16,
+                     f_tol=1e-16, progress=None, should_cancel=None):
+    """The reference's globalised Newton (A §2.8), one SuperLU factorisation per iteration.
+
+    Parameters
+    ----------
+    obj : SpaceTimeObjective
+    Z0 : (K, n) complex   initial guess (keyframe rows = keyframes)
+    hs : HessianStructure or None (all vertices variable)
+    max_iter, grad_tol, x_tol, f_tol : the CLI settings (-n 1000 -g 1e-6 -x 0 -f 0)
+    progress(fraction, message), should_cancel() : job callbacks (per iteration)
+    """
+    t0 = time.perf_counter()
+    hs = obj.hessian_structure() if hs is None else hs
+    Z = Z0.copy()
+    f = obj.energy(Z)
+    g = hs.to_vector(obj.gradient(Z))
+    projected, reg, perturb = True, 1e-8, False
+    N = hs.N
+    eye = sp.identity(N, format="csr")
+    hist = []
+    reason = "max_iter"
+    it = 0
+    for it in range(1, max_iter + 1):
+        _check_cancel(should_cancel)
+        H = hs.matrix(Z, projected, shift=reg if (perturb and projected) else 0.0)
+        fac = Factor(H)
+        while not fac.positive_definite:
+            _check_cancel(should_cancel)
+            if projected:
+                perturb = True
+            fac = Factor(hs.matrix(Z, projected) + reg * eye)
+            reg = max(2 * reg, 1e-16)
+            if reg > 1e4:
+                reg, projected = 1e-6, True
+                fac = Factor(hs.matrix(Z, True))
+        dx = -fac.solve(g)
+        gdx = float(g @ dx)
+        alpha, Zn, fn = _line_search(obj, hs, Z, f, gdx, dx)
+        reg = max(reg / 2, 1e-16) if not projected else 1e-8
+        gn_vec = hs.to_vector(obj.gradient(Zn))
+        gn = float(np.linalg.norm(gn_vec))
+        ndx = float(np.linalg.norm(dx))
+        hist.append({"energy": fn, "grad_norm": gn, "step": ndx, "alpha": alpha,
+                     "projected": projected})
+        if (f - fn) / f < 1e-5 or ndx < 1e-5 or gn < 1e-4:
+            projected = False
+        f_old = f
+        Z, f, g = Zn, fn, gn_vec
+        _report(progress, it, max_iter, f, gn)
+        if alpha < 1e-8:
+            reason = "step too small"
+            break
+        if gn < grad_tol:
+            reason = "gradient tolerance"
+            break
+        if alpha * ndx < x_tol:
+            reason = "x tolerance"
+            break
+        if f_old - fn < f_tol:
+            reason = "f tolerance"
+            break
+    return NewtonResult(Z, f, float(np.linalg.norm(g)), it, reason,
+                        time.perf_counter() - t0, hist)
+
+
+def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, rel_tol=1e-13,
+               max_cg=500, forcing=1e-3, refresh=1, warm=False, progress=None,
+               should_cancel=None):
+    """The reference's Newton schedule (A §2.8) with PCG linear solves (the fast solver).
+
+    Same path as :func:`newton_reference`: SPD-projected Hessian with Armijo halving until
+    the progress stalls ((f − f_new)/f < 1e−5, ‖Δx‖ < 1e−5 or ‖g‖ < 1e−4), then the exact
+    Hessian (falling back to the projected one for a step where CG meets negative
+    curvature, instead of the reference's growing diagonal shift). Following that path
+    matters: the objective is not convex, and other globalisations (trust region with a
+    lagged metric, time continuation) end in different local minima (503.8, 500.7).
+    Each system is solved by PCG to ‖r‖ ≤ η‖g‖, η = min(0.1, forcing·√‖g‖), with
+    :class:`SpaceTimePreconditioner` (rebuilt every ``refresh`` iterations).
+
+    Parameters
+    ----------
+    obj : SpaceTimeObjective
+    Z0 : (K, n) complex   initial guess
+    hs : HessianStructure over all vertices (built if None)
+    active : vertices given the block factorisation in the preconditioner (None = all);
+             the others get per-vertex time chains. Only the preconditioner changes:
+             every vertex stays a variable of the full objective.
+    grad_tol : stop when ‖∇E‖ < grad_tol
+    rel_tol : stop when a full exact step decreases E by less than rel_tol·|E| (round-off)
+
+    Returns NewtonResult (``linear_iterations`` = total CG iterations).
+    """
+    t0 = time.perf_counter()
+    hs = obj.hessian_structure() if hs is None else hs
+    prec = SpaceTimePreconditioner(obj, hs, active)
+    Z = Z0.copy()
+    f = obj.energy(Z)
+    g = hs.to_vector(obj.gradient(Z))
+    gn = float(np.linalg.norm(g))
+    hist, total_cg = [], 0
+    reason, it = "max_iter", 0
+    projected, since = True, refresh
+    dx_prev = None
+    for it in range(1, max_iter + 1):
+        _check_cancel(should_cancel)
+        if gn < grad_tol:
+            reason, it = "gradient tolerance", it - 1
+            break
+        if since >= refresh:
+            prec.update(Z)
+            since = 0
+        since += 1
+        eta = min(0.1, max(1e-12, np.sqrt(gn) * forcing))
+        used_exact = False
+        if not projected:
+            He = hs.matrix(Z, False)
+            res = pcg(He.dot, -g, prec.solve, rtol=eta, maxiter=max_cg,
+                      should_cancel=should_cancel)
+            total_cg += res.iterations
+            used_exact = not res.negative_curvature
+        if not used_exact:
+            Hp = hs.matrix(Z, True)
+            res = pcg(Hp.dot, -g, prec.solve, rtol=eta, maxiter=max_cg,
+                      x0=dx_prev if warm else None, should_cancel=should_cancel)
+            total_cg += res.iterations
+            if res.x is None:
+                raise SolverError("newton: projected Hessian is not positive definite")
+        dx = res.x
+        gdx = float(g @ dx)
+        if not gdx < 0:
+            dx, gdx = -g, -float(g @ g)                    # safeguard: steepest descent
+        dx_prev = dx
+        alpha, Zn, fn = _line_search(obj, hs, Z, f, gdx, dx)
+        gvec = hs.to_vector(obj.gradient(Zn))
+        gn_new = float(np.linalg.norm(gvec))
+        ndx = float(np.linalg.norm(dx))
+        hist.append({"energy": fn, "grad_norm": gn_new, "step": ndx, "alpha": alpha,
+                     "projected": not used_exact, "cg": res.iterations})
+        decrease = f - fn
+        if decrease / abs(f) < 1e-5 or ndx < 1e-5 or gn_new < 1e-4:
+            projected = False
+        Z, f, g, gn = Zn, fn, gvec, gn_new
+        _report(progress, it, max_iter, f, gn)
+        if gn < grad_tol:
+            reason = "gradient tolerance"
+            break
+        if used_exact and alpha == 1.0 and decrease < rel_tol * abs(f):
+            reason = "energy stagnation at round-off"
+            break
+        if alpha < 1e-8:
+            reason = "step too small"
+            break
+    return NewtonResult(Z, f, gn, it, reason, time.perf_counter() - t0, hist, total_cg)
+
+
+class SpaceTimePreconditioner:
+    """SPD preconditioner of the (full) space-time Hessian, rebuilt by :meth:`update`.
+
+    Vertices in ``active`` get the incomplete block-tridiagonal factorisation
+    (:class:`BlockTridiagonalPreconditioner`, spatial coupling kept); the others — the
+    vertices whose kinetic weight dwarfs their spatial coupling (w_v up to 1e10 in the
+    reference's edits) — get exact per-vertex time chains (:class:`ChainPreconditioner`),
+    which cost almost nothing. The coupling between the two sets is left to CG.
+    Both parts use the SPD-projected unit term.
+    """
+
+    def __init__(self, obj, hs, active=None):
+        n = obj.mesh.n_vertices
+        if hs.q != n:
+            raise SolverError("internal: SpaceTimePreconditioner needs all vertices variable")
+        if active is None:
+            act = np.ones(n, dtype=bool)
+        elif np.asarray(active).dtype == bool:
+            act = np.asarray(active).copy()
+        else:
+            act = np.zeros(n, dtype=bool)
+            act[np.asarray(active, dtype=np.int64)] = True
+        self.A = np.flatnonzero(act)
+        self.B = np.flatnonzero(~act)
+        self.hs = hs
+        self.hsA = hs if self.B.size == 0 else obj.hessian_structure(self.A)
+        self.coupling = hs.coupling()
+        self.P, self.n = hs.P, n
+
+    def update(self, Z):
+        hsA = self.hsA
+        HA = hsA.matrix(Z, True)
+        d2 = self.hs.diagonal_blocks(Z, True)
+        self.precA = (BlockTridiagonalPreconditioner(hsA.frame_blocks(HA), d2[:, self.A],
+                                                     self.coupling[:, self.A])
+                      if self.A.size else None)
+        self.chain = (ChainPreconditioner(d2[:, self.B], self.coupling[:, self.B])
+                      if self.B.size else None)
+
+    def solve(self, r):
+        if self.B.size == 0:
+            return self.precA.solve(r)
+        r3 = r.reshape(self.P, self.n, 2)
+        out = np.empty_like(r3)
+        if self.A.size:
+            out[:, self.A] = self.precA.solve(r3[:, self.A].ravel()).reshape(self.P, -1, 2)
+        out[:, self.B] = self.chain.solve(r3[:, self.B])
+        return out.reshape(-1)
+
+
+def newton_trust_region(obj, Z0, hs=None, *, active=None, max_iter=200, grad_tol=1e-6,
+                        rel_tol=1e-13, max_cg=300, refresh=1, forcing=1e-3, progress=None,
+                        should_cancel=None):
+    """Trust-region Newton with the exact Hessian and preconditioned Steihaug CG.
+
+    The exact Hessian's negative curvature (the unit term is not convex) is followed to
+    the trust-region boundary instead of being projected away, which is what makes this
+    converge in far fewer iterations than the reference's projected Newton. The trust
+    region is measured in the norm of the block-tridiagonal preconditioner built from the
+    SPD-projected Hessian (rebuilt every ``refresh`` iterations).
+
+    Returns NewtonResult (``linear_iterations`` = total CG iterations).
+    """
+    from .linalg import steihaug_cg
+    t0 = time.perf_counter()
+    hs = obj.hessian_structure() if hs is None else hs
+    Z = Z0.copy()
+    f = obj.energy(Z)
+    g = hs.to_vector(obj.gradient(Z))
+    gn = float(np.linalg.norm(g))
+    prec = SpaceTimePreconditioner(obj, hs, active)
+    hist, total_cg = [], 0
+    reason, it = "max_iter", 0
+    radius = None
+    since = refresh
+    for it in range(1, max_iter + 1):
+        _check_cancel(should_cancel)
+        if gn < grad_tol:
+            reason, it = "gradient tolerance", it - 1
+            break
+        if since >= refresh:
+            prec.update(Z)
+            since = 0
+        since += 1
+        if radius is None:
+            z0 = prec.solve(-g)
+            radius = float(np.sqrt(max(-(g @ z0), 1e-300)))
+        He = hs.matrix(Z, False)
+        eta = min(0.1, max(1e-10, np.sqrt(gn) * forcing))
+        p, pred, ncg, boundary = steihaug_cg(He.dot, g, prec.solve, radius, rtol=eta,
+                                             maxiter=max_cg, should_cancel=should_cancel)
+        total_cg += ncg
+        Zn = hs.add_step(Z, p)
+        fn = obj.energy(Zn)
+        rho = (f - fn) / pred if pred > 0 else -1.0
+        accepted = rho > 1e-4
+        if rho < 0.25:
+            radius *= 0.25
+        elif rho > 0.75 and boundary:
+            radius *= 2.0
+        if accepted:
+            gvec = hs.to_vector(obj.gradient(Zn))
+            decrease = f - fn
+            Z, f, g, gn = Zn, fn, gvec, float(np.linalg.norm(gvec))
+        else:
+            decrease = None
+        hist.append({"energy": f, "grad_norm": gn, "step": float(np.linalg.norm(p)),
+                     "rho": rho, "radius": radius, "boundary": boundary, "cg": ncg,
+                     "accepted": accepted})
+        _report(progress, it, max_iter, f, gn)
+        if gn < grad_tol:
+            reason = "gradient tolerance"
+            break
+        if decrease is not None and not boundary and decrease < rel_tol * abs(f):
+            reason = "energy stagnation at round-off"
+            break
+        if radius < 1e-14:
+            reason = "trust region collapsed"
+            break
+    return NewtonResult(Z, f, gn, it, reason, time.perf_counter() - t0, hist, total_cg)
