@@ -28,11 +28,11 @@ from typing import Optional, Sequence
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.linalg import splu
 
 from .edit import Keyframe
 from .errors import CWFError, SolverError
 from .fields import VectorHeat, omega_from_vectors, project_to_tangent, smoothest_vector_field
+from .linalg import factorize
 from .regions import grow_faces
 from .stripes import StripeSolver
 
@@ -198,9 +198,9 @@ def amplitude_from_sources(mesh, omega, regions, values, s_coef=1.0, area_scaled
     fi = np.flatnonzero(infl)
     amp = np.zeros(n)
     try:
-        amp[fi] = splu(H[fi][:, fi].tocsc()).solve(data_b[fi])
-    except RuntimeError as err:
-        raise SolverError(f"amplitude solve: singular system ({err})") from None
+        amp[fi] = factorize(H[fi][:, fi], spd=True).solve(data_b[fi])
+    except SolverError as err:
+        raise SolverError(f"amplitude solve: {err}") from None
     return np.maximum(amp, 0.0)
 
 

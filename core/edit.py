@@ -22,11 +22,11 @@ from typing import NamedTuple
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.linalg import splu
 
 from .cwf import validate_cwf
 from .errors import CWFError, SolverError
-from .regions import (Region, RegionLabels, labels_from_reference, labels_from_regions,
+from .linalg import factorize
+from .regions import (Region, labels_from_reference, labels_from_regions,
                       region_from_faces, region_from_weights)
 from .stripes import StripeSolver
 
@@ -230,9 +230,9 @@ def _solve_free(H, free, x_fixed_full, rhs_extra, what):
     Hff = H[fi][:, fi]
     b = rhs_extra[fi] - H[fi][:, ci] @ x_fixed_full[ci]
     try:
-        x[fi] = splu(Hff.tocsc()).solve(b)
-    except RuntimeError as err:
-        raise SolverError(f"{what}: singular interface system ({err})") from None
+        x[fi] = factorize(Hff, spd=True).solve(b)
+    except SolverError as err:
+        raise SolverError(f"{what}: {err}") from None
     return x
 
 
