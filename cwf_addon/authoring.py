@@ -16,6 +16,8 @@ Keyframe semantics
 * Every F-curve key on a region's edit parameter (``I`` over the property) at a frame after
   the first base keyframe is a wrinkle keyframe too: an ``EDIT`` keyframe at that frame.
   :func:`collect_wrinkle_keyframes` returns all of them, sorted by frame; the bake calls it.
+* The arrows (sources) belong to the object. Editing them re-designs the *active* keyframe
+  if it is a designed one (:func:`follow_arrows`); other keyframes keep their arrays.
 
 Markers
 -------
@@ -523,6 +525,31 @@ def design_keyframe(obj, mesh):
         raise _core.CWFError(f"object '{obj.name}': a designed keyframe needs at least one "
                              "source (place an arrow first)")
     return arrows.design_from_sources(design, mesh, sources)
+
+
+def sources_signature(obj):
+    """Hashable summary of the object's sources (detects arrow edits made in the panel)."""
+    return tuple((tuple(round(x, 7) for x in src.location), tuple(round(x, 7) for x in
+                  src.direction), round(src.wavelength, 9), round(src.amplitude, 9),
+                  round(src.radius, 9)) for src in _settings(obj).sources)
+
+
+def follow_arrows(obj, mesh=None):
+    """Re-design the active keyframe from the current arrows if it is a DESIGNED one.
+
+    The arrows belong to the object; editing them edits the active designed keyframe (other
+    keyframes keep their stored arrays). Returns the keyframe's frame, or None if nothing
+    was re-designed (no active designed keyframe, or no source left)."""
+    from . import bridge, storage
+    s = _settings(obj)
+    if not 0 <= s.active_keyframe < len(s.keyframes) or not len(s.sources):
+        return None
+    item = s.keyframes[s.active_keyframe]
+    if item.kind != 'DESIGNED':
+        return None
+    mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
+    storage.set_keyframe_arrays(obj, item, design_keyframe(obj, mesh), mesh=mesh)
+    return item.frame
 
 
 # ---------------------------------------------------------------- what the bake uses

@@ -5,10 +5,11 @@ The preview object ``<name>_cwf_preview`` holds the fine mesh of
 first build is expensive); an update writes its positions ``V_f + s·Re(z_f)·N_f`` with one
 ``foreach_set`` — the same formula as the bake (s = ``amplitude_scale``).
 
-Which keyframe is shown (:func:`preview_cwf`): the active keyframe of the list; an ``EDIT``
-keyframe is recomputed from its base with the regions' *current* parameters (so dragging a
-slider shows the edit), a ``DESIGNED`` one from the *current* sources. With no keyframe, the
-sources' design is shown. Updates are driven by the operators that change sources, regions or
+Which keyframe is shown (:func:`preview_cwf`): the active keyframe of the list, exactly as the
+bake will use it: an ``EDIT`` keyframe is recomputed from its base with the regions' *current*
+parameters (so dragging a slider shows the edit), a designed or imported one shows its stored
+arrays (arrow edits re-design the active designed keyframe first,
+:func:`cwf_addon.authoring.follow_arrows`). With no keyframe, the arrows' design is shown. Updates are driven by the operators that change sources, regions or
 keyframes and, in the UI, by a depsgraph handler (see :mod:`cwf_addon.ui_state`).
 """
 from __future__ import annotations
@@ -50,8 +51,6 @@ def preview_cwf(obj, mesh, live=True):
     if live and item.kind == 'EDIT' and len(s.regions):
         base = authoring._base_before(obj, item.frame, mesh)
         return authoring.edit_keyframe(obj, mesh, base, item.frame)
-    if live and item.kind == 'DESIGNED' and len(s.sources):
-        return authoring.design_keyframe(obj, mesh)
     return storage.get_keyframe_arrays(obj, item, mesh=mesh)
 
 

@@ -3,8 +3,9 @@
 Registering :class:`CWFUIState` (its ``register`` classmethod) also installs:
 
 * a ``depsgraph_update_post`` handler that keeps keyframes and timeline markers in sync
-  (:func:`cwf_addon.authoring.sync_all`) and, in the UI, schedules a preview refresh when an
-  object with a shown preview changed;
+  (:func:`cwf_addon.authoring.sync_all`) and, in the UI, re-designs the active designed
+  keyframe when an arrow was edited in the panel (:func:`cwf_addon.authoring.follow_arrows`)
+  and schedules a preview refresh when an object with a shown preview changed;
 * in the UI only (timers never fire in the bpy module): a 0.5 s timer running the marker sync
   (moving a marker in the timeline does not always send a depsgraph update) and the viewport
   overlay (:mod:`cwf_addon.overlay`).
@@ -16,7 +17,7 @@ from bpy.props import BoolProperty, EnumProperty, FloatProperty
 
 from . import _core
 
-_busy = {"sync": False, "pending": set()}
+_busy = {"sync": False, "pending": set(), "sigs": {}}
 SYNC_INTERVAL = 0.5
 
 
@@ -74,11 +75,19 @@ def on_depsgraph_update(scene, depsgraph=None):
     _sync(scene)
     if bpy.app.background or depsgraph is None:
         return
-    from . import preview
+    from . import authoring, preview
     for upd in depsgraph.updates:
         ob = upd.id.original if isinstance(upd.id, bpy.types.Object) else None
-        if ob is not None and ob.type == 'MESH' and not preview.is_preview(ob) \
-                and getattr(ob.cwf, "show_preview", False):
+        if ob is None or ob.type != 'MESH' or preview.is_preview(ob) or not hasattr(ob, "cwf"):
+            continue
+        sig = authoring.sources_signature(ob)
+        if _busy["sigs"].get(ob.name, sig) != sig:       # an arrow was edited in the panel
+            try:
+                authoring.follow_arrows(ob)
+            except _core.CWFError:
+                pass
+        _busy["sigs"][ob.name] = sig
+        if getattr(ob.cwf, "show_preview", False):
             _busy["pending"].add(ob.name)
     if _busy["pending"] and not bpy.app.timers.is_registered(_refresh_timer):
         bpy.app.timers.register(_refresh_timer, first_interval=0.05)

@@ -8,8 +8,14 @@ The maths lives in ``core.arrows`` / ``cwf_addon.arrows``; only event handling i
 import bpy
 from bpy.props import FloatProperty, FloatVectorProperty, IntProperty
 
-from ..cwf_addon import _core, arrows
+from ..cwf_addon import _core, arrows, authoring, preview
 from .keyframes import CWFObjectOperator
+
+
+def _followed(ob):
+    """Re-design the active designed keyframe from the arrows; the report text."""
+    frame = authoring.follow_arrows(ob)
+    return None if frame is None else f"Keyframe at frame {frame} re-designed"
 
 
 class CWF_OT_source_add(CWFObjectOperator, bpy.types.Operator):
@@ -31,6 +37,7 @@ class CWF_OT_source_add(CWFObjectOperator, bpy.types.Operator):
         arrows.add_source(ob, tuple(self.location), tuple(self.direction),
                           self.wavelength or None, None if self.amplitude < 0 else self.amplitude,
                           self.radius or None)
+        return _followed(ob)
 
 
 class CWF_OT_source_remove(CWFObjectOperator, bpy.types.Operator):
@@ -41,10 +48,11 @@ class CWF_OT_source_remove(CWFObjectOperator, bpy.types.Operator):
 
     def run(self, context, ob):
         arrows.remove_source(ob, ob.cwf.active_source if self.index < 0 else self.index)
+        return _followed(ob)
 
 
 class CWF_OT_source_snap(CWFObjectOperator, bpy.types.Operator):
-    """Re-project a source's location and direction onto the surface after editing them"""
+    """Re-project a source onto the surface after editing it (re-designs the active keyframe)"""
     bl_idname = "cwf.source_snap"
     bl_label = "Snap Wrinkle Source"
     index: IntProperty(name="Index", default=-1, description="Source (-1: the active one)")
@@ -53,6 +61,7 @@ class CWF_OT_source_snap(CWFObjectOperator, bpy.types.Operator):
         i = ob.cwf.active_source if self.index < 0 else self.index
         src = ob.cwf.sources[i] if 0 <= i < len(ob.cwf.sources) else None
         arrows.set_source(ob, i, location=None if src is None else tuple(src.location))
+        return _followed(ob)
 
 
 class CWF_OT_arrow_tool(CWFObjectOperator, bpy.types.Operator):
@@ -93,7 +102,9 @@ class CWF_OT_arrow_tool(CWFObjectOperator, bpy.types.Operator):
                 self._drag.move(ray)
                 context.area.tag_redraw()
             elif event.type == 'LEFTMOUSE' and event.value == 'RELEASE':
-                self._drag.release()
+                if self._drag.release() is not None:
+                    _followed(context.object)
+                    preview.refresh(context.object)
             elif event.type in {'RET', 'RIGHTMOUSE', 'ESC'}:
                 context.workspace.status_text_set(None)
                 return {'FINISHED'}

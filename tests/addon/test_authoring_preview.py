@@ -29,14 +29,15 @@ def test_preview_equals_core_output_and_follows_changes(ext):
     np.testing.assert_array_equal(got_F.reshape(-1, 3), up.F)
     np.testing.assert_array_equal(positions(pv), want.astype(np.float32))
     assert np.max(np.linalg.norm(want - up.V, axis=1)) > 0.01     # it is displaced
-    # changing the arrow updates the (designed, live) preview
-    with ctx(ob):
-        bpy.ops.cwf.source_snap()
+    # editing the arrow re-designs the active designed keyframe, and the preview follows
     ob.cwf.sources[0].wavelength = 0.2
     with ctx(ob):
-        bpy.ops.cwf.preview_update()
-    live = ext.cwf_addon.authoring.design_keyframe(ob, ext.cwf_addon.bridge.mesh_to_trimesh(ob))
-    want2, _ = _core_positions(ext, ob, live, 2, 3.0)
+        bpy.ops.cwf.source_snap()
+    mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
+    redesigned = ext.cwf_addon.storage.get_keyframe_arrays(ob, 0)
+    live = ext.cwf_addon.authoring.design_keyframe(ob, mesh)
+    np.testing.assert_array_equal(redesigned.omega, live.omega)     # what you see is baked
+    want2, _ = _core_positions(ext, ob, redesigned, 2, 3.0)
     np.testing.assert_array_equal(positions(pv), want2.astype(np.float32))
     assert not np.allclose(want2, want)
     with ctx(ob):
