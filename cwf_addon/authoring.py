@@ -579,3 +579,16 @@ def collect_wrinkle_keyframes(obj, mesh=None):
         out.append((p.frame, edit_keyframe(obj, mesh, by_frame[p.base], p.frame, fcurves,
                                            solver)))
     return out
+
+
+def edit_region_labels(obj, mesh=None):
+    """``core.regions.RegionLabels`` of all the object's regions (selected / interface /
+    fixed faces), or None without regions: the ``region`` argument of
+    ``core.interpolate.interpolate_keyframes`` (active set and kinetic weight, A §2.6–2.7)."""
+    from . import bridge
+    s = _settings(obj)
+    if not len(s.regions):
+        return None
+    mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
+    return _core.submodule("regions").labels_from_regions(
+        mesh, [region_of(obj, r, mesh) for r in s.regions])

@@ -123,3 +123,20 @@ def test_region_errors(ext):
     with ctx(ob), pytest.raises(RuntimeError, match="region 0 out of range"):
         bpy.ops.cwf.region_remove(index=0)
     assert len(ob.cwf.regions) == 0 and len(ob.vertex_groups) == 0
+
+
+def test_edit_region_labels_for_the_interpolation(ext):
+    ob = grid_object(ext, n=10)
+    auth = ext.cwf_addon.authoring
+    assert auth.edit_region_labels(ob) is None
+    mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
+    auth.create_region_group(ob, "A", seed_face=20, seed_rings=1)
+    auth.create_region_group(ob, "B", seed_face=170, seed_rings=1)
+    auth.add_region(ob, "A", interface_width=1)
+    auth.add_region(ob, "B", interface_width=2)
+    got = auth.edit_region_labels(ob)
+    regs = [ext.core.regions.region_from_weights(mesh, _weights(ext, ob, n), 0.5, w)
+            for n, w in (("A", 1), ("B", 2))]
+    want = ext.core.regions.labels_from_regions(mesh, regs)
+    np.testing.assert_array_equal(got.face_labels, want.face_labels)
+    assert got.has_selection and got.V_int.dtype == bool
