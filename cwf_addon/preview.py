@@ -77,6 +77,7 @@ def _ensure_object(obj, up):
         for col in (obj.users_collection or (bpy.context.scene.collection,)):
             col.objects.link(ob)
         ob.hide_select = True
+        ob.hide_render = True               # a viewport aid; the bake makes the real object
     ob.matrix_world = obj.matrix_world
     return ob
 
