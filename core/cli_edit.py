@@ -219,17 +219,24 @@ def run_design(args):
             for key in ("wavelength", "amplitude"):
                 if key not in g:
                     raise CWFError(f"global: missing key '{key}'")
-            lam = _number(g, ("wavelength",), None, "wavelength")
+            try:
+                lam = _number(g, ("wavelength",), None, "wavelength")
+            except CWFError as err:
+                raise CWFError(f"global.{err}") from None
             amp = g["amplitude"]
             if isinstance(amp, bool) or not isinstance(amp, (int, float)) or amp < 0:
                 raise CWFError(f"global.amplitude: expected a number >= 0, got {amp!r}")
             direction = g.get("direction", "smoothest")
-            field = None
-            if direction != "smoothest":
-                d = np.asarray(direction, dtype=np.float64) if isinstance(direction, list) \
-                    else None
+            field = direction
+            if not isinstance(direction, str):
+                try:
+                    d = np.asarray(direction, dtype=np.float64) \
+                        if isinstance(direction, list) else None
+                except (TypeError, ValueError):
+                    d = None
                 if d is None or d.shape != (3,) or not np.all(np.isfinite(d)):
-                    raise CWFError(f"global.direction: expected \"smoothest\" or [x, y, z], "
+                    raise CWFError(f"global.direction: expected \"smoothest\", "
+                                   f"\"min_curvature\", \"max_curvature\" or [x, y, z], "
                                    f"got {direction!r}")
                 field = np.tile(d, (mesh.n_vertices, 1))
             kf = design_from_field(mesh, lam, amp, field)

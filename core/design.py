@@ -31,7 +31,8 @@ import scipy.sparse as sp
 
 from .edit import Keyframe
 from .errors import CWFError, SolverError
-from .fields import VectorHeat, omega_from_vectors, project_to_tangent, smoothest_vector_field
+from .fields import (VectorHeat, omega_from_vectors, principal_direction_field,
+                     project_to_tangent, smoothest_vector_field)
 from .linalg import factorize
 from .regions import grow_faces
 from .stripes import StripeSolver
@@ -307,8 +308,10 @@ def design_from_field(mesh, wavelength, amplitude, field=None, solver=None):
     ----------
     wavelength : float > 0   scene units
     amplitude : float >= 0 or (n,) array
-    field : (n, 3) or None   per-vertex directions (normalised here; zero vectors stay
-                             zero); default the globally smoothest field
+    field : (n, 3) array, "smoothest", "min_curvature", "max_curvature" or None
+        per-vertex directions (projected and normalised here; zero vectors stay zero), or a
+        named field: the globally smoothest one (default, also for None) or the oriented
+        principal curvature directions (:func:`core.fields.principal_direction_field`)
     solver : StripeSolver or None
 
     Returns
@@ -323,8 +326,13 @@ def design_from_field(mesh, wavelength, amplitude, field=None, solver=None):
     amp = np.broadcast_to(np.asarray(amplitude, dtype=np.float64), (n,)).copy()
     if not np.all(np.isfinite(amp)) or np.any(amp < 0):
         raise CWFError("amplitude: expected finite values >= 0")
-    if field is None:
+    if field is None or (isinstance(field, str) and field == "smoothest"):
         X = smoothest_vector_field(mesh)
+    elif isinstance(field, str):
+        if field not in ("min_curvature", "max_curvature"):
+            raise CWFError(f"field: expected an (n, 3) array, 'smoothest', 'min_curvature' or "
+                           f"'max_curvature', got {field!r}")
+        X = principal_direction_field(mesh, field[:3])
     else:
         X = np.asarray(field, dtype=np.float64)
         if X.shape != (n, 3) or not np.all(np.isfinite(X)):

@@ -8,6 +8,8 @@
   (no intrinsic Delaunay retriangulation, as the reference). Its solves are prefactored.
 * :func:`smoothest_vector_field`: the globally smoothest unit vector field (Knöppel et al.
   2013 style), the smallest eigenvector of the connection Laplacian.
+* :func:`principal_direction_field`: principal curvature directions (libigl), a line field
+  turned into a vector field by :func:`orient_line_field`.
 
 Units: frequency vectors are in radians per scene unit; wavelength λ = 2π/|v|.
 """
@@ -19,7 +21,8 @@ from .cwf import face_vectors, vector_field_to_omega, vertex_vectors
 from .errors import CWFError, SolverError
 
 __all__ = ["omega_from_vectors", "vectors_from_omega", "VectorHeat", "smoothest_vector_field",
-           "project_to_tangent", "plane_wave_omega"]
+           "principal_direction_field", "orient_line_field", "project_to_tangent",
+           "plane_wave_omega"]
 
 
 def omega_from_vectors(mesh, X, where="vertex"):
@@ -183,3 +186,86 @@ def smoothest_vector_field(mesh, vh=None):
     mag = np.abs(u)
     unit = np.where(mag > 1e-12 * mag.max(), u / np.where(mag > 0, mag, 1), 0)
     return vh.to_3d(np.stack([unit.real, unit.imag], 1))
+
+
+def orient_line_field(mesh, D):
+    """Choose signs for a line field so that neighbouring vectors agree where possible.
+
+    Parameters
+    ----------
+    D : (n, 3) float   per-vertex directions defined up to sign
+
+    Returns
+    -------
+    (n, 3) float64   ``s_v · D_v`` with s_v = ±1 constant along a maximum-agreement spanning
+    tree (edge cost 1 − |cos| between the neighbours' directions), so flips concentrate on
+    the few edges off the tree. A line field with half-integer singularities cannot be
+    oriented everywhere: there a seam of opposite neighbours remains (ω ≈ 0 across it).
+
+    Notes
+    -----
+    The sign of a vertex is the product of the edge signs on its tree path to the root,
+    computed by pointer jumping (log₂(depth) vectorised steps, no per-vertex loop).
+    """
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import breadth_first_order, connected_components, \
+        minimum_spanning_tree
+
+    n = mesh.n_vertices
+    D = np.asarray(D, dtype=np.float64)
+    if D.shape != (n, 3):
+        raise CWFError(f"D: expected shape ({n}, 3), got {D.shape}")
+    E = mesh.E
+    nd = np.linalg.norm(D, axis=1)
+    cos = np.sum(D[E[:, 0]] * D[E[:, 1]], 1) / np.maximum(nd[E[:, 0]] * nd[E[:, 1]], 1e-300)
+    G = sp.coo_matrix((1.0 - np.abs(cos) + 1e-3, (E[:, 0], E[:, 1])), shape=(n, n)).tocsr()
+    T = minimum_spanning_tree(G)
+    T = (T + T.T).tocsr()
+    ncomp, lab = connected_components(T, directed=False)
+    pred = np.full(n, -1, dtype=np.int64)
+    for c in range(ncomp):                                   # one BFS per component
+        root = int(np.flatnonzero(lab == c)[0])
+        _, p = breadth_first_order(T, root, directed=False, return_predecessors=True)
+        mine = lab == c
+        pred[mine] = p[mine]
+    pred[pred < 0] = -1
+    has = pred >= 0
+    sgn = np.ones(n)
+    sgn[has] = np.sign(np.sum(D[has] * D[pred[has]], 1))
+    sgn[sgn == 0] = 1.0
+    # pointer jumping: acc[v] = product of edge signs from v up to (but excluding) p[v]
+    acc, p = sgn.copy(), pred.copy()
+    while np.any(p >= 0):
+        live = p >= 0
+        acc[live] = acc[live] * acc[p[live]]
+        p[live] = p[p[live]]
+    return D * acc[:, None]
+
+
+def principal_direction_field(mesh, which="min", radius=5):
+    """Unit principal curvature directions as an oriented vector field (n, 3).
+
+    Parameters
+    ----------
+    which : "min" | "max"   direction of minimal or maximal curvature (libigl
+        ``principal_curvature``, quadric fit on the ``radius``-ring)
+    radius : int >= 1
+
+    Returns
+    -------
+    (n, 3) float64 unit tangent vectors, oriented by :func:`orient_line_field`. Near umbilics
+    (sphere-like regions) the directions are arbitrary.
+    """
+    import igl
+    if which not in ("min", "max"):
+        raise CWFError(f"which: expected 'min' or 'max', got {which!r}")
+    if isinstance(radius, bool) or not isinstance(radius, (int, np.integer)) or radius < 1:
+        raise CWFError(f"radius: expected an integer >= 1, got {radius!r}")
+    out = igl.principal_curvature(np.ascontiguousarray(mesh.V), np.ascontiguousarray(mesh.F),
+                                  int(radius))
+    PD1, PD2 = np.asarray(out[0]), np.asarray(out[1])     # libigl: PD1 max, PD2 min
+    D = PD2 if which == "min" else PD1
+    D = project_to_tangent(mesh, np.arange(mesh.n_vertices), D)
+    nrm = np.linalg.norm(D, axis=1, keepdims=True)
+    D = np.where(nrm > 0, D / np.where(nrm > 0, nrm, 1), 0)
+    return orient_line_field(mesh, D)

@@ -148,3 +148,13 @@ def test_bad_sources(plane):
         des.design([])
     with pytest.raises(CWFError, match="wavelength: expected > 0"):
         design_from_field(mesh, -1.0, 0.01)
+
+
+def test_design_from_principal_directions_on_cylinder():
+    from tests.core.fixtures import cylinder
+    mesh = TriMesh(*cylinder(48, 30, height=2.0, radius=0.5))
+    kf = design_from_field(mesh, 0.25, 0.01, field="min_curvature")   # rings around the axis
+    inner = (mesh.V[:, 2] > 0.3) & (mesh.V[:, 2] < 1.7)
+    assert abs(measured_wavelength(mesh, kf.z, inner) / 0.25 - 1) < 0.02   # measured 0.3 %
+    with pytest.raises(CWFError, match="field: expected an"):
+        design_from_field(mesh, 0.25, 0.01, field="mean_curvature")

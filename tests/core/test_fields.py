@@ -3,7 +3,8 @@ import numpy as np
 import pytest
 
 from core.errors import CWFError
-from core.fields import (VectorHeat, omega_from_vectors, plane_wave_omega,
+from core.fields import (VectorHeat, omega_from_vectors, orient_line_field, plane_wave_omega,
+                         principal_direction_field,
                          project_to_tangent, smoothest_vector_field, vectors_from_omega)
 from core.mesh import TriMesh
 from tests.core.fixtures import flat_grid, icosphere
@@ -99,3 +100,26 @@ def test_errors(grid):
         VectorHeat(grid, 0.0)
     with pytest.raises(CWFError, match="where: expected 'vertex' or 'face'"):
         vectors_from_omega(grid, np.zeros(grid.n_edges), "edge")
+
+
+def test_orient_line_field_and_principal_directions():
+    from tests.core.fixtures import cylinder
+    mesh = TriMesh(*cylinder(48, 30, height=2.0, radius=0.5))
+    rng = np.random.default_rng(2)
+    # a constant field with random signs is oriented back to one sign
+    D = np.tile([0.0, 0.0, 1.0], (mesh.n_vertices, 1)) * rng.choice([-1.0, 1.0], (mesh.n_vertices, 1))
+    O = orient_line_field(mesh, D)
+    assert np.all(np.abs(O) == np.abs(D))
+    assert np.all(O[:, 2] == O[0, 2])
+    # cylinder: minimal curvature along the axis, maximal around it
+    dmin = principal_direction_field(mesh, "min")
+    dmax = principal_direction_field(mesh, "max")
+    assert np.abs(dmin[:, 2]).min() > 0.999
+    assert np.abs(dmax[:, 2]).max() < 0.05
+    E = mesh.E
+    assert np.sum(dmin[E[:, 0]] * dmin[E[:, 1]], 1).min() > 0.99      # oriented, no seam
+    assert np.sum(dmax[E[:, 0]] * dmax[E[:, 1]], 1).min() > 0.9
+    with pytest.raises(CWFError, match="which: expected 'min' or 'max'"):
+        principal_direction_field(mesh, "mean")
+    with pytest.raises(CWFError, match=r"D: expected shape"):
+        orient_line_field(mesh, D[:3])
