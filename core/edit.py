@@ -336,8 +336,11 @@ def edit_keyframe(mesh, omega, amp, z, regions, *, solver=None):
     Returns
     -------
     Keyframe(omega1 (e,), amp1 (n,), z1 (n,) unit)
-        Outside the edited regions and their interfaces (V_fix, E_fix) the input is kept bit
-        for bit; inside, z1 comes from the fixed-region Knöppel solve against omega1.
+        On V_fix the amplitude and z̃ are kept bit for bit, and so is ω on every E_fix edge
+        without an endpoint in V_sel (all of E_fix unless a fixed face touches a selected
+        vertex, which needs a very thin interface: there the reference's corner loop mixes
+        ω⁰ and the edited value, A §3.3). Inside, z1 comes from the fixed-region Knöppel
+        solve against omega1.
     """
     omega, amp, z = validate_cwf(mesh, omega, amp, z)
     if isinstance(regions, RegionEdit):
