@@ -97,7 +97,8 @@ class RegionEdit:
     region : Region, (n,) float weights in [0, 1], (m,) bool face mask, face indices, or None
         None means the whole mesh (a global edit, no interface). Weights follow
         :func:`core.regions.region_from_weights` (vertex painted when weight ≥ 0.5, face
-        selected when all its corners are painted).
+        selected when all its corners are painted; other faces with a corner of weight > 0,
+        and the ``interface_width`` rings around the selection, are interface).
     rotate_deg : float   rotation of the wrinkle direction, degrees, CCW about the normal
     freq_scale : float   frequency factor (2 = half the wavelength), > 0
     amp_scale : float    amplitude factor, >= 0

@@ -25,8 +25,9 @@ Rules (A §3.1)
 Weights → labels (documented rule for vertex groups)
 ----------------------------------------------------
 A vertex is *painted* when its weight is ≥ ``threshold`` (default 0.5). A face is selected when
-**all three** of its corners are painted (so edits never leak outside the painted area); the
-interface is the faces within ``interface_width`` face-dilation rings of the selection.
+**all three** of its corners are painted (so edits never leak outside the painted area). The
+interface is the faces within ``interface_width`` face-dilation rings of the selection, plus
+every other face with a corner of weight > 0 (a soft brush fall-off becomes blend zone).
 """
 from __future__ import annotations
 
@@ -193,8 +194,13 @@ def region_from_weights(mesh, weights, threshold=0.5, interface_width=3):
     Parameters
     ----------
     weights : (n,) float   values outside [0, 1] are refused
-    threshold : float      a vertex is painted when ``weight >= threshold``
-    interface_width : int  interface rings (face dilation) around the selected faces
+    threshold : float in (0, 1]   a vertex is painted when ``weight >= threshold``
+    interface_width : int  interface rings (face dilation) around the selected faces; faces
+                           with a corner of weight > 0 outside the selection are interface too
+
+    Returns
+    -------
+    Region
     """
     n = mesh.n_vertices
     w = np.asarray(weights, dtype=np.float64)
@@ -203,7 +209,11 @@ def region_from_weights(mesh, weights, threshold=0.5, interface_width=3):
     bad = np.flatnonzero(~np.isfinite(w) | (w < 0) | (w > 1))
     if bad.size:
         raise CWFError(f"weights: expected values in [0, 1], got {w[bad[0]]} at vertex {bad[0]}")
-    return region_from_vertices(mesh, w >= threshold, interface_width)
+    if not (0 < threshold <= 1):
+        raise CWFError(f"threshold: expected a number in (0, 1], got {threshold}")
+    r = region_from_vertices(mesh, w >= threshold, interface_width)
+    soft = np.any(w[mesh.F] > 0, axis=1) & ~r.selected
+    return Region(r.selected, _readonly(r.interface | soft))
 
 
 class RegionLabels:

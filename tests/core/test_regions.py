@@ -85,6 +85,15 @@ def test_region_from_selections(grid):
     assert np.array_equal(region_from_weights(grid, w, interface_width=1).selected, inside)
     w[v[0]] = 0.49
     assert region_from_weights(grid, w, interface_width=1).selected.sum() < inside.sum()
+    # a soft fall-off (0 < w < threshold) becomes interface, on top of the rings
+    w = np.clip(1.5 - 4 * np.linalg.norm(grid.V[:, :2] - 0.5, axis=1), 0, 1)
+    r0 = region_from_weights(grid, w, interface_width=0)
+    assert np.array_equal(r0.selected, np.all(w[grid.F] >= 0.5, axis=1))
+    assert np.array_equal(r0.interface, np.any(w[grid.F] > 0, axis=1) & ~r0.selected)
+    r2 = region_from_weights(grid, w, interface_width=2)
+    assert np.all(r2.interface >= r0.interface)
+    assert np.array_equal(r2.interface, r0.interface | (grow_faces(grid, r0.selected, 2)
+                                                        & ~r0.selected))
     # labels ↔ weights
     L = labels_from_regions(grid, [rv])
     wts = vertex_weights(L)
@@ -118,6 +127,8 @@ def test_errors(grid, bmesh):
         w = np.zeros(grid.n_vertices)
         w[3] = 2
         region_from_weights(grid, w)
+    with pytest.raises(CWFError, match=r"threshold: expected a number in \(0, 1\], got 0"):
+        region_from_weights(grid, np.zeros(grid.n_vertices), threshold=0)
     with pytest.raises(CWFError, match="weights: expected shape"):
         region_from_weights(grid, np.zeros(3))
     r = region_from_faces(grid, [45], 1)
