@@ -329,9 +329,10 @@ def edit_keyframe(mesh, omega, amp, z, regions, *, solver=None):
     z : (n,) complex128    keyframe unit phase z̃ (the full value is amp·z)
     regions : RegionEdit or list of RegionEdit
         Local edits (``region`` given) define the selected / interface / fixed labels and
-        must not overlap. A global edit (``region=None``, at most one) gives every vertex
-        outside the local regions its operation; with no local edit the whole mesh is
-        re-solved (no interface, no fixed vertices, A §3.1 ``select_all``).
+        must not overlap. A global edit (``region=None``) re-solves the whole mesh (no
+        interface, no fixed vertices, A §3.1 ``select_all``); it must be the only edit
+        (apply global and local edits one after the other: outside the local regions z
+        stays fixed, so a global operation there would leave ω and z inconsistent).
     solver : StripeSolver, optional   reused across calls on the same mesh
 
     Returns
@@ -356,8 +357,10 @@ def edit_keyframe(mesh, omega, amp, z, regions, *, solver=None):
             raise CWFError(f"regions[{i}]: expected a RegionEdit, got {type(r).__name__}")
         reg = r.resolve(mesh, i)
         (glob if reg is None else local).append((r, reg))
-    if len(glob) > 1:
-        raise CWFError(f"regions: at most one global edit (region=None), got {len(glob)}")
+    if len(glob) > 1 or (glob and local):
+        raise CWFError(f"regions: a global edit (region=None) must be the only edit, got "
+                       f"{len(glob)} global and {len(local)} local; apply them one after "
+                       f"the other")
     for r, _ in glob:
         ops.set(np.ones(mesh.n_vertices, bool), np.deg2rad(r.rotate_deg), r.freq_scale,
                 r.amp_scale, r.coupled)

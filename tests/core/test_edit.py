@@ -220,8 +220,10 @@ def test_edit_errors(grid):
         edit_keyframe(grid, omega, amp, z, RegionEdit(np.zeros(grid.n_vertices)))
     with pytest.raises(CWFError, match="at least one RegionEdit"):
         edit_keyframe(grid, omega, amp, z, [])
-    with pytest.raises(CWFError, match="at most one global edit"):
+    with pytest.raises(CWFError, match="global edit .* must be the only edit"):
         edit_keyframe(grid, omega, amp, z, [RegionEdit(None), RegionEdit(None)])
+    with pytest.raises(CWFError, match="1 global and 1 local"):
+        edit_keyframe(grid, omega, amp, z, [RegionEdit(w), RegionEdit(None, freq_scale=2)])
     with pytest.raises(CWFError, match=r"regions\[1\]: selected faces overlap"):
         edit_keyframe(grid, omega, amp, z, [RegionEdit(w), RegionEdit(w)])
     with pytest.raises(CWFError, match=r"omega: expected shape"):
