@@ -255,3 +255,23 @@ def test_reference_config_errors_and_global(bunny_ref):
     cfg["region_global_details"]["omega_operation_value"] = -1.0
     with pytest.raises(CWFError, match="Enlarge factor must be > 0"):
         edit_from_reference(mesh, ref.omega0, ref.z0, cfg)
+
+
+def test_reference_enlarge_coupled_equals_general_api_and_is_deterministic(bunny_ref):
+    mesh, ref = bunny_ref
+    cfg = dict(ref.config)
+    ent = dict(ref.config["region_local_details"][0], omega_operation_motion="Enlarge",
+               omega_opereation_value=2.0, amp_operation_value=3.0, amp_omega_coupling=True)
+    cfg["region_local_details"] = [ent]
+    om, amp, z = edit_from_reference(mesh, ref.omega0, ref.z0, cfg)
+    L = labels_from_regions(mesh, [region_from_seed(mesh, 532, 7, 3)])
+    # coupled Enlarge: a ← a⁰ / 2 on the selected vertices (the reference ignores m = 3)
+    np.testing.assert_allclose(amp[L.V_sel], ref.amp0[L.V_sel] / 2, rtol=1e-15)
+    c = CWF.from_full_z(mesh, ref.omega0, ref.z0)
+    kf = edit_keyframe(mesh, c.omega, c.amp, c.z, RegionEdit(
+        region_from_seed(mesh, 532, 7, 3), freq_scale=2.0, coupled=True))
+    assert np.array_equal(kf.omega, om)
+    np.testing.assert_allclose(kf.amp * kf.z, z, atol=1e-15)
+    kf2 = edit_keyframe(mesh, c.omega, c.amp, c.z, RegionEdit(
+        region_from_seed(mesh, 532, 7, 3), freq_scale=2.0, coupled=True))
+    assert all(np.array_equal(a, b) for a, b in zip(kf, kf2))      # deterministic
