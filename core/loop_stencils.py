@@ -230,6 +230,10 @@ class LevelTopology:
         if np.any(pos < 0):
             bad = v[np.flatnonzero(pos < 0)[0]]
             raise MeshError(f"faces: non-manifold vertex {bad} (its faces form more than one fan)")
+        low = np.flatnonzero((nfaces < 3) & ~self.boundary_vertex)
+        if low.size:
+            raise MeshError(f"faces: interior vertex {low[0]} is in only {nfaces[low[0]]} faces "
+                            f"(Loop subdivision needs at least 3)")
         order = np.lexsort((pos, v))
         ptr = np.concatenate([[0], np.cumsum(nfaces)])
         return {"corner": order, "ptr": ptr, "nfaces": nfaces, "pos": pos}
@@ -304,33 +308,50 @@ class LevelTopology:
     def S1(self):
         """(2e+3m, e) CSR: one-form subdivision (B.3); ``S1 @ d0 == d0_fine @ S0`` exactly.
 
-        Built straight into CSR arrays (no COO sort): each even row's length is known
-        from its vertex class, and every odd row has 7 slots (unused ones dropped).
+        Built without a COO sort: the even rows are assembled per vertex class in
+        ring-slot order (circulant stencils as sliding windows over the doubled ring),
+        then put into fine-edge order by one CSR row gather; every odd row has 7
+        slots (unused ones dropped).
         """
         E, FE, F = self.E, self.FE, self.F
         ne, m = self.ne, self.nf
-        # ---- even rows 2e+i: stencil blocks per vertex class, scattered into CSR
-        blocks = []
-        length = np.zeros(2 * ne, dtype=np.int64)
+        win = np.lib.stride_tricks.sliding_window_view
+        idx = np.int32 if 40 * (ne + m) < 2**31 else np.int64      # index dtype of the CSR
+        # ---- even rows 2e+i, per vertex class, in block order
+        frows, lens, cols_b, vals_b = [], [], [], []
         for boundary, n, verts in self._vertex_classes():
             oe, os_, te, ts = self._class_rings(verts, n, boundary)
             frow = 2 * oe + (E[oe, 1] == verts[:, None])       # (nv, n or n+1)
             if not boundary:
                 c, d = interior_coefficients(n)
-                idx = (np.arange(n)[:, None] + np.arange(n)[None, :]) % n    # [j, k] -> j+k
-                cols = np.concatenate([oe[:, idx], te[:, idx]], axis=2)      # (nv, n, 2n)
-                vals = np.concatenate([os_[:, idx] * c, ts[:, idx] * d], axis=2)
-                blocks.append((frow, cols, vals))
-                length[frow] = 2 * n
+                nvc = verts.size
+                cols = np.empty((nvc, n, 2 * n), dtype=idx)
+                vals = np.empty((nvc, n, 2 * n))
+                # row j uses o_{j+k}, t_{j+k}: windows of length n over the doubled ring
+                cols[:, :, :n] = win(np.concatenate([oe, oe], 1), n, axis=1)[:, :n]
+                cols[:, :, n:] = win(np.concatenate([te, te], 1), n, axis=1)[:, :n]
+                vals[:, :, :n] = win(np.concatenate([os_, os_], 1), n, axis=1)[:, :n] * c
+                vals[:, :, n:] = win(np.concatenate([ts, ts], 1), n, axis=1)[:, :n] * d
+                frows.append(frow.ravel())
+                lens.append(np.full(frow.size, 2 * n))
+                cols_b.append(cols.ravel())
+                vals_b.append(vals.ravel())
             else:
                 for j in range(n + 1):
                     c, d = boundary_coefficients(n, j, self.fix_boundary)
                     kc, kd = np.flatnonzero(c), np.flatnonzero(d)
-                    cols = np.concatenate([oe[:, kc], te[:, kd]], axis=1)[:, None, :]
-                    vals = np.concatenate([os_[:, kc] * c[kc], ts[:, kd] * d[kd]],
-                                          axis=1)[:, None, :]
-                    blocks.append((frow[:, j:j + 1], cols, vals))
-                    length[frow[:, j]] = kc.size + kd.size
+                    frows.append(frow[:, j])
+                    lens.append(np.full(verts.size, kc.size + kd.size))
+                    cols_b.append(np.concatenate([oe[:, kc], te[:, kd]], axis=1).ravel().astype(idx))
+                    vals_b.append(np.concatenate([os_[:, kc] * c[kc], ts[:, kd] * d[kd]],
+                                                 axis=1).ravel())
+        frows = np.concatenate(frows)
+        block_of_row = np.empty(2 * ne, dtype=np.int64)
+        block_of_row[frows] = np.arange(frows.size)
+        ptr = np.zeros(frows.size + 1, dtype=idx)
+        np.cumsum(np.concatenate(lens), out=ptr[1:])
+        even = sp.csr_matrix((np.concatenate(vals_b), np.concatenate(cols_b), ptr),
+                             shape=(2 * ne, ne))[block_of_row]
         # ---- odd rows 2E + 3f + i (closed formula of B.3): 7 slots per row
         tw, bnd_e = self.twin, self.boundary_edge
         h = np.arange(3 * m)
@@ -347,7 +368,7 @@ class LevelTopology:
         def om(a, b):                             # ω(a -> b) = om(a, b) · ω[{a, b}]
             return np.where(a < b, 1.0, -1.0)
 
-        oc = np.empty((3 * m, 7), dtype=np.int64)
+        oc = np.empty((3 * m, 7), dtype=idx)
         ov = np.zeros((3 * m, 7))
         oc[:, 0], ov[:, 0] = o, w_o * om(v2, v0)
         oc[:, 1], ov[:, 1] = p, -w_p * om(v0, v1)
@@ -366,20 +387,12 @@ class LevelTopology:
             oc[:, col], ov[:, col] = e1, np.where(ok, sg * 3 / 32 * om(va, q), 0.0)
             oc[:, col + 1], ov[:, col + 1] = e2, np.where(ok, sg * 1 / 32 * om(vb, q), 0.0)
         ov *= sgn[:, None]
-        # ---- assemble
-        indptr = np.concatenate([[0], np.cumsum(length), 0 * h])
-        indptr[2 * ne + 1:] = indptr[2 * ne] + 7 * (h + 1)
-        nnz = int(indptr[-1])
-        idx_t = np.int32 if max(nnz, ne) < 2 ** 31 else np.int64
-        indices = np.empty(nnz, dtype=idx_t)
-        data = np.empty(nnz)
-        for frow, cols, vals in blocks:
-            at = indptr[frow][:, :, None] + np.arange(cols.shape[2])[None, None, :]
-            indices[at] = cols
-            data[at] = vals
-        indices[indptr[2 * ne]:] = oc.ravel()
-        data[indptr[2 * ne]:] = ov.ravel()
-        S = sp.csr_matrix((data, indices, indptr), shape=(2 * ne + 3 * m, ne))
+        # ---- assemble [even; odd]
+        odd_ptr = even.indptr[-1] + 7 * np.arange(3 * m + 1, dtype=idx)
+        indptr = np.concatenate([even.indptr, odd_ptr[1:]])
+        S = sp.csr_matrix((np.concatenate([even.data, ov.ravel()]),
+                           np.concatenate([even.indices, oc.ravel()]), indptr),
+                          shape=(2 * ne + 3 * m, ne))
         S.eliminate_zeros()
         return S
 

@@ -41,16 +41,17 @@ def vertex_normals(V, F):
     return acc / np.linalg.norm(acc, axis=1, keepdims=True)
 
 
-def _csr_fixed(k, cols, vals, shape):
-    """CSR whose row r holds the k entries ``cols[r*k:(r+1)*k]`` (no sorting, no merging)."""
-    indptr = np.arange(0, k * shape[0] + 1, k, dtype=np.int64)
-    return sp.csr_matrix((vals, cols, indptr), shape=shape)
+def _index_dtype(n):
+    """int32 when every index and pointer fits (scipy would convert otherwise), else int64."""
+    return np.int32 if n < 2**31 - 1 else np.int64
 
 
 def _csr_rows(rows, cols, vals, shape):
     """CSR from triplets whose rows are already non-decreasing (no sort, duplicates kept)."""
-    indptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=shape[0]))])
-    return sp.csr_matrix((vals, cols, indptr), shape=shape)
+    idx = _index_dtype(max(cols.size, shape[1]))
+    indptr = np.zeros(shape[0] + 1, dtype=idx)
+    np.cumsum(np.bincount(rows, minlength=shape[0]), out=indptr[1:])
+    return sp.csr_matrix((vals, cols.astype(idx, copy=False), indptr), shape=shape)
 
 
 class _ZPlan:
@@ -115,11 +116,17 @@ class _ZPlan:
         f_s, k_s = s_c // 3, s_c % 3
         slot = 3 * f_s[:, None] + (k_s[:, None] + np.arange(3)[None, :]) % 3   # (ns, 3)
         wb = s_w[:, None] * s_b
-        self.s_P, self.s_slot, self.s_b = s_P, slot, s_b
+        self.s_P = s_P
         # Ḡ_P = Σ_s w_s Σ_j b_j g[slot_j]; also P = Σ_s w_s p_s with the same weights
         self.B = _csr_rows(np.repeat(s_P, 3), slot.ravel(), wb.ravel(), (nv + ne, 3 * m))
-        # θ_s = Ḡ_{P_s} · d_s: D has the pattern; its values are the geometry's d_s
-        self.D_cols = (3 * s_P[:, None] + np.arange(3)[None, :]).ravel()
+        # θ_s = Ḡ_{P_s} · d_s with d_s = P − p_s: D's pattern (values from the geometry)
+        # and the barycentric map p_s = Bary @ x
+        idx = _index_dtype(3 * max(3 * ns + 3 * m, 3 * (nv + ne)))
+        self.idx = idx
+        self.D_cols = (3 * s_P[:, None] + np.arange(3)[None, :]).astype(idx).ravel()
+        self.D_ptr = np.arange(0, 3 * ns + 1, 3, dtype=idx)
+        self.Bary = sp.csr_matrix((s_b.ravel(), cv[slot].astype(idx).ravel(), self.D_ptr),
+                                  shape=(ns, nv))
         # ---- terms
         bh = T.edge_half[np.flatnonzero(be)]                 # boundary half-edges, edge order
         e_b = T.FE.ravel()[bh]
@@ -141,18 +148,27 @@ class _ZPlan:
         self.n_terms = nst + nd
         self.t_v = np.concatenate([cv[slot].ravel(), dv])
         # ψ = M @ [wf; θ]: sample term 3s+j -> b_{j+1} wf[slot_j] - b_{j+2} wf[slot_{j+2}] + θ_s
-        j = np.arange(3)
-        mc = np.stack([slot[:, j], slot[:, (j + 2) % 3],
-                       np.broadcast_to(3 * m + np.arange(ns)[:, None], (ns, 3))], axis=2)
-        mv = np.stack([s_b[:, (j + 1) % 3], -s_b[:, (j + 2) % 3], np.ones((ns, 3))], axis=2)
-        indptr = np.concatenate([np.arange(0, 3 * nst + 1, 3), 3 * nst + 1 + np.arange(nd)])
-        self.M = sp.csr_matrix((np.concatenate([mv.ravel(), dc]),
-                                np.concatenate([mc.ravel(), dh]), indptr),
-                               shape=(self.n_terms, 3 * m + ns))
-        # z' = R @ terms, terms ordered by fine vertex within each block; CSC: one entry per term
-        t_P = np.concatenate([np.repeat(s_P, 3), dP])
-        t_W = np.concatenate([wb.ravel(), dW]).astype(np.complex128)
-        self.R = sp.csc_matrix((t_W, t_P, np.arange(self.n_terms + 1)),
+        nnz = 3 * nst + nd
+        ind = np.empty(nnz, dtype=idx)
+        val = np.empty(nnz)
+        mc = ind[:3 * nst].reshape(ns, 3, 3)
+        mv = val[:3 * nst].reshape(ns, 3, 3)
+        mc[:, :, 0] = slot
+        mc[:, :, 1] = slot[:, [2, 0, 1]]
+        mc[:, :, 2] = (3 * m + np.arange(ns))[:, None]
+        mv[:, :, 0] = s_b[:, [1, 2, 0]]
+        np.negative(s_b[:, [2, 0, 1]], out=mv[:, :, 1])
+        mv[:, :, 2] = 1.0
+        ind[3 * nst:], val[3 * nst:] = dh, dc
+        indptr = np.empty(self.n_terms + 1, dtype=idx)
+        indptr[:nst + 1] = np.arange(0, 3 * nst + 1, 3)
+        indptr[nst + 1:] = 3 * nst + 1 + np.arange(nd)
+        self.M = sp.csr_matrix((val, ind, indptr), shape=(self.n_terms, 3 * m + ns))
+        # z' = R @ terms (CSC: one entry per term, in fine-vertex order within each block);
+        # real weights, applied to the complex terms viewed as (n_terms, 2) reals
+        t_P = np.concatenate([np.repeat(s_P, 3), dP]).astype(idx)
+        t_W = np.concatenate([wb.ravel(), dW])
+        self.R = sp.csc_matrix((t_W, t_P, np.arange(self.n_terms + 1, dtype=idx)),
                                shape=(nv + ne, self.n_terms))
         # ω -> wf (CCW value of each half-edge): wf[3f+k] = σ_{f,k} ω[FE[f,k]]
         a, b = F.ravel(), np.roll(F, -1, axis=1).ravel()
@@ -164,7 +180,7 @@ class _ZPlan:
 class _ZGeometry:
     """Geometry-dependent part of B.4 for one level: corner gradient solves and P − p_s."""
 
-    def __init__(self, plan: _ZPlan, T: LevelTopology, X):
+    def __init__(self, plan: _ZPlan, T: LevelTopology, X, Xf):
         x = X[T.F]                                      # (m, 3, 3) corners
         e1 = np.roll(x, -1, axis=1) - x                 # x_{k+1} - x_k
         e2 = np.roll(x, -2, axis=1) - x                 # x_{k+2} - x_k
@@ -175,13 +191,10 @@ class _ZGeometry:
         # g·e1 = a, g·e2 = c  =>  g = [e1 e2] G^{-1} (a, c);  a = w_k, c = -w_{k+2}
         self.u = ((g22 / det)[..., None] * e1 - (g12 / det)[..., None] * e2).reshape(-1, 3)
         self.up = ((g12 / det)[..., None] * e1 - (g11 / det)[..., None] * e2).reshape(-1, 3)
-        xc = x.reshape(-1, 3)                           # corner positions (3m, 3)
-        P = plan.B @ xc                                 # Σ_s w_s p_s (the Loop position)
-        p_s = np.einsum("sj,sjc->sc", plan.s_b, xc[plan.s_slot])
-        d = P[plan.s_P] - p_s
-        ns = plan.n_samples
-        self.D = sp.csr_matrix((d.ravel(), plan.D_cols, np.arange(0, 3 * ns + 1, 3)),
-                               shape=(ns, 3 * plan.n_fine))
+        # d_s = P − p_s with P the Loop position (= Σ_s w_s p_s, B.4) and p_s = Σ_j b_j x_j
+        d = Xf[plan.s_P] - plan.Bary @ X
+        self.D = sp.csr_matrix((d.ravel(), plan.D_cols, plan.D_ptr),
+                               shape=(plan.n_samples, 3 * plan.n_fine))
 
 
 def _zstep(plan, geo, omega, z):
@@ -194,7 +207,7 @@ def _zstep(plan, geo, omega, z):
     e = np.multiply(psi, 1j)
     np.exp(e, out=e)
     e *= z[plan.t_v]
-    return plan.R @ e
+    return (plan.R @ e.view(np.float64).reshape(-1, 2)).view(np.complex128).ravel()
 
 
 @dataclass
@@ -278,7 +291,7 @@ class Upsampler:
         X = [mesh.V]
         for S in self.S0:
             X.append(S @ X[-1])
-        self._geo = [_ZGeometry(p, T, x) for p, T, x in zip(self._plans, topo, X)]
+        self._geo = [_ZGeometry(p, T, x, xf) for p, T, x, xf in zip(self._plans, topo, X, X[1:])]
         self.level_V = X
         self.level_F = [T.F for T in topo]
         self.level_E = [T.E for T in topo]

@@ -353,3 +353,11 @@ def test_level_topology_rejects_bowtie():
     E, FE, _ = sec_edges(F, 5)
     with pytest.raises(MeshError, match="non-manifold vertex 0"):
         LevelTopology(F, E, FE, 5).ring
+
+
+def test_interior_valence_two_rejected():
+    # a doubly covered triangle is a valid closed TriMesh, but Loop needs valence >= 3
+    V = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0]])
+    m = TriMesh(V, np.array([[0, 1, 2], [0, 2, 1]]))
+    with pytest.raises(MeshError, match="interior vertex 0 is in only 2 faces"):
+        Upsampler(m, 1)
