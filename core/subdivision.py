@@ -27,18 +27,34 @@ from .errors import CWFError
 from .loop_stencils import LevelTopology, loop_alpha, sec_edges
 from .mesh import TriMesh
 
-__all__ = ["Upsampler", "UpsampleResult", "upsample", "vertex_normals"]
+__all__ = ["Upsampler", "UpsampleResult", "upsample", "vertex_normals", "vertex_face_incidence"]
 
 
-def vertex_normals(V, F):
-    """(n, 3) unit area-weighted vertex normals ``normalize(Σ_f 2A_f n̂_f)`` (B.6; igl AREA)."""
-    c = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
-    n = V.shape[0]
-    acc = np.empty((n, 3))
-    fl = F.ravel()
-    for d in range(3):
-        acc[:, d] = np.bincount(fl, np.repeat(c[:, d], 3), minlength=n)
+def vertex_normals(V, F, incidence=None):
+    """(n, 3) unit area-weighted vertex normals ``normalize(Σ_f 2A_f n̂_f)`` (B.6; igl AREA).
+
+    ``incidence`` (optional, from :func:`vertex_face_incidence`) makes repeated calls on
+    the same faces one sparse product.
+    """
+    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    b -= a
+    c -= a
+    cr = np.empty_like(a)                      # (b - a) × (c - a), 2A_f n̂_f
+    cr[:, 0] = b[:, 1] * c[:, 2] - b[:, 2] * c[:, 1]
+    cr[:, 1] = b[:, 2] * c[:, 0] - b[:, 0] * c[:, 2]
+    cr[:, 2] = b[:, 0] * c[:, 1] - b[:, 1] * c[:, 0]
+    if incidence is None:
+        incidence = vertex_face_incidence(F, V.shape[0])
+    acc = incidence @ cr
     return acc / np.linalg.norm(acc, axis=1, keepdims=True)
+
+
+def vertex_face_incidence(F, n):
+    """(n, m) CSC 0/1 matrix: vertex v is a corner of face f (built without sorting)."""
+    m = F.shape[0]
+    idx = _index_dtype(3 * m + 1)
+    return sp.csc_matrix((np.ones(3 * m), F.ravel().astype(idx),
+                          np.arange(0, 3 * m + 1, 3, dtype=idx)), shape=(n, m))
 
 
 def _index_dtype(n):
@@ -284,9 +300,10 @@ class Upsampler:
             plans = [_ZPlan(T) for T in topo[:-1]]
             S0 = [T.S0 for T in topo[:-1]]
             S1 = [T.S1 for T in topo[:-1]]
-            _topo = (topo, plans, S0, S1, mc)
+            VF = vertex_face_incidence(topo[-1].F, topo[-1].nv)
+            _topo = (topo, plans, S0, S1, mc, VF)
         self._topo = _topo
-        topo, self._plans, self.S0, self.S1, self.mc_of_sec = _topo
+        topo, self._plans, self.S0, self.S1, self.mc_of_sec, VF = _topo
         self._T = topo
         X = [mesh.V]
         for S in self.S0:
@@ -297,7 +314,7 @@ class Upsampler:
         self.level_E = [T.E for T in topo]
         self.V, self.F = X[-1], topo[-1].F
         self.E = topo[-1].E if self.levels else mesh.E
-        self.N = vertex_normals(self.V, self.F)
+        self.N = vertex_normals(self.V, self.F, VF)
         for a in (self.V, self.N):
             a.flags.writeable = False
 
