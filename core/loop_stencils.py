@@ -165,7 +165,7 @@ class LevelTopology:
     # ------------------------------------------------------------ incidence
     @cached_property
     def twin(self):
-        """(3m,) int64: half-edge 3f+k (F[f,k] -> F[f,k+1]) -> its reverse half-edge, -1 on the boundary."""
+        """(3m,) int64: half-edge 3f+k (F[f,k] -> F[f,k+1]) -> its reverse, -1 on the boundary."""
         fe = self.FE.ravel()
         cnt = np.bincount(fe, minlength=self.ne)
         if np.any(cnt == 0) or np.any(cnt > 2):
@@ -292,7 +292,8 @@ class LevelTopology:
             rows.append(bv), cols.append(bv), vals.append(np.full(bv.size, 0.75))
             be = np.flatnonzero(bnd_e)
             for i in (0, 1):
-                rows.append(E[be, i]), cols.append(E[be, 1 - i]), vals.append(np.full(be.size, 0.125))
+                rows.append(E[be, i]), cols.append(E[be, 1 - i])
+                vals.append(np.full(be.size, 0.125))
         # odd: 3/8 (a + b) + 1/8 (c + d) inside, 1/2 (a + b) on the boundary
         w_end = np.where(bnd_e, 0.5, 0.375)
         for i in (0, 1):
@@ -300,7 +301,8 @@ class LevelTopology:
         fe = FE.ravel()
         opp = F[:, [2, 0, 1]].ravel()
         s = ~bnd_e[fe]
-        rows.append(nv + fe[s]), cols.append(opp[s]), vals.append(np.full(np.count_nonzero(s), 0.125))
+        rows.append(nv + fe[s]), cols.append(opp[s])
+        vals.append(np.full(np.count_nonzero(s), 0.125))
         return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
                              shape=(nv + ne, nv))
 
@@ -342,7 +344,8 @@ class LevelTopology:
                     kc, kd = np.flatnonzero(c), np.flatnonzero(d)
                     frows.append(frow[:, j])
                     lens.append(np.full(verts.size, kc.size + kd.size))
-                    cols_b.append(np.concatenate([oe[:, kc], te[:, kd]], axis=1).ravel().astype(idx))
+                    cols_b.append(np.concatenate([oe[:, kc], te[:, kd]],
+                                                 axis=1).ravel().astype(idx))
                     vals_b.append(np.concatenate([os_[:, kc] * c[kc], ts[:, kd] * d[kd]],
                                                  axis=1).ravel())
         frows = np.concatenate(frows)

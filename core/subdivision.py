@@ -284,6 +284,15 @@ class Upsampler:
         SEC edge lists; level 0 is the input (its SEC edges differ from ``mesh.E``)
     S0, S1 : lists (levels) of CSR operators in SEC numbering
     mc_of_sec : (e0,) ω in SEC order is ``omega[mc_of_sec]`` (pure permutation, B.0)
+
+    Notes
+    -----
+    Cost model (bench/upsample.py, bunny Loop-subdivided twice, 16k faces -> 1M fine faces
+    at 3 levels, this 2-core machine): build ≈ 3.5 s (≈ 8x ``igl.loop`` of the same
+    levels, most of it first-touch of the ≈ 1 GB of operators); a frame ≈ 0.3 s, about
+    25x one ``S0`` chain on positions: per fine vertex ≈ 9 complex exponentials (one per
+    sample corner, B.4) plus ``S1 @ ω``, which alone costs ≈ 2x the positions chain;
+    :meth:`with_positions` ≈ 0.3 s, i.e. about one frame.
     """
 
     def __init__(self, mesh: TriMesh, levels: int, fix_boundary=False, *, _topo=None):
@@ -319,12 +328,20 @@ class Upsampler:
             a.flags.writeable = False
 
     def with_positions(self, V):
-        """Same topology and levels, new base positions (n, 3).
+        """Same topology and levels, new base positions (n, 3) (e.g. a deformed frame).
 
-        Reuses every topology-dependent array (rings, S0, S1, sample/term index
-        arrays); recomputes the Loop positions (L sparse mat-vecs), the per-face
-        corner-gradient solves, the sample offsets P − p_s and the fine normals.
+        Reuses every topology-dependent array (rings, S0, S1, the sample/term index
+        and weight arrays, the fine vertex-face incidence); recomputes only the Loop
+        positions (L sparse mat-vecs), the per-face corner-gradient solves (2x2 Gram
+        inverses, elementwise), the sample offsets P − p_s (one sparse product) and
+        the fine normals (one sparse product). Costs about one frame (see Notes).
+        Checks shape and finiteness only (a face that degenerates gives non-finite
+        gradients there, as in the reference).
         """
+        V = np.asarray(V, dtype=np.float64)
+        if V.shape == self.mesh.V.shape and not np.all(np.isfinite(V)):
+            bad = np.flatnonzero(~np.all(np.isfinite(V), axis=1))[0]
+            raise CWFError(f"vertices: non-finite position at vertex {bad}: {V[bad].tolist()}")
         return Upsampler(self.mesh.with_positions(V), self.levels, self.fix_boundary,
                          _topo=self._topo)
 
@@ -375,5 +392,5 @@ class Upsampler:
 
 
 def upsample(mesh, omega, amp, z, levels, fix_boundary=False):
-    """One-off form of :class:`Upsampler`: ``Upsampler(mesh, levels, fix_boundary)(omega, amp, z)``."""
+    """One-off form: ``Upsampler(mesh, levels, fix_boundary)(omega, amp, z)`` (see there)."""
     return Upsampler(mesh, levels, fix_boundary)(omega, amp, z)

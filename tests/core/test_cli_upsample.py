@@ -2,13 +2,11 @@
 import argparse
 import gzip
 import os
-import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 from core.cli_upsample import add_upsample_parser, run_upsample
 from core.io import read_obj, write_amp, write_obj, write_omega, write_zvals

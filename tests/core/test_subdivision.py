@@ -345,6 +345,10 @@ def test_error_messages():
         Upsampler((m.V, m.F), 1)
     with pytest.raises(CWFError, match=r"vertices: expected shape \(502, 3\)"):
         up.with_positions(m.V[:-1])
+    Vn = m.V.copy()
+    Vn[7, 1] = np.nan
+    with pytest.raises(CWFError, match="vertices: non-finite position at vertex 7"):
+        up.with_positions(Vn)
 
 
 def test_level_topology_rejects_bowtie():
