@@ -43,7 +43,7 @@ def add_upsample_parser(subparsers):
                    help="complex z per vertex, 're im' per line, amplitude included")
     p.add_argument("--amp", metavar="AMP.txt", default=None,
                    help="optional amplitude per vertex; if given, z is renormalised to "
-                        "|z| = 1 and multiplied by it")
+                        "|z| = 1 and multiplied by it (vertices with z = 0 stay 0)")
     p.add_argument("--levels", type=int, default=2, metavar="N",
                    help=f"number of Loop levels, 0..{MAX_LEVELS} (default 2, the "
                         f"reference's upsampled_times)")

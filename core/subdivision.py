@@ -323,9 +323,10 @@ class Upsampler:
         self.level_E = [T.E for T in topo]
         self.V, self.F = X[-1], topo[-1].F
         self.E = topo[-1].E if self.levels else mesh.E
+        self._VF = VF
         self.N = vertex_normals(self.V, self.F, VF)
-        for a in (self.V, self.N):
-            a.flags.writeable = False
+        for a in (*X, *self.level_F, *self.level_E, self.E, self.N):
+            a.flags.writeable = False          # shared by every result and copy
 
     def with_positions(self, V):
         """Same topology and levels, new base positions (n, 3) (e.g. a deformed frame).
@@ -344,6 +345,19 @@ class Upsampler:
             raise CWFError(f"vertices: non-finite position at vertex {bad}: {V[bad].tolist()}")
         return Upsampler(self.mesh.with_positions(V), self.levels, self.fix_boundary,
                          _topo=self._topo)
+
+    def fine_positions(self, V):
+        """(n_fine, 3) Loop positions ``S0_L ⋯ S0_1 @ V`` of base positions V (n, 3)."""
+        X = np.asarray(V, dtype=np.float64)
+        if X.shape != self.mesh.V.shape:
+            raise CWFError(f"vertices: expected shape {self.mesh.V.shape}, got {X.shape}")
+        for S in self.S0:
+            X = S @ X
+        return X
+
+    def fine_normals(self, Vf):
+        """(n_fine, 3) unit area-weighted normals of fine positions Vf on the fine faces."""
+        return vertex_normals(np.asarray(Vf, dtype=np.float64), self.F, self._VF)
 
     def edge_permutation(self, level=None):
         """(e,) int64 ``idx`` with ``TriMesh(level_V, level_F).E == level_E[idx]``.

@@ -282,6 +282,9 @@ def test_with_positions_equals_fresh():
     for name in ("V", "F", "omega", "z", "N"):
         np.testing.assert_allclose(getattr(a, name), getattr(b, name), rtol=0, atol=1e-14)
     assert up.with_positions(Vd)._plans is up._plans        # topology shared
+    np.testing.assert_allclose(up.fine_positions(Vd), b.V, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(up.fine_normals(b.V), b.N, rtol=0, atol=1e-15)
+    assert not a.F.flags.writeable and not a.V.flags.writeable
 
 
 def test_amp_argument_renormalises_z():
