@@ -22,3 +22,15 @@ def test_worked_script_builds_and_bakes(ext, capsys):
     res = ob.cwf.result
     assert res is not None and len(res.data.shape_keys.key_blocks) - 1 == 24
     assert len(bpy.context.scene.timeline_markers) == 2
+
+
+def test_animated_variant(ext, capsys):
+    blocks = re.findall(r"```python\n(.*?)```", DOC.read_text(), re.S)
+    first = blocks[0].replace("    bpy.ops.cwf.bake()", "    pass")
+    first = first[:first.index("result = ob.cwf.result")]
+    second = blocks[1].replace("bl_ext.user_default.complex_wrinkle_fields", ext.__name__)
+    ns = {}
+    exec(compile(first, str(DOC), "exec"), ns)
+    capsys.readouterr()
+    exec(compile(second, str(DOC), "exec"), ns)
+    assert capsys.readouterr().out.strip().splitlines()[-1] == "[1, 12, 24]"
