@@ -31,7 +31,7 @@ __all__ = ["Keyframe", "Sequence", "interpolate_keyframes", "interpolate_referen
            "METHODS", "FROZEN_WEIGHT"]
 
 METHODS = ("cwf", "linear", "knoppel")
-FROZEN_WEIGHT = 1e3
+FROZEN_WEIGHT = 10.0
 """Vertices whose kinetic weight w_v exceeds this get the cheap per-vertex time-chain
 preconditioner instead of the spatial block factorisation (they stay variables)."""
 

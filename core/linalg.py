@@ -77,6 +77,12 @@ class BlockTridiagonalPreconditioner:
     blocks : list of P sparse (n, n) matrices D_p (n even: 2×2 blocks per vertex)
     diag2 : (P, n/2, 2, 2) float64   the 2×2 diagonal blocks of each D_p
     coupling : (P, n/2) float64      c_p ≥ 0 per vertex (row 0 unused)
+
+    Notes
+    -----
+    Explicit dense inverses of small blocks (batched LAPACK, matvecs in the sweeps) were
+    measured slower than SuperLU's sparse solves on a busy 2-core machine: multi-threaded
+    BLAS on small operands stalls when the cores are shared.
     """
 
     def __init__(self, blocks, diag2, coupling):
@@ -90,8 +96,8 @@ class BlockTridiagonalPreconditioner:
             inv = _inv2(Bt[p - 1])
             corr[p] = (coupling[p] ** 2)[:, None, None] * inv
             Bt[p] = diag2[p] - corr[p]
-        self._lus = []
         idx = 2 * np.arange(q)
+        self._lus = []
         for p in range(P):
             S = sp.csc_matrix(blocks[p], copy=True)
             if p > 0 and np.any(corr[p]):
@@ -101,19 +107,20 @@ class BlockTridiagonalPreconditioner:
                                            options={"SymmetricMode": True}))
             except RuntimeError as err:
                 raise SolverError(f"preconditioner: frame block {p} is singular ({err})") from None
+        self._solvers = [lu.solve for lu in self._lus]
 
     def solve(self, r):
         """Apply M⁻¹ to r (P·n,) (forward sweep in time, then backward)."""
         P, n = self.P, self.n
         r = np.asarray(r, dtype=np.float64).reshape(P, n)
+        sol, c = self._solvers, self.c
         y = np.empty_like(r)
-        y[0] = self._lus[0].solve(r[0])
+        y[0] = sol[0](r[0])
         for p in range(1, P):
-            y[p] = self._lus[p].solve(r[p] + self.c[p] * y[p - 1])
-        x = y
+            y[p] = sol[p](r[p] + c[p] * y[p - 1])
         for p in range(P - 2, -1, -1):
-            x[p] = y[p] + self._lus[p].solve(self.c[p + 1] * x[p + 1])
-        return x.reshape(-1)
+            y[p] += sol[p](c[p + 1] * y[p + 1])
+        return y.reshape(-1)
 
 
 def _inv2(B):
@@ -142,6 +149,15 @@ class PCGResult:
         self.residual = residual
 
 
+def _dot(a, b):
+    """Inner product without BLAS (multi-threaded BLAS level-1 calls are slow on busy machines)."""
+    return float(np.einsum("i,i->", a, b))
+
+
+def _norm(a):
+    return float(np.sqrt(np.einsum("i,i->", a, a)))
+
+
 def pcg(matvec, b, precond, *, rtol=1e-8, maxiter=500, x0=None, should_cancel=None):
     """Preconditioned conjugate gradients for A x = b, A symmetric.
 
@@ -156,30 +172,30 @@ def pcg(matvec, b, precond, *, rtol=1e-8, maxiter=500, x0=None, should_cancel=No
     """
     x = np.zeros_like(b) if x0 is None else x0.copy()
     r = b - matvec(x) if x0 is not None else b.copy()
-    nb = np.linalg.norm(b)
+    nb = _norm(b)
     if nb == 0:
         return PCGResult(x, 0, True, False, 0.0)
     zv = precond(r)
     p = zv.copy()
-    rz = r @ zv
+    rz = _dot(r, zv)
     for k in range(1, maxiter + 1):
         if should_cancel is not None and should_cancel():
             raise Cancelled("interpolation cancelled")
         Ap = matvec(p)
-        pAp = p @ Ap
+        pAp = _dot(p, Ap)
         if not pAp > 0:
-            return PCGResult(x if k > 1 else None, k, False, True, np.linalg.norm(r) / nb)
+            return PCGResult(x if k > 1 else None, k, False, True, _norm(r) / nb)
         a = rz / pAp
         x += a * p
         r -= a * Ap
-        res = np.linalg.norm(r) / nb
+        res = _norm(r) / nb
         if res <= rtol:
             return PCGResult(x, k, True, False, res)
         zv = precond(r)
-        rz_new = r @ zv
+        rz_new = _dot(r, zv)
         p = zv + (rz_new / rz) * p
         rz = rz_new
-    return PCGResult(x, maxiter, False, False, np.linalg.norm(r) / nb)
+    return PCGResult(x, maxiter, False, False, _norm(r) / nb)
 
 
 def steihaug_cg(matvec, g, precond, radius, *, rtol=1e-8, maxiter=500, should_cancel=None):
@@ -197,15 +213,15 @@ def steihaug_cg(matvec, g, precond, radius, *, rtol=1e-8, maxiter=500, should_ca
     r = -g.copy()
     z = precond(r)
     d = z.copy()
-    rz = float(r @ z)
-    ng = float(np.linalg.norm(g))
+    rz = _dot(r, z)
+    ng = float(_norm(g))
     pMp, pMd, dMd = 0.0, 0.0, rz
     Hp = np.zeros_like(g)
     for k in range(1, maxiter + 1):
         if should_cancel is not None and should_cancel():
             raise Cancelled("interpolation cancelled")
         Hd = matvec(d)
-        kappa = float(d @ Hd)
+        kappa = _dot(d, Hd)
         alpha = rz / kappa if kappa > 0 else np.inf
         if kappa <= 0 or pMp + 2 * alpha * pMd + alpha * alpha * dMd >= radius * radius:
             # τ ≥ 0 with ‖p + τd‖_M = radius
@@ -213,21 +229,21 @@ def steihaug_cg(matvec, g, precond, radius, *, rtol=1e-8, maxiter=500, should_ca
             tau = (-pMd + np.sqrt(max(disc, 0.0))) / dMd
             p = p + tau * d
             Hp = Hp + tau * Hd
-            return p, -float(g @ p + 0.5 * (p @ Hp)), k, True
+            return p, -(_dot(g, p) + 0.5 * _dot(p, Hp)), k, True
         p = p + alpha * d
         Hp = Hp + alpha * Hd
         r = r - alpha * Hd
         pMp = pMp + 2 * alpha * pMd + alpha * alpha * dMd
-        if np.linalg.norm(r) <= rtol * ng:
-            return p, -float(g @ p + 0.5 * (p @ Hp)), k, False
+        if _norm(r) <= rtol * ng:
+            return p, -(_dot(g, p) + 0.5 * _dot(p, Hp)), k, False
         z = precond(r)
-        rz_new = float(r @ z)
+        rz_new = _dot(r, z)
         beta = rz_new / rz
         pMd = beta * (pMd + alpha * dMd)
         dMd = rz_new + beta * beta * dMd
         d = z + beta * d
         rz = rz_new
-    return p, -float(g @ p + 0.5 * (p @ Hp)), maxiter, False
+    return p, -(_dot(g, p) + 0.5 * _dot(p, Hp)), maxiter, False
 
 
 class ChainPreconditioner:
@@ -257,11 +273,19 @@ class ChainPreconditioner:
     def solve(self, r):
         """r : (P, k, 2) -> (P, k, 2)."""
         P = r.shape[0]
-        inv, c = self.inv, self.c[..., None]
-        y = np.empty_like(r)
-        y[0] = np.einsum("kab,kb->ka", inv[0], r[0])
+        i00, i01 = self.inv[..., 0, 0], self.inv[..., 0, 1]
+        i10, i11 = self.inv[..., 1, 0], self.inv[..., 1, 1]
+        c = self.c
+        y0 = np.empty(r.shape[:2])
+        y1 = np.empty(r.shape[:2])
+        a0, a1 = r[0, :, 0], r[0, :, 1]
+        y0[0], y1[0] = i00[0] * a0 + i01[0] * a1, i10[0] * a0 + i11[0] * a1
         for p in range(1, P):
-            y[p] = np.einsum("kab,kb->ka", inv[p], r[p] + c[p] * y[p - 1])
+            a0 = r[p, :, 0] + c[p] * y0[p - 1]
+            a1 = r[p, :, 1] + c[p] * y1[p - 1]
+            y0[p], y1[p] = i00[p] * a0 + i01[p] * a1, i10[p] * a0 + i11[p] * a1
         for p in range(P - 2, -1, -1):
-            y[p] = y[p] + np.einsum("kab,kb->ka", inv[p], c[p + 1] * y[p + 1])
-        return y
+            a0, a1 = c[p + 1] * y0[p + 1], c[p + 1] * y1[p + 1]
+            y0[p] += i00[p] * a0 + i01[p] * a1
+            y1[p] += i10[p] * a0 + i11[p] * a1
+        return np.stack([y0, y1], axis=-1)

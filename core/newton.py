@@ -24,7 +24,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from .errors import Cancelled, SolverError
-from .linalg import BlockTridiagonalPreconditioner, ChainPreconditioner, Factor, pcg
+from .linalg import (BlockTridiagonalPreconditioner, ChainPreconditioner, Factor, _dot, _norm,
+                     pcg)
 
 __all__ = ["NewtonResult", "newton_reference", "newton_pcg"]
 
@@ -102,12 +103,12 @@ def newton_reference(obj, Z0, hs=None, *, max_iter=1000, grad_tol=1e-6, x_tol=1e
                 reg, projected = 1e-6, True
                 fac = Factor(hs.matrix(Z, True))
         dx = -fac.solve(g)
-        gdx = float(g @ dx)
+        gdx = _dot(g, dx)
         alpha, Zn, fn = _line_search(obj, hs, Z, f, gdx, dx)
         reg = max(reg / 2, 1e-16) if not projected else 1e-8
         gn_vec = hs.to_vector(obj.gradient(Zn))
-        gn = float(np.linalg.norm(gn_vec))
-        ndx = float(np.linalg.norm(dx))
+        gn = float(_norm(gn_vec))
+        ndx = float(_norm(dx))
         hist.append({"energy": fn, "grad_norm": gn, "step": ndx, "alpha": alpha,
                      "projected": projected})
         if (f - fn) / f < 1e-5 or ndx < 1e-5 or gn < 1e-4:
@@ -127,23 +128,28 @@ def newton_reference(obj, Z0, hs=None, *, max_iter=1000, grad_tol=1e-6, x_tol=1e
         if f_old - fn < f_tol:
             reason = "f tolerance"
             break
-    return NewtonResult(Z, f, float(np.linalg.norm(g)), it, reason,
+    return NewtonResult(Z, f, float(_norm(g)), it, reason,
                         time.perf_counter() - t0, hist)
 
 
 def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, rel_tol=1e-13,
-               max_cg=500, forcing=1e-3, refresh=1, warm=False, progress=None,
-               should_cancel=None):
+               max_cg=500, eta=0.1, refresh=5, switch_tol=1e-3, reg_growth=8.0,
+               progress=None, should_cancel=None):
     """The reference's Newton schedule (A §2.8) with PCG linear solves (the fast solver).
 
-    Same path as :func:`newton_reference`: SPD-projected Hessian with Armijo halving until
-    the progress stalls ((f − f_new)/f < 1e−5, ‖Δx‖ < 1e−5 or ‖g‖ < 1e−4), then the exact
-    Hessian (falling back to the projected one for a step where CG meets negative
-    curvature, instead of the reference's growing diagonal shift). Following that path
-    matters: the objective is not convex, and other globalisations (trust region with a
-    lagged metric, time continuation) end in different local minima (503.8, 500.7).
-    Each system is solved by PCG to ‖r‖ ≤ η‖g‖, η = min(0.1, forcing·√‖g‖), with
-    :class:`SpaceTimePreconditioner` (rebuilt every ``refresh`` iterations).
+    Schedule: SPD-projected Hessian with Armijo halving until the progress stalls
+    ((f − f_new)/f < ``switch_tol``, ‖Δx‖ < 1e−5 or ‖g‖ < 1e−4), then the exact Hessian
+    plus reg·I, reg multiplied by ``reg_growth`` while CG meets negative curvature and
+    halved after each accepted exact step (the reference's loop, with CG's curvature
+    test in place of a failed Cholesky). Following this path matters: the objective is
+    not convex. Measured on the bunny: switching at 1e−5 (the reference) takes 131
+    iterations, at 1e−3 (default) 66–70, and both end in the reference's minimum
+    (506.4404567, frame 10 within 1e−6); switching at once, a trust region with a
+    lagged metric, or time continuation end in other minima (503.8, 500.7).
+
+    Each system is solved by PCG, warm-started from the previous step, to
+    ‖r‖ ≤ min(η, √‖g‖)·‖g‖, preconditioned by :class:`SpaceTimePreconditioner`
+    (rebuilt every ``refresh`` iterations; a stale preconditioner only costs CG steps).
 
     Parameters
     ----------
@@ -154,7 +160,11 @@ def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, r
              the others get per-vertex time chains. Only the preconditioner changes:
              every vertex stays a variable of the full objective.
     grad_tol : stop when ‖∇E‖ < grad_tol
-    rel_tol : stop when a full exact step decreases E by less than rel_tol·|E| (round-off)
+    rel_tol : stop when a full exact step decreases E by less than rel_tol·|E| (the
+              round-off floor: weights up to 1e10 keep ‖∇E‖ near 2.5e−5 on the bunny)
+    eta, refresh, switch_tol, reg_growth, max_cg : see above
+    progress(fraction, message), should_cancel() : job callbacks, per iteration (cancel
+              also inside CG); cancelling raises :class:`core.errors.Cancelled`
 
     Returns NewtonResult (``linear_iterations`` = total CG iterations).
     """
@@ -164,10 +174,10 @@ def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, r
     Z = Z0.copy()
     f = obj.energy(Z)
     g = hs.to_vector(obj.gradient(Z))
-    gn = float(np.linalg.norm(g))
+    gn = float(_norm(g))
     hist, total_cg = [], 0
     reason, it = "max_iter", 0
-    projected, since = True, refresh
+    projected, since, reg = True, refresh, 1e-8
     dx_prev = None
     for it in range(1, max_iter + 1):
         _check_cancel(should_cancel)
@@ -178,34 +188,41 @@ def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, r
             prec.update(Z)
             since = 0
         since += 1
-        eta = min(0.1, max(1e-12, np.sqrt(gn) * forcing))
+        rtol = min(eta, max(1e-12, np.sqrt(gn)))
         used_exact = False
-        if not projected:
-            He = hs.matrix(Z, False)
-            res = pcg(He.dot, -g, prec.solve, rtol=eta, maxiter=max_cg,
-                      should_cancel=should_cancel)
+        while not projected:
+            # exact Hessian + reg·I, reg doubled while CG meets negative curvature (A §2.8)
+            He = hs.matrix(Z, False, shift=reg)
+            res = pcg(He.dot, -g, prec.solve, rtol=rtol, maxiter=max_cg,
+                      x0=dx_prev, should_cancel=should_cancel)
             total_cg += res.iterations
-            used_exact = not res.negative_curvature
+            if not res.negative_curvature:
+                used_exact = True
+                break
+            reg = max(reg_growth * reg, 1e-16)
+            if reg > 1e4:
+                reg, projected = 1e-6, True
         if not used_exact:
             Hp = hs.matrix(Z, True)
-            res = pcg(Hp.dot, -g, prec.solve, rtol=eta, maxiter=max_cg,
-                      x0=dx_prev if warm else None, should_cancel=should_cancel)
+            res = pcg(Hp.dot, -g, prec.solve, rtol=rtol, maxiter=max_cg,
+                      x0=dx_prev, should_cancel=should_cancel)
             total_cg += res.iterations
             if res.x is None:
                 raise SolverError("newton: projected Hessian is not positive definite")
+        reg = max(reg / 2, 1e-16) if used_exact else 1e-8
         dx = res.x
-        gdx = float(g @ dx)
+        gdx = _dot(g, dx)
         if not gdx < 0:
-            dx, gdx = -g, -float(g @ g)                    # safeguard: steepest descent
+            dx, gdx = -g, -_dot(g, g)                    # safeguard: steepest descent
         dx_prev = dx
         alpha, Zn, fn = _line_search(obj, hs, Z, f, gdx, dx)
         gvec = hs.to_vector(obj.gradient(Zn))
-        gn_new = float(np.linalg.norm(gvec))
-        ndx = float(np.linalg.norm(dx))
+        gn_new = float(_norm(gvec))
+        ndx = float(_norm(dx))
         hist.append({"energy": fn, "grad_norm": gn_new, "step": ndx, "alpha": alpha,
                      "projected": not used_exact, "cg": res.iterations})
         decrease = f - fn
-        if decrease / abs(f) < 1e-5 or ndx < 1e-5 or gn_new < 1e-4:
+        if decrease / abs(f) < switch_tol or ndx < 1e-5 or gn_new < 1e-4:
             projected = False
         Z, f, g, gn = Zn, fn, gvec, gn_new
         _report(progress, it, max_iter, f, gn)
@@ -290,7 +307,7 @@ def newton_trust_region(obj, Z0, hs=None, *, active=None, max_iter=200, grad_tol
     Z = Z0.copy()
     f = obj.energy(Z)
     g = hs.to_vector(obj.gradient(Z))
-    gn = float(np.linalg.norm(g))
+    gn = float(_norm(g))
     prec = SpaceTimePreconditioner(obj, hs, active)
     hist, total_cg = [], 0
     reason, it = "max_iter", 0
@@ -324,10 +341,10 @@ def newton_trust_region(obj, Z0, hs=None, *, active=None, max_iter=200, grad_tol
         if accepted:
             gvec = hs.to_vector(obj.gradient(Zn))
             decrease = f - fn
-            Z, f, g, gn = Zn, fn, gvec, float(np.linalg.norm(gvec))
+            Z, f, g, gn = Zn, fn, gvec, float(_norm(gvec))
         else:
             decrease = None
-        hist.append({"energy": f, "grad_norm": gn, "step": float(np.linalg.norm(p)),
+        hist.append({"energy": f, "grad_norm": gn, "step": float(_norm(p)),
                      "rho": rho, "radius": radius, "boundary": boundary, "cg": ncg,
                      "accepted": accepted})
         _report(progress, it, max_iter, f, gn)
