@@ -9,8 +9,8 @@ frame 50, then times (best of --repeat, in this process):
 * update, stored keyframe: upsample + displace + write positions, operators cached;
 * update, live edit: what a slider change costs — the §6.2 edit re-solved with the region's
   current angle, then upsample + write;
-* update, live design: an arrow changed — the §6.1 design re-solved (cached solvers), then
-  upsample + write;
+* update, live design: an arrow changed — the active designed keyframe re-designed (§6.1,
+  cached solvers) and stored, then upsample + write;
 * baseline: one bare ``Upsampler.__call__`` (the core's share), and the ratios to it.
 
 Target (issue 6): an update under 0.2 s after the first build.
@@ -84,11 +84,13 @@ def main(argv=None):
     addon.arrows.add_source(ob, tuple(mesh.V[100]), (1.0, 0.0, 0.0), wavelength=0.02,
                             amplitude=0.002, radius=0.1, mesh=mesh)
     ob.cwf.active_keyframe = 0
-    addon.preview.update_preview(ob)                      # builds the cached Designer
+    auth.follow_arrows(ob, mesh=mesh)                     # builds the cached Designer
+    addon.preview.update_preview(ob)
     lams = iter(np.linspace(0.02, 0.03, args.repeat))
 
-    def live_design():
+    def live_design():                                    # what an arrow edit triggers
         ob.cwf.sources[0].wavelength = next(lams)
+        auth.follow_arrows(ob)
         addon.preview.update_preview(ob)
     t_design = best(live_design, args.repeat)
     print(f"bunny {mesh.n_vertices} vertices, {args.levels} levels -> {nf} fine vertices "
