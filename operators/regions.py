@@ -67,7 +67,7 @@ class CWF_OT_region_add(CWFObjectOperator, bpy.types.Operator):
     frequency_scale: FloatProperty(name="Frequency Scale", default=1.0, min=1e-3)
     amplitude_scale: FloatProperty(name="Amplitude Scale", default=1.0, min=0.0)
     interface_width: IntProperty(name="Interface Width", default=3, min=0)
-    threshold: FloatProperty(name="Threshold", default=0.5, min=0.0, max=1.0)
+    threshold: FloatProperty(name="Threshold", default=0.5, min=0.001, max=1.0)
 
     def run(self, context, ob):
         vg = self.vertex_group or (ob.vertex_groups.active.name if ob.vertex_groups.active
