@@ -100,3 +100,30 @@ def test_removing_a_region_keeps_its_neighbours_animation(ext):
     assert sorted(curves) == [(0, "amplitude_scale"), (0, "rotate_angle")]
     assert auth.param_key_frames(ob) == [20, 30]
     assert curves[(0, "rotate_angle")].evaluate(20) == pytest.approx(0.7)
+
+
+def test_bake_uses_the_fcurve_keys(ext):
+    ob = _setup(ext)
+    ob.cwf.levels = 1
+    scene = bpy.context.scene
+    scene.frame_start, scene.frame_end = 1, 6
+    r = ob.cwf.regions[0]
+    r.rotate_angle = 0.0
+    r.keyframe_insert("rotate_angle", frame=1)
+    r.rotate_angle = math.radians(90)
+    r.keyframe_insert("rotate_angle", frame=6)
+    with bpy.context.temp_override(object=ob, active_object=ob):
+        assert bpy.ops.cwf.bake() == {'FINISHED'}
+    res = ob.cwf.result
+    blocks = res.data.shape_keys.key_blocks
+    assert len(blocks) - 1 == 6
+    # the last frame is the F-curve key's wrinkle keyframe: the edit at 90°
+    got = dict(ext.cwf_addon.authoring.collect_wrinkle_keyframes(ob))
+    assert sorted(got) == [1, 6]
+    mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
+    up = ext.core.subdivision.Upsampler(mesh, 1)
+    want = up(got[6].omega, got[6].amp, got[6].z).wrinkled(ob.cwf.amplitude_scale)
+    key6 = blocks[ext.cwf_addon.shapekeys.key_name(6)]
+    co = np.empty(3 * len(key6.data), dtype=np.float32)
+    key6.data.foreach_get("co", co)
+    np.testing.assert_allclose(co.reshape(-1, 3), want, atol=1e-6)
