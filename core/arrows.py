@@ -24,7 +24,8 @@ from .errors import CWFError
 
 __all__ = ["ray_cast", "surface_point", "barycentric", "face_normals_of", "tangent_direction",
            "frequency_vector", "wavelength_of", "ray_plane", "drag_to_arrow", "arrow_tip",
-           "pick_arrow", "nearest_vertex", "closest_point"]
+           "pick_arrow", "nearest_vertex", "closest_point", "project_points",
+           "unproject_ray"]
 
 _EPS = 1e-12
 
@@ -279,3 +280,50 @@ def closest_point(V, F, point):
     dm = dist[np.arange(len(T)), c]
     f = int(np.argmin(dm))
     return f, B[f, c[f]].copy(), float(dm[f])
+
+
+def _persp(P):
+    P = np.asarray(P, dtype=np.float64)
+    if P.shape != (4, 4) or not np.all(np.isfinite(P)):
+        raise CWFError(f"perspective_matrix: expected a finite (4, 4) matrix, got shape {P.shape}")
+    return P
+
+
+def project_points(P, width, height, X):
+    """Pixel coordinates of world points under a view's perspective matrix.
+
+    Parameters
+    ----------
+    P : (4, 4)          the view's perspective (projection · view) matrix
+    width, height : int   region size in pixels
+    X : (k, 3)          world points
+
+    Returns
+    -------
+    (k, 2) float64   (x, y) pixels from the region's lower-left corner; NaN for points at or
+                     behind the eye (w ≤ 0), as ``location_3d_to_region_2d`` returns None
+    """
+    P = _persp(P)
+    X = np.asarray(X, dtype=np.float64).reshape(-1, 3)
+    H = np.c_[X, np.ones(len(X))] @ P.T
+    w = H[:, 3:4]
+    ok = w > 1e-12
+    ndc = H[:, :2] / np.where(ok, w, 1.0)
+    px = np.c_[0.5 * width * (1 + ndc[:, 0]), 0.5 * height * (1 + ndc[:, 1])]
+    return np.where(ok, px, np.nan)
+
+
+def unproject_ray(P, width, height, coord):
+    """World-space ray through pixel ``coord``: (origin on the near plane, direction to the
+    far plane), the inverse of :func:`project_points` for perspective and orthographic views.
+    """
+    P = _persp(P)
+    c = np.asarray(coord, dtype=np.float64).reshape(2)
+    x, y = 2.0 * c[0] / width - 1.0, 2.0 * c[1] / height - 1.0
+    try:
+        Pi = np.linalg.inv(P)
+    except np.linalg.LinAlgError:
+        raise CWFError("perspective_matrix: singular") from None
+    near, far = Pi @ [x, y, -1.0, 1.0], Pi @ [x, y, 1.0, 1.0]
+    near, far = near[:3] / near[3], far[:3] / far[3]
+    return near, far - near

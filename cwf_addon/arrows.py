@@ -9,7 +9,8 @@ The arrow is drawn from the point to ``point + wavelength·direction``.
 Scripts call :func:`add_source` / :func:`set_source` with an object-space location (snapped
 onto the surface) and a direction (projected onto the tangent plane); the modal tool calls
 :func:`hit_from_ray` and :func:`drag_from_ray` with mouse rays. View helpers
-(:func:`view_ray`, :func:`project_segments`) are thin wrappers over ``bpy_extras``.
+(:func:`view_ray`, :func:`project_segments`) apply the view's perspective matrix
+(``core.arrows.unproject_ray`` / ``project_points``).
 """
 from __future__ import annotations
 
@@ -237,29 +238,19 @@ def arrow_segments(obj):
 
 
 def view_ray(region, rv3d, coord, obj):
-    """Object-space (origin, direction) of the view ray through pixel ``coord``."""
-    from bpy_extras import view3d_utils
-    o = view3d_utils.region_2d_to_origin_3d(region, rv3d, coord)
-    d = view3d_utils.region_2d_to_vector_3d(region, rv3d, coord)
-    inv = obj.matrix_world.inverted()
-    o_obj = inv @ o
-    d_obj = (inv @ (o + d)) - o_obj
-    return np.array(o_obj), np.array(d_obj)
+    """Object-space (origin, direction) of the view ray through pixel ``coord``
+    (from the view's perspective matrix: perspective and orthographic views alike)."""
+    o, d = _arrows.unproject_ray(np.array(rv3d.perspective_matrix), region.width,
+                                 region.height, coord)
+    inv = np.linalg.inv(np.array(obj.matrix_world))
+    return inv[:3, :3] @ o + inv[:3, 3], inv[:3, :3] @ d
 
 
 def project_segments(region, rv3d, base, tip):
-    """(k, 2) pixel coordinates of world points (NaN where behind the view)."""
-    from bpy_extras import view3d_utils
-    from mathutils import Vector
-
-    def proj(X):
-        out = np.full((len(X), 2), np.nan)
-        for i, x in enumerate(X):
-            p = view3d_utils.location_3d_to_region_2d(region, rv3d, Vector(x))
-            if p is not None:
-                out[i] = (p.x, p.y)
-        return out
-    return proj(base), proj(tip)
+    """(k, 2) pixel coordinates of world points ``base`` and ``tip`` (NaN behind the view)."""
+    P = np.array(rv3d.perspective_matrix)
+    return (_arrows.project_points(P, region.width, region.height, base),
+            _arrows.project_points(P, region.width, region.height, tip))
 
 
 def pick(obj, region, rv3d, coord, radius=12.0):

@@ -130,3 +130,55 @@ def test_tool_drag_state_places_picks_and_redrags(ext):
     np.testing.assert_allclose(src.location, (0.25, 0.25, 0), atol=1e-6)     # point kept
     np.testing.assert_allclose(src.direction, (1, 0, 0), atol=1e-6)
     assert src.wavelength == pytest.approx(0.3, abs=1e-6)
+
+
+class _Event:
+    def __init__(self, type, value, x=0.0, y=0.0):
+        self.type, self.value = type, value
+        self.mouse_region_x, self.mouse_region_y = int(round(x)), int(round(y))
+
+
+def test_arrow_tool_modal_with_synthetic_events(ext):
+    """The modal handler with the startup file's 3D view (events are synthetic: the bpy
+    module has no event loop). A 20-unit grid spans a few hundred pixels in that view."""
+    ob = grid_object(ext, n=8, size=20.0)
+    tool = bpy.types.CWF_OT_arrow_tool
+    reports = []
+
+    class Fake:                        # what modal() needs from the operator instance
+        _drag = ext.cwf_addon.arrows.ArrowDrag(ob)
+
+        def report(self, kind, msg):
+            reports.append((kind, msg))
+    with ctx(ob):
+        region, rv3d = bpy.context.region, bpy.context.region_data
+        P = np.array(rv3d.perspective_matrix)
+
+        def px(x, y):
+            return ext.core.arrows.project_points(P, region.width, region.height,
+                                                  [[x, y, 0.0]])[0]
+
+        def send(type, value, x, y):
+            return tool.modal(Fake(), bpy.context, _Event(type, value, *px(x, y)))
+        assert send('LEFTMOUSE', 'PRESS', 5, 5) == {'RUNNING_MODAL'}
+        assert send('MOUSEMOVE', 'NOTHING', 5, 13) == {'RUNNING_MODAL'}
+        assert send('LEFTMOUSE', 'RELEASE', 5, 13) == {'RUNNING_MODAL'}
+        src = ob.cwf.sources[0]
+        tol = 0.15                                    # one pixel is ~0.05 units here
+        np.testing.assert_allclose(src.location, (5, 5, 0), atol=tol)
+        np.testing.assert_allclose(src.direction, (0, 1, 0), atol=0.02)
+        assert src.wavelength == pytest.approx(8.0, abs=2 * tol)
+        # pick the arrow on its shaft and re-drag it along +x
+        send('LEFTMOUSE', 'PRESS', 5, 10)
+        send('MOUSEMOVE', 'NOTHING', 11, 5)
+        send('LEFTMOUSE', 'RELEASE', 11, 5)
+        assert len(ob.cwf.sources) == 1
+        np.testing.assert_allclose(src.location, (5, 5, 0), atol=tol)
+        np.testing.assert_allclose(src.direction, (1, 0, 0), atol=0.02)
+        assert src.wavelength == pytest.approx(6.0, abs=2 * tol)
+        # a click beside the mesh passes through; Esc ends the tool
+        corner = _Event('LEFTMOUSE', 'PRESS', 2, region.height - 2)     # the sky
+        assert tool.modal(Fake(), bpy.context, corner) == {'PASS_THROUGH'}
+        assert len(ob.cwf.sources) == 1
+        assert tool.modal(Fake(), bpy.context, _Event('ESC', 'PRESS')) == {'FINISHED'}
+    assert reports == []

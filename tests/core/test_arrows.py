@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from core.arrows import (arrow_tip, closest_point, barycentric, drag_to_arrow, face_normals_of,
+from core.arrows import (arrow_tip, closest_point, project_points, unproject_ray, barycentric, drag_to_arrow, face_normals_of,
                          frequency_vector, nearest_vertex, pick_arrow, ray_cast, ray_plane,
                          surface_point, tangent_direction, wavelength_of)
 from core.cwf import vector_field_to_omega
@@ -112,6 +112,43 @@ def test_closest_point_snaps_onto_plane_and_sphere():
     assert np.linalg.norm(p) > 0.95 and d == pytest.approx(np.linalg.norm(2 * q - p))
 
 
+def _look_at(eye, target, fov=0.8, near=0.1, far=100.0, aspect=1.5, ortho=False):
+    f = np.asarray(target, float) - eye
+    f /= np.linalg.norm(f)
+    r = np.cross(f, [0, 0, 1.0])
+    r /= np.linalg.norm(r)
+    u = np.cross(r, f)
+    Vm = np.eye(4)
+    Vm[:3, :3] = np.stack([r, u, -f])
+    Vm[:3, 3] = -Vm[:3, :3] @ eye
+    Pm = np.zeros((4, 4))
+    if ortho:
+        Pm[0, 0], Pm[1, 1] = 1 / (2 * aspect), 1 / 2
+        Pm[2, 2], Pm[2, 3], Pm[3, 3] = -2 / (far - near), -(far + near) / (far - near), 1
+    else:
+        t = 1 / np.tan(fov / 2)
+        Pm[0, 0], Pm[1, 1] = t / aspect, t
+        Pm[2, 2], Pm[2, 3] = (far + near) / (near - far), 2 * far * near / (near - far)
+        Pm[3, 2] = -1
+    return Pm @ Vm
+
+
+@pytest.mark.parametrize("ortho", [False, True])
+def test_project_and_unproject_are_inverse_and_hit_the_point(ortho):
+    P = _look_at(np.array([3.0, -4.0, 5.0]), [0.5, 0.5, 0.0], ortho=ortho)
+    V, F = flat_grid(6)
+    pts = np.array([[0.3, 0.6, 0.0], [0.9, 0.1, 0.0], [0.5, 0.5, 0.0]])
+    px = project_points(P, 1200, 800, pts)
+    assert np.all(np.isfinite(px)) and np.all((px > 0) & (px < [1200, 800]))
+    np.testing.assert_allclose(px[2], [600, 400], atol=1e-9)        # the target is centred
+    for q, c in zip(pts, px):
+        o, d = unproject_ray(P, 1200, 800, c)
+        f, t, b = ray_cast(V, F, o, d)
+        np.testing.assert_allclose(surface_point(V, F, f, b), q, atol=1e-9)
+    behind = project_points(P, 1200, 800, [[6.0, -8.0, 10.0]])      # behind the eye
+    assert ortho or np.all(np.isnan(behind))
+
+
 @pytest.mark.parametrize("call, match", [
     (lambda V, F: ray_cast(V, F, (0, 0, 1), (0, 0, 0)), "direction: expected a non-zero"),
     (lambda V, F: ray_cast(V, F, (0, 0), (0, 0, 1)), r"origin: expected shape \(3,\)"),
@@ -125,6 +162,8 @@ def test_closest_point_snaps_onto_plane_and_sphere():
     (lambda V, F: drag_to_arrow((0, 0, 0), (0, 0, 1), (0, 0, 1)), "below the minimum"),
     (lambda V, F: pick_arrow(np.zeros((2, 2)), np.zeros((1, 2)), (0, 0), 1), "tip: expected"),
     (lambda V, F: surface_point(V, F, True, (1, 0, 0)), "face: expected an integer"),
+    (lambda V, F: project_points(np.eye(3), 10, 10, V), r"expected a finite \(4, 4\)"),
+    (lambda V, F: unproject_ray(np.zeros((4, 4)), 10, 10, (1, 1)), "singular"),
 ])
 def test_error_messages(call, match):
     V, F = one_triangle()
