@@ -32,21 +32,21 @@ from core.subdivision import Upsampler  # noqa: E402
 BUNNY = ROOT.parent / "shared" / "data" / "bunny_localRotation"
 
 
-def best(f, repeat):
-    t = []
-    out = None
+def measure(fns, repeat):
+    """Round-robin timing of named callables; returns {name: (best wall s, best CPU s)}.
+
+    Interleaving and best-of-N keep the ratios meaningful on a shared machine; the CPU
+    time (process_time) is less sensitive to other processes than the wall time.
+    """
+    best = {k: [np.inf, np.inf] for k in fns}
     for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = f()
-        t.append(time.perf_counter() - t0)
-    return min(t), out
-
-
-def frame_data(mesh, V0=None, omega0=None, z0=None):
-    """Bunny frame 0 on the bunny; on a refined base, the frame upsampled onto it."""
-    if V0 is None:
-        return omega0, z0
-    return omega0, z0
+        for k, f in fns.items():
+            w0, c0 = time.perf_counter(), time.process_time()
+            f()
+            w, c = time.perf_counter() - w0, time.process_time() - c0
+            best[k][0] = min(best[k][0], w)
+            best[k][1] = min(best[k][1], c)
+    return best
 
 
 def main(argv=None):
@@ -63,27 +63,37 @@ def main(argv=None):
     big = TriMesh(r2.V, r2.F)
     om_big = r2.omega[up2.edge_permutation()]
     cases = [("bunny", bunny, om, z), ("bunny x2", big, om_big, r2.z)]
-    print(f"{'mesh':>10} {'faces':>7} {'L':>2} {'fine faces':>10} | {'build s':>8} {'igl.loop s':>10}"
-          f" {'ratio':>6} | {'frame s':>8} {'S0 V s':>8} {'ratio':>6} | {'with_pos s':>10}")
+    print("times: best of --repeat, wall (CPU) seconds; ratios from wall (CPU) times")
+    print(f"{'mesh':>9} {'faces':>6} {'L':>1} {'fine F':>8} | {'build':>14} {'igl.loop':>14} "
+          f"{'ratio':>11} | {'frame':>14} {'S0^L V':>14} {'ratio':>11} | {'with_positions':>14}")
     for name, mesh, omega, zz in cases:
         for L in (2, 3):
             Vc, Fc = np.ascontiguousarray(mesh.V), np.ascontiguousarray(mesh.F)
-            t_igl, _ = best(lambda: igl.loop(Vc, Fc, L), args.repeat)
-            t_build, up = best(lambda: Upsampler(mesh, L), args.repeat)
-            t_frame, res = best(lambda: up(omega, None, zz), args.repeat)
+            up = Upsampler(mesh, L)
+            res = up(omega, None, zz)
             assert np.all(np.isfinite(res.z))
+            Vd = mesh.V * 1.01
 
             def loop_positions():
                 x = mesh.V
                 for S in up.S0:
                     x = S @ x
                 return x
-            t_s0, _ = best(loop_positions, max(args.repeat, 5))
-            Vd = mesh.V * 1.01
-            t_wp, _ = best(lambda: up.with_positions(Vd), args.repeat)
-            print(f"{name:>10} {mesh.n_faces:>7} {L:>2} {up.F.shape[0]:>10} | {t_build:8.3f} "
-                  f"{t_igl:10.3f} {t_build / t_igl:6.2f} | {t_frame:8.4f} {t_s0:8.4f} "
-                  f"{t_frame / t_s0:6.2f} | {t_wp:10.3f}")
+            slow = measure({"build": lambda: Upsampler(mesh, L),
+                            "igl": lambda: igl.loop(Vc, Fc, L),
+                            "with_positions": lambda: up.with_positions(Vd)}, args.repeat)
+            fast = measure({"frame": lambda: up(omega, None, zz), "S0": loop_positions},
+                           3 * args.repeat)
+            t = {**slow, **fast}
+
+            def cell(k):
+                return f"{t[k][0]:6.3f} ({t[k][1]:5.3f})"
+
+            def ratio(a, b):
+                return f"{t[a][0] / t[b][0]:5.1f} ({t[a][1] / max(t[b][1], 1e-9):4.1f})"
+            print(f"{name:>9} {mesh.n_faces:>6} {L:>1} {up.F.shape[0]:>8} | {cell('build')} "
+                  f"{cell('igl')} {ratio('build', 'igl')} | {cell('frame')} {cell('S0')} "
+                  f"{ratio('frame', 'S0')} | {cell('with_positions')}")
 
 
 if __name__ == "__main__":
