@@ -43,11 +43,12 @@ class _InterpPair:
         self.zero_amp = (self.aA < _EPS) | (self.aB < _EPS)
         n = np.broadcast_to(mesh.face_normals[:, None, :], self.uA.shape)
         self.n = n
-        safe = np.where(self.lin, 1.0, nA * nB)
-        cosphi = np.clip(np.einsum("fck,fck->fc", self.uA, self.uB) / safe, -1.0, 1.0)
-        phi = np.arccos(cosphi)
-        sgn = np.einsum("fck,fck->fc", np.cross(self.uA, self.uB), n)
-        self.phi = np.where(sgn < 0, -phi, phi)
+        # Signed angle from uA to uB about n̂. The reference takes arccos of the clamped cosine
+        # and the sign of (uA×uB)·n̂; both vectors lie in the face plane, so atan2 of the same
+        # two numbers is the same angle without arccos's round-off near 0 and π (A §2.1 note).
+        sin_n = np.einsum("fck,fck->fc", np.cross(self.uA, self.uB), n)
+        cos_n = np.einsum("fck,fck->fc", self.uA, self.uB)
+        self.phi = np.arctan2(sin_n, cos_n)
 
     def corner_vectors_at(self, t):
         t = float(t)

@@ -1,0 +1,214 @@
+"""Temporal interpolation (paper §4, ALGORITHMS.md A §2): analytic cases on small meshes and the
+bunny acceptance figures (refOmega/refAmp frames 0/10/50, optZvals frame 10, objective)."""
+import shutil
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from core.errors import Cancelled, CWFError
+from core.interpolate import Keyframe, interpolate_keyframes, interpolate_reference
+from core.io import read_amp, read_omega, read_zvals
+from core.mesh import TriMesh
+from core.newton import newton_pcg, newton_reference
+from core.objective import SpaceTimeObjective
+from core.omega_interp import KeyframeTrack, omega_interp
+from tests.core.fixtures import BUNNY, disc
+
+
+def _rot(theta):
+    c, s = np.cos(theta), np.sin(theta)
+    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]])
+
+
+def _wave(mesh, v, phase=0.0):
+    return mesh.d0 @ (mesh.V @ v), np.exp(1j * (mesh.V @ v + phase))
+
+
+@pytest.fixture(scope="module")
+def flat():
+    V, F = disc(rings=4, seed=3)
+    return TriMesh(V, F)
+
+
+def _rotating_pair(mesh, theta=np.deg2rad(80), k=7.0):
+    v0 = np.array([k, 0.0, 0.0])
+    w0, z0 = _wave(mesh, v0)
+    w1, z1 = _wave(mesh, _rot(theta) @ v0)
+    a = np.ones(mesh.n_vertices)
+    return v0, theta, [Keyframe(0, w0, a, z0), Keyframe(8, w1, a, z1)]
+
+
+def test_rigid_rotation_of_a_plane_wave_rotates_at_constant_speed(flat):
+    v0, theta, (k0, k1) = _rotating_pair(flat, np.deg2rad(120))
+    for t in np.linspace(0, 1, 9):
+        w = omega_interp(flat, k0.omega, k1.omega, k0.amp, k1.amp, t)
+        expect = flat.d0 @ (flat.V @ (_rot(t * theta) @ v0))
+        assert np.abs(w - expect).max() <= 1e-10 * np.abs(expect).max()
+    # the sequence's reference ω: measured angle of the recovered frequency = t·θ
+    seq = interpolate_keyframes(flat, [k0, k1], method="linear")
+    from core.cwf import face_vectors
+    ang = [np.arctan2(*face_vectors(flat, w).mean(0)[[1, 0]]) for w in seq.ref_omega]
+    assert np.allclose(np.diff(ang), theta / 8, atol=1e-10)
+
+
+def test_amplitude_weighting_of_the_magnitude(flat):
+    """|u|² interpolates as the a-weighted mean (A §2.1 step 3): check on one wave."""
+    v = np.array([5.0, 0, 0])
+    w0, _ = _wave(flat, v)
+    w1, _ = _wave(flat, 2 * v)
+    a0, a1 = np.full(flat.n_vertices, 1.0), np.full(flat.n_vertices, 3.0)
+    t = 0.25
+    w = omega_interp(flat, w0, w1, a0, a1, t)
+    m2 = ((1 - t) * 1 * 25 + t * 3 * 100) / ((1 - t) * 1 + t * 3)
+    assert np.allclose(w, w0 * np.sqrt(m2) / 5, rtol=1e-12)
+
+
+def test_two_equal_keyframes_give_a_constant_sequence(flat):
+    w, z = _wave(flat, np.array([4.0, 3.0, 0]))
+    a = 0.5 + 0.1 * flat.V[:, 0] ** 2
+    seq = interpolate_keyframes(flat, [Keyframe(3, w, a, z), Keyframe(9, w, a, z)])
+    assert np.array_equal(seq.frames, np.arange(3, 10))
+    assert np.abs(seq.z - z).max() <= 1e-12
+    assert np.abs(seq.omega - w).max() <= 1e-12
+    assert np.abs(seq.amp - a).max() <= 1e-15
+    assert seq.stats["energy"] <= 1e-20
+
+
+def _small_obj(flat, K=9):
+    _, _, kf = _rotating_pair(flat)
+    track = KeyframeTrack(flat, [0, K - 1], [k.omega for k in kf], [k.amp for k in kf],
+                          [k.z for k in kf])
+    return track, SpaceTimeObjective(flat, track)
+
+
+def test_pcg_and_direct_solvers_agree_and_solution_is_a_fixed_point(flat):
+    track, obj = _small_obj(flat)
+    Z0 = track.linear_z()
+    fast = newton_pcg(obj, Z0, grad_tol=1e-9)
+    ref = newton_reference(obj, Z0, grad_tol=1e-9)
+    assert fast.grad_norm < 1e-7 and ref.grad_norm < 1e-7
+    assert fast.energy == pytest.approx(ref.energy, rel=1e-10)
+    assert np.abs(fast.Z - ref.Z).max() <= 1e-6
+    # starting from the answer, the solver stays there
+    again = newton_pcg(obj, fast.Z, grad_tol=1e-9)
+    assert again.iterations <= 1
+    assert np.abs(again.Z - fast.Z).max() <= 1e-9
+    # the reference's stopping rules are honoured (gradient below tolerance)
+    assert ref.reason in ("gradient tolerance", "f tolerance", "x tolerance")
+
+
+def test_several_keyframes_decouple_into_segments(flat):
+    v0 = np.array([7.0, 0, 0])
+    a = np.ones(flat.n_vertices)
+    kfs = []
+    for fr, ang in ((0, 0.0), (4, 70.0), (10, 150.0)):
+        w, z = _wave(flat, _rot(np.deg2rad(ang)) @ v0, phase=0.1 * fr)
+        kfs.append(Keyframe(fr, w, a * (1 + fr / 20), z))
+    full = interpolate_keyframes(flat, kfs, solver_options={"grad_tol": 1e-9})
+    left = interpolate_keyframes(flat, kfs[:2], solver_options={"grad_tol": 1e-9})
+    right = interpolate_keyframes(flat, kfs[1:], solver_options={"grad_tol": 1e-9})
+    assert np.array_equal(full.frames, np.arange(11))
+    for k in kfs:
+        i = k.frame
+        assert np.array_equal(full.z[i], k.z) and np.array_equal(full.omega[i], k.omega)
+    assert np.abs(full.z[:5] - left.z).max() <= 1e-6
+    assert np.abs(full.z[4:] - right.z).max() <= 1e-6
+    assert np.allclose(full.amp[:5], left.amp) and np.allclose(full.omega[4:], right.omega)
+    assert full.stats["energy"] == pytest.approx(left.stats["energy"] + right.stats["energy"],
+                                                 rel=1e-9)
+
+
+def test_guide_frames_blend_linearly_between_guides(flat):
+    _, _, kf = _rotating_pair(flat)
+    guided = interpolate_keyframes(flat, kf, guide_frames=5)     # frames 0..8, guides 0,2,..,8
+    coarse = interpolate_keyframes(flat, [replace(kf[0], frame=0), replace(kf[1], frame=4)])
+    assert np.abs(guided.z[::2] - coarse.z).max() <= 1e-12
+    assert np.allclose(guided.z[1::2], 0.5 * (coarse.z[:-1] + coarse.z[1:]), atol=1e-12)
+    assert guided.stats["guide_frames"] == 5 and "energy_full_frames" in guided.stats
+    with pytest.raises(CWFError, match=r"guide_frames: expected 2 \.\. 9"):
+        interpolate_keyframes(flat, kf, guide_frames=1)
+
+
+def test_baselines(flat):
+    _, _, kf = _rotating_pair(flat)
+    lin = interpolate_keyframes(flat, kf, method="linear")
+    t = np.arange(9)[:, None] / 8
+    assert np.allclose(lin.z, (1 - t) * kf[0].z + t * kf[1].z, atol=1e-15)
+    kn = interpolate_keyframes(flat, kf, method="knoppel")
+    assert np.allclose(np.abs(kn.z), 1.0)
+    assert np.array_equal(kn.z[0], kf[0].z) and np.array_equal(kn.z[-1], kf[1].z)
+    # each stripe frame is compatible with its ω(t): residual well below the linear blend's
+    E = flat.E
+    res = lambda z, w: np.abs(z[E[:, 0]] * np.exp(1j * w) - z[E[:, 1]]).mean()
+    assert res(kn.z[4], kn.ref_omega[4]) < 0.3 * res(lin.z[4], lin.ref_omega[4])
+    assert np.abs(np.abs(lin.z[4]) - 1).max() > 0.1      # the linear blend fades
+
+
+def test_progress_and_cancel(flat):
+    _, _, kf = _rotating_pair(flat)
+    seen = []
+    interpolate_keyframes(flat, kf, progress=lambda f, m: seen.append((f, m)))
+    assert seen and all(0 <= f <= 1 for f, _ in seen) and seen[-1][0] == 1.0
+    assert any("Newton iteration" in m for _, m in seen)
+    calls = []
+
+    def cancel():
+        calls.append(1)
+        return len(calls) > 3
+    with pytest.raises(Cancelled):
+        interpolate_keyframes(flat, kf, should_cancel=cancel)
+    with pytest.raises(Cancelled):
+        interpolate_keyframes(flat, kf, method="knoppel", should_cancel=lambda: True)
+
+
+def test_input_errors(flat):
+    _, _, kf = _rotating_pair(flat)
+    with pytest.raises(CWFError, match="keyframes: expected at least 2, got 1"):
+        interpolate_keyframes(flat, kf[:1])
+    with pytest.raises(CWFError, match="keyframes: two keyframes at frame 0"):
+        interpolate_keyframes(flat, [kf[0], replace(kf[1], frame=0)])
+    with pytest.raises(CWFError, match="method: expected one of cwf, linear, knoppel"):
+        interpolate_keyframes(flat, kf, method="cubic")
+    bad = Keyframe(8, kf[1].omega[:-1], kf[1].amp, kf[1].z)
+    with pytest.raises(CWFError, match=r"keyframes\[1\] \(frame 8\): omega: expected shape"):
+        interpolate_keyframes(flat, [kf[0], bad])
+    with pytest.raises(CWFError, match="guide_frames: 3 guide frames cannot separate"):
+        interpolate_keyframes(flat, [kf[0], replace(kf[1], frame=1),
+                                     replace(kf[1], frame=40)], guide_frames=3)
+
+
+# ---------------------------------------------------------------- bunny acceptance
+@pytest.fixture(scope="module")
+def bunny_run(tmp_path_factory):
+    d = tmp_path_factory.mktemp("bunny")
+    for name in ("data.json", "mesh.obj", "omega.txt", "zvals.txt", "amp.txt"):
+        shutil.copy(BUNNY / name, d / name)
+    shutil.copy(BUNNY / "refOmega" / "omega_50.txt", d / "omega_tar.txt")
+    shutil.copy(BUNNY / "optZvals" / "zvals_50.txt", d / "zvals_tar.txt")
+    shutil.copy(BUNNY / "refAmp" / "amp_50.txt", d / "amp_tar.txt")
+    return interpolate_reference(d / "data.json")
+
+
+def test_bunny_reference_frequencies_and_amplitudes(bunny_run):
+    mesh, seq, _ = bunny_run
+    assert len(seq) == 51
+    for i in (0, 10, 50):
+        assert np.abs(seq.ref_omega[i] - read_omega(BUNNY / "refOmega" / f"omega_{i}.txt")).max() <= 1e-6
+        assert np.abs(seq.omega[i] - read_omega(BUNNY / "optOmega" / f"omega_{i}.txt")).max() <= 1e-6
+        assert np.abs(seq.amp[i] - read_amp(BUNNY / "refAmp" / f"amp_{i}.txt")).max() <= 1e-9
+
+
+def test_bunny_solution_matches_reference(bunny_run):
+    mesh, seq, _ = bunny_run
+    st = seq.stats
+    assert st["energy_initial"] == pytest.approx(1187.081704, abs=2e-6)
+    # the reference ends at 506.4404567 (gradient 2.4e-5 at round-off); ours is no higher
+    assert st["energy"] <= 506.4404567 + 1e-7
+    assert st["grad_norm"] < 1e-4
+    z10 = read_zvals(BUNNY / "optZvals" / "zvals_10.txt")
+    rel = np.abs(seq.full_z()[10] - z10).max() / np.abs(z10).max()
+    assert rel <= 1e-5
+    for i in (0, 50):
+        zi = read_zvals(BUNNY / "optZvals" / f"zvals_{i}.txt")
+        assert np.abs(seq.full_z()[i] - zi).max() <= 1e-15
