@@ -13,7 +13,9 @@ terms ``W_t · z[v_t] · exp(i ψ_t)`` whose phases are linear in ω:
 per-face corner gradients ``g_{f,k} = u_{f,k} w_{f,k} + u'_{f,k} w_{f,k+2}``
 (``w_{f,k} = ω(F[f,k] → F[f,k+1])``). :class:`Upsampler` precomputes the
 index/weight arrays (topology only) and ``u, u', P − p_s`` (geometry), so a
-frame costs sparse mat-vecs, gathers and one cos/sin per term.
+frame costs sparse mat-vecs, one gather of z and one complex exponential per
+term (θ and φ fused into a single phase ψ by one sparse product). ``P`` is taken
+as the Loop position ``S0 x``, which B.4 notes equals ``Σ_s w_s p_s`` (to rounding).
 """
 from __future__ import annotations
 
