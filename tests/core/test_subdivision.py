@@ -119,7 +119,7 @@ def test_S1_d0_commutes_exactly(name, fix):
 
 
 def test_boundary_cases_all_reached_and_fix_rule():
-    # every (F, j) of a fan up to 7 faces; fixBnd only removes the -1/8 at k = 0, F
+    # every case (F, j) up to 8 faces: fixBnd leaves d and only removes the -1/8 at k = 0, F
     for F in range(1, 9):
         for j in range(F + 1):
             c, d = boundary_coefficients(F, j)
@@ -127,7 +127,6 @@ def test_boundary_cases_all_reached_and_fix_rule():
             np.testing.assert_array_equal(d, df)
             if 0 < j < F:
                 np.testing.assert_allclose(cf - c, np.r_[1 / 8, np.zeros(F - 1), 1 / 8], atol=1e-17)
-                # a constant gradient along the spokes is reproduced: Σc = ... via d0 test
     c, d = boundary_coefficients(3, 2)                # B' is the mirror of B
     cb, db = boundary_coefficients(3, 1)
     np.testing.assert_allclose(c, cb[::-1])
