@@ -82,6 +82,9 @@ class CWF_OT_arrow_tool(CWFObjectOperator, bpy.types.Operator):
         if bpy.app.background:
             self.report({'ERROR'}, "the arrow tool needs an interactive 3D view")
             return {'CANCELLED'}
+        # started from the sidebar, the context region is 'UI': work in the view's WINDOW
+        self._region = next(r for r in context.area.regions if r.type == 'WINDOW')
+        self._rv3d = context.area.spaces.active.region_3d
         self._drag = arrows.ArrowDrag(context.object,
                                       depsgraph=context.evaluated_depsgraph_get())
         context.window_manager.modal_handler_add(self)
@@ -90,24 +93,26 @@ class CWF_OT_arrow_tool(CWFObjectOperator, bpy.types.Operator):
         return {'RUNNING_MODAL'}
 
     def modal(self, context, event):
-        coord = (event.mouse_region_x, event.mouse_region_y)
-        ray = arrows.view_ray(context.region, context.region_data, coord, context.object)
+        if event.type in {'RET', 'RIGHTMOUSE', 'ESC'} and event.value == 'PRESS':
+            context.workspace.status_text_set(None)
+            return {'FINISHED'}
+        reg, rv3d, ob = self._region, self._rv3d, context.object
+        coord = (event.mouse_x - reg.x, event.mouse_y - reg.y)
+        inside = 0 <= coord[0] < reg.width and 0 <= coord[1] < reg.height
         try:
-            if event.type == 'LEFTMOUSE' and event.value == 'PRESS':
-                picked = arrows.pick(context.object, context.region, context.region_data,
-                                     coord, context.window_manager.cwf_ui.pick_radius)
+            if event.type == 'LEFTMOUSE' and event.value == 'PRESS' and inside:
+                ray = arrows.view_ray(reg, rv3d, coord, ob)
+                picked = arrows.pick(ob, reg, rv3d, coord,
+                                     context.window_manager.cwf_ui.pick_radius)
                 if not self._drag.press(ray, picked):
                     return {'PASS_THROUGH'}
             elif event.type == 'MOUSEMOVE' and self._drag.active:
-                self._drag.move(ray)
+                self._drag.move(arrows.view_ray(reg, rv3d, coord, ob))
                 context.area.tag_redraw()
-            elif event.type == 'LEFTMOUSE' and event.value == 'RELEASE':
+            elif event.type == 'LEFTMOUSE' and event.value == 'RELEASE' and self._drag.active:
                 if self._drag.release() is not None:
-                    _followed(context.object)
-                    preview.refresh(context.object)
-            elif event.type in {'RET', 'RIGHTMOUSE', 'ESC'}:
-                context.workspace.status_text_set(None)
-                return {'FINISHED'}
+                    _followed(ob)
+                    preview.refresh(ob)
             else:
                 return {'PASS_THROUGH'}
         except _core.CWFError as err:   # e.g. a zero-length drag: keep the tool running

@@ -133,9 +133,10 @@ def test_tool_drag_state_places_picks_and_redrags(ext):
 
 
 class _Event:
-    def __init__(self, type, value, x=0.0, y=0.0):
+    def __init__(self, type, value, x=0.0, y=0.0, region=None):
+        ox, oy = (region.x, region.y) if region is not None else (0, 0)
         self.type, self.value = type, value
-        self.mouse_region_x, self.mouse_region_y = int(round(x)), int(round(y))
+        self.mouse_x, self.mouse_y = int(round(x)) + ox, int(round(y)) + oy   # window pixels
 
 
 def test_arrow_tool_modal_with_synthetic_events(ext):
@@ -147,11 +148,14 @@ def test_arrow_tool_modal_with_synthetic_events(ext):
 
     class Fake:                        # what modal() needs from the operator instance
         _drag = ext.cwf_addon.arrows.ArrowDrag(ob)
+        _region = _rv3d = None
 
         def report(self, kind, msg):
             reports.append((kind, msg))
     with ctx(ob):
         region, rv3d = bpy.context.region, bpy.context.region_data
+        Fake._region, Fake._rv3d = region, bpy.context.area.spaces.active.region_3d
+        assert region.type == 'WINDOW' and Fake._rv3d == rv3d
         P = np.array(rv3d.perspective_matrix)
 
         def px(x, y):
@@ -159,7 +163,7 @@ def test_arrow_tool_modal_with_synthetic_events(ext):
                                                   [[x, y, 0.0]])[0]
 
         def send(type, value, x, y):
-            return tool.modal(Fake(), bpy.context, _Event(type, value, *px(x, y)))
+            return tool.modal(Fake(), bpy.context, _Event(type, value, *px(x, y), region))
         assert send('LEFTMOUSE', 'PRESS', 5, 5) == {'RUNNING_MODAL'}
         assert send('MOUSEMOVE', 'NOTHING', 5, 13) == {'RUNNING_MODAL'}
         assert send('LEFTMOUSE', 'RELEASE', 5, 13) == {'RUNNING_MODAL'}
@@ -176,8 +180,11 @@ def test_arrow_tool_modal_with_synthetic_events(ext):
         np.testing.assert_allclose(src.location, (5, 5, 0), atol=tol)
         np.testing.assert_allclose(src.direction, (1, 0, 0), atol=0.02)
         assert src.wavelength == pytest.approx(6.0, abs=2 * tol)
-        # a click beside the mesh passes through; Esc ends the tool
-        corner = _Event('LEFTMOUSE', 'PRESS', 2, region.height - 2)     # the sky
+        # a click outside the view region (e.g. on the sidebar) and one on the sky pass
+        # through; Esc ends the tool
+        outside = _Event('LEFTMOUSE', 'PRESS', region.width + 5, 10, region)
+        assert tool.modal(Fake(), bpy.context, outside) == {'PASS_THROUGH'}
+        corner = _Event('LEFTMOUSE', 'PRESS', 2, region.height - 2, region)     # the sky
         assert tool.modal(Fake(), bpy.context, corner) == {'PASS_THROUGH'}
         assert len(ob.cwf.sources) == 1
         assert tool.modal(Fake(), bpy.context, _Event('ESC', 'PRESS')) == {'FINISHED'}
