@@ -367,3 +367,24 @@ def test_interior_valence_two_rejected():
     m = TriMesh(V, np.array([[0, 1, 2], [0, 2, 1]]))
     with pytest.raises(MeshError, match="interior vertex 0 is in only 2 faces"):
         Upsampler(m, 1)
+
+
+def test_boundary_table_values():
+    # B.3 table, written out: D (F=5, j=1), D' (F=5, j=4), E (F=5, j=2), G (F=6, j=3)
+    c, d = boundary_coefficients(5, 1)
+    np.testing.assert_allclose(c, [5 / 96, 5 / 16, 3 / 32, 1 / 24, 0, -1 / 8])
+    np.testing.assert_allclose(d, [5 / 96, -1 / 96, -1 / 24, 0, 0])
+    c, d = boundary_coefficients(5, 4)
+    np.testing.assert_allclose(c, [-1 / 8, 0, 1 / 24, 3 / 32, 5 / 16, 5 / 96])
+    np.testing.assert_allclose(d, [0, 0, 1 / 24, 1 / 96, -5 / 96])
+    c, d = boundary_coefficients(5, 2)
+    np.testing.assert_allclose(c, [-3 / 32, 1 / 8, 5 / 16, 1 / 8, 1 / 32, -1 / 8])
+    c, d = boundary_coefficients(6, 3)
+    np.testing.assert_allclose(c, [-1 / 8, 1 / 32, 1 / 8, 5 / 16, 1 / 8, 1 / 32, -1 / 8])
+    np.testing.assert_allclose(d, [0, 1 / 32, 1 / 32, -1 / 32, -1 / 32, 0])
+    c, d = boundary_coefficients(2, 1, True)             # A with fixBnd
+    np.testing.assert_allclose(c, [17 / 96, 13 / 48, 17 / 96])
+    c, _ = boundary_coefficients(4, 0)                   # boundary edge
+    np.testing.assert_allclose(c, [3 / 8, 0, 0, 0, -1 / 8])
+    c, _ = boundary_coefficients(4, 4, True)
+    np.testing.assert_allclose(c, [0, 0, 0, 0, 1 / 2])
