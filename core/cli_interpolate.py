@@ -57,13 +57,18 @@ def add_interpolate_parser(subparsers):
     return p
 
 
-def write_sequence_reference(folder, mesh, seq, *, upsample_levels=None, scale=1.0,
-                             should_cancel=None):
-    """Write a Sequence in the reference folder layout under ``folder`` (must exist)."""
+def write_sequence_reference(folder, mesh, seq, *, key_z=None, upsample_levels=None,
+                             scale=1.0, should_cancel=None):
+    """Write a Sequence in the reference folder layout under ``folder`` (must exist).
+
+    key_z : dict {row: (n,) complex} full keyframe values written verbatim (z̃·a would
+            differ from the input file in the last bit)."""
     folder = Path(folder)
     for sub in ("refOmega", "refAmp", "optOmega", "optZvals"):
         (folder / sub).mkdir()
     zfull = seq.full_z()
+    for row, zk in (key_z or {}).items():
+        zfull[row] = zk
     for i in range(len(seq)):
         write_omega(folder / "refOmega" / f"omega_{i}.txt", seq.ref_omega[i])
         write_amp(folder / "refAmp" / f"amp_{i}.txt", seq.amp[i])
@@ -113,7 +118,8 @@ def run_interpolate(args):
         parent.mkdir(parents=True, exist_ok=True)
         tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=parent))
         levels = ref.config["upsampled_times"] if args.upsample else None
-        write_sequence_reference(tmp, mesh, seq, upsample_levels=levels,
+        write_sequence_reference(tmp, mesh, seq, key_z={0: ref.z0, len(seq) - 1: ref.z1},
+                                 upsample_levels=levels,
                                  scale=ref.config["wrinkle_amp_ratio"])
         st = dict(seq.stats)
         summary = {"data": str(Path(args.data)), "method": args.method,
