@@ -6,6 +6,7 @@ Registering :class:`CWFUIState` (its ``register`` classmethod) also installs:
   (:func:`cwf_addon.authoring.sync_all`) and, in the UI, re-designs the active designed
   keyframe when an arrow was edited in the panel (:func:`cwf_addon.authoring.follow_arrows`)
   and schedules a preview refresh when an object with a shown preview changed;
+* undo/redo/load_post handlers that forget the remembered arrow signatures;
 * in the UI only (timers never fire in the bpy module): a 0.5 s timer running the marker sync
   (moving a marker in the timeline does not always send a depsgraph update) and the viewport
   overlay (:mod:`cwf_addon.overlay`).
@@ -37,6 +38,9 @@ class CWFUIState(bpy.types.PropertyGroup):
         bpy.types.WindowManager.cwf_ui = bpy.props.PointerProperty(type=cls)
         if on_depsgraph_update not in bpy.app.handlers.depsgraph_update_post:
             bpy.app.handlers.depsgraph_update_post.append(on_depsgraph_update)
+        for hs in _RESET_HANDLERS:
+            if on_data_replaced not in hs():
+                hs().append(on_data_replaced)
         if not bpy.app.background:
             from . import overlay
             overlay.add()
@@ -53,7 +57,22 @@ class CWFUIState(bpy.types.PropertyGroup):
                 bpy.app.timers.unregister(_sync_timer)
         if on_depsgraph_update in bpy.app.handlers.depsgraph_update_post:
             bpy.app.handlers.depsgraph_update_post.remove(on_depsgraph_update)
+        for hs in _RESET_HANDLERS:
+            if on_data_replaced in hs():
+                hs().remove(on_data_replaced)
         del bpy.types.WindowManager.cwf_ui
+
+
+_RESET_HANDLERS = (lambda: bpy.app.handlers.undo_post, lambda: bpy.app.handlers.redo_post,
+                   lambda: bpy.app.handlers.load_post)
+
+
+@bpy.app.handlers.persistent
+def on_data_replaced(*_args):
+    """Undo, redo and file loads replace the data: forget the remembered arrow signatures,
+    so restored arrows are not mistaken for edits (which would re-design a keyframe)."""
+    _busy["sigs"].clear()
+    _busy["pending"].clear()
 
 
 def _sync(scene):
@@ -75,22 +94,31 @@ def on_depsgraph_update(scene, depsgraph=None):
     _sync(scene)
     if bpy.app.background or depsgraph is None:
         return
-    from . import authoring, preview
     for upd in depsgraph.updates:
         ob = upd.id.original if isinstance(upd.id, bpy.types.Object) else None
-        if ob is None or ob.type != 'MESH' or preview.is_preview(ob) or not hasattr(ob, "cwf"):
-            continue
-        sig = authoring.sources_signature(ob)
-        if _busy["sigs"].get(ob.name, sig) != sig:       # an arrow was edited in the panel
-            try:
-                authoring.follow_arrows(ob)
-            except _core.CWFError:
-                pass
-        _busy["sigs"][ob.name] = sig
-        if getattr(ob.cwf, "show_preview", False):
-            _busy["pending"].add(ob.name)
+        object_changed(ob)
     if _busy["pending"] and not bpy.app.timers.is_registered(_refresh_timer):
         bpy.app.timers.register(_refresh_timer, first_interval=0.05)
+
+
+def object_changed(ob):
+    """One object changed (UI depsgraph update): if its arrows differ from the last seen ones
+    (edited in the panel), re-design the active designed keyframe; queue a preview refresh.
+    Returns True if a keyframe was re-designed."""
+    from . import authoring, preview
+    if ob is None or ob.type != 'MESH' or preview.is_preview(ob) or not hasattr(ob, "cwf"):
+        return False
+    sig = authoring.sources_signature(ob)
+    redesigned = False
+    if _busy["sigs"].get(ob.name, sig) != sig:
+        try:
+            redesigned = authoring.follow_arrows(ob) is not None
+        except _core.CWFError:
+            pass
+    _busy["sigs"][ob.name] = sig
+    if getattr(ob.cwf, "show_preview", False):
+        _busy["pending"].add(ob.name)
+    return redesigned
 
 
 def _refresh_timer():

@@ -108,6 +108,24 @@ def test_errors_report_and_change_nothing(ext):
     assert keys(ob) == [] and markers() == []
 
 
+def test_handlers_installed_once_and_removed(ext):
+    ui = ext.cwf_addon.ui_state
+    hs = bpy.app.handlers
+    for _ in range(2):
+        assert hs.depsgraph_update_post.count(ui.on_depsgraph_update) == 1
+        assert hs.undo_post.count(ui.on_data_replaced) == 1
+        assert hs.redo_post.count(ui.on_data_replaced) == 1
+        assert hasattr(bpy.types.WindowManager, "cwf_ui")
+        ext.unregister()
+        assert ui.on_depsgraph_update not in hs.depsgraph_update_post
+        assert ui.on_data_replaced not in hs.undo_post and ui.on_data_replaced not in hs.load_post
+        assert not hasattr(bpy.types.WindowManager, "cwf_ui")
+        ext.register()
+    ui._busy["sigs"]["X"] = ()
+    ui.on_data_replaced()
+    assert ui._busy["sigs"] == {}
+
+
 def test_every_operator_is_undoable_and_searchable(ext):
     ops = [getattr(bpy.types, n) for n in dir(bpy.types) if n.startswith("CWF_OT_")]
     assert len(ops) >= 17

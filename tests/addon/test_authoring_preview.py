@@ -62,3 +62,24 @@ def test_preview_of_an_edit_keyframe_uses_the_current_region_values(ext):
     want, _ = _core_positions(ext, ob, live, 1, ob.cwf.amplitude_scale)
     np.testing.assert_array_equal(positions(ext.cwf_addon.preview.find_preview(ob)),
                                   want.astype(np.float32))
+
+
+def test_arrow_edited_in_the_panel_redesigns_the_active_keyframe(ext):
+    """What the UI's depsgraph handler does for an object update (called directly here:
+    the handler's UI part is skipped in background mode)."""
+    ob = sphere_object(ext, level=2)
+    designed(ext, ob, frame=1, wavelength=0.3, location=(0, 0, 1), radius=6.0)
+    ui = ext.cwf_addon.ui_state
+    ui.on_data_replaced()
+    assert not ui.object_changed(ob)                  # first sight: remembered only
+    before = ext.cwf_addon.storage.get_keyframe_arrays(ob, 0).omega
+    assert not ui.object_changed(ob)                  # nothing edited
+    ob.cwf.sources[0].wavelength = 0.5                # the panel's slider
+    assert ui.object_changed(ob)
+    after = ext.cwf_addon.storage.get_keyframe_arrays(ob, 0).omega
+    mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
+    np.testing.assert_array_equal(after, ext.cwf_addon.authoring.design_keyframe(ob, mesh).omega)
+    assert np.abs(after).max() < np.abs(before).max()   # longer wavelength, smaller ω
+    ui.on_data_replaced()                             # after undo: not an edit
+    ob.cwf.sources[0].wavelength = 0.3
+    assert not ui.object_changed(ob)
