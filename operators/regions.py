@@ -4,7 +4,7 @@ import math
 
 import bpy
 import numpy as np
-from bpy.props import EnumProperty, FloatProperty, IntProperty, StringProperty
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
 
 from ..cwf_addon import _core, authoring
 from ..cwf_addon.props import REGION_OPERATIONS
@@ -17,6 +17,12 @@ def _selected_polygons(ob):
     sel = np.zeros(len(ob.data.polygons), dtype=bool)
     ob.data.polygons.foreach_get("select", sel)
     return np.flatnonzero(sel)
+
+
+def _region_for(ob, vg, add):
+    """Add a region (default edit) for vertex group ``vg`` unless one uses it already."""
+    if add and not any(r.vertex_group == vg.name for r in ob.cwf.regions):
+        authoring.add_region(ob, vg.name)
 
 
 def _with_object_mode(ob, fn):
@@ -36,10 +42,13 @@ class CWF_OT_region_group_from_selection(CWFObjectOperator, bpy.types.Operator):
     bl_idname = "cwf.region_group_from_selection"
     bl_label = "Region Group from Selection"
     name: StringProperty(name="Name", default="Region")
+    add_region: BoolProperty(name="Add Region", default=False,
+                             description="Also add an edit region for the new group")
 
     def run(self, context, ob):
         faces = _selected_polygons(ob)
         vg = _with_object_mode(ob, lambda: authoring.create_region_group(ob, self.name, faces))
+        _region_for(ob, vg, self.add_region)
         return f"Vertex group '{vg.name}' from {len(faces)} faces"
 
 
@@ -50,10 +59,13 @@ class CWF_OT_region_group_from_seed(CWFObjectOperator, bpy.types.Operator):
     name: StringProperty(name="Name", default="Region")
     seed_face: IntProperty(name="Seed Face", default=0, min=0)
     rings: IntProperty(name="Rings", default=7, min=0)
+    add_region: BoolProperty(name="Add Region", default=False,
+                             description="Also add an edit region for the new group")
 
     def run(self, context, ob):
         vg = _with_object_mode(ob, lambda: authoring.create_region_group(
             ob, self.name, seed_face=self.seed_face, seed_rings=self.rings))
+        _region_for(ob, vg, self.add_region)
         return f"Vertex group '{vg.name}'"
 
 

@@ -91,8 +91,8 @@ class CWF_PT_regions(_WrinklesPanel, bpy.types.Panel):
     def draw(self, context):
         layout, s = self.layout, context.object.cwf
         row = layout.row(align=True)
-        row.operator("cwf.region_group_from_selection", text="Group from Selection")
-        row.operator("cwf.region_group_from_seed", text="Group from Seed")
+        row.operator("cwf.region_group_from_selection", text="From Selection").add_region = True
+        row.operator("cwf.region_group_from_seed", text="From Seed Face").add_region = True
         row = layout.row()
         row.template_list("CWF_UL_regions", "", s, "regions", s, "active_region", rows=3)
         _list_buttons(row.column(align=True), "cwf.region_add", "cwf.region_remove")

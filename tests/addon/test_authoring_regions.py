@@ -45,6 +45,11 @@ def test_group_from_seed_follows_the_reference_rule(ext):
     want = np.zeros(mesh.n_vertices)
     want[mesh.F[sel].ravel()] = 1.0
     np.testing.assert_array_equal(_weights(ext, ob, "Seed"), want)
+    assert len(ob.cwf.regions) == 0                        # scripts add regions explicitly
+    with ctx(ob):                                          # the panel's button adds one
+        bpy.ops.cwf.region_group_from_seed(name="Seed", seed_face=57, rings=2, add_region=True)
+        bpy.ops.cwf.region_group_from_seed(name="Seed", seed_face=57, rings=3, add_region=True)
+    assert [r.vertex_group for r in ob.cwf.regions] == ["Seed"]
 
 
 def test_group_from_selected_quads(ext):
