@@ -12,7 +12,8 @@ import scipy.sparse.linalg as spla
 
 from .errors import Cancelled, SolverError
 
-__all__ = ["factorize", "Factor", "BlockTridiagonalPreconditioner", "pcg", "PCGResult"]
+__all__ = ["factorize", "Factor", "FramePattern", "BlockTridiagonalPreconditioner",
+           "ChainPreconditioner", "pcg", "PCGResult", "steihaug_cg"]
 
 
 class Factor:
@@ -62,6 +63,17 @@ def factorize(A, spd=True):
     return f
 
 
+class FramePattern:
+    """Diagonal blocks sharing one symmetric sparsity pattern (fast path of the preconditioner).
+
+    data : (P, nnz) float64; indices, indptr : the CSR (= CSC) pattern of one (n, n) block;
+    diag_pos : (n/2, 2, 2) int   positions in ``data[p]`` of the 2×2 diagonal blocks
+    """
+
+    def __init__(self, data, indices, indptr, diag_pos):
+        self.data, self.indices, self.indptr, self.diag_pos = data, indices, indptr, diag_pos
+
+
 class BlockTridiagonalPreconditioner:
     """Incomplete block LDLᵀ of a block-tridiagonal SPD matrix with diagonal off-blocks.
 
@@ -74,7 +86,8 @@ class BlockTridiagonalPreconditioner:
 
     Parameters
     ----------
-    blocks : list of P sparse (n, n) matrices D_p (n even: 2×2 blocks per vertex)
+    blocks : list of P sparse (n, n) matrices D_p (n even: 2×2 blocks per vertex), or a
+             :class:`FramePattern` (all blocks with one symmetric pattern)
     diag2 : (P, n/2, 2, 2) float64   the 2×2 diagonal blocks of each D_p
     coupling : (P, n/2) float64      c_p ≥ 0 per vertex (row 0 unused)
 
@@ -86,7 +99,7 @@ class BlockTridiagonalPreconditioner:
     """
 
     def __init__(self, blocks, diag2, coupling):
-        P = len(blocks)
+        P = diag2.shape[0]
         q = diag2.shape[1]
         self.P, self.n = P, 2 * q
         self.c = np.repeat(coupling, 2, axis=1)                        # (P, n)
@@ -96,18 +109,35 @@ class BlockTridiagonalPreconditioner:
             inv = _inv2(Bt[p - 1])
             corr[p] = (coupling[p] ** 2)[:, None, None] * inv
             Bt[p] = diag2[p] - corr[p]
-        idx = 2 * np.arange(q)
         self._lus = []
-        for p in range(P):
-            S = sp.csc_matrix(blocks[p], copy=True)
-            if p > 0 and np.any(corr[p]):
-                S = S - sp.csc_matrix(_blockdiag(corr[p], idx, self.n))
+        if isinstance(blocks, FramePattern):
+            # all frames share one symmetric pattern: CSR arrays are CSC arrays; subtract the
+            # 2×2 corrections from all frames at once
+            data = blocks.data.copy()
+            dp = blocks.diag_pos
+            for a in (0, 1):
+                for b in (0, 1):
+                    data[1:, dp[:, a, b]] -= corr[1:, :, a, b]
+            mats = [sp.csc_matrix((data[p], blocks.indices, blocks.indptr), shape=(self.n, self.n))
+                    for p in range(P)]
+        else:
+            idx = 2 * np.arange(q)
+            mats = []
+            for p in range(P):
+                S = sp.csc_matrix(blocks[p], copy=True)
+                if p > 0 and np.any(corr[p]):
+                    S = S - sp.csc_matrix(_blockdiag(corr[p], idx, self.n))
+                mats.append(S)
+        for p, S in enumerate(mats):
             try:
                 self._lus.append(spla.splu(S, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
                                            options={"SymmetricMode": True}))
             except RuntimeError as err:
                 raise SolverError(f"preconditioner: frame block {p} is singular ({err})") from None
         self._solvers = [lu.solve for lu in self._lus]
+        self.positive_definite = all(
+            np.array_equal(lu.perm_r, lu.perm_c) and bool(np.all(lu.U.diagonal() > 0))
+            for lu in self._lus) and bool(np.all(np.linalg.det(Bt) > 0) and np.all(Bt[..., 0, 0] > 0))
 
     def solve(self, r):
         """Apply M⁻¹ to r (P·n,) (forward sweep in time, then backward)."""
@@ -265,10 +295,14 @@ class ChainPreconditioner:
         inv = np.empty_like(diag2)
         S = diag2[0]
         inv[0] = _inv2(S)
+        pd = bool(np.all(S[:, 0, 0] > 0) and np.all(S[:, 0, 0] * S[:, 1, 1] - S[:, 0, 1] * S[:, 1, 0] > 0))
         for p in range(1, P):
             S = diag2[p] - (coupling[p] ** 2)[:, None, None] * inv[p - 1]
+            pd = pd and bool(np.all(S[:, 0, 0] > 0)
+                             and np.all(S[:, 0, 0] * S[:, 1, 1] - S[:, 0, 1] * S[:, 1, 0] > 0))
             inv[p] = _inv2(S)
         self.inv = inv
+        self.positive_definite = pd
 
     def solve(self, r):
         """r : (P, k, 2) -> (P, k, 2)."""

@@ -133,8 +133,8 @@ def newton_reference(obj, Z0, hs=None, *, max_iter=1000, grad_tol=1e-6, x_tol=1e
 
 
 def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, rel_tol=1e-13,
-               max_cg=500, eta=0.1, refresh=5, switch_tol=1e-3, reg_growth=8.0,
-               progress=None, should_cancel=None):
+               max_cg=500, eta=0.1, refresh=10, switch_tol=1e-3, reg_growth=8.0,
+               exact_prec=True, progress=None, should_cancel=None):
     """The reference's Newton schedule (A §2.8) with PCG linear solves (the fast solver).
 
     Schedule: SPD-projected Hessian with Armijo halving until the progress stalls
@@ -148,8 +148,11 @@ def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, r
     lagged metric, or time continuation end in other minima (503.8, 500.7).
 
     Each system is solved by PCG, warm-started from the previous step, to
-    ‖r‖ ≤ min(η, √‖g‖)·‖g‖, preconditioned by :class:`SpaceTimePreconditioner`
-    (rebuilt every ``refresh`` iterations; a stale preconditioner only costs CG steps).
+    ‖r‖ ≤ min(η, √‖g‖)·‖g‖, preconditioned by :class:`SpaceTimePreconditioner`: in the
+    projected phase built from the projected Hessian every ``refresh`` iterations (a stale
+    preconditioner only costs CG steps); in the exact phase (``exact_prec``) rebuilt every
+    iteration from the shifted exact Hessian when that is positive definite (its pivots
+    are checked), else from the projected one — on the bunny this halves the CG count.
 
     Parameters
     ----------
@@ -184,7 +187,11 @@ def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, r
         if gn < grad_tol:
             reason, it = "gradient tolerance", it - 1
             break
-        if since >= refresh:
+        if not projected and exact_prec:
+            if not prec.update(Z, False, reg):     # exact + shift when PD, else projected
+                prec.update(Z)
+            since = 0
+        elif since >= refresh:
             prec.update(Z)
             since = 0
         since += 1
@@ -267,15 +274,26 @@ class SpaceTimePreconditioner:
         self.coupling = hs.coupling()
         self.P, self.n = hs.P, n
 
-    def update(self, Z):
+    def update(self, Z, project=True, shift=0.0):
+        """Rebuild at Z from the projected Hessian, or from the exact one + shift·I.
+
+        Returns False (keeping the previous state) if the exact variant is not positive
+        definite; the projected one always is."""
         hsA = self.hsA
-        HA = hsA.matrix(Z, True)
-        d2 = self.hs.diagonal_blocks(Z, True)
-        self.precA = (BlockTridiagonalPreconditioner(hsA.frame_blocks(HA), d2[:, self.A],
-                                                     self.coupling[:, self.A])
-                      if self.A.size else None)
-        self.chain = (ChainPreconditioner(d2[:, self.B], self.coupling[:, self.B])
-                      if self.B.size else None)
+        HA = hsA.matrix(Z, project, shift=shift)
+        d2 = self.hs.diagonal_blocks(Z, project)
+        if shift:
+            d2[..., 0, 0] += shift
+            d2[..., 1, 1] += shift
+        precA = (BlockTridiagonalPreconditioner(hsA.frame_pattern(HA), d2[:, self.A],
+                                                self.coupling[:, self.A])
+                 if self.A.size else None)
+        chain = (ChainPreconditioner(d2[:, self.B], self.coupling[:, self.B])
+                 if self.B.size else None)
+        if not project and not all(x.positive_definite for x in (precA, chain) if x is not None):
+            return False
+        self.precA, self.chain = precA, chain
+        return True
 
     def solve(self, r):
         if self.B.size == 0:

@@ -299,6 +299,26 @@ class HessianStructure:
         indptr[:, 1:] = np.cumsum(counts, axis=1)
         self._fmaps = (sel, (c % n2).astype(M.indices.dtype), bounds, indptr)
 
+    def frame_pattern(self, H):
+        """The diagonal blocks of H as a :class:`core.linalg.FramePattern` (shared pattern)."""
+        from .linalg import FramePattern
+        if not hasattr(self, "_fmaps"):
+            self._frame_maps()
+        sel, loc, bounds, indptr = self._fmaps
+        if not hasattr(self, "_fpat"):
+            nnz = bounds[1] - bounds[0]
+            if not (np.all(np.diff(bounds) == nnz) and np.all(indptr == indptr[0])):
+                raise CWFError("internal: frame blocks do not share one pattern")
+            # local positions of the 2×2 diagonal entries (same in every frame)
+            q = self.q
+            glob = np.full(self.const.nnz, -1, dtype=np.int64)
+            glob[sel[:nnz]] = np.arange(nnz)
+            d = self._dpos.reshape(4, self.P, q)[:, 0, :]             # frame 0, entries 00,01,10,11
+            pos = glob[d].T.reshape(q, 2, 2)
+            self._fpat = (loc[:nnz].copy(), indptr[0].copy(), pos)
+        idx, ptr, pos = self._fpat
+        return FramePattern(H.data[sel].reshape(self.P, -1), idx, ptr, pos)
+
     def frame_blocks(self, H):
         """The P diagonal (2q, 2q) CSR blocks of a Hessian returned by :meth:`matrix`."""
         if not hasattr(self, "_fmaps"):
