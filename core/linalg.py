@@ -70,8 +70,27 @@ class FramePattern:
     diag_pos : (n/2, 2, 2) int   positions in ``data[p]`` of the 2×2 diagonal blocks
     """
 
-    def __init__(self, data, indices, indptr, diag_pos):
+    def __init__(self, data, indices, indptr, diag_pos, ordering=None):
         self.data, self.indices, self.indptr, self.diag_pos = data, indices, indptr, diag_pos
+        self.ordering = ordering
+
+    def compute_ordering(self):
+        """Fill-reducing symmetric ordering of the pattern, computed once and reused.
+
+        Returns (perm, src, indices, indptr): the permuted block is
+        ``csc((data[src], indices, indptr))`` = B[perm][:, perm], factorised with the
+        natural ordering — so SuperLU's ordering step runs once, not once per frame per
+        Newton iteration (scipy cannot reuse a symbolic factorisation otherwise)."""
+        n = self.indptr.size - 1
+        B = sp.csc_matrix((self.data[0], self.indices, self.indptr), shape=(n, n))
+        perm = spla.splu(B, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                         options={"SymmetricMode": True}).perm_c
+        perm = np.argsort(perm)             # SuperLU: column j goes to position perm_c[j]
+        T = sp.csc_matrix((np.arange(1, self.data.shape[1] + 1, dtype=np.float64),
+                           self.indices, self.indptr), shape=(n, n))[perm][:, perm].tocsc()
+        T.sort_indices()
+        self.ordering = (perm, T.data.astype(np.int64) - 1, T.indices, T.indptr)
+        return self.ordering
 
 
 class BlockTridiagonalPreconditioner:
@@ -103,6 +122,7 @@ class BlockTridiagonalPreconditioner:
         q = diag2.shape[1]
         self.P, self.n = P, 2 * q
         self.c = np.repeat(coupling, 2, axis=1)                        # (P, n)
+        self.perm = None
         Bt = diag2.copy()
         corr = np.zeros_like(Bt)
         for p in range(1, P):
@@ -118,8 +138,14 @@ class BlockTridiagonalPreconditioner:
             for a in (0, 1):
                 for b in (0, 1):
                     data[1:, dp[:, a, b]] -= corr[1:, :, a, b]
-            mats = [sp.csc_matrix((data[p], blocks.indices, blocks.indptr), shape=(self.n, self.n))
+            if blocks.ordering is None:
+                blocks.compute_ordering()
+            perm, src, pind, pptr = blocks.ordering
+            self.perm = perm
+            data = data[:, src]
+            mats = [sp.csc_matrix((data[p], pind, pptr), shape=(self.n, self.n))
                     for p in range(P)]
+            self.c = self.c[:, perm]
         else:
             idx = 2 * np.arange(q)
             mats = []
@@ -128,9 +154,10 @@ class BlockTridiagonalPreconditioner:
                 if p > 0 and np.any(corr[p]):
                     S = S - sp.csc_matrix(_blockdiag(corr[p], idx, self.n))
                 mats.append(S)
+        spec = "MMD_AT_PLUS_A" if self.perm is None else "NATURAL"
         for p, S in enumerate(mats):
             try:
-                self._lus.append(spla.splu(S, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                self._lus.append(spla.splu(S, permc_spec=spec, diag_pivot_thresh=0.0,
                                            options={"SymmetricMode": True}))
             except RuntimeError as err:
                 raise SolverError(f"preconditioner: frame block {p} is singular ({err})") from None
@@ -144,12 +171,18 @@ class BlockTridiagonalPreconditioner:
         P, n = self.P, self.n
         r = np.asarray(r, dtype=np.float64).reshape(P, n)
         sol, c = self._solvers, self.c
+        if self.perm is not None:
+            r = r[:, self.perm]
         y = np.empty_like(r)
         y[0] = sol[0](r[0])
         for p in range(1, P):
             y[p] = sol[p](r[p] + c[p] * y[p - 1])
         for p in range(P - 2, -1, -1):
             y[p] += sol[p](c[p + 1] * y[p + 1])
+        if self.perm is not None:
+            out = np.empty_like(y)
+            out[:, self.perm] = y
+            y = out
         return y.reshape(-1)
 
 

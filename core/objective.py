@@ -315,9 +315,12 @@ class HessianStructure:
             glob[sel[:nnz]] = np.arange(nnz)
             d = self._dpos.reshape(4, self.P, q)[:, 0, :]             # frame 0, entries 00,01,10,11
             pos = glob[d].T.reshape(q, 2, 2)
-            self._fpat = (loc[:nnz].copy(), indptr[0].copy(), pos)
-        idx, ptr, pos = self._fpat
-        return FramePattern(H.data[sel].reshape(self.P, -1), idx, ptr, pos)
+            self._fpat = [loc[:nnz].copy(), indptr[0].copy(), pos, None]
+        idx, ptr, pos, order = self._fpat
+        fp = FramePattern(H.data[sel].reshape(self.P, -1), idx, ptr, pos, order)
+        if order is None:
+            self._fpat[3] = fp.compute_ordering()
+        return fp
 
     def frame_blocks(self, H):
         """The P diagonal (2q, 2q) CSR blocks of a Hessian returned by :meth:`matrix`."""
