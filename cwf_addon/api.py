@@ -195,3 +195,20 @@ def import_reference(data_json, name=None, scene=None):
     scene.frame_start, scene.frame_end = 1, K
     scene.frame_set(1)
     return ob
+
+
+def reference_interp_options(data_json, obj):
+    """Keyword arguments for the interpolation of an imported reference data set: its edit
+    region's labels (seed face + rings, A §3.1) and data.json's spatial ratios."""
+    core = _core.core
+    cfg = core.io.read_data_json(data_json)
+    mesh = bridge.mesh_to_trimesh(obj)
+    sr = cfg["spatial_ratio"]
+    options = {"ratios": (sr["amp_ratio"], sr["knoppel_ratio"])}
+    if cfg.get("region_local_details") or (cfg.get("region_global_details") or {}).get(
+            "select_all"):
+        labels, _ = core.regions.labels_from_reference(mesh, cfg)
+        options["region"] = labels
+    else:
+        options["region"] = None
+    return options

@@ -118,7 +118,8 @@ def interpolate_sequence(mesh, keyframes, frames, progress, should_cancel, **opt
     if interp is None or not hasattr(interp, "interpolate_keyframes"):
         raise _core.CWFError("core.interpolate is not available in this build: "
                              "bake with a single keyframe or a precomputed sequence")
-    solved = interp.interpolate_keyframes(mesh, keyframes, progress=progress,
+    kfs = [interp.Keyframe(int(f), c.omega, c.amp, c.z) for f, c in keyframes]
+    solved = interp.interpolate_keyframes(mesh, kfs, progress=progress,
                                           should_cancel=should_cancel, **options)
     by_frame = _sequence_by_frame(solved, kf_frames)
     first, last = int(kf_frames[0]), int(kf_frames[-1])
@@ -185,7 +186,9 @@ def compute(inp: BakeInput, progress, should_cancel):
         if prev is not None and c is prev:
             positions[i], amp[i], phase[i] = positions[i - 1], amp[i - 1], phase[i - 1]
         else:
-            r = up(c.omega, c.amp, c.z)
+            # Full z = a·z̃ with amp=None: z̃ of interpolated frames is not unit (the CWF
+            # model), and the reference upsamples exactly a·z̃ (ALGORITHMS.md B.1).
+            r = up(c.omega, None, np.asarray(c.amp) * np.asarray(c.z))
             zr = r.z.real
             amp[i] = r.amp
             phase[i] = np.angle(r.z)
@@ -211,7 +214,7 @@ def result_name(obj):
 
 
 def gather(obj, scene=None, frames=None, levels=None, pc2_path=None, use_pc2=None,
-           sequence=None, deform=None):
+           sequence=None, deform=None, interp_options=None):
     """Read a :class:`BakeInput` from ``obj`` (main thread; the scene is left unchanged).
 
     Parameters
@@ -221,6 +224,9 @@ def gather(obj, scene=None, frames=None, levels=None, pc2_path=None, use_pc2=Non
     pc2_path : path or None; ``use_pc2`` None means the object's setting
     sequence : optional list of per-frame CWFs replacing the interpolation
     deform : 'AUTO' | 'ON' | 'OFF' or None (object setting)
+    interp_options : dict of keyword arguments for core.interpolate.interpolate_keyframes
+        (``region`` defaults to the labels of the object's regions, see
+        :func:`region_labels`; ``ratios``, ``guide_frames``, ``solver``, …)
     """
     import bpy
     scene = bpy.context.scene if scene is None else scene
@@ -251,11 +257,26 @@ def gather(obj, scene=None, frames=None, levels=None, pc2_path=None, use_pc2=Non
     deformed = None
     if deform == 'ON' or (deform == 'AUTO' and bridge.is_deforming(obj)):
         deformed = _evaluated_frames(obj, scene, fr, mesh)
+    options = dict(interp_options or {})
+    if sequence is None and len(keyframes) > 1 and "region" not in options:
+        options["region"] = region_labels(obj, mesh)
     return BakeInput(name=obj.name, V=np.array(mesh.V), F=np.array(mesh.F),
                      keyframes=keyframes, frames=fr, levels=levels,
                      scale=float(s.amplitude_scale), deformed=deformed, sequence=sequence,
                      pc2_path=path, frame_attributes=bool(s.store_frame_attributes),
-                     attr_frame=int(scene.frame_current))
+                     attr_frame=int(scene.frame_current), interp_options=options)
+
+
+def region_labels(obj, mesh):
+    """The edit regions' labels (core.regions.RegionLabels) for the interpolation's active
+    set and kinetic weight, or None (no regions / no authoring tools)."""
+    try:
+        from . import authoring
+    except ImportError:  # pragma: no cover
+        return None
+    if hasattr(authoring, "edit_region_labels"):
+        return authoring.edit_region_labels(obj, mesh)
+    return None
 
 
 def wrinkle_keyframes(obj, mesh):
@@ -382,14 +403,16 @@ def write(obj, inp: BakeInput, result: BakeResult, scene=None):
 
 
 def bake_object(obj, frames=None, levels=None, pc2_path=None, use_pc2=None, sequence=None,
-                progress=None, should_cancel=None, scene=None, deform=None):
+                progress=None, should_cancel=None, scene=None, deform=None,
+                interp_options=None):
     """Gather, compute and write in this thread; returns (result object, BakeResult).
 
     ``progress(fraction, message)`` and ``should_cancel()`` as in :mod:`cwf_addon.jobs`."""
     progress = (lambda f, m="": None) if progress is None else progress
     should_cancel = (lambda: False) if should_cancel is None else should_cancel
     inp = gather(obj, scene=scene, frames=frames, levels=levels, pc2_path=pc2_path,
-                 use_pc2=use_pc2, sequence=sequence, deform=deform)
+                 use_pc2=use_pc2, sequence=sequence, deform=deform,
+                 interp_options=interp_options)
     result = compute(inp, progress, should_cancel)
     ob = write(obj, inp, result, scene=scene)
     return ob, result

@@ -141,8 +141,9 @@ def _run_bake_data(args):
     progress(0.0, f"importing {data}")
     t0 = time.perf_counter()
     obj = api.import_reference(data, name=args.name)
+    options = api.reference_interp_options(data, obj)
     ob, res = bake.bake_object(obj, frames=frames, levels=args.levels, pc2_path=args.pc2,
-                               progress=progress)
+                               progress=progress, interp_options=options)
     target = _save_blend(out)
     print(f"baked {ob.name}: {res.frames.size} frames {res.frames[0]}..{res.frames[-1]}, "
           f"{res.Vf.shape[0]} vertices; saved {target} ({time.perf_counter() - t0:.1f} s)",

@@ -60,7 +60,7 @@ def test_shape_keys_switch_and_positions_equal_the_core(ext):
     assert [b.name for b in blocks] == ["Basis"] + [f"frame_{f:04d}" for f in range(3, 3 + n)]
     up = ext.core.subdivision.Upsampler(mesh, levels)
     for i in range(n):
-        r = up(seq[i].omega, seq[i].amp, seq[i].z)
+        r = up(seq[i].omega, None, seq[i].amp * seq[i].z)
         want = r.wrinkled(2.0).astype(np.float32)
         assert np.array_equal(_key_positions(res_ob, f"frame_{3 + i:04d}"), want)
         assert np.array_equal(res.amp[i], r.amp.astype(np.float32))
@@ -140,7 +140,7 @@ def test_deforming_base_bakes_onto_the_deformed_surface(ext):
     assert np.max(np.abs(mid - rest_pos)) > 0.1
     # and the displacement is along the deformed normals: |y - x_fine| = s |Re z'|
     up = ext.core.subdivision.Upsampler(mesh, 1)
-    r = up(cwf.omega, cwf.amp, cwf.z)
+    r = up(cwf.omega, None, cwf.amp * cwf.z)
     Vdef = np.asarray(mesh.V) * 1.0
     Vdef = 0.5 * Vdef + 0.5 * (Vdef @ R.T)
     X = Vdef
@@ -306,7 +306,7 @@ def test_per_frame_attributes(ext):
     res_ob, res = api.bake_object(ob, frames=(1, 3), levels=1, sequence=seq)
     up = ext.core.subdivision.Upsampler(mesh, 1)
     for i, f in enumerate((1, 2, 3)):
-        r = up(seq[i].omega, seq[i].amp, seq[i].z)
+        r = up(seq[i].omega, None, seq[i].amp * seq[i].z)
         amp = bridge.get_point_attribute(res_ob.data, f"cwf_amplitude_{f:04d}")
         ph = bridge.get_point_attribute(res_ob.data, f"cwf_phase_{f:04d}")
         assert np.array_equal(amp, r.amp.astype(np.float32).astype(np.float64))

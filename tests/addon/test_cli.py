@@ -116,7 +116,7 @@ def test_python_m_cwf_addon_bake(ext, tmp_path):
     mesh = ext.cwf_addon.bridge.mesh_to_trimesh(bpy.data.objects["Base"])
     up = ext.core.subdivision.Upsampler(mesh, 2)
     c = ext.cwf_addon.api.get_keyframe(bpy.data.objects["Base"], 0)
-    want = up(c.omega, c.amp, c.z).wrinkled(1.0).astype(np.float32)
+    want = up(c.omega, None, c.amp * c.z).wrinkled(1.0).astype(np.float32)
     kb = res.data.shape_keys.key_blocks["frame_0002"]
     got = np.empty(len(kb.data) * 3, dtype=np.float32)
     kb.data.foreach_get("co", got)
@@ -154,3 +154,31 @@ def test_python_m_cwf_addon_bake_data(ext, tmp_path):
     assert (bpy.context.scene.frame_start, bpy.context.scene.frame_end) == (1, 4)
     assert [k.frame for k in ob.cwf.keyframes] == [1, 4]
     assert len(bpy.data.objects["tiny_wrinkles"].data.shape_keys.key_blocks) == 5
+
+
+def test_bake_data_bunny_frame_mapping(ext, tmp_path, capsys):
+    """Scene frame 11 is data frame 10: its shape key equals the upsampled reference solution
+    (optOmega/omega_10, optZvals/zvals_10) to float32 precision; frame 10 does not."""
+    if not hasattr(getattr(ext.core, "interpolate", None), "interpolate_keyframes"):
+        pytest.skip("core.interpolate.interpolate_keyframes has not landed")
+    from tests.core.fixtures import BUNNY
+    out = tmp_path / "bunny.blend"
+    assert ext.cwf_addon.cli.main(["bake-data", str(BUNNY / "data.json"), "--out", str(out),
+                                   "--frames", "10:11"], standalone=True) == 0
+    assert "baked bunny_localRotation_wrinkles: 2 frames 10..11" in capsys.readouterr().out
+    bpy.ops.wm.open_mainfile(filepath=str(out))
+    base = bpy.data.objects["bunny_localRotation"]
+    res = bpy.data.objects["bunny_localRotation_wrinkles"]
+    io = ext.core.io
+    mesh = ext.cwf_addon.bridge.mesh_to_trimesh(base)
+    up = ext.core.subdivision.Upsampler(mesh, 2)
+    want = up(io.read_omega(BUNNY / "optOmega" / "omega_10.txt"), None,
+              io.read_zvals(BUNNY / "optZvals" / "zvals_10.txt")).wrinkled(1.0)
+
+    def key(name):
+        kb = res.data.shape_keys.key_blocks[name]
+        b = np.empty(len(kb.data) * 3, dtype=np.float32)
+        kb.data.foreach_get("co", b)
+        return b.reshape(-1, 3)
+    assert np.max(np.abs(key("frame_0011") - want)) < 5e-7       # measured 4.0e-8
+    assert np.max(np.abs(key("frame_0010") - want)) > 1e-5
