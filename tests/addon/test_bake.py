@@ -314,3 +314,44 @@ def test_per_frame_attributes(ext):
     # The unsuffixed pair is the frame that was current when baking (frame 2).
     assert np.array_equal(bridge.get_point_attribute(res_ob.data, "cwf_amplitude"),
                           bridge.get_point_attribute(res_ob.data, "cwf_amplitude_0002"))
+
+
+def _two_keyframes(ext):
+    api = ext.cwf_addon.api
+    ob, mesh = sphere_object(ext, level=1)
+    a = plane_wave(ext, mesh, (6, 0, 0), amp=0.02)
+    b = plane_wave(ext, mesh, (0, 6, 0), amp=0.02)
+    api.add_keyframe(ob, 3, a)
+    api.add_keyframe(ob, 7, b)
+    return ob, mesh, a, b
+
+
+def test_interpolated_bake_holds_keyframes_and_range_ends(ext):
+    if not hasattr(getattr(ext.core, "interpolate", None), "interpolate_keyframes"):
+        pytest.skip("core.interpolate.interpolate_keyframes has not landed")
+    api = ext.cwf_addon.api
+    ob, mesh, a, b = _two_keyframes(ext)
+    seen = []
+    res_ob, res = api.bake_object(ob, frames=(1, 9), levels=1,
+                                  progress=lambda f, m="": seen.append(f))
+    assert len(res_ob.data.shape_keys.key_blocks) == 1 + 9
+    up = ext.core.subdivision.Upsampler(mesh, 1)
+    pa = up(a.omega, None, a.amp * a.z).wrinkled(1.0).astype(np.float32)
+    pb = up(b.omega, None, b.amp * b.z).wrinkled(1.0).astype(np.float32)
+    for f in (1, 2, 3):                                  # before / at the first keyframe
+        assert np.max(np.abs(res.positions[f - 1] - pa)) < 1e-6
+    for f in (7, 8, 9):                                  # at / after the last keyframe
+        assert np.max(np.abs(res.positions[f - 1] - pb)) < 1e-6
+    assert np.max(np.abs(res.positions[4] - pa)) > 1e-3  # frame 5 is in between
+    assert seen == sorted(seen) and seen[-1] == 1.0
+
+
+def test_cancel_during_interpolation_leaves_scene_unchanged(ext):
+    if not hasattr(getattr(ext.core, "interpolate", None), "interpolate_keyframes"):
+        pytest.skip("core.interpolate.interpolate_keyframes has not landed")
+    api = ext.cwf_addon.api
+    ob, _, _, _ = _two_keyframes(ext)
+    before = data_snapshot()
+    with pytest.raises(ext.core.Cancelled):
+        api.bake_object(ob, frames=(1, 9), levels=1, should_cancel=lambda: True)
+    assert data_snapshot() == before
