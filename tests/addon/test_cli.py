@@ -123,7 +123,7 @@ def test_python_m_cwf_addon_bake(ext, tmp_path):
     assert np.array_equal(got.reshape(-1, 3), want)
 
 
-def _tiny_data_set(folder, core, num_frame=4):
+def _tiny_data_set(folder, core, num_frame=5):
     """A reference-format data set on an icosphere with target files (no edit needed)."""
     V, F = icosphere(1)
     mesh = core.TriMesh(V.astype(np.float32).astype(np.float64), F)
@@ -148,12 +148,12 @@ def test_python_m_cwf_addon_bake_data(ext, tmp_path):
     out = tmp_path / "tiny.blend"
     r = _run_module(["bake-data", str(data), "--out", str(out)])
     assert r.returncode == 0, r.stderr[-2000:]
-    assert "baked tiny_wrinkles: 4 frames 1..4" in r.stdout
+    assert "baked tiny_wrinkles: 5 frames 1..5" in r.stdout
     bpy.ops.wm.open_mainfile(filepath=str(out))
     ob = bpy.data.objects["tiny"]
-    assert (bpy.context.scene.frame_start, bpy.context.scene.frame_end) == (1, 4)
-    assert [k.frame for k in ob.cwf.keyframes] == [1, 4]
-    assert len(bpy.data.objects["tiny_wrinkles"].data.shape_keys.key_blocks) == 5
+    assert (bpy.context.scene.frame_start, bpy.context.scene.frame_end) == (1, 5)
+    assert [k.frame for k in ob.cwf.keyframes] == [1, 5]
+    assert len(bpy.data.objects["tiny_wrinkles"].data.shape_keys.key_blocks) == 6
 
 
 def test_bake_data_bunny_frame_mapping(ext, tmp_path, capsys):
