@@ -182,7 +182,7 @@ def remove_keyframe(obj, keyframe):
 def duplicate_keyframe(obj, keyframe, frame):
     """Copy a keyframe (arrays, kind) to ``frame``; returns the new index."""
     item = _resolve(obj, keyframe)
-    cwf = read_arrays(item)
+    read_arrays(item)          # raises if the item has no arrays
     kind = item.kind
     s = _settings(obj)
     new = s.keyframes.add()
@@ -193,7 +193,6 @@ def duplicate_keyframe(obj, keyframe, frame):
     for name in ("fingerprint", "n_vertices", "n_edges"):
         setattr(new, name, getattr(item, name))
     new.frame, new.kind = int(frame), kind
-    del cwf
     uid = new.uid
     s.active_keyframe = next(j for j, k in enumerate(s.keyframes) if k.uid == uid)
     sort_keyframes(obj)
