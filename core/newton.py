@@ -187,6 +187,7 @@ def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, r
         if gn < grad_tol:
             reason, it = "gradient tolerance", it - 1
             break
+        He = Hp = res = None                       # free last iteration's matrices first
         if not projected and exact_prec:
             if not prec.update(Z, False, reg):     # exact + shift when PD, else projected
                 prec.update(Z)
@@ -277,9 +278,10 @@ class SpaceTimePreconditioner:
     def update(self, Z, project=True, shift=0.0):
         """Rebuild at Z from the projected Hessian, or from the exact one + shift·I.
 
-        Returns False (keeping the previous state) if the exact variant is not positive
-        definite; the projected one always is."""
+        Returns False if the exact variant is not positive definite (then call again with
+        ``project=True``; the projected one always is)."""
         hsA = self.hsA
+        self.precA = self.chain = None            # free the old factors first (peak memory)
         HA = hsA.matrix(Z, project, shift=shift)
         d2 = self.hs.diagonal_blocks(Z, project)
         if shift:
@@ -290,10 +292,9 @@ class SpaceTimePreconditioner:
                  if self.A.size else None)
         chain = (ChainPreconditioner(d2[:, self.B], self.coupling[:, self.B])
                  if self.B.size else None)
-        if not project and not all(x.positive_definite for x in (precA, chain) if x is not None):
-            return False
+        del HA
         self.precA, self.chain = precA, chain
-        return True
+        return project or all(x.positive_definite for x in (precA, chain) if x is not None)
 
     def solve(self, r):
         if self.B.size == 0:

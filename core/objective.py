@@ -208,7 +208,8 @@ class HessianStructure:
     ----------
     var : (q,) int64     variable vertices (sorted)
     frames : (P,) int64  free frames
-    const : csr (N, N)   kinetic + Knöppel part, N = 2·P·q
+    const : csr (N, N)   kinetic + Knöppel part (pattern includes every 2×2 diagonal block),
+                         N = 2·P·q
     diag_kin : (P, q)    kinetic diagonal κ_{i−1} + κ_i per variable
     knoppel_blocks : per free frame, the (2q, 2q) CSR Knöppel block (same for the
                      time-major diagonal blocks used by the block solvers)
@@ -261,31 +262,34 @@ class HessianStructure:
             for comp in (0, 1):
                 kr.append((i0 + comp, i1 + comp, -kc))
                 kr.append((i1 + comp, i0 + comp, -kc))
-        self.off_rows = rows.ravel()
-        self.off_cols = cols.ravel()
-        self.off_vals = vals.ravel()
-        R = [self.off_rows] + [r.ravel() for r, _, _ in kr]
-        C = [self.off_cols] + [c_.ravel() for _, c_, _ in kr]
-        Vv = [self.off_vals] + [v.ravel() for _, _, v in kr]
+        idt = np.int32 if N < 2 ** 31 - 1 else np.int64
+        R = [rows.astype(idt).ravel()] + [r.astype(idt).ravel() for r, _, _ in kr]
+        C = [cols.astype(idt).ravel()] + [c_.astype(idt).ravel() for _, c_, _ in kr]
+        Vv = [vals.ravel()] + [v.ravel() for _, _, v in kr]
+        del rows, cols, vals, ia, ib, c, s, ph, kr
         # diagonal 2x2 block pattern (values added per call)
-        d0 = 2 * np.arange(P * q)
-        self._dr = np.concatenate([d0, d0, d0 + 1, d0 + 1])
-        self._dc = np.concatenate([d0, d0 + 1, d0, d0 + 1])
-        R.append(self._dr)
-        C.append(self._dc)
-        Vv.append(np.zeros(self._dr.size))
-        M = sp.coo_matrix((np.concatenate(Vv), (np.concatenate(R), np.concatenate(C))),
-                          shape=(N, N)).tocsr()
+        d0 = 2 * np.arange(P * q, dtype=idt)
+        dr = np.concatenate([d0, d0, d0 + 1, d0 + 1])
+        dc = np.concatenate([d0, d0 + 1, d0, d0 + 1])
+        R.append(dr)
+        C.append(dc)
+        Vv.append(np.zeros(dr.size))
+        R, C, Vv = np.concatenate(R), np.concatenate(C), np.concatenate(Vv)
+        M = sp.coo_matrix((Vv, (R, C)), shape=(N, N))
+        del R, C, Vv
+        M = M.tocsr()
         M.sum_duplicates()
         M.sort_indices()
         self.const = M
         # position of each diagonal-block entry inside M.data
-        self._dpos = _csr_positions(M, self._dr, self._dc)
+        self._dpos = _csr_positions(M, dr, dc)
+        del dr, dc
         self.kin_coupling = None if not cons.size else (cons, kap[fr[cons]][:, var])
         self._const_diag_vals = np.concatenate([self.diag_const.ravel(), np.zeros(P * q),
                                                 np.zeros(P * q), self.diag_const.ravel()])
-        self._base_data = M.data.copy()
-        self._base_data[self._dpos] += self._const_diag_vals
+        # M.data becomes the constant part (kinetic + Knöppel, diagonal included)
+        M.data[self._dpos] += self._const_diag_vals
+        self._base_data = M.data
 
     def _frame_maps(self):
         M, n2 = self.const, 2 * self.q
@@ -381,13 +385,12 @@ class HessianStructure:
 
 def _csr_positions(M, rows, cols):
     """Indices into M.data of entries (rows[k], cols[k]) (all must be in the pattern)."""
-    start = M.indptr[rows]
-    # column indices are sorted per row: binary search within each row segment
-    key = M.indices.astype(np.int64) + np.repeat(np.arange(M.shape[0], dtype=np.int64),
-                                                 np.diff(M.indptr)) * M.shape[1]
+    # column indices are sorted per row, rows in order: one global binary search
+    key = np.repeat(np.arange(M.shape[0], dtype=np.int64), np.diff(M.indptr))
+    key *= M.shape[1]
+    key += M.indices
     want = rows.astype(np.int64) * M.shape[1] + cols
     p = np.searchsorted(key, want)
     if np.any(key[np.minimum(p, key.size - 1)] != want):
         raise CWFError("internal: Hessian pattern misses a diagonal entry")
-    del start
     return p
