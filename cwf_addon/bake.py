@@ -332,7 +332,12 @@ def find_result(obj):
     res = obj.cwf.result
     if res is not None and res.name in bpy.data.objects:
         return res
-    return bpy.data.objects.get(result_name(obj))
+    # By name only if it is a bake result (its mesh carries our marker): never delete a
+    # user's object that happens to be called "<name>_wrinkles".
+    res = bpy.data.objects.get(result_name(obj))
+    if res is not None and res.type == 'MESH' and "cwf_levels" in res.data.keys():
+        return res
+    return None
 
 
 def write(obj, inp: BakeInput, result: BakeResult, scene=None):

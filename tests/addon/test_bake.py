@@ -355,3 +355,50 @@ def test_cancel_during_interpolation_leaves_scene_unchanged(ext):
     with pytest.raises(ext.core.Cancelled):
         api.bake_object(ob, frames=(1, 9), levels=1, should_cancel=lambda: True)
     assert data_snapshot() == before
+
+
+def test_user_object_with_the_result_name_is_kept(ext):
+    api = ext.cwf_addon.api
+    ob, mesh = sphere_object(ext, level=0)
+    api.add_keyframe(ob, 1, plane_wave(ext, mesh, (4, 0, 0)))
+    mine = bpy.data.objects.new("Base_wrinkles", bpy.data.meshes.new("user mesh"))
+    bpy.context.scene.collection.objects.link(mine)
+    res, _ = api.bake_object(ob, frames=(1, 2), levels=1)
+    assert mine.name == "Base_wrinkles" and res.name == "Base_wrinkles.001"
+    again, _ = api.bake_object(ob, frames=(1, 2), levels=1)   # replaces its own result only
+    assert sorted(o.name for o in bpy.data.objects) == ["Base", "Base_wrinkles",
+                                                        "Base_wrinkles.001"]
+    assert ob.cwf.result == again
+
+
+def test_armature_deformed_base(ext):
+    """A one-bone rig turning the whole mesh by 90° about z at frame 5: the bake there is the
+    rest bake turned the same way."""
+    api = ext.cwf_addon.api
+    ob, mesh = sphere_object(ext, level=1)
+    api.add_keyframe(ob, 1, plane_wave(ext, mesh, (7, 1, 2)))
+    _, rest = api.bake_object(ob, frames=(1, 5), levels=1, deform='OFF')
+    arm_data = bpy.data.armatures.new("Rig")
+    rig = bpy.data.objects.new("Rig", arm_data)
+    bpy.context.scene.collection.objects.link(rig)
+    bpy.context.view_layer.objects.active = rig
+    bpy.ops.object.mode_set(mode='EDIT')
+    bone = arm_data.edit_bones.new("root")
+    bone.head, bone.tail = (0, 0, 0), (0, 0, 1)
+    bpy.ops.object.mode_set(mode='OBJECT')
+    vg = ob.vertex_groups.new(name="root")
+    vg.add(list(range(mesh.n_vertices)), 1.0, 'REPLACE')
+    mod = ob.modifiers.new("Armature", 'ARMATURE')
+    mod.object = rig
+    pb = rig.pose.bones["root"]
+    pb.rotation_mode = 'XYZ'
+    pb.rotation_euler = (0, 0, 0)
+    pb.keyframe_insert("rotation_euler", frame=1)
+    pb.rotation_euler = (0, math.pi / 2, 0)          # bone y axis = world z here
+    pb.keyframe_insert("rotation_euler", frame=5)
+    _, res = api.bake_object(ob, frames=(1, 5), levels=1)
+    R = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    p0, p5 = rest.positions[0].astype(np.float64), res.positions[4].astype(np.float64)
+    assert np.max(np.abs(res.positions[0] - p0)) < 1e-6
+    assert np.max(np.abs(p5 - p0 @ R.T)) < 1e-6            # measured 6e-8
+    assert np.max(np.abs(res.positions[2] - p0)) > 0.1
