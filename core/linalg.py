@@ -13,7 +13,7 @@ import scipy.sparse.linalg as spla
 from .errors import Cancelled, SolverError
 
 __all__ = ["factorize", "Factor", "FramePattern", "BlockTridiagonalPreconditioner",
-           "ChainPreconditioner", "pcg", "PCGResult", "steihaug_cg"]
+           "ChainPreconditioner", "pcg", "PCGResult"]
 
 
 class Factor:
@@ -259,54 +259,6 @@ def pcg(matvec, b, precond, *, rtol=1e-8, maxiter=500, x0=None, should_cancel=No
         p = zv + (rz_new / rz) * p
         rz = rz_new
     return PCGResult(x, maxiter, False, False, _norm(r) / nb)
-
-
-def steihaug_cg(matvec, g, precond, radius, *, rtol=1e-8, maxiter=500, should_cancel=None):
-    """Preconditioned Steihaug–Toint truncated CG for min gᵀp + ½pᵀHp, ‖p‖_M ≤ radius.
-
-    The trust region is measured in the preconditioner's norm ‖p‖_M = √(pᵀMp), with the
-    norms of the iterates updated by recurrences (Conn, Gould & Toint 2000, Alg. 7.5.1),
-    so M itself is never needed, only M⁻¹ (``precond``). Stops on a direction of
-    non-positive curvature or at the boundary (the step then lies on it), or when
-    ‖r‖ ≤ rtol·‖g‖.
-
-    Returns (p (N,), model decrease −(gᵀp + ½pᵀHp) ≥ 0, iterations, hit_boundary).
-    """
-    p = np.zeros_like(g)
-    r = -g.copy()
-    z = precond(r)
-    d = z.copy()
-    rz = _dot(r, z)
-    ng = float(_norm(g))
-    pMp, pMd, dMd = 0.0, 0.0, rz
-    Hp = np.zeros_like(g)
-    for k in range(1, maxiter + 1):
-        if should_cancel is not None and should_cancel():
-            raise Cancelled("interpolation cancelled")
-        Hd = matvec(d)
-        kappa = _dot(d, Hd)
-        alpha = rz / kappa if kappa > 0 else np.inf
-        if kappa <= 0 or pMp + 2 * alpha * pMd + alpha * alpha * dMd >= radius * radius:
-            # τ ≥ 0 with ‖p + τd‖_M = radius
-            disc = pMd * pMd + dMd * (radius * radius - pMp)
-            tau = (-pMd + np.sqrt(max(disc, 0.0))) / dMd
-            p = p + tau * d
-            Hp = Hp + tau * Hd
-            return p, -(_dot(g, p) + 0.5 * _dot(p, Hp)), k, True
-        p = p + alpha * d
-        Hp = Hp + alpha * Hd
-        r = r - alpha * Hd
-        pMp = pMp + 2 * alpha * pMd + alpha * alpha * dMd
-        if _norm(r) <= rtol * ng:
-            return p, -(_dot(g, p) + 0.5 * _dot(p, Hp)), k, False
-        z = precond(r)
-        rz_new = _dot(r, z)
-        beta = rz_new / rz
-        pMd = beta * (pMd + alpha * dMd)
-        dMd = rz_new + beta * beta * dMd
-        d = z + beta * d
-        rz = rz_new
-    return p, -(_dot(g, p) + 0.5 * _dot(p, Hp)), maxiter, False
 
 
 class ChainPreconditioner:

@@ -6,11 +6,13 @@ Two solvers share the objective and the Hessian structure of :mod:`core.objectiv
   regularisation loop, Armijo halving, switch to the exact Hessian on stagnation), one
   sparse direct factorisation (SuperLU) per iteration. Slow on big problems; used as the
   baseline and for small systems.
-* :func:`newton_pcg` — the fast solver: each Newton system is solved by preconditioned CG
-  with the incomplete block-tridiagonal (in time) factorisation of the projected Hessian
-  (:class:`core.linalg.BlockTridiagonalPreconditioner`), linear in frames × vertices.
-  It uses the exact Hessian whenever CG finds it positive definite along its Krylov space
-  (quadratic convergence) and falls back to the projected Hessian otherwise.
+* :func:`newton_pcg` — the fast solver: the same schedule, each Newton system solved by
+  preconditioned CG with an incomplete block-tridiagonal (in time) factorisation
+  (:class:`SpaceTimePreconditioner`), linear in frames × vertices.
+
+A trust-region Newton with Steihaug CG was also measured (git history, da478fd): 75
+iterations to the same minimum with a fresh metric each iteration, but a different local
+minimum (503.8) with a metric refreshed every 5 iterations, so it was dropped.
 
 Both work on a full (K, n) complex array Z (keyframe rows fixed) and return a
 :class:`NewtonResult`.
@@ -60,10 +62,19 @@ def _check_cancel(should_cancel):
         raise Cancelled("interpolation cancelled")
 
 
-def _report(progress, it, max_iter, f, gn):
-    if progress is not None:
-        progress(min(1.0, it / max(1, max_iter)),
-                 f"Newton iteration {it}: E = {f:.6f}, |grad| = {gn:.3e}")
+class _Progress:
+    """Monotone completion estimate from the gradient decrease (log scale) towards 1e−5."""
+
+    def __init__(self, progress, g0):
+        self.progress, self.g0, self.frac = progress, max(g0, 1e-300), 0.0
+
+    def __call__(self, it, f, gn):
+        if self.progress is None:
+            return
+        target = np.log(self.g0 / 1e-5)
+        est = np.log(self.g0 / max(gn, 1e-300)) / target if target > 0 else 1.0
+        self.frac = max(self.frac, min(0.99, float(est)))
+        self.progress(self.frac, f"Newton iteration {it}: E = {f:.6f}, |grad| = {gn:.3e}")
 
 
 def newton_reference(obj, Z0, hs=None, *, max_iter=1000, grad_tol=1e-6, x_tol=1e-16,
@@ -87,6 +98,7 @@ def newton_reference(obj, Z0, hs=None, *, max_iter=1000, grad_tol=1e-6, x_tol=1e
     N = hs.N
     eye = sp.identity(N, format="csr")
     hist = []
+    report = _Progress(progress, float(_norm(g)))
     reason = "max_iter"
     it = 0
     for it in range(1, max_iter + 1):
@@ -115,7 +127,7 @@ def newton_reference(obj, Z0, hs=None, *, max_iter=1000, grad_tol=1e-6, x_tol=1e
             projected = False
         f_old = f
         Z, f, g = Zn, fn, gn_vec
-        _report(progress, it, max_iter, f, gn)
+        report(it, f, gn)
         if alpha < 1e-8:
             reason = "step too small"
             break
@@ -179,6 +191,7 @@ def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, r
     g = hs.to_vector(obj.gradient(Z))
     gn = float(_norm(g))
     hist, total_cg = [], 0
+    report = _Progress(progress, gn)
     reason, it = "max_iter", 0
     projected, since, reg = True, refresh, 1e-8
     dx_prev = None
@@ -233,7 +246,7 @@ def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, r
         if decrease / abs(f) < switch_tol or ndx < 1e-5 or gn_new < 1e-4:
             projected = False
         Z, f, g, gn = Zn, fn, gvec, gn_new
-        _report(progress, it, max_iter, f, gn)
+        report(it, f, gn)
         if gn < grad_tol:
             reason = "gradient tolerance"
             break
@@ -305,75 +318,3 @@ class SpaceTimePreconditioner:
             out[:, self.A] = self.precA.solve(r3[:, self.A].ravel()).reshape(self.P, -1, 2)
         out[:, self.B] = self.chain.solve(r3[:, self.B])
         return out.reshape(-1)
-
-
-def newton_trust_region(obj, Z0, hs=None, *, active=None, max_iter=200, grad_tol=1e-6,
-                        rel_tol=1e-13, max_cg=300, refresh=1, forcing=1e-3, progress=None,
-                        should_cancel=None):
-    """Trust-region Newton with the exact Hessian and preconditioned Steihaug CG.
-
-    The exact Hessian's negative curvature (the unit term is not convex) is followed to
-    the trust-region boundary instead of being projected away, which is what makes this
-    converge in far fewer iterations than the reference's projected Newton. The trust
-    region is measured in the norm of the block-tridiagonal preconditioner built from the
-    SPD-projected Hessian (rebuilt every ``refresh`` iterations).
-
-    Returns NewtonResult (``linear_iterations`` = total CG iterations).
-    """
-    from .linalg import steihaug_cg
-    t0 = time.perf_counter()
-    hs = obj.hessian_structure() if hs is None else hs
-    Z = Z0.copy()
-    f = obj.energy(Z)
-    g = hs.to_vector(obj.gradient(Z))
-    gn = float(_norm(g))
-    prec = SpaceTimePreconditioner(obj, hs, active)
-    hist, total_cg = [], 0
-    reason, it = "max_iter", 0
-    radius = None
-    since = refresh
-    for it in range(1, max_iter + 1):
-        _check_cancel(should_cancel)
-        if gn < grad_tol:
-            reason, it = "gradient tolerance", it - 1
-            break
-        if since >= refresh:
-            prec.update(Z)
-            since = 0
-        since += 1
-        if radius is None:
-            z0 = prec.solve(-g)
-            radius = float(np.sqrt(max(-(g @ z0), 1e-300)))
-        He = hs.matrix(Z, False)
-        eta = min(0.1, max(1e-10, np.sqrt(gn) * forcing))
-        p, pred, ncg, boundary = steihaug_cg(He.dot, g, prec.solve, radius, rtol=eta,
-                                             maxiter=max_cg, should_cancel=should_cancel)
-        total_cg += ncg
-        Zn = hs.add_step(Z, p)
-        fn = obj.energy(Zn)
-        rho = (f - fn) / pred if pred > 0 else -1.0
-        accepted = rho > 1e-4
-        if rho < 0.25:
-            radius *= 0.25
-        elif rho > 0.75 and boundary:
-            radius *= 2.0
-        if accepted:
-            gvec = hs.to_vector(obj.gradient(Zn))
-            decrease = f - fn
-            Z, f, g, gn = Zn, fn, gvec, float(_norm(gvec))
-        else:
-            decrease = None
-        hist.append({"energy": f, "grad_norm": gn, "step": float(_norm(p)),
-                     "rho": rho, "radius": radius, "boundary": boundary, "cg": ncg,
-                     "accepted": accepted})
-        _report(progress, it, max_iter, f, gn)
-        if gn < grad_tol:
-            reason = "gradient tolerance"
-            break
-        if decrease is not None and not boundary and decrease < rel_tol * abs(f):
-            reason = "energy stagnation at round-off"
-            break
-        if radius < 1e-14:
-            reason = "trust region collapsed"
-            break
-    return NewtonResult(Z, f, gn, it, reason, time.perf_counter() - t0, hist, total_cg)

@@ -1,13 +1,13 @@
 """core.linalg: factorisation with PD test, the block-tridiagonal preconditioner (exact in the
-cases it should be), time chains, PCG and Steihaug CG."""
+cases it should be, shared-pattern path = generic path), time chains, PCG."""
 import numpy as np
 import pytest
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from core.errors import Cancelled, SolverError
-from core.linalg import (BlockTridiagonalPreconditioner, ChainPreconditioner, factorize, pcg,
-                         steihaug_cg)
+from core.linalg import (BlockTridiagonalPreconditioner, ChainPreconditioner, FramePattern,
+                         factorize, pcg)
 
 
 def _spd_blocks(rng, k):
@@ -52,6 +52,41 @@ def test_block_preconditioner_is_exact_without_spatial_coupling():
     assert np.allclose(x, spla.spsolve(H, b), rtol=1e-11, atol=1e-12)
 
 
+def test_shared_pattern_path_equals_generic_path():
+    rng = np.random.default_rng(5)
+    k = 10
+    L = sp.diags([-np.ones(2 * k - 2), 2.5 * np.ones(2 * k), -np.ones(2 * k - 2)], [-2, 0, 2])
+    H, blocks, d2, c, n = _chain_system(rng, P=6, k=k, spatial=L)
+    d2 = d2 + 2.5 * np.eye(2)
+    B0 = sp.csr_matrix(blocks[0])
+    B0.sort_indices()
+    data = np.stack([_on_pattern(b, B0) for b in blocks])
+    pos = np.empty((k, 2, 2), dtype=np.int64)
+    for j in range(k):
+        for a in (0, 1):
+            for b_ in (0, 1):
+                r, col = 2 * j + a, 2 * j + b_
+                row = slice(B0.indptr[r], B0.indptr[r + 1])
+                pos[j, a, b_] = B0.indptr[r] + np.flatnonzero(B0.indices[row] == col)[0]
+    fp = FramePattern(data, B0.indices, B0.indptr, pos)
+    Mg = BlockTridiagonalPreconditioner(blocks, d2, c)
+    Mp = BlockTridiagonalPreconditioner(fp, d2, c)
+    x = rng.standard_normal(H.shape[0])
+    assert np.allclose(Mg.solve(x), Mp.solve(x), rtol=1e-12, atol=1e-13)
+    assert Mg.positive_definite and Mp.positive_definite
+
+
+def _on_pattern(B, P0):
+    """Values of B on the (sorted) pattern of P0 (B's pattern must be a subset)."""
+    out = np.zeros(P0.nnz)
+    Bc = sp.csr_matrix(B)
+    for r in range(P0.shape[0]):
+        row = slice(P0.indptr[r], P0.indptr[r + 1])
+        vals = dict(zip(Bc.indices[Bc.indptr[r]:Bc.indptr[r + 1]], Bc.data[Bc.indptr[r]:Bc.indptr[r + 1]]))
+        out[row] = [vals.get(ci, 0.0) for ci in P0.indices[row]]
+    return out
+
+
 def test_block_preconditioner_with_spatial_coupling_accelerates_cg():
     rng = np.random.default_rng(1)
     k = 12
@@ -73,27 +108,6 @@ def test_pcg_reports_negative_curvature_and_cancels():
     assert res.negative_curvature and res.x is None
     with pytest.raises(Cancelled):
         pcg(sp.identity(3).dot, np.ones(3), lambda r: r, should_cancel=lambda: True)
-
-
-def test_steihaug_inside_and_on_the_boundary():
-    rng = np.random.default_rng(2)
-    A = rng.standard_normal((20, 20))
-    H = A @ A.T + np.eye(20)
-    g = rng.standard_normal(20)
-    newton = -np.linalg.solve(H, g)
-    p, dec, its, hit = steihaug_cg(lambda x: H @ x, g, lambda r: r, 1e6, rtol=1e-12)
-    assert not hit and np.allclose(p, newton, rtol=1e-8)
-    assert dec == pytest.approx(-(g @ p + 0.5 * p @ H @ p))
-    p, dec, its, hit = steihaug_cg(lambda x: H @ x, g, lambda r: r, 0.01)
-    assert hit and np.linalg.norm(p) == pytest.approx(0.01, rel=1e-10)
-    # indefinite: goes to the boundary along negative curvature, still decreases the model
-    Hn = H - 30 * np.eye(20)
-    p, dec, its, hit = steihaug_cg(lambda x: Hn @ x, g, lambda r: r, 2.0)
-    assert hit and np.linalg.norm(p) == pytest.approx(2.0, rel=1e-10) and dec > 0
-    # preconditioned: the radius is measured in the M-norm
-    Md = np.diag(rng.random(20) + 0.5)
-    p, dec, its, hit = steihaug_cg(lambda x: H @ x, g, lambda r: r / np.diag(Md), 0.05)
-    assert hit and np.sqrt(p @ Md @ p) == pytest.approx(0.05, rel=1e-8)
 
 
 def test_factorize_pd_test_and_errors():
