@@ -71,3 +71,11 @@ def empty_file(request):
 @pytest.fixture
 def tmp_blend(tmp_path):
     return tmp_path / "scene.blend"
+
+
+def new_object(ext, V, F, name="Base"):
+    """A mesh object linked to the scene collection (used by the authoring tests)."""
+    me = ext.cwf_addon.bridge.new_mesh(name, V, F)
+    ob = bpy.data.objects.new(name, me)
+    bpy.context.scene.collection.objects.link(ob)
+    return ob
