@@ -74,13 +74,44 @@ def run_one(mode, frames, levels, workdir):
             "import_s": t_import}
 
 
+def run_pipeline(workdir):
+    """bake-data on bunny_localRotation as the demo runs it: edit -> interpolate -> bake."""
+    os.environ.setdefault("BLENDER_USER_RESOURCES", str(Path(workdir) / "user"))
+    import bpy  # noqa: F401
+    import cwf_addon
+    from cwf_addon import api, bake
+
+    cwf_addon.register(cli=False)
+    bpy.ops.wm.read_homefile(use_empty=True)
+    t0 = time.perf_counter()
+    ob = api.import_reference(DATA / "data.json")
+    opts = api.reference_interp_options(DATA / "data.json", ob)
+    t_import = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    inp = bake.gather(ob, interp_options=opts)
+    t_gather = time.perf_counter() - t0
+    res = bake.compute(inp, lambda f, m="": None, lambda: False)
+    t0 = time.perf_counter()
+    bake.write(ob, inp, res)
+    blend = Path(workdir) / "bunny_data.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(blend), compress=True)
+    t_write = time.perf_counter() - t0
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**10
+    return {"import_edit_s": t_import, "gather_s": t_gather, "write_save_s": t_write,
+            "peak_mib": peak, "frames": int(res.frames.size), "fine": int(res.Vf.shape[0]),
+            **{f"{k}_s": v for k, v in res.timings.items()}}
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--frames", type=int, default=100)
     ap.add_argument("--levels", type=int, default=4)
-    ap.add_argument("--one", choices=("shapekeys", "pc2"), help=argparse.SUPPRESS)
+    ap.add_argument("--one", choices=("shapekeys", "pc2", "pipeline"), help=argparse.SUPPRESS)
     ap.add_argument("--workdir", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
+    if args.one == "pipeline":
+        print("RESULT " + json.dumps(run_pipeline(args.workdir)))
+        return 0
     if args.one:
         print("RESULT " + json.dumps(run_one(args.one, args.frames, args.levels, args.workdir)))
         return 0
@@ -106,6 +137,20 @@ def main(argv=None):
               f"{blender / r['core_s']:6.2f} {r['gather_s']:8.2f} {r['write_s']:6.2f} "
               f"{r['save_s']:6.2f} {r['peak_mib']:9.0f} {r['blend_mib']:10.1f} "
               f"{r['pc2_mib']:8.1f}")
+    with tempfile.TemporaryDirectory(prefix="cwf-bench-") as tmp:
+        out = subprocess.run([sys.executable, __file__, "--one", "pipeline", "--workdir", tmp],
+                             capture_output=True, text=True)
+    if out.returncode == 0:
+        p = json.loads(next(ln for ln in out.stdout.splitlines()
+                            if ln.startswith("RESULT "))[7:])
+        core_s = p["import_edit_s"] + p["interpolate_s"] + p["operators_s"] + p["upsample_s"]
+        blender = p["gather_s"] + p["write_save_s"]
+        print(f"end to end (bake-data bunny_localRotation, {p['frames']} frames, "
+              f"{p['fine']} fine vertices): core {core_s:.2f} s (edit {p['import_edit_s']:.2f}, "
+              f"interpolate {p['interpolate_s']:.2f}, upsample {p['operators_s'] + p['upsample_s']:.2f}),"
+              f" Blender {blender:.2f} s, ratio {blender / core_s:.3f}, peak {p['peak_mib']:.0f} MiB")
+    else:
+        print("end to end: failed:", out.stderr.strip().splitlines()[-1:])
     ok = all(r["gather_s"] + r["write_s"] + r["save_s"] <= 10 and r["peak_mib"] <= 2048
              for r in rows)
     print("target (<= 10 s beyond the core, <= 2 GB):", "met" if ok else "NOT met")
