@@ -37,6 +37,14 @@ def _rel(p):
         return str(p)
 
 
+def _use_nodes(idblock):
+    """``use_nodes = True`` (deprecated in 5.x, where node trees are always on)."""
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        idblock.use_nodes = True
+
+
 def setup_render(scene, base, result, samples=16, size=(320, 240)):
     """Camera, sun, world and a clay material for the baked result; Cycles on the CPU."""
     import bpy
@@ -44,7 +52,7 @@ def setup_render(scene, base, result, samples=16, size=(320, 240)):
     base.hide_render = True
     base.hide_set(True)
     mat = bpy.data.materials.new("CWF clay")
-    mat.use_nodes = True
+    _use_nodes(mat)
     bsdf = mat.node_tree.nodes.get("Principled BSDF")
     if bsdf is not None:
         bsdf.inputs["Base Color"].default_value = (0.8, 0.62, 0.5, 1.0)
@@ -71,7 +79,7 @@ def setup_render(scene, base, result, samples=16, size=(320, 240)):
     scene.collection.objects.link(sun)
     if scene.world is None:
         scene.world = bpy.data.worlds.new("World")
-    scene.world.use_nodes = True
+    _use_nodes(scene.world)
     bg = scene.world.node_tree.nodes.get("Background")
     if bg is not None:
         bg.inputs["Color"].default_value = (0.2, 0.22, 0.25, 1.0)
