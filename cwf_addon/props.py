@@ -14,7 +14,6 @@ Layout on an object::
         keyframes[] : CWFKeyframe   frame + kind + arrays (via storage) + fingerprint
         result      : Object        the last bake's ``<name>_wrinkles`` object
 """
-from __future__ import annotations
 
 import math
 
