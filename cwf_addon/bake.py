@@ -297,13 +297,14 @@ def _evaluated_frames(obj, scene, frames, mesh):
     _, _, cv_rest = bridge.mesh_corners(obj.data)
     cur, sub = scene.frame_current, scene.frame_subframe
     out = np.empty((len(frames),) + mesh.V.shape)
-    try:
-        for i, f in enumerate(frames):
-            scene.frame_set(int(f))
-            dg = bpy.context.evaluated_depsgraph_get()
-            out[i] = bridge.evaluated_positions(obj, dg, cv_rest.astype(np.int32))
-    finally:
-        scene.frame_set(cur, subframe=sub)
+    with bridge.deform_only(obj):
+        try:
+            for i, f in enumerate(frames):
+                scene.frame_set(int(f))
+                dg = bpy.context.evaluated_depsgraph_get()
+                out[i] = bridge.evaluated_positions(obj, dg, cv_rest.astype(np.int32))
+        finally:
+            scene.frame_set(cur, subframe=sub)
     if np.all(out == out[:1]) and np.array_equal(out[0], mesh.V):
         return None  # modifiers present but nothing moves: rest path (bit-identical)
     return out

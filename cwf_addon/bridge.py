@@ -7,6 +7,8 @@ change when the mesh deforms); polygon p's triangles are consecutive and ``tri_p
 """
 from __future__ import annotations
 
+import contextlib
+
 import numpy as np
 
 from . import _core
@@ -109,12 +111,34 @@ def evaluated_positions(obj, depsgraph, corner_vertex=None):
         ob_eval.to_mesh_clear()
 
 
+# Modifiers that only move vertices (keep the topology).
+DEFORM_MODIFIERS = frozenset((
+    'ARMATURE', 'CAST', 'CLOTH', 'CORRECTIVE_SMOOTH', 'CURVE', 'DISPLACE', 'HOOK',
+    'LAPLACIANDEFORM', 'LAPLACIANSMOOTH', 'LATTICE', 'MESH_CACHE', 'MESH_DEFORM',
+    'MESH_SEQUENCE_CACHE', 'SHRINKWRAP', 'SIMPLE_DEFORM', 'SMOOTH', 'SOFT_BODY',
+    'SURFACE_DEFORM', 'WARP', 'WAVE', 'VOLUME_DISPLACE', 'GREASE_PENCIL_NOISE'))
+
+
 def is_deforming(obj):
-    """True when the evaluated mesh may differ from the rest mesh (modifiers, shape keys,
-    or a parent-free armature deform)."""
+    """True when the evaluated mesh may move away from the rest mesh: shape keys, or an
+    enabled modifier that only deforms (armature, lattice, …)."""
     if obj.data.shape_keys is not None and len(obj.data.shape_keys.key_blocks) > 1:
         return True
-    return any(m.show_viewport or m.show_render for m in obj.modifiers)
+    return any(m.show_viewport and m.type in DEFORM_MODIFIERS for m in obj.modifiers)
+
+
+@contextlib.contextmanager
+def deform_only(obj):
+    """Temporarily disable (viewport) the modifiers that change the topology (subdivision,
+    …), so the evaluated mesh is the deformed base mesh; restored on exit."""
+    off = [m for m in obj.modifiers if m.show_viewport and m.type not in DEFORM_MODIFIERS]
+    for m in off:
+        m.show_viewport = False
+    try:
+        yield off
+    finally:
+        for m in off:
+            m.show_viewport = True
 
 
 def vertex_group_weights(obj, name):

@@ -396,7 +396,11 @@ def test_armature_deformed_base(ext):
     pb.keyframe_insert("rotation_euler", frame=1)
     pb.rotation_euler = (0, math.pi / 2, 0)          # bone y axis = world z here
     pb.keyframe_insert("rotation_euler", frame=5)
+    sub = ob.modifiers.new("Subdivision", 'SUBSURF')   # changes topology: skipped, restored
+    bpy.context.scene.frame_set(3)
     _, res = api.bake_object(ob, frames=(1, 5), levels=1)
+    assert sub.show_viewport and ob.modifiers[:] == [mod, sub]
+    assert bpy.context.scene.frame_current == 3
     R = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
     p0, p5 = rest.positions[0].astype(np.float64), res.positions[4].astype(np.float64)
     assert np.max(np.abs(res.positions[0] - p0)) < 1e-6
