@@ -287,6 +287,10 @@ class SpaceTimePreconditioner:
         self.hsA = hs if self.B.size == 0 else obj.hessian_structure(self.A)
         self.coupling = hs.coupling()
         self.P, self.n = hs.P, n
+        # flat indices of the A and B unknowns (time-major, (frame, vertex, re/im))
+        base = (np.arange(hs.P)[:, None] * n)
+        self._ia = (2 * (base + self.A)[..., None] + np.arange(2)).ravel()
+        self._ib = (2 * (base + self.B)[..., None] + np.arange(2)).ravel()
 
     def update(self, Z, project=True, shift=0.0):
         """Rebuild at Z from the projected Hessian, or from the exact one + shift·I.
@@ -312,9 +316,8 @@ class SpaceTimePreconditioner:
     def solve(self, r):
         if self.B.size == 0:
             return self.precA.solve(r)
-        r3 = r.reshape(self.P, self.n, 2)
-        out = np.empty_like(r3)
+        out = np.empty_like(r)
         if self.A.size:
-            out[:, self.A] = self.precA.solve(r3[:, self.A].ravel()).reshape(self.P, -1, 2)
-        out[:, self.B] = self.chain.solve(r3[:, self.B])
-        return out.reshape(-1)
+            out[self._ia] = self.precA.solve(r[self._ia])
+        out[self._ib] = self.chain.solve(r[self._ib].reshape(self.P, -1, 2)).ravel()
+        return out
