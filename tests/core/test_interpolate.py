@@ -98,6 +98,19 @@ def test_pcg_and_direct_solvers_agree_and_solution_is_a_fixed_point(flat):
     assert ref.reason in ("gradient tolerance", "f tolerance", "x tolerance")
 
 
+def test_preconditioner_split_does_not_change_the_solution(flat):
+    """Vertices outside ``active`` only get a cheaper preconditioner; they stay variables."""
+    track, obj = _small_obj(flat)
+    Z0 = track.linear_z()
+    full = newton_pcg(obj, Z0, grad_tol=1e-9)
+    r = np.linalg.norm(flat.V[:, :2], axis=1)
+    split = newton_pcg(obj, Z0, active=r < 0.5, grad_tol=1e-9)
+    none = newton_pcg(obj, Z0, active=np.zeros(flat.n_vertices, dtype=bool), grad_tol=1e-9)
+    for res in (split, none):
+        assert res.grad_norm < 1e-7
+        assert np.abs(res.Z - full.Z).max() <= 1e-6
+
+
 def test_several_keyframes_decouple_into_segments(flat):
     v0 = np.array([7.0, 0, 0])
     a = np.ones(flat.n_vertices)
