@@ -146,7 +146,7 @@ def newton_reference(obj, Z0, hs=None, *, max_iter=1000, grad_tol=1e-6, x_tol=1e
 
 def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, rel_tol=1e-13,
                max_cg=500, eta=0.1, refresh=10, switch_tol=1e-3, reg_growth=8.0,
-               exact_prec=True, progress=None, should_cancel=None):
+               exact_prec=True, reg_shrink=2.0, progress=None, should_cancel=None):
     """The reference's Newton schedule (A §2.8) with PCG linear solves (the fast solver).
 
     Schedule: SPD-projected Hessian with Armijo halving until the progress stalls
@@ -230,7 +230,7 @@ def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, r
             total_cg += res.iterations
             if res.x is None:
                 raise SolverError("newton: projected Hessian is not positive definite")
-        reg = max(reg / 2, 1e-16) if used_exact else 1e-8
+        reg = max(reg / reg_shrink, 1e-16) if used_exact else 1e-8
         dx = res.x
         gdx = _dot(g, dx)
         if not gdx < 0:
