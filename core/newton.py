@@ -146,7 +146,8 @@ def newton_reference(obj, Z0, hs=None, *, max_iter=1000, grad_tol=1e-6, x_tol=1e
 
 def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, rel_tol=1e-13,
                max_cg=500, eta=0.1, refresh=10, switch_tol=1e-3, reg_growth=8.0,
-               exact_prec=True, reg_shrink=2.0, progress=None, should_cancel=None):
+               exact_prec=True, exact_refresh=1, reg_shrink=2.0, progress=None,
+               should_cancel=None):
     """The reference's Newton schedule (A §2.8) with PCG linear solves (the fast solver).
 
     Schedule: SPD-projected Hessian with Armijo halving until the progress stalls
@@ -194,6 +195,7 @@ def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, r
     report = _Progress(progress, gn)
     reason, it = "max_iter", 0
     projected, since, reg = True, refresh, 1e-8
+    exact_built = False
     dx_prev = None
     for it in range(1, max_iter + 1):
         _check_cancel(should_cancel)
@@ -202,9 +204,12 @@ def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, r
             break
         He = Hp = res = None                       # free last iteration's matrices first
         if not projected and exact_prec:
-            if not prec.update(Z, False, reg):     # exact + shift when PD, else projected
-                prec.update(Z)
-            since = 0
+            if since >= exact_refresh or not exact_built:
+                # exact + shift when PD, else projected
+                exact_built = prec.update(Z, False, reg)
+                if not exact_built:
+                    prec.update(Z)
+                since = 0
         elif since >= refresh:
             prec.update(Z)
             since = 0
