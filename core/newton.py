@@ -153,12 +153,14 @@ def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, r
     Schedule: SPD-projected Hessian with Armijo halving until the progress stalls
     ((f − f_new)/f < ``switch_tol``, ‖Δx‖ < 1e−5 or ‖g‖ < 1e−4), then the exact Hessian
     plus reg·I, reg multiplied by ``reg_growth`` while CG meets negative curvature and
-    halved after each accepted exact step (the reference's loop, with CG's curvature
-    test in place of a failed Cholesky). Following this path matters: the objective is
-    not convex. Measured on the bunny: switching at 1e−5 (the reference) takes 131
-    iterations, at 1e−3 (default) 66–70, and both end in the reference's minimum
-    (506.4404567, frame 10 within 1e−6); switching at once, a trust region with a
-    lagged metric, or time continuation end in other minima (503.8, 500.7).
+    divided by ``reg_shrink`` after each accepted exact step (the reference's loop with
+    growth 2 / shrink 2, CG's curvature test in place of a failed Cholesky). Following
+    this path matters: the objective is not convex. Measured on the bunny: switching at
+    1e−5 (the reference's value) takes 131 iterations (106 projected, as the reference),
+    at 1e−3 (default) 60 (22 projected), at 1e−2 63; all end in the reference's minimum
+    (frame 10 within 2e−8). Switching at once, a trust region with a lagged metric, time
+    continuation from coarse guide solves, or a normalised initial guess end in other
+    minima (503.8, 500.7, 506.58); on the Loop-subdivided bunny 1e−2 already does.
 
     Each system is solved by PCG, warm-started from the previous step, to
     ‖r‖ ≤ min(η, √‖g‖)·‖g‖, preconditioned by :class:`SpaceTimePreconditioner`: in the
@@ -177,8 +179,11 @@ def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, r
              every vertex stays a variable of the full objective.
     grad_tol : stop when ‖∇E‖ < grad_tol
     rel_tol : stop when a full exact step decreases E by less than rel_tol·|E| (the
-              round-off floor: weights up to 1e10 keep ‖∇E‖ near 2.5e−5 on the bunny)
-    eta, refresh, switch_tol, reg_growth, max_cg : see above
+              round-off floor: ‖∇E‖ ends near 4e−6 on the bunny, 2.5e−5 with the
+              reference's arccos angle in ω(t))
+    eta, refresh, switch_tol, reg_growth, reg_shrink, max_cg : see above
+    exact_prec, exact_refresh : build the exact-phase preconditioner from the shifted exact
+              Hessian (when PD), every ``exact_refresh`` iterations
     progress(fraction, message), should_cancel() : job callbacks, per iteration (cancel
               also inside CG); cancelling raises :class:`core.errors.Cancelled`
 
