@@ -71,7 +71,10 @@ class FramePattern:
     """
 
     def __init__(self, data, indices, indptr, diag_pos, ordering=None):
-        self.data, self.indices, self.indptr, self.diag_pos = data, indices, indptr, diag_pos
+        self.data = np.ascontiguousarray(data, dtype=np.float64)
+        self.indices = np.ascontiguousarray(indices, dtype=np.int32)
+        self.indptr = np.ascontiguousarray(indptr, dtype=np.int32)
+        self.diag_pos = diag_pos
         self.ordering = ordering
 
     def compute_ordering(self):
@@ -142,7 +145,7 @@ class BlockTridiagonalPreconditioner:
                 blocks.compute_ordering()
             perm, src, pind, pptr = blocks.ordering
             self.perm = perm
-            data = data[:, src]
+            data = np.ascontiguousarray(data[:, src])     # fancy indexing may return F order
             mats = [sp.csc_matrix((data[p], pind, pptr), shape=(self.n, self.n))
                     for p in range(P)]
             self.c = self.c[:, perm]

@@ -98,6 +98,17 @@ def test_pcg_and_direct_solvers_agree_and_solution_is_a_fixed_point(flat):
     assert ref.reason in ("gradient tolerance", "f tolerance", "x tolerance")
 
 
+@pytest.mark.parametrize("gap", [1, 2, 3, 4])
+def test_short_gaps_between_keyframes(flat, gap):
+    """Regression: 2 free frames (keyframes 3 apart) once broke the frame factorisation."""
+    _, _, kf = _rotating_pair(flat)
+    seq = interpolate_keyframes(flat, [kf[0], replace(kf[1], frame=gap)],
+                                solver_options={"grad_tol": 1e-8})
+    assert len(seq) == gap + 1
+    assert np.array_equal(seq.z[-1], kf[1].z)
+    assert seq.stats["grad_norm"] < 1e-8 or gap == 1
+
+
 def test_preconditioner_split_does_not_change_the_solution(flat):
     """Vertices outside ``active`` only get a cheaper preconditioner; they stay variables."""
     track, obj = _small_obj(flat)
