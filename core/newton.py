@@ -146,7 +146,7 @@ def newton_reference(obj, Z0, hs=None, *, max_iter=1000, grad_tol=1e-6, x_tol=1e
 
 def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, rel_tol=1e-13,
                max_cg=500, eta=0.1, refresh=10, switch_tol=1e-3, reg_growth=8.0,
-               exact_prec=True, exact_refresh=1, reg_shrink=2.0, progress=None,
+               exact_prec=True, exact_refresh=3, reg_shrink=2.0, progress=None,
                should_cancel=None):
     """The reference's Newton schedule (A §2.8) with PCG linear solves (the fast solver).
 
@@ -166,8 +166,10 @@ def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, r
     ‖r‖ ≤ min(η, √‖g‖)·‖g‖, preconditioned by :class:`SpaceTimePreconditioner`: in the
     projected phase built from the projected Hessian every ``refresh`` iterations (a stale
     preconditioner only costs CG steps); in the exact phase (``exact_prec``) rebuilt every
-    iteration from the shifted exact Hessian when that is positive definite (its pivots
-    are checked), else from the projected one — on the bunny this halves the CG count.
+    ``exact_refresh`` iterations from the shifted exact Hessian when that is positive
+    definite (its pivots are checked), else from the projected one — on the bunny this
+    halves the CG count (392 → ~450 CG with refresh 3 instead of 1, but 20 % less time on
+    the bunny and its Loop refinement).
 
     Parameters
     ----------
