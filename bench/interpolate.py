@@ -13,15 +13,17 @@ Prints, each case in its own subprocess (so peak memory is per case):
 * scaling: the bunny Loop-subdivided once and twice (keyframes upsampled with CWF Loop, the
   edit region mapped by parent face), 51 frames: seconds, iterations, peak resident memory.
 
-Figures measured on the shared 2-core machine (load ~1), Python 3.13, numpy 2.5, scipy 1.18:
-  bunny 51 frames: 4.4–5.1 s wall, 60 Newton / 392 CG iterations, E = 506.44045646
-      (‖∇E‖ 4.0e−6; frame 10 within 1.9e−8 of the stored file), peak 160–200 MB
-  literal reference Newton + SuperLU: 15.5 s per iteration → ~2000 s for 129 iterations
-      (≈ 390× slower; the authors' C++ with CHOLMOD: 276 s ≈ 54×), peak 2.46 GB
-  guide frames N' = 11: 0.64 s, max |Δz̃| 1.94 (mean 0.099), E on 51 frames 600.5
-               N' = 26: 1.79 s, max |Δz̃| 1.48 (mean 0.033), E on 51 frames 516.7
-  Loop ×1 (2 002 v, 196 196 unknowns): 29 s, 93 Newton / 535 CG, peak 322 MB
-  Loop ×2 (8 002 v, 784 196 unknowns): 357 s, 174 Newton / 1119 CG, peak 1.26 GB
+Figures measured on the shared 2-core machine (load 0.6–1.5, other jobs running), Python 3.13,
+numpy 2.5, scipy 1.18 (final code):
+  bunny 51 frames: 3.9–5.2 s wall (CLI end to end 5.3 s incl. writing 204 files), 64 Newton
+      (22 projected) / 450 CG iterations, E = 506.44045646 (‖∇E‖ 4.0e−6; frame 10 within
+      2e−8 of the stored file), peak 160–200 MB
+  literal reference Newton + SuperLU: 15.5–16.8 s per iteration → 2000–2160 s for 129
+      iterations (≈ 400–500× slower; the authors' C++ with CHOLMOD: 276 s ≈ 55–70×), peak 2.46 GB
+  guide frames N' = 11: 0.63 s, max |Δz̃| 1.94 (mean 0.099), E on 51 frames 600.5
+               N' = 26: 1.8–2.3 s, max |Δz̃| 1.48 (mean 0.033), E on 51 frames 516.7
+  Loop ×1 (2 002 v, 196 196 unknowns): 25.6 s, 84 Newton / 641 CG, peak 327 MB
+  Loop ×2 (8 002 v, 784 196 unknowns): 316 s, 177 Newton / 1480 CG, peak 1.26 GB
 """
 from __future__ import annotations
 
