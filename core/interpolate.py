@@ -80,7 +80,7 @@ def _labels(mesh, region):
         return None
     from .regions import RegionLabels
     if isinstance(region, RegionLabels):
-        if region.mesh is not mesh and region.face_labels.shape != (mesh.n_faces,):
+        if region.face_labels.shape != (mesh.n_faces,):
             raise CWFError(f"region: labels for {region.face_labels.size} faces, mesh has "
                            f"{mesh.n_faces}")
         return region

@@ -186,6 +186,25 @@ def test_progress_and_cancel(flat):
         interpolate_keyframes(flat, kf, method="knoppel", should_cancel=lambda: True)
 
 
+def test_region_labels_weight_the_far_field(flat):
+    """With an edit region the far field gets kinetic weights ≫ 1 and barely moves in time."""
+    from core.regions import FIXED, INTERFACE, SELECTED
+    _, _, kf = _rotating_pair(flat)
+    c = flat.V[flat.F].mean(axis=1)
+    r = np.linalg.norm(c[:, :2], axis=1)
+    lab = np.where(r < 0.35, SELECTED, np.where(r < 0.5, INTERFACE, FIXED)).astype(np.int8)
+    # outside the region both keyframes agree (as an edit leaves them)
+    outside = np.ones(flat.n_vertices, dtype=bool)
+    outside[flat.F[lab != FIXED].ravel()] = False
+    k1 = replace(kf[1], z=np.where(outside, kf[0].z, kf[1].z))
+    seq = interpolate_keyframes(flat, [kf[0], k1], region=lab, solver_options={"grad_tol": 1e-8})
+    assert seq.stats["frozen_vertices"] > 0
+    assert seq.stats["grad_norm"] < 1e-4          # round-off floor of weights up to 1e10
+    far = np.linalg.norm(flat.V[:, :2], axis=1) > 0.9
+    assert np.abs(seq.z[:, far] - kf[0].z[far]).max() < 1e-3
+    assert np.abs(seq.z[4, ~outside] - kf[0].z[~outside]).max() > 0.1
+
+
 def test_input_errors(flat):
     _, _, kf = _rotating_pair(flat)
     with pytest.raises(CWFError, match="keyframes: expected at least 2, got 1"):
@@ -197,6 +216,8 @@ def test_input_errors(flat):
     bad = Keyframe(8, kf[1].omega[:-1], kf[1].amp, kf[1].z)
     with pytest.raises(CWFError, match=r"keyframes\[1\] \(frame 8\): omega: expected shape"):
         interpolate_keyframes(flat, [kf[0], bad])
+    with pytest.raises(CWFError, match=r"face_labels: expected shape \(96,\), got \(5,\)"):
+        interpolate_keyframes(flat, kf, region=np.zeros(5, dtype=np.int8))
     with pytest.raises(CWFError, match="guide_frames: 3 guide frames cannot separate"):
         interpolate_keyframes(flat, [kf[0], replace(kf[1], frame=1),
                                      replace(kf[1], frame=40)], guide_frames=3)
