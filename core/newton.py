@@ -123,7 +123,7 @@ def newton_reference(obj, Z0, hs=None, *, max_iter=1000, grad_tol=1e-6, x_tol=1e
         ndx = float(_norm(dx))
         hist.append({"energy": fn, "grad_norm": gn, "step": ndx, "alpha": alpha,
                      "projected": projected})
-        if (f - fn) / f < 1e-5 or ndx < 1e-5 or gn < 1e-4:
+        if (f - fn) < 1e-5 * abs(f) or ndx < 1e-5 or gn < 1e-4:
             projected = False
         f_old = f
         Z, f, g = Zn, fn, gn_vec
@@ -255,7 +255,7 @@ def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, r
         hist.append({"energy": fn, "grad_norm": gn_new, "step": ndx, "alpha": alpha,
                      "projected": not used_exact, "cg": res.iterations})
         decrease = f - fn
-        if decrease / abs(f) < switch_tol or ndx < 1e-5 or gn_new < 1e-4:
+        if decrease < switch_tol * abs(f) or ndx < 1e-5 or gn_new < 1e-4:
             projected = False
         Z, f, g, gn = Zn, fn, gvec, gn_new
         report(it, f, gn)
