@@ -14,19 +14,20 @@ case "$tag" in
 esac
 reqs="requirements/py$tag.txt requirements/bpy$tag.txt"
 
+runs() { "$1" -c 'import sys; sys.exit(0)' >/dev/null 2>&1; }
+
 find_python() {
-  local c
-  for c in "python$ver" ; do
-    if command -v "$c" >/dev/null 2>&1; then command -v "$c"; return; fi
-  done
-  local roots=()
+  # pyenv's installed versions first (its PATH shims may refuse a version that is not
+  # selected), then whatever python$ver on PATH actually runs.
+  local c r roots=()
   command -v pyenv >/dev/null 2>&1 && roots+=("$(pyenv root)")
   roots+=("$HOME/.pyenv")
   for r in "${roots[@]}"; do
     for c in "$r"/versions/"$ver"*/bin/python"$ver"; do
-      [ -x "$c" ] && { echo "$c"; return; }
+      [ -x "$c" ] && runs "$c" && { echo "$c"; return; }
     done
   done
+  c=$(command -v "python$ver" 2>/dev/null) && runs "$c" && { echo "$c"; return; }
   return 1
 }
 
