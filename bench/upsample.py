@@ -8,6 +8,9 @@ For each base mesh (the example bunny, and the bunny Loop-subdivided twice) and
   the same levels (positions + faces only; target ≤ 3),
 * frame: one ``Upsampler.__call__`` (ω, z → fine ω, z', |z'|), its ratio to a plain
   sparse Loop mat-vec chain ``S0_L ⋯ S0_1 @ V`` on (n, 3) positions (target ≤ 2),
+* single: the same frame with ``precision="single"`` (float32 phase pipeline, trig
+  and sums), its ratio to the same positions chain, and its error
+  ``max|z'_single − z'_double| / max|z'_double|``,
 * with_positions: the cost of rebuilding the geometry for a deformed base.
 All timings are the best of ``--repeat`` runs in this process.
 """
@@ -65,7 +68,8 @@ def main(argv=None):
     cases = [("bunny", bunny, om, z), ("bunny x2", big, om_big, r2.z)]
     print("times: best of --repeat, wall (CPU) seconds; ratios from wall (CPU) times")
     print(f"{'mesh':>9} {'faces':>6} {'L':>1} {'fine F':>8} | {'build':>14} {'igl.loop':>14} "
-          f"{'ratio':>11} | {'frame':>14} {'S0^L V':>14} {'ratio':>11} | {'with_positions':>14}")
+          f"{'ratio':>11} | {'frame':>14} {'S0^L V':>14} {'ratio':>11} | {'single':>14} {'ratio':>11} "
+          f"{'rel err':>7} | {'with_positions':>14}")
     for name, mesh, omega, zz in cases:
         for L in (2, 3):
             Vc, Fc = np.ascontiguousarray(mesh.V), np.ascontiguousarray(mesh.F)
@@ -82,8 +86,11 @@ def main(argv=None):
             slow = measure({"build": lambda: Upsampler(mesh, L),
                             "igl": lambda: igl.loop(Vc, Fc, L),
                             "with_positions": lambda: up.with_positions(Vd)}, args.repeat)
-            fast = measure({"frame": lambda: up(omega, None, zz), "S0": loop_positions},
-                           3 * args.repeat)
+            rs = up(omega, None, zz, precision="single")
+            err = np.abs(rs.z - res.z).max() / np.abs(res.z).max()
+            fast = measure({"frame": lambda: up(omega, None, zz),
+                            "single": lambda: up(omega, None, zz, precision="single"),
+                            "S0": loop_positions}, 3 * args.repeat)
             t = {**slow, **fast}
 
             def cell(k):
@@ -93,7 +100,8 @@ def main(argv=None):
                 return f"{t[a][0] / t[b][0]:5.1f} ({t[a][1] / max(t[b][1], 1e-9):4.1f})"
             print(f"{name:>9} {mesh.n_faces:>6} {L:>1} {up.F.shape[0]:>8} | {cell('build')} "
                   f"{cell('igl')} {ratio('build', 'igl')} | {cell('frame')} {cell('S0')} "
-                  f"{ratio('frame', 'S0')} | {cell('with_positions')}")
+                  f"{ratio('frame', 'S0')} | {cell('single')} {ratio('single', 'S0')} {err:7.1e} | "
+                  f"{cell('with_positions')}")
 
 
 if __name__ == "__main__":

@@ -191,8 +191,27 @@ class _ZPlan:
         # ω -> wf (CCW value of each half-edge): wf[3f+k] = σ_{f,k} ω[FE[f,k]]
         a, b = F.ravel(), np.roll(F, -1, axis=1).ravel()
         self.sigma = np.where(a < b, 1.0, -1.0)
-        self.he_e = T.FE.ravel()
-        self.next2 = (3 * (np.arange(3 * m) // 3) + (np.arange(3 * m) + 2) % 3)   # corner k -> k+2
+        self.he_e = T.FE.ravel().astype(idx)
+        self.next2 = (3 * (np.arange(3 * m) // 3) + (np.arange(3 * m) + 2) % 3).astype(idx)
+        self.t_v = self.t_v.astype(idx)
+
+    # float32 copies for precision="single", made on first use (topology-only, shared
+    # by with_positions copies); R as CSR (row sums, faster than the CSC scatter)
+    @cached_property
+    def R32(self):
+        return self.R.astype(np.float32).tocsr()
+
+    @cached_property
+    def B32(self):
+        return self.B.astype(np.float32)
+
+    @cached_property
+    def M32(self):
+        return self.M.astype(np.float32)
+
+    @cached_property
+    def sigma32(self):
+        return self.sigma.astype(np.float32)
 
 
 class _ZGeometry:
@@ -214,18 +233,76 @@ class _ZGeometry:
         self.D = sp.csr_matrix((d.ravel(), plan.D_cols, plan.D_ptr),
                                shape=(plan.n_samples, 3 * plan.n_fine))
 
+    @cached_property
+    def single(self):
+        """float32 copies (u, u', D) for precision="single", made on first use."""
+        f = np.float32
+        return self.u.astype(f), self.up.astype(f), self.D.astype(f)
 
-def _zstep(plan, geo, omega, z):
-    """One level of the B.4 rule: fine z (n_fine,) complex from the level's ω (SEC) and z."""
-    wf = plan.sigma * omega[plan.he_e]                  # (3m,) ω(F[f,k] -> F[f,k+1])
-    g = geo.u * wf[:, None] + geo.up * wf[plan.next2][:, None]   # (3m, 3) corner gradients
+
+def _zstep(plan, geo, omega, z, single=False):
+    """One level of the B.4 rule: fine z (n_fine,) from the level's ω (SEC) and z.
+
+    ``single=False``: complex128, the reference arithmetic (bitwise the same as the
+    plain ``sigma*omega[he_e]``, ``u*wf + up*wf[next2]``, ``M @ concatenate(...)``
+    formulation; the buffers just avoid temporaries). ``single=True``: see
+    :func:`_zstep_single` (returns complex64).
+    """
+    if single:
+        return _zstep_single(plan, geo, omega, z)
+    m3 = plan.he_e.size
+    x = np.empty(m3 + plan.n_samples)                   # [wf; θ], the operand of M
+    wf = x[:m3]
+    np.take(omega, plan.he_e, out=wf)
+    wf *= plan.sigma                                    # (3m,) ω(F[f,k] -> F[f,k+1])
+    g = geo.u * wf[:, None]                             # (3m, 3) corner gradients
+    g += geo.up * wf[plan.next2][:, None]
     Gbar = plan.B @ g                                   # (n_fine, 3)
-    theta = geo.D @ Gbar.ravel()                        # (ns,)
-    psi = plan.M @ np.concatenate([wf, theta])          # (n_terms,)
+    x[m3:] = geo.D @ Gbar.ravel()                       # θ (ns,)
+    psi = plan.M @ x                                    # (n_terms,)
     e = np.multiply(psi, 1j)
     np.exp(e, out=e)
     e *= z[plan.t_v]
     return (plan.R @ e.view(np.float64).reshape(-1, 2)).view(np.complex128).ravel()
+
+
+def _zstep_single(plan, geo, omega, z):
+    """float32 form of :func:`_zstep`: (n_fine,) complex64.
+
+    ω (float64, the S1 chain stays float64) is rounded to float32 per half-edge;
+    g, Ḡ, θ, ψ use float32 copies of u, u', B, D, M; cos/sin of ψ are numpy's SIMD
+    float32 kernels (accurate range reduction, so no explicit mod 2π is needed);
+    ``Re/Im(z[t_v] e^{iψ})`` are formed from contiguous float32 gathers of Re z, Im z
+    and summed by a float32 CSR copy of R. Every step has relative rounding
+    ≤ 2⁻²⁴ ≈ 6e-8 of its operands, so ψ is off by ≲ 1e-7·(Σ|terms| of ψ), i.e.
+    ≲ 1e-6 rad for |ω| ≲ π per edge, and |Δz'| ≲ 1e-7..1e-6 · max|z| per level
+    (measured 1–4e-7 · max|z'| after 3 levels, tests/core/test_subdivision.py).
+    """
+    f32 = np.float32
+    m3 = plan.he_e.size
+    u, up, D = geo.single
+    x = np.empty(m3 + plan.n_samples, f32)              # [wf; θ]
+    wf = x[:m3]
+    wf[:] = omega[plan.he_e]
+    wf *= plan.sigma32
+    g = u * wf[:, None]
+    g += up * wf[plan.next2][:, None]
+    Gbar = plan.B32 @ g
+    x[m3:] = D @ Gbar.ravel()
+    p = plan.M32 @ x                                    # ψ (n_terms,) float32
+    c = np.cos(p)
+    s = np.sin(p, out=p)
+    zr = z.real.astype(f32)[plan.t_v]
+    zi = z.imag.astype(f32)[plan.t_v]
+    re = zr * c
+    re -= zi * s                                        # Re(z[t_v] e^{iψ})
+    zr *= s
+    zi *= c
+    zr += zi                                            # Im(z[t_v] e^{iψ})
+    out = np.empty(plan.n_fine, np.complex64)
+    out.real = plan.R32 @ re
+    out.imag = plan.R32 @ zr
+    return out
 
 
 @dataclass
@@ -376,7 +453,7 @@ class Upsampler:
         from .cwf import validate_cwf
         return validate_cwf(mesh, omega, amp, z)
 
-    def __call__(self, omega, amp, z):
+    def __call__(self, omega, amp, z, *, precision="double"):
         """Upsample one frame.
 
         Parameters
@@ -387,11 +464,24 @@ class Upsampler:
             Otherwise ``z`` is renormalised to unit modulus (0 stays 0) and multiplied by
             ``amp``: z_full = amp · z/|z|.
         z : (n,) complex128
+        precision : {"double", "single"}
+            "double" (default): the reference arithmetic (complex128 throughout).
+            "single": the phase pipeline (g, Ḡ, θ, ψ), cos/sin and the blended sums
+            run in float32 (SIMD trig, half the memory traffic; ≈ 1.6x faster frames,
+            bench/upsample.py). ψ is off by ≲ 1e-7 of the magnitudes of its terms
+            (≲ 1e-6 rad for |ω| ≲ π per edge) and |Δz'| ≲ 1e-6 · max|z'| (measured
+            1–4e-7 after 3 levels on the bunny and on random O(1)-ω frames; tested
+            ≤ 1e-6). ω' is the unchanged float64 S1 chain (bitwise equal to "double");
+            ``z`` is returned as complex128 (upcast), ``amp = |z|``. For display and
+            float32 vertex buffers, not for comparing with the reference to 1e-15.
 
         Returns
         -------
         UpsampleResult
         """
+        if precision not in ("double", "single"):
+            raise CWFError(f"precision: expected 'double' or 'single', got {precision!r}")
+        single = precision == "single"
         omega, amp, z = self._validate(omega, amp, z)
         if z is None or omega is None:
             raise CWFError("omega and z are required")
@@ -401,8 +491,10 @@ class Upsampler:
         amp_in = np.abs(z)
         w = omega[self.mc_of_sec] if self.levels else omega
         for plan, geo, S1 in zip(self._plans, self._geo, self.S1):
-            z = _zstep(plan, geo, w, z)
+            z = _zstep(plan, geo, w, z, single)
             w = S1 @ w
+        if single:
+            z = z.astype(np.complex128)
         return UpsampleResult(V=self.V, F=self.F, E=self.E, omega=w, z=z, amp=np.abs(z),
                               N=self.N, _amp_in=amp_in, _S0=tuple(self.S0))
 

@@ -388,3 +388,43 @@ def test_boundary_table_values():
     np.testing.assert_allclose(c, [3 / 8, 0, 0, 0, -1 / 8])
     c, _ = boundary_coefficients(4, 4, True)
     np.testing.assert_allclose(c, [0, 0, 0, 0, 1 / 2])
+
+
+# ------------------------------------------------------------------ precision="single"
+def test_single_precision_close_to_double_bunny():
+    """float32 trig/sums: |Δz'| ≤ 1e-6 max|z'| after 3 levels; ω' is the same float64 chain."""
+    m = TriMesh(*bunny())
+    om = read_omega(BUNNY / "optOmega" / "omega_0.txt", m.n_edges)
+    z = read_zvals(BUNNY / "optZvals" / "zvals_0.txt", m.n_vertices)
+    up = Upsampler(m, 3)
+    a, b = up(om, None, z), up(om, None, z, precision="single")
+    assert b.z.dtype == np.complex128 and b.amp.dtype == np.float64
+    err = np.abs(a.z - b.z).max() / np.abs(a.z).max()
+    assert err <= 1e-6
+    assert err > 0                                           # really a different arithmetic
+    np.testing.assert_array_equal(a.omega, b.omega)
+    np.testing.assert_allclose(b.amp, a.amp, rtol=0, atol=1e-6 * a.amp.max())
+    for name in ("V", "F", "E", "N"):
+        assert getattr(b, name) is getattr(a, name)
+    # the double path is unchanged by having run the single one (no shared state)
+    np.testing.assert_array_equal(up(om, None, z).z, a.z)
+
+
+@pytest.mark.parametrize("fix", [False, True])
+def test_single_precision_boundary_and_random_frames(fix):
+    """Boundary rules (both fixBnd variants) and O(1) random ω per edge, z of varying modulus."""
+    m = TriMesh(*disc(4, seed=2))
+    up = Upsampler(m, 3, fix_boundary=fix)
+    for seed in (0, 1):
+        om, z = _random_frame(m, seed)
+        a, b = up(om, None, z), up(om, None, z, precision="single")
+        assert np.abs(a.z - b.z).max() <= 1e-6 * np.abs(a.z).max()
+
+
+def test_single_precision_levels_zero_and_bad_value():
+    m = TriMesh(*disc(2))
+    om, z = _random_frame(m, 4)
+    r = Upsampler(m, 0)(om, None, z, precision="single")
+    np.testing.assert_array_equal(r.z, z)
+    with pytest.raises(CWFError, match=r"precision: expected 'double' or 'single', got 'half'"):
+        Upsampler(m, 1)(om, None, z, precision="half")
