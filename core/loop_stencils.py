@@ -311,16 +311,16 @@ class LevelTopology:
         """(2e+3m, e) CSR: one-form subdivision (B.3); ``S1 @ d0 == d0_fine @ S0`` exactly.
 
         Built without a COO sort: the even rows are assembled per vertex class in
-        ring-slot order (circulant stencils as sliding windows over the doubled ring),
-        then put into fine-edge order by one CSR row gather; every odd row has 7
-        slots (unused ones dropped).
+        ring-slot order (circulant stencils as sliding windows over the doubled ring)
+        and scattered to their fine-edge rows of one preallocated CSR; every odd row
+        has 7 slots (unused ones dropped).
         """
         E, FE, F = self.E, self.FE, self.F
         ne, m = self.ne, self.nf
         win = np.lib.stride_tricks.sliding_window_view
         idx = np.int32 if 40 * (ne + m) < 2**31 else np.int64      # index dtype of the CSR
-        # ---- even rows 2e+i, per vertex class, in block order
-        frows, lens, cols_b, vals_b = [], [], [], []
+        # ---- even rows 2e+i, per vertex class: (fine rows (r,), cols (r, L), vals (r, L))
+        blocks = []
         for boundary, n, verts in self._vertex_classes():
             oe, os_, te, ts = self._class_rings(verts, n, boundary)
             frow = 2 * oe + (E[oe, 1] == verts[:, None])       # (nv, n or n+1)
@@ -334,27 +334,31 @@ class LevelTopology:
                 cols[:, :, n:] = win(np.concatenate([te, te], 1), n, axis=1)[:, :n]
                 vals[:, :, :n] = win(np.concatenate([os_, os_], 1), n, axis=1)[:, :n] * c
                 vals[:, :, n:] = win(np.concatenate([ts, ts], 1), n, axis=1)[:, :n] * d
-                frows.append(frow.ravel())
-                lens.append(np.full(frow.size, 2 * n))
-                cols_b.append(cols.ravel())
-                vals_b.append(vals.ravel())
+                blocks.append((frow.ravel(), cols.reshape(-1, 2 * n), vals.reshape(-1, 2 * n)))
             else:
                 for j in range(n + 1):
                     c, d = boundary_coefficients(n, j, self.fix_boundary)
                     kc, kd = np.flatnonzero(c), np.flatnonzero(d)
-                    frows.append(frow[:, j])
-                    lens.append(np.full(verts.size, kc.size + kd.size))
-                    cols_b.append(np.concatenate([oe[:, kc], te[:, kd]],
-                                                 axis=1).ravel().astype(idx))
-                    vals_b.append(np.concatenate([os_[:, kc] * c[kc], ts[:, kd] * d[kd]],
-                                                 axis=1).ravel())
-        frows = np.concatenate(frows)
-        block_of_row = np.empty(2 * ne, dtype=np.int64)
-        block_of_row[frows] = np.arange(frows.size)
-        ptr = np.zeros(frows.size + 1, dtype=idx)
-        np.cumsum(np.concatenate(lens), out=ptr[1:])
-        even = sp.csr_matrix((np.concatenate(vals_b), np.concatenate(cols_b), ptr),
-                             shape=(2 * ne, ne))[block_of_row]
+                    blocks.append((frow[:, j],
+                                   np.concatenate([oe[:, kc], te[:, kd]], axis=1).astype(idx),
+                                   np.concatenate([os_[:, kc] * c[kc], ts[:, kd] * d[kd]], axis=1)))
+        # CSR of [even; odd] written in place: even row lengths in fine-edge order, each
+        # block scattered to its rows (order inside a row kept), then 7 slots per odd row
+        rowlen = np.empty(2 * ne, dtype=idx)
+        for fr, cols, _ in blocks:
+            rowlen[fr] = cols.shape[1]
+        indptr = np.empty(2 * ne + 3 * m + 1, dtype=idx)
+        indptr[0] = 0
+        np.cumsum(rowlen, out=indptr[1:2 * ne + 1])
+        n_even = int(indptr[2 * ne])
+        indptr[2 * ne + 1:] = n_even + 7 * np.arange(1, 3 * m + 1, dtype=idx)
+        indices = np.empty(n_even + 21 * m, dtype=idx)
+        data = np.empty(n_even + 21 * m)
+        for fr, cols, vals in blocks:
+            dest = indptr[fr][:, None] + np.arange(cols.shape[1], dtype=idx)
+            indices[dest] = cols
+            data[dest] = vals
+        del blocks
         # ---- odd rows 2E + 3f + i (closed formula of B.3): 7 slots per row
         tw, bnd_e = self.twin, self.boundary_edge
         h = np.arange(3 * m)
@@ -371,8 +375,8 @@ class LevelTopology:
         def om(a, b):                             # ω(a -> b) = om(a, b) · ω[{a, b}]
             return np.where(a < b, 1.0, -1.0)
 
-        oc = np.empty((3 * m, 7), dtype=idx)
-        ov = np.zeros((3 * m, 7))
+        oc = indices[n_even:].reshape(3 * m, 7)
+        ov = data[n_even:].reshape(3 * m, 7)
         oc[:, 0], ov[:, 0] = o, w_o * om(v2, v0)
         oc[:, 1], ov[:, 1] = p, -w_p * om(v0, v1)
         oc[:, 2], ov[:, 2] = nn, -w_n * om(v1, v2)
@@ -390,12 +394,7 @@ class LevelTopology:
             oc[:, col], ov[:, col] = e1, np.where(ok, sg * 3 / 32 * om(va, q), 0.0)
             oc[:, col + 1], ov[:, col + 1] = e2, np.where(ok, sg * 1 / 32 * om(vb, q), 0.0)
         ov *= sgn[:, None]
-        # ---- assemble [even; odd]
-        odd_ptr = even.indptr[-1] + 7 * np.arange(3 * m + 1, dtype=idx)
-        indptr = np.concatenate([even.indptr, odd_ptr[1:]])
-        S = sp.csr_matrix((np.concatenate([even.data, ov.ravel()]),
-                           np.concatenate([even.indices, oc.ravel()]), indptr),
-                          shape=(2 * ne + 3 * m, ne))
+        S = sp.csr_matrix((data, indices, indptr), shape=(2 * ne + 3 * m, ne))
         S.eliminate_zeros()
         return S
 

@@ -131,8 +131,10 @@ class _ZPlan:
         s_w[at], s_w[at + 1] = 0.5, 0.5
         self.n_fine, self.n_samples = nv + ne, ns
         s_P = np.repeat(np.arange(nv + ne), cnt)
-        f_s, k_s = s_c // 3, s_c % 3
-        slot = 3 * f_s[:, None] + (k_s[:, None] + np.arange(3)[None, :]) % 3   # (ns, 3)
+        # corner j of the sample's face from its base corner k: 3f + (k+j)%3 − (3f+k)
+        step = np.array([[0, 1, 2], [0, 1, -1], [0, -2, -1]])
+        slot = step[s_c % 3]
+        slot += s_c[:, None]                                                  # (ns, 3)
         wb = s_w[:, None] * s_b
         self.s_P = s_P
         # Ḡ_P = Σ_s w_s Σ_j b_j g[slot_j]; also P = Σ_s w_s p_s with the same weights
