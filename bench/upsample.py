@@ -8,6 +8,8 @@ For each base mesh (the example bunny, and the bunny Loop-subdivided twice) and
   the same levels (positions + faces only; target ≤ 3),
 * frame: one ``Upsampler.__call__`` (ω, z → fine ω, z', |z'|), its ratio to a plain
   sparse Loop mat-vec chain ``S0_L ⋯ S0_1 @ V`` on (n, 3) positions (target ≤ 2),
+  (ω' = ``S1_L @ ω`` is made on first access of ``result.omega``; ``+ω'`` is the wall
+  time of a frame that reads it),
 * single: the same frame with ``precision="single"`` (float32 phase pipeline, trig
   and sums), its ratio to the same positions chain, and its error
   ``max|z'_single − z'_double| / max|z'_double|``,
@@ -68,7 +70,7 @@ def main(argv=None):
     cases = [("bunny", bunny, om, z), ("bunny x2", big, om_big, r2.z)]
     print("times: best of --repeat, wall (CPU) seconds; ratios from wall (CPU) times")
     print(f"{'mesh':>9} {'faces':>6} {'L':>1} {'fine F':>8} | {'build':>14} {'igl.loop':>14} "
-          f"{'ratio':>11} | {'frame':>14} {'S0^L V':>14} {'ratio':>11} | {'single':>14} {'ratio':>11} "
+          f"{'ratio':>11} | {'frame':>14} {'S0^L V':>14} {'ratio':>11} {'+ω\'':>6} | {'single':>14} {'ratio':>11} "
           f"{'rel err':>7} | {'with_positions':>14}")
     for name, mesh, omega, zz in cases:
         for L in (2, 3):
@@ -89,6 +91,7 @@ def main(argv=None):
             rs = up(omega, None, zz, precision="single")
             err = np.abs(rs.z - res.z).max() / np.abs(res.z).max()
             fast = measure({"frame": lambda: up(omega, None, zz),
+                            "frame_w": lambda: up(omega, None, zz).omega,
                             "single": lambda: up(omega, None, zz, precision="single"),
                             "S0": loop_positions}, 3 * args.repeat)
             t = {**slow, **fast}
@@ -100,7 +103,7 @@ def main(argv=None):
                 return f"{t[a][0] / t[b][0]:5.1f} ({t[a][1] / max(t[b][1], 1e-9):4.1f})"
             print(f"{name:>9} {mesh.n_faces:>6} {L:>1} {up.F.shape[0]:>8} | {cell('build')} "
                   f"{cell('igl')} {ratio('build', 'igl')} | {cell('frame')} {cell('S0')} "
-                  f"{ratio('frame', 'S0')} | {cell('single')} {ratio('single', 'S0')} {err:7.1e} | "
+                  f"{ratio('frame', 'S0')} {t['frame_w'][0]:6.3f} | {cell('single')} {ratio('single', 'S0')} {err:7.1e} | "
                   f"{cell('with_positions')}")
 
 

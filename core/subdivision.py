@@ -314,7 +314,9 @@ class UpsampleResult:
     V : (n, 3) float64     fine base positions (Loop surface, before displacement)
     F : (m, 3) int64       fine faces in the reference order (B.5)
     E : (e, 2) int64       fine edges in the reference order (B.5); ``omega`` follows it
-    omega : (e,) float64   fine one-form (ω(E[e,0] → E[e,1]))
+    omega : (e,) float64   fine one-form (ω(E[e,0] → E[e,1])); computed on first access
+                           (the last level's ``S1 @ ω``, ≈ 7 % of a frame, is skipped when
+                           only z is used, e.g. by a bake)
     z : (n,) complex128    fine z' including the amplitude
     amp : (n,) float64     |z'|, the amplitude the reference outputs (B.6)
     N : (n, 3) float64     unit area-weighted vertex normals of (V, F)
@@ -322,12 +324,19 @@ class UpsampleResult:
     V: np.ndarray
     F: np.ndarray
     E: np.ndarray
-    omega: np.ndarray
     z: np.ndarray
     amp: np.ndarray
     N: np.ndarray
+    _omega_prev: np.ndarray = field(default=None, repr=False)
+    _S1_last: object = field(default=None, repr=False)
     _amp_in: np.ndarray = field(default=None, repr=False)
     _S0: tuple = field(default=(), repr=False)
+
+    @cached_property
+    def omega(self):
+        """(e,) fine ω: ``S1_L @ ω_{L-1}`` (or the input ω at 0 levels), made on first access."""
+        w = self._omega_prev
+        return w if self._S1_last is None else self._S1_last @ w
 
     @property
     def phase(self):
@@ -492,13 +501,17 @@ class Upsampler:
             z = amp * np.where(mod > 0, z / np.where(mod > 0, mod, 1.0), 0.0)
         amp_in = np.abs(z)
         w = omega[self.mc_of_sec] if self.levels else omega
+        S1_last = None                      # the finest S1 @ ω is left to the result
         for plan, geo, S1 in zip(self._plans, self._geo, self.S1):
+            if S1_last is not None:
+                w = S1_last @ w
             z = _zstep(plan, geo, w, z, single)
-            w = S1 @ w
+            S1_last = S1
         if single:
             z = z.astype(np.complex128)
-        return UpsampleResult(V=self.V, F=self.F, E=self.E, omega=w, z=z, amp=np.abs(z),
-                              N=self.N, _amp_in=amp_in, _S0=tuple(self.S0))
+        return UpsampleResult(V=self.V, F=self.F, E=self.E, z=z, amp=np.abs(z), N=self.N,
+                              _omega_prev=w, _S1_last=S1_last, _amp_in=amp_in,
+                              _S0=tuple(self.S0))
 
 
 def upsample(mesh, omega, amp, z, levels, fix_boundary=False):

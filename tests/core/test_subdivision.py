@@ -428,3 +428,17 @@ def test_single_precision_levels_zero_and_bad_value():
     np.testing.assert_array_equal(r.z, z)
     with pytest.raises(CWFError, match=r"precision: expected 'double' or 'single', got 'half'"):
         Upsampler(m, 1)(om, None, z, precision="half")
+
+
+def test_fine_omega_is_the_S1_chain():
+    """ω' (made on first access) is exactly S1_L ⋯ S1_1 ω_sec, for both precisions."""
+    m = TriMesh(*disc(3, seed=5))
+    up = Upsampler(m, 3)
+    om, z = _random_frame(m, 6)
+    w = om[up.mc_of_sec]
+    for S1 in up.S1:
+        w = S1 @ w
+    for prec in ("double", "single"):
+        r = up(om, None, z, precision=prec)
+        np.testing.assert_array_equal(r.omega, w)
+        assert r.omega is r.omega and r.omega.shape == (r.E.shape[0],)
