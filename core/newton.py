@@ -35,7 +35,9 @@ __all__ = ["NewtonResult", "newton_reference", "newton_pcg"]
 @dataclass
 class NewtonResult:
     """Z (K, n) complex solution; energy; grad_norm; iterations; reason (why it stopped);
-    history: one dict per iteration (energy, grad_norm, step, alpha, projected, cg)."""
+    history: one dict per iteration (energy, grad_norm, step, alpha, projected; newton_pcg
+    adds cg — all CG iterations of the iteration, shift retries included —, shifts — the
+    number of reg increases after negative curvature — and reg, the shift used)."""
     Z: np.ndarray
     energy: float
     grad_norm: float
@@ -46,15 +48,30 @@ class NewtonResult:
     linear_iterations: int = 0
 
 
-def _line_search(obj, hs, Z, f, gdx, dx, c1=0.2, min_alpha=1e-12):
-    """Armijo backtracking by halving from α = 1 (A §2.8 step 3). Returns (α, Z_new, f_new)."""
+def _line_search(obj, hs, Z, f, gdx, dx, c1=0.2, min_alpha=1e-12, max_alpha=1.0,
+                 expand_tol=1e-8):
+    """Armijo backtracking by halving from α = 1 (A §2.8 step 3). Returns (α, Z_new, f_new).
+
+    With ``max_alpha`` > 1 an accepted full step that decreased E by more than
+    ``expand_tol``·|E| is doubled while E keeps decreasing (and Armijo holds), up to
+    ``max_alpha`` (never near round-off, where a noisy decrease would move off the minimum)."""
     alpha = 1.0
     while True:
         Zn = hs.add_step(Z, dx, alpha)
         fn = obj.energy(Zn)
         if fn <= f + c1 * alpha * gdx or alpha < min_alpha:
-            return alpha, Zn, fn
+            break
         alpha *= 0.5
+    if alpha < 1.0 or f - fn <= expand_tol * abs(f):
+        return alpha, Zn, fn
+    while alpha < max_alpha:
+        a2 = 2.0 * alpha
+        Z2 = hs.add_step(Z, dx, a2)
+        f2 = obj.energy(Z2)
+        if not (f2 < fn and f2 <= f + c1 * a2 * gdx):
+            break
+        alpha, Zn, fn = a2, Z2, f2
+    return alpha, Zn, fn
 
 
 def _check_cancel(should_cancel):
@@ -146,11 +163,12 @@ def newton_reference(obj, Z0, hs=None, *, max_iter=1000, grad_tol=1e-6, x_tol=1e
 
 def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, rel_tol=1e-13,
                max_cg=500, eta=0.1, refresh=10, switch_tol=1e-3, reg_growth=8.0,
-               exact_prec=True, exact_refresh=3, reg_shrink=2.0, progress=None,
-               should_cancel=None):
+               exact_prec=True, exact_refresh=3, reg_shrink=2.0, expand=4.0,
+               expand_exact=4.0, progress=None, should_cancel=None):
     """The reference's Newton schedule (A §2.8) with PCG linear solves (the fast solver).
 
-    Schedule: SPD-projected Hessian with Armijo halving until the progress stalls
+    Schedule: SPD-projected Hessian with Armijo halving (and step expansion, below) until
+    the progress stalls
     ((f − f_new)/f < ``switch_tol``, ‖Δx‖ < 1e−5 or ‖g‖ < 1e−4), then the exact Hessian
     plus reg·I, reg multiplied by ``reg_growth`` while CG meets negative curvature and
     divided by ``reg_shrink`` after each accepted exact step (the reference's loop with
@@ -171,6 +189,26 @@ def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, r
     halves the CG count (392 → ~450 CG with refresh 3 instead of 1, but 20 % less time on
     the bunny and its Loop refinement).
 
+    Step expansion (``expand`` in the projected phase, ``expand_exact`` in the exact one):
+    an accepted full step that decreased E by more than 1e−8·|E| is doubled while E keeps
+    decreasing, up to that factor (1 = the reference's line search). The projected
+    Hessian overestimates the curvature where the true one is indefinite, and the shifted
+    exact steps creep on the refined meshes (Loop ×2: 131 exact iterations, 96 of them
+    full steps), so longer steps are often accepted. Measured (Newton / CG iterations,
+    energy): bunny 64 / 450 → 56 / 413 (506.44045646 both), Loop ×1 84 / 641 → 68 / 562
+    (275.0851957 both); 16/16 gives the same on ×1 and 54 / 408 on the bunny; only one
+    phase expanded gains little (bunny 60, ×1 83–84 Newton).
+
+    Measured and not adopted (defaults are the best found): reg·I scaled with the Hessian
+    (its diagonal shrinks ∝ vertex area, 4× per Loop level) — ×¼ gives ×1 100 Newton, ×4
+    92; raising reg after a backtracked step — ×1 107; using the CG iterate at negative
+    curvature instead of a shifted retry — ×1 ends in another minimum (275.0922); looser
+    CG forcing in the exact phase (η = 0.3) — bunny −17 % CG but ×1 90 Newton / 623 CG;
+    projected preconditioner refresh 5 — bunny 67 / 493; rel_tol 1e−10 — saves the last
+    round-off iteration on the bunny but stops the small flat problems before ‖∇E‖ < 1e−8;
+    vertex-graph or COLAMD orderings of the frame blocks, a banded-Cholesky chain solve,
+    and single-threaded BLAS — no faster per CG iteration.
+
     Parameters
     ----------
     obj : SpaceTimeObjective
@@ -184,6 +222,8 @@ def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, r
               round-off floor: ‖∇E‖ ends near 4e−6 on the bunny, 2.5e−5 with the
               reference's arccos angle in ω(t))
     eta, refresh, switch_tol, reg_growth, reg_shrink, max_cg : see above
+    expand, expand_exact : largest step-length factor of the line search in the projected
+              and exact phases (1 = Armijo halving from α = 1 only, the reference's)
     exact_prec, exact_refresh : build the exact-phase preconditioner from the shifted exact
               Hessian (when PD), every ``exact_refresh`` iterations
     progress(fraction, message), should_cancel() : job callbacks, per iteration (cancel
@@ -223,15 +263,20 @@ def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, r
         since += 1
         rtol = min(eta, max(1e-12, np.sqrt(gn)))
         used_exact = False
+        shifts, cg_it = 0, 0
+        reg_used = reg
         while not projected:
             # exact Hessian + reg·I, reg doubled while CG meets negative curvature (A §2.8)
             He = hs.matrix(Z, False, shift=reg)
             res = pcg(He.dot, -g, prec.solve, rtol=rtol, maxiter=max_cg,
                       x0=dx_prev, should_cancel=should_cancel)
             total_cg += res.iterations
+            cg_it += res.iterations
             if not res.negative_curvature:
                 used_exact = True
+                reg_used = reg
                 break
+            shifts += 1
             reg = max(reg_growth * reg, 1e-16)
             if reg > 1e4:
                 reg, projected = 1e-6, True
@@ -240,6 +285,7 @@ def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, r
             res = pcg(Hp.dot, -g, prec.solve, rtol=rtol, maxiter=max_cg,
                       x0=dx_prev, should_cancel=should_cancel)
             total_cg += res.iterations
+            cg_it += res.iterations
             if res.x is None:
                 raise SolverError("newton: projected Hessian is not positive definite")
         reg = max(reg / reg_shrink, 1e-16) if used_exact else 1e-8
@@ -248,12 +294,14 @@ def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, r
         if not gdx < 0:
             dx, gdx = -g, -_dot(g, g)                    # safeguard: steepest descent
         dx_prev = dx
-        alpha, Zn, fn = _line_search(obj, hs, Z, f, gdx, dx)
+        alpha, Zn, fn = _line_search(obj, hs, Z, f, gdx, dx,
+                                     max_alpha=expand_exact if used_exact else expand)
         gvec = hs.to_vector(obj.gradient(Zn))
         gn_new = float(_norm(gvec))
         ndx = float(_norm(dx))
         hist.append({"energy": fn, "grad_norm": gn_new, "step": ndx, "alpha": alpha,
-                     "projected": not used_exact, "cg": res.iterations})
+                     "projected": not used_exact, "cg": cg_it,
+                     "shifts": shifts, "reg": reg_used if used_exact else 0.0})
         decrease = f - fn
         if decrease < switch_tol * abs(f) or ndx < 1e-5 or gn_new < 1e-4:
             projected = False
@@ -262,7 +310,7 @@ def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, r
         if gn < grad_tol:
             reason = "gradient tolerance"
             break
-        if used_exact and alpha == 1.0 and decrease < rel_tol * abs(f):
+        if used_exact and alpha >= 1.0 and decrease < rel_tol * abs(f):
             reason = "energy stagnation at round-off"
             break
         if alpha < 1e-8:

@@ -257,3 +257,51 @@ def test_bunny_solution_matches_reference(bunny_run):
     for i in (0, 50):
         zi = read_zvals(BUNNY / "optZvals" / f"zvals_{i}.txt")
         assert np.abs(seq.full_z()[i] - zi).max() <= 1e-15
+
+
+class _Quadratic:
+    """E(Z) = c + ‖Z − t‖² with the add_step interface of HessianStructure (test stub)."""
+
+    def __init__(self, t, c=0.0):
+        self.t, self.c = t, c
+
+    def energy(self, Z):
+        return self.c + float(np.sum((Z - self.t) ** 2))
+
+    def add_step(self, Z, dx, alpha):
+        return Z + alpha * dx
+
+
+def test_line_search_expands_a_short_step_only_while_it_pays():
+    from core.newton import _line_search
+    t, Z = np.array([3.0, -1.0]), np.zeros(2)
+    q = _Quadratic(t)
+    dx = 0.25 * (t - Z)                              # a quarter of the exact step
+    f, gdx = q.energy(Z), float(2 * (Z - t) @ dx)
+    alpha, Zn, fn = _line_search(q, q, Z, f, gdx, dx)      # reference: no expansion
+    assert alpha == 1.0 and fn == pytest.approx(0.5625 * f)
+    alpha, Zn, fn = _line_search(q, q, Z, f, gdx, dx, max_alpha=16.0)
+    assert alpha == 4.0 and fn == 0.0 and np.array_equal(Zn, t)   # 8 would overshoot back
+    alpha, _, _ = _line_search(q, q, Z, f, gdx, dx, max_alpha=2.0)
+    assert alpha == 2.0
+    # a decrease at round-off level relative to |E| is not expanded
+    big = _Quadratic(t, c=1e10)
+    alpha, _, _ = _line_search(big, big, Z, big.energy(Z), gdx, dx, max_alpha=16.0)
+    assert alpha == 1.0
+    # a step that needs backtracking is never expanded afterwards
+    alpha, _, fn = _line_search(q, q, Z, f, float(2 * (Z - t) @ (4 * (t - Z))), 4 * (t - Z),
+                                max_alpha=16.0)
+    assert alpha == 0.25 and fn == 0.0
+
+
+def test_step_expansion_reaches_the_same_minimum(flat):
+    track, obj = _small_obj(flat)
+    Z0 = track.linear_z()
+    plain = newton_pcg(obj, Z0, grad_tol=1e-9, expand=1.0, expand_exact=1.0)
+    fast = newton_pcg(obj, Z0, grad_tol=1e-9)
+    assert max(h["alpha"] for h in plain.history) <= 1.0
+    assert max(h["alpha"] for h in fast.history) > 1.0      # expansion did happen
+    assert fast.grad_norm < 1e-7 and plain.grad_norm < 1e-7
+    assert fast.energy == pytest.approx(plain.energy, rel=1e-10)
+    assert np.abs(fast.Z - plain.Z).max() <= 1e-6
+    assert sum(h["cg"] for h in fast.history) == fast.linear_iterations
