@@ -355,7 +355,7 @@ class LevelTopology:
         indices = np.empty(n_even + 21 * m, dtype=idx)
         data = np.empty(n_even + 21 * m)
         for fr, cols, vals in blocks:
-            dest = indptr[fr][:, None] + np.arange(cols.shape[1], dtype=idx)
+            dest = indptr[fr].astype(np.intp)[:, None] + np.arange(cols.shape[1])
             indices[dest] = cols
             data[dest] = vals
         del blocks

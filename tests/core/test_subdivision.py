@@ -442,3 +442,16 @@ def test_fine_omega_is_the_S1_chain():
         r = up(om, None, z, precision=prec)
         np.testing.assert_array_equal(r.omega, w)
         assert r.omega is r.omega and r.omega.shape == (r.E.shape[0],)
+
+
+def test_single_precision_after_with_positions_uses_new_geometry():
+    """float32 geometry copies are per-geometry (a deformed copy does not reuse stale ones)."""
+    V, F = cylinder()
+    m = TriMesh(V, F)
+    up = Upsampler(m, 2)
+    om, z = _random_frame(m, 8)
+    up(om, None, z, precision="single")                     # makes the float32 copies
+    Vd = V * np.array([1.3, 0.7, 1.0])
+    a = up.with_positions(Vd)(om, None, z, precision="single")
+    b = Upsampler(TriMesh(Vd, F), 2)(om, None, z)
+    assert np.abs(a.z - b.z).max() <= 1e-6 * np.abs(b.z).max()
