@@ -15,6 +15,23 @@ For each base mesh (the example bunny, and the bunny Loop-subdivided twice) and
   ``max|z'_single − z'_double| / max|z'_double|``,
 * with_positions: the cost of rebuilding the geometry for a deformed base.
 All timings are the best of ``--repeat`` runs in this process.
+
+Figures (``--repeat 5``, this shared 2-core machine, 2026-12-14; wall s, ratio):
+
+    mesh       L  fine F   build  /igl   frame  /S0   +ω'    single /S0  rel err  with_pos
+    bunny      2   16000   0.026   6.1   0.004  23   0.004   0.002  13   2.6e-07  0.004
+    bunny      3   64000   0.101   5.9   0.016  25   0.017   0.009  15   3.1e-07  0.014
+    bunny x2   2  256000   0.383   5.0   0.062  21   0.068   0.037  12   3.2e-07  0.063
+    bunny x2   3 1024000   2.289   5.7   0.280  24   0.306   0.166  14   3.9e-07  0.292
+
+Before this round (same machine, same day; no single path, ω' always made): bunny x2
+L=3 build 3.63 s (8.1x igl.loop), frame 0.299 s (25x). The build figure is dominated by
+page faults and varies 2–4.5 s with the machine's load and memory state: in isolation,
+CPU user time of ``Upsampler(bunny x2, 3)`` went only from ≈ 1.60 s to ≈ 1.55 s (S1
+assembled in place, ≈ 0.3–0.5 s less for the finest S1; the rest unchanged).
+The issue-2 targets (frame ≤ 2x, build ≤ 3x) are not met: the double frame is bounded
+below by ≈ 9 complex128 exponentials per fine vertex (≈ 0.09 s of the 0.28 s at 1M
+faces), and the build by first-touch of ≈ 1 GB of operators.
 """
 from __future__ import annotations
 
