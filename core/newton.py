@@ -163,8 +163,8 @@ def newton_reference(obj, Z0, hs=None, *, max_iter=1000, grad_tol=1e-6, x_tol=1e
 
 def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, rel_tol=1e-13,
                max_cg=500, eta=0.1, refresh=10, switch_tol=1e-3, reg_growth=8.0,
-               exact_prec=True, exact_refresh=3, reg_shrink=2.0, expand=4.0,
-               expand_exact=4.0, progress=None, should_cancel=None):
+               exact_prec=True, exact_refresh=3, reg_shrink=2.0, expand=16.0,
+               expand_exact=16.0, progress=None, should_cancel=None):
     """The reference's Newton schedule (A §2.8) with PCG linear solves (the fast solver).
 
     Schedule: SPD-projected Hessian with Armijo halving (and step expansion, below) until
@@ -195,9 +195,10 @@ def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, r
     Hessian overestimates the curvature where the true one is indefinite, and the shifted
     exact steps creep on the refined meshes (Loop ×2: 131 exact iterations, 96 of them
     full steps), so longer steps are often accepted. Measured (Newton / CG iterations,
-    energy): bunny 64 / 450 → 56 / 413 (506.44045646 both), Loop ×1 84 / 641 → 68 / 562
-    (275.0851957 both); 16/16 gives the same on ×1 and 54 / 408 on the bunny; only one
-    phase expanded gains little (bunny 60, ×1 83–84 Newton).
+    energy; factors 1/1 → 4/4 → 16/16, the default): bunny 64 / 450 → 56 / 413 → 54 / 408
+    (506.44045646 all), Loop ×1 84 / 641 → 68 / 562 → 68 / 562 (275.0851957 all), Loop ×2
+    177 / 1480 → 132 / 1383 → 129 / 1239 (134.6092059 all); only one phase expanded gains
+    little (bunny 60, ×1 83–84 Newton).
 
     Measured and not adopted (defaults are the best found): reg·I scaled with the Hessian
     (its diagonal shrinks ∝ vertex area, 4× per Loop level) — ×¼ gives ×1 100 Newton, ×4
