@@ -13,17 +13,25 @@ Prints, each case in its own subprocess (so peak memory is per case):
 * scaling: the bunny Loop-subdivided once and twice (keyframes upsampled with CWF Loop, the
   edit region mapped by parent face), 51 frames: seconds, iterations, peak resident memory.
 
-Figures measured on the shared 2-core machine (load 0.6–1.5, other jobs running), Python 3.13,
-numpy 2.5, scipy 1.18 (final code):
-  bunny 51 frames: 3.9–5.2 s wall (CLI end to end 5.3 s incl. writing 204 files), 64 Newton
-      (22 projected) / 450 CG iterations, E = 506.44045646 (‖∇E‖ 4.0e−6; frame 10 within
-      2e−8 of the stored file), peak 160–200 MB
+Figures measured on the shared 2-core machine (load 0.3–1.5, other jobs running), Python 3.13,
+numpy 2.5, scipy 1.18 (final code; newton_pcg with step expansion 16/16 — before it, in
+brackets, the same solver with expand=expand_exact=1):
+  bunny 51 frames: 3.7–3.9 s wall [3.9–5.2 s; 4.05 → 3.74 s solve back to back], 54 Newton /
+      408 CG iterations [64 / 450], E = 506.44045646 (‖∇E‖ 4.0e−6; frame 10 within 2e−8 of
+      the stored file), peak 170 MB
   literal reference Newton + SuperLU: 15.5–16.8 s per iteration → 2000–2160 s for 129
-      iterations (≈ 400–500× slower; the authors' C++ with CHOLMOD: 276 s ≈ 55–70×), peak 2.46 GB
-  guide frames N' = 11: 0.63 s, max |Δz̃| 1.94 (mean 0.099), E on 51 frames 600.5
-               N' = 26: 1.8–2.3 s, max |Δz̃| 1.48 (mean 0.033), E on 51 frames 516.7
-  Loop ×1 (2 002 v, 196 196 unknowns): 25.6 s, 84 Newton / 641 CG, peak 327 MB
-  Loop ×2 (8 002 v, 784 196 unknowns): 316 s, 177 Newton / 1480 CG, peak 1.26 GB
+      iterations (not re-run with the final code: ≈ 520–560× slower than 3.85 s; the
+      authors' C++ with CHOLMOD: 276 s ≈ 72×), peak 2.46 GB
+  guide frames N' = 11: 0.72 s, max |Δz̃| 1.94 (mean 0.099), E on 51 frames 600.5
+               N' = 26: 1.6 s, max |Δz̃| 1.48 (mean 0.033), E on 51 frames 516.7
+  Loop ×1 (2 002 v, 196 196 unknowns): 22.8 s wall [25.6 s; 24.7 → 20.8 s solve back to
+      back], 68 Newton / 562 CG [84 / 641], E = 275.0851957 [same], peak 327 MB
+  Loop ×2 (8 002 v, 784 196 unknowns): 262 s [316 s], 129 Newton / 1239 CG [177 / 1480],
+      E = 134.6092059 [same], peak 1.28 GB
+  Still super-linear (×1: 5.9× the bunny's time for 4× the unknowns, ×2: 68× for 16×): the
+  exact-phase Newton count grows with refinement (bunny 33, ×1 41, ×2 88 iterations) and
+  the per-frame SuperLU fill grows faster than the frame size (MMD: 55 k nonzeros at
+  1 022 active unknowns, 377 k at 4 334).
 """
 from __future__ import annotations
 
