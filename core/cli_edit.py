@@ -12,7 +12,6 @@ formats (zvals carry the amplitude, z = a·z̃). Exit codes: 0 success; 2 bad in
 """
 from __future__ import annotations
 
-import json
 import math
 import os
 import shutil
@@ -22,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import CWFError
+from .io import read_json_object
 
 __all__ = ["add_edit_parser", "run_edit", "add_design_parser", "run_design",
            "add_stripes_parser", "run_stripes", "load_design_spec", "spec_to_sources"]
@@ -99,16 +99,7 @@ def run_edit(args):
 # ----------------------------------------------------------------- design
 def load_design_spec(path):
     """Read a design spec (docs/design_spec.md) into a dict; CWFError on bad JSON."""
-    path = Path(path)
-    try:
-        spec = json.loads(path.read_text())
-    except OSError as err:
-        raise CWFError(f"{path}: cannot read ({err.strerror})") from None
-    except json.JSONDecodeError as err:
-        raise CWFError(f"{path}:{err.lineno}: invalid JSON ({err.msg})") from None
-    if not isinstance(spec, dict):
-        raise CWFError(f"{path}: expected a JSON object")
-    return spec
+    return read_json_object(path)
 
 
 _SOURCE_KEYS = {"vertex", "face", "bary", "direction", "angle", "wavelength", "frequency",

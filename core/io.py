@@ -24,7 +24,7 @@ from .errors import CWFError
 
 __all__ = [
     "atomic_write", "read_obj", "write_obj", "read_omega", "write_omega", "read_amp",
-    "write_amp", "read_zvals", "write_zvals", "write_values_csv", "read_data_json",
+    "write_amp", "read_zvals", "write_zvals", "write_values_csv", "read_json_object", "read_data_json",
     "ReferenceData", "load_reference", "save_sequence", "load_sequence",
     "drop_unreferenced",
 ]
@@ -237,12 +237,8 @@ _DATA_DEFAULTS = {
 }
 
 
-def read_data_json(path):
-    """Parse data.json into a dict with defaults filled in (A §4.1).
-
-    Note: the bunny file spells ``init_zvls``; like the reference we ignore it
-    and use the default ``zvals.txt``.
-    """
+def read_json_object(path):
+    """Read a JSON file holding one object (dict); CWFError naming the file and line."""
     path = Path(path)
     try:
         raw = json.loads(path.read_text())
@@ -252,6 +248,17 @@ def read_data_json(path):
         raise CWFError(f"{path}:{err.lineno}: invalid JSON ({err.msg})") from None
     if not isinstance(raw, dict):
         raise CWFError(f"{path}: expected a JSON object")
+    return raw
+
+
+def read_data_json(path):
+    """Parse data.json into a dict with defaults filled in (A §4.1).
+
+    Note: the bunny file spells ``init_zvls``; like the reference we ignore it
+    and use the default ``zvals.txt``.
+    """
+    path = Path(path)
+    raw = read_json_object(path)
     if "mesh_name" not in raw:
         raise CWFError(f"{path}: missing key 'mesh_name'")
     d = dict(_DATA_DEFAULTS)
