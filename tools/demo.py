@@ -146,7 +146,7 @@ def main(argv=None):
     first, last = scene.frame_start, scene.frame_end
     frames = [f for f in RENDER_FRAMES if first <= f <= last] or [first]
     paths = render_frames(scene, frames, args.out.parent, args.out.stem)
-    print("pictures: " + ", ".join(_rel(p) for p in paths))
+    print("pictures: " + ", ".join(str(Path(p).resolve()) for p in paths))
     return 0
 
 
