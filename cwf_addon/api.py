@@ -90,21 +90,16 @@ def add_source(obj, face, barycentric=(1 / 3, 1 / 3, 1 / 3), direction=(1.0, 0.0
 
 def add_region(obj, vertex_group, rotate_deg=90.0, frequency_scale=1.0, amplitude_scale=1.0,
                interface_width=3, operation='ROTATE', coupled=False, threshold=0.5):
-    """Add an edit region on an existing vertex group; returns the item."""
-    if obj.vertex_groups.get(vertex_group) is None:
-        raise _core.CWFError(f"vertex_group: object '{obj.name}' has no vertex group "
-                             f"'{vertex_group}'")
-    s = obj.cwf
-    item = s.regions.add()
-    item.vertex_group = vertex_group
-    item.operation = operation
-    item.rotate_angle = math.radians(float(rotate_deg))
-    item.frequency_scale = float(frequency_scale)
-    item.amplitude_scale = float(amplitude_scale)
-    item.interface_width = int(interface_width)
+    """Add an edit region on an existing vertex group; returns the item.
+
+    The angle is in degrees here; this wraps :func:`cwf_addon.authoring.add_region`
+    (radians, returns the index), which validates the edit parameters."""
+    from . import authoring
+    i = authoring.add_region(obj, vertex_group, operation, math.radians(float(rotate_deg)),
+                             float(frequency_scale), float(amplitude_scale),
+                             int(interface_width), float(threshold))
+    item = obj.cwf.regions[i]
     item.amp_omega_coupling = bool(coupled)
-    item.threshold = float(threshold)
-    s.active_region = len(s.regions) - 1
     return item
 
 
