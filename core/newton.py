@@ -164,7 +164,8 @@ def newton_reference(obj, Z0, hs=None, *, max_iter=1000, grad_tol=1e-6, x_tol=1e
 def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, rel_tol=1e-13,
                max_cg=500, eta=0.1, refresh=10, switch_tol=1e-3, reg_growth=8.0,
                exact_prec=True, exact_refresh=3, reg_shrink=2.0, expand=16.0,
-               expand_exact=16.0, progress=None, should_cancel=None):
+               expand_exact=16.0, stall_tol=1e-10, progress=None,
+               should_cancel=None):
     """The reference's Newton schedule (A §2.8) with PCG linear solves (the fast solver).
 
     Schedule: SPD-projected Hessian with Armijo halving (and step expansion, below) until
@@ -267,8 +268,12 @@ def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, r
         shifts, cg_it = 0, 0
         reg_used = reg
         while not projected:
-            # exact Hessian + reg·I, reg doubled while CG meets negative curvature (A §2.8)
-            He = hs.matrix(Z, False, shift=reg)
+            # exact Hessian + reg·I, reg grown while CG meets negative curvature (A §2.8);
+            # assembled once per iteration, retries shift its diagonal in place
+            if He is None:
+                He, shifted = hs.matrix(Z, False, shift=reg), reg
+            else:
+                He, shifted = hs.shift_diagonal(He, reg - shifted), reg
             res = pcg(He.dot, -g, prec.solve, rtol=rtol, maxiter=max_cg,
                       x0=dx_prev, should_cancel=should_cancel)
             total_cg += res.iterations
@@ -306,10 +311,17 @@ def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, r
         decrease = f - fn
         if decrease < switch_tol * abs(f) or ndx < 1e-5 or gn_new < 1e-4:
             projected = False
+        # a full exact Newton step that neither contracts ‖∇E‖ nor decreases E beyond
+        # round-off: the gradient is at its round-off floor (weights up to 1e10)
+        stalled = (used_exact and alpha >= 1.0 and gn_new > 0.5 * gn
+                   and decrease <= stall_tol * abs(f))
         Z, f, g, gn = Zn, fn, gvec, gn_new
         report(it, f, gn)
         if gn < grad_tol:
             reason = "gradient tolerance"
+            break
+        if stalled:
+            reason = "gradient stagnation at round-off"
             break
         if used_exact and alpha >= 1.0 and decrease < rel_tol * abs(f):
             reason = "energy stagnation at round-off"

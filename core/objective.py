@@ -365,6 +365,13 @@ class HessianStructure:
         M = self.const
         return sp.csr_matrix((data, M.indices, M.indptr), shape=M.shape)
 
+    def shift_diagonal(self, H, delta):
+        """Add delta·I to a matrix returned by :meth:`matrix`, in place (no re-assembly)."""
+        k = self._dpos.size // 4
+        H.data[self._dpos[:k]] += delta
+        H.data[self._dpos[3 * k:]] += delta
+        return H
+
     def to_vector(self, G):
         """Real time-major vector (N,) of a full complex (K, n) array's variables."""
         g = G[self.frames][:, self.var]

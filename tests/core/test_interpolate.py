@@ -98,6 +98,19 @@ def test_pcg_and_direct_solvers_agree_and_solution_is_a_fixed_point(flat):
     assert ref.reason in ("gradient tolerance", "f tolerance", "x tolerance")
 
 
+def test_pcg_stops_at_the_round_off_floor(flat):
+    """With an unreachable gradient tolerance the solver ends by a stagnation test, a few
+    iterations after the converged run, at the same minimum (no iterations at the floor)."""
+    track, obj = _small_obj(flat)
+    Z0 = track.linear_z()
+    conv = newton_pcg(obj, Z0, grad_tol=1e-9)
+    floor = newton_pcg(obj, Z0, grad_tol=0.0)
+    assert floor.reason in ("gradient stagnation at round-off", "energy stagnation at round-off")
+    assert floor.iterations <= conv.iterations + 3
+    assert floor.grad_norm < 1e-9
+    assert np.abs(floor.Z - conv.Z).max() <= 1e-8
+
+
 @pytest.mark.parametrize("gap", [1, 2, 3, 4])
 def test_short_gaps_between_keyframes(flat, gap):
     """Regression: 2 free frames (keyframes 3 apart) once broke the frame factorisation."""
