@@ -31,9 +31,13 @@ __all__ = ["Keyframe", "Sequence", "interpolate_keyframes", "interpolate_referen
            "METHODS", "FROZEN_WEIGHT"]
 
 METHODS = ("cwf", "linear", "knoppel")
-FROZEN_WEIGHT = 10.0
+FROZEN_WEIGHT = 3.0
 """Vertices whose kinetic weight w_v exceeds this get the cheap per-vertex time-chain
-preconditioner instead of the spatial block factorisation (they stay variables)."""
+preconditioner instead of the spatial block factorisation (they stay variables; solver
+option ``frozen_weight``). Measured (Newton / CG iterations, seconds; bench/interpolate.py
+cases): 10 → bunny 54 / 408, Loop ×1 68 / 562, Loop ×2 129 / 1239 in 262 s; 3 → 55 / 404,
+72 / 535, 124 / 1098 in 187 s (smaller per-frame factors, no more CG iterations); 100 → ×1
+68 / 567; 1.5 and 1 → ×1 73–76 / 563–566."""
 
 
 @dataclass(frozen=True)
@@ -128,7 +132,7 @@ def _solve_cwf(mesh, track, labels, weights, ratios, progress, should_cancel, so
     hs = obj.hessian_structure()
     opts = dict(solver_options or {})
     if solver == "pcg":
-        active = opts.pop("active", weights <= FROZEN_WEIGHT)
+        active = opts.pop("active", weights <= opts.pop("frozen_weight", FROZEN_WEIGHT))
         res = newton_pcg(obj, Z0, hs, active=active, progress=progress,
                          should_cancel=should_cancel, **opts)
     elif solver == "direct":
@@ -166,7 +170,9 @@ def interpolate_keyframes(mesh, keyframes, *, region=None, ratios=(1000.0, 1000.
         True raises :class:`core.errors.Cancelled`
     solver : 'pcg' (fast, default) or 'direct' (the reference's solver, SuperLU per
         iteration; slow, for comparison)
-    solver_options : dict passed to the Newton solver (max_iter, grad_tol, ...)
+    solver_options : dict passed to the Newton solver (max_iter, grad_tol, ...; for 'pcg'
+        also ``frozen_weight`` (default :data:`FROZEN_WEIGHT`) or an explicit ``active``
+        vertex mask for the preconditioner split)
 
     Returns
     -------
@@ -194,7 +200,8 @@ def interpolate_keyframes(mesh, keyframes, *, region=None, ratios=(1000.0, 1000.
         Z = _knoppel_frames(mesh, track, ref, amps, progress, should_cancel)
     else:
         weights = kinetic_vertex_weights(mesh, labels)
-        stats["frozen_vertices"] = int(np.count_nonzero(weights > FROZEN_WEIGHT))
+        fw = (solver_options or {}).get("frozen_weight", FROZEN_WEIGHT)
+        stats["frozen_vertices"] = int(np.count_nonzero(weights > fw))
         if guide_frames is None or int(guide_frames) >= track.n_frames:
             Z, st = _solve_cwf(mesh, track, labels, weights, ratios, progress, should_cancel,
                                solver, solver_options)
