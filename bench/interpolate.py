@@ -11,27 +11,34 @@ Prints, each case in its own subprocess (so peak memory is per case):
   converge (ALGORITHMS.md A §2.8) and the ratio is printed;
 * guide frames N' = 11 and 26: seconds and the max |z̃| difference to the 51-frame solve;
 * scaling: the bunny Loop-subdivided once and twice (keyframes upsampled with CWF Loop, the
-  edit region mapped by parent face), 51 frames: seconds, iterations, peak resident memory.
+  edit region mapped by parent face), 51 frames: seconds, iterations, peak resident memory;
+  the same with the Knöppel ratio × 4^L (diagnostic, see below); the bunny over 101 frames.
+  Each is followed by its time, CG count and time per CG iteration relative to the bunny's,
+  per unknown (1.00x = linear).
 
-Figures measured on the shared 2-core machine (load 0.3–1.5, other jobs running), Python 3.13,
-numpy 2.5, scipy 1.18 (final code; newton_pcg with step expansion 16/16 — before it, in
-brackets, the same solver with expand=expand_exact=1):
-  bunny 51 frames: 3.7–3.9 s wall [3.9–5.2 s; 4.05 → 3.74 s solve back to back], 54 Newton /
-      408 CG iterations [64 / 450], E = 506.44045646 (‖∇E‖ 4.0e−6; frame 10 within 2e−8 of
-      the stored file), peak 170 MB
-  literal reference Newton + SuperLU: 15.5–16.8 s per iteration → 2000–2160 s for 129
-      iterations (not re-run with the final code: ≈ 520–560× slower than 3.85 s; the
-      authors' C++ with CHOLMOD: 276 s ≈ 72×), peak 2.46 GB
-  guide frames N' = 11: 0.72 s, max |Δz̃| 1.94 (mean 0.099), E on 51 frames 600.5
-               N' = 26: 1.6 s, max |Δz̃| 1.48 (mean 0.033), E on 51 frames 516.7
-  Loop ×1 (2 002 v, 196 196 unknowns): 22.8 s wall [25.6 s; 24.7 → 20.8 s solve back to
-      back], 68 Newton / 562 CG [84 / 641], E = 275.0851957 [same], peak 327 MB
-  Loop ×2 (8 002 v, 784 196 unknowns): 262 s [316 s], 129 Newton / 1239 CG [177 / 1480],
-      E = 134.6092059 [same], peak 1.28 GB
-  Still super-linear (×1: 5.9× the bunny's time for 4× the unknowns, ×2: 68× for 16×): the
-  exact-phase Newton count grows with refinement (bunny 33, ×1 41, ×2 88 iterations) and
-  the per-frame SuperLU fill grows faster than the frame size (MMD: 55 k nonzeros at
-  1 022 active unknowns, 377 k at 4 334).
+Figures of the last full run (2026-12-14, shared 2-core machine, Python 3.13, numpy 2.5,
+scipy 1.18; `.venv/bin/python bench/interpolate.py`; previous session's figures in brackets):
+  bunny 51 frames: 3.24 s wall [3.7–3.9], 55 Newton / 404 CG [54 / 408], E = 506.44045646
+      (‖∇E‖ 4.0e−6; frame 10 within 2.2e−8 of the stored file), peak 152 MB
+  literal reference Newton + SuperLU: 14.2 s per iteration → 1831 s for 129 iterations:
+      565× slower (the authors' C++ with CHOLMOD, 276 s: 85×), peak 2.46 GB
+  guide frames N' = 11: 0.51 s, max |Δz̃| 1.94 (mean 0.099), E on 51 frames 600.5
+               N' = 26: 1.28 s, max |Δz̃| 1.48 (mean 0.033), E on 51 frames 516.7
+  Loop ×1 (2 002 v, 196 196 unknowns): 19.2 s [22.8], 72 / 535 [68 / 562], E = 275.0851957,
+      peak 283 MB — 5.9× the bunny's time for 4.0× the unknowns (1.49× per unknown)
+  Loop ×2 (8 002 v, 784 196 unknowns): 193 s [262], 124 / 1098 [129 / 1239], E = 134.6092059,
+      peak 1.05 GB [1.28] — 59.5× for 15.9× (3.73× per unknown: 2.72× the CG iterations,
+      1.37× the time per CG iteration and unknown)
+  Loop ×1, R_kn × 4 (diagnostic): 14.6 s, 39 / 436 — 4.5× (1.13× per unknown)
+  Loop ×2, R_kn × 16 (diagnostic): 85 s, 31 / 554 — 26.4× (1.65× per unknown)
+  bunny, 101 frames: 8.4 s, 48 / 469 — 2.6× for 2.0× (1.28× per unknown)
+  Why: A §2.6 weighs the Knöppel term by edge areas (β_e = R_kn·A_e·dt), so on a refined mesh
+  it shrinks ≈ 4× per level against the unit term (initial guess Knöppel / unit: bunny
+  924 / 262, ×1 599 / 268, ×2 255 / 248); the refined problems are less spatially coupled,
+  more non-convex ones and take more Newton iterations (55 → 72 → 124). Holding the bunny's
+  balance (R_kn × 4^L), the same solver needs 55 → 39 → 31 iterations and its time is within
+  1.1–1.7× of linear; what remains is the CG count (7 → 11 → 18 per Newton step) and the
+  per-frame SuperLU fill (n log n).
 """
 from __future__ import annotations
 
@@ -133,7 +140,12 @@ def case_guides(n_guide):
             "energy_on_51_frames": seq.stats["energy_full_frames"], "peak_mb": _peak_mb()}
 
 
-def case_scaling(levels):
+def case_scaling(levels, compensate=0):
+    """The bunny Loop-subdivided ``levels`` times, same edit; with ``compensate`` the Knöppel
+    ratio is multiplied by 4^levels (diagnostic: A §2.6 weighs the Knöppel term by edge
+    areas, so on a refined mesh it shrinks ≈ 4× per level against the unit term and the
+    refined problem is a different, less spatially coupled one; compensating keeps the
+    bunny's balance and shows how the solver itself scales)."""
     from core.interpolate import Keyframe, interpolate_keyframes
     from core.mesh import TriMesh
     from core.regions import RegionLabels
@@ -147,14 +159,42 @@ def case_scaling(levels):
         r = up(k.omega, None, k.amp * k.z)
         fk.append(Keyframe.from_full_z(k.frame, r.omega[perm], r.z))
     lab = RegionLabels(fine, np.repeat(labels.face_labels, 4 ** levels))   # parent face 4^L·f+j
+    ratios = (1000.0, 1000.0 * 4.0 ** levels if compensate else 1000.0)
     t = time.perf_counter()
-    seq = interpolate_keyframes(fine, fk, region=lab)
+    seq = interpolate_keyframes(fine, fk, region=lab, ratios=ratios)
     wall = time.perf_counter() - t
     st = seq.stats
-    return {"vertices": fine.n_vertices, "frames": len(seq), "unknowns": st["unknowns"],
+    return {"vertices": fine.n_vertices, "knoppel_ratio": ratios[1], "frames": len(seq), "unknowns": st["unknowns"],
             "wall_s": wall, "newton_iters": st["iterations"], "cg_iters": st["linear_iterations"],
             "energy": st["energy"], "grad_norm": st["grad_norm"],
             "frozen": st["frozen_vertices"], "peak_mb": _peak_mb()}
+
+
+def case_frames(n_frames):
+    """The bunny edit over n_frames frames (keyframes at 0 and n_frames − 1)."""
+    from dataclasses import replace
+    from core.interpolate import interpolate_keyframes
+    mesh, kfs, labels = _bunny_problem()
+    kfs = [kfs[0], replace(kfs[1], frame=n_frames - 1)]
+    t = time.perf_counter()
+    seq = interpolate_keyframes(mesh, kfs, region=labels)
+    wall = time.perf_counter() - t
+    st = seq.stats
+    return {"vertices": mesh.n_vertices, "frames": len(seq), "unknowns": st["unknowns"],
+            "wall_s": wall, "newton_iters": st["iterations"], "cg_iters": st["linear_iterations"],
+            "energy": st["energy"], "grad_norm": st["grad_norm"], "peak_mb": _peak_mb()}
+
+
+def _linearity(case, base):
+    """Seconds per unknown relative to the bunny's, overall and per CG iteration."""
+    if "error" in case or "error" in base:
+        return ""
+    scale = case["unknowns"] / base["unknowns"]
+    t = case["wall_s"] / base["wall_s"]
+    per_cg = (case["wall_s"] / case["cg_iters"]) / (base["wall_s"] / base["cg_iters"])
+    return (f"  -> {scale:.1f}x the unknowns: {t:.1f}x the time (linear = {scale:.1f}x; "
+            f"{t / scale:.2f}x per unknown), {case['cg_iters'] / base['cg_iters']:.2f}x the CG "
+            f"iterations, {per_cg / scale:.2f}x the time per CG iteration and unknown")
 
 
 def _run(case, *args):
@@ -175,7 +215,7 @@ def main():
     if a.worker:
         case, *rest = a.worker
         fn = {"fast": case_fast, "baseline": case_baseline, "guides": case_guides,
-              "scaling": case_scaling}[case]
+              "scaling": case_scaling, "frames": case_frames}[case]
         print(json.dumps(fn(*map(int, rest))))
         return
     fast = _run("fast")
@@ -192,7 +232,17 @@ def main():
         print(f"guide frames N'={n}: {_run('guides', n)}")
     if not a.skip_scaling:
         for lev in (1, 2):
-            print(f"Loop level {lev}: {_run('scaling', lev)}")
+            r = _run("scaling", lev)
+            print(f"Loop level {lev}: {r}")
+            print(_linearity(r, fast))
+        for lev in (1, 2):
+            r = _run("scaling", lev, 1)
+            print(f"Loop level {lev}, Knoppel ratio x{4 ** lev} (bunny's spatial balance; "
+                  f"diagnostic): {r}")
+            print(_linearity(r, fast))
+        r = _run("frames", 101)
+        print(f"bunny, 101 frames: {r}")
+        print(_linearity(r, fast))
 
 
 if __name__ == "__main__":

@@ -209,7 +209,24 @@ def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, r
     projected preconditioner refresh 5 — bunny 67 / 493; rel_tol 1e−10 — saves the last
     round-off iteration on the bunny but stops the small flat problems before ‖∇E‖ < 1e−8;
     vertex-graph or COLAMD orderings of the frame blocks, a banded-Cholesky chain solve,
-    and single-threaded BLAS — no faster per CG iteration.
+    and single-threaded BLAS — no faster per CG iteration. Also measured (bunny / ×1
+    Newton iterations unless stated): the unit blocks' negative eigenvalues clamped at
+    −θ·4α with θ adapted instead of a uniform shift — 65 / 80; a polar path in the line
+    search (|z| and arg z move separately) — 54 / 74–75, and another minimum (503.8) when
+    used down to |z| = 0.3; per-vertex clipping of |Δz| at 1 or 0.5 — 57–58 / 74;
+    dividing reg by an accepted expansion factor — 52 / 71;
+    reg_shrink 4 — 52 / 67 with 665 CG; switch_tol 1e−4 — ×2 146 / 1081 CG in 193 s against
+    124 / 1098 in 187 s; float32 frame factors — −10 % per CG on ×1, ×2 142 / 1336;
+    a twisted ("both ends") block factorisation with its halves in two threads — SuperLU's
+    solve holds the GIL (×2: 109 → 104 ms per application), a row-split threaded mat-vec
+    saves 7 ms per CG but grows the peak memory to 4.7 GB (per-thread malloc arenas).
+
+    Why the refined meshes need more Newton iterations: A §2.6 weighs the Knöppel term by
+    edge areas (β_e = R_kn·A_e·dt), so on a Loop-refined mesh it shrinks ≈ 4× per level
+    against the unit term (initial guess: bunny 924 / 262, ×1 599 / 268, ×2 255 / 248
+    Knöppel / unit) and the refined problem is a different, less spatially coupled one.
+    With R_kn × 4^L (the bunny's balance) the same solver takes 55 → 39 → 31 Newton
+    iterations (bench/interpolate.py, "diagnostic" cases).
 
     Parameters
     ----------
