@@ -240,6 +240,9 @@ def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, r
     rel_tol : stop when a full exact step decreases E by less than rel_tol·|E| (the
               round-off floor: ‖∇E‖ ends near 4e−6 on the bunny, 2.5e−5 with the
               reference's arccos angle in ω(t))
+    stall_tol : also stop when a full exact step decreases E by at most stall_tol·|E| and
+              leaves ‖∇E‖ above half its value (no Newton contraction: round-off floor;
+              saves the last 2 iterations, ≈ 70 CG, on Loop ×2)
     eta, refresh, switch_tol, reg_growth, reg_shrink, max_cg : see above
     expand, expand_exact : largest step-length factor of the line search in the projected
               and exact phases (1 = Armijo halving from α = 1 only, the reference's)
