@@ -271,6 +271,10 @@ class ChainPreconditioner:
     B[p, j] and off-diagonal −c[p, j]·I between frames p−1 and p (the kinetic term of a
     vertex whose spatial coupling is negligible next to its time coupling).
 
+    The 2×2 inverses act on complex numbers x0 + i·x1 as x ↦ A·x + B·x̄ (A, B complex), so
+    a sweep step is a few whole-array complex operations (half the numpy calls of the
+    component form; the sweeps are bound by per-call overhead).
+
     Parameters
     ----------
     diag2 : (P, k, 2, 2) float64
@@ -279,7 +283,7 @@ class ChainPreconditioner:
 
     def __init__(self, diag2, coupling):
         P = diag2.shape[0]
-        self.c = coupling
+        self.c = np.ascontiguousarray(coupling, dtype=np.float64)
         inv = np.empty_like(diag2)
         S = diag2[0]
         inv[0] = _inv2(S)
@@ -289,25 +293,22 @@ class ChainPreconditioner:
             pd = pd and bool(np.all(S[:, 0, 0] > 0)
                              and np.all(S[:, 0, 0] * S[:, 1, 1] - S[:, 0, 1] * S[:, 1, 0] > 0))
             inv[p] = _inv2(S)
-        self.inv = inv
+        m00, m01, m10, m11 = inv[..., 0, 0], inv[..., 0, 1], inv[..., 1, 0], inv[..., 1, 1]
+        self.Ac = 0.5 * ((m00 + m11) + 1j * (m10 - m01))          # (P, k) complex
+        self.Bc = 0.5 * ((m00 - m11) + 1j * (m10 + m01))
         self.positive_definite = pd
 
     def solve(self, r):
         """r : (P, k, 2) -> (P, k, 2)."""
         P = r.shape[0]
-        i00, i01 = self.inv[..., 0, 0], self.inv[..., 0, 1]
-        i10, i11 = self.inv[..., 1, 0], self.inv[..., 1, 1]
-        c = self.c
-        y0 = np.empty(r.shape[:2])
-        y1 = np.empty(r.shape[:2])
-        a0, a1 = r[0, :, 0], r[0, :, 1]
-        y0[0], y1[0] = i00[0] * a0 + i01[0] * a1, i10[0] * a0 + i11[0] * a1
+        rc = np.ascontiguousarray(r, dtype=np.float64).view(np.complex128)[..., 0]   # (P, k)
+        A, B, c = self.Ac, self.Bc, self.c
+        y = np.empty_like(rc)
+        y[0] = A[0] * rc[0] + B[0] * rc[0].conj()
         for p in range(1, P):
-            a0 = r[p, :, 0] + c[p] * y0[p - 1]
-            a1 = r[p, :, 1] + c[p] * y1[p - 1]
-            y0[p], y1[p] = i00[p] * a0 + i01[p] * a1, i10[p] * a0 + i11[p] * a1
+            t = rc[p] + c[p] * y[p - 1]
+            y[p] = A[p] * t + B[p] * t.conj()
         for p in range(P - 2, -1, -1):
-            a0, a1 = c[p + 1] * y0[p + 1], c[p + 1] * y1[p + 1]
-            y0[p] += i00[p] * a0 + i01[p] * a1
-            y1[p] += i10[p] * a0 + i11[p] * a1
-        return np.stack([y0, y1], axis=-1)
+            t = c[p + 1] * y[p + 1]
+            y[p] += A[p] * t + B[p] * t.conj()
+        return y.view(np.float64).reshape(r.shape)
