@@ -135,6 +135,19 @@ def test_preconditioner_split_does_not_change_the_solution(flat):
         assert np.abs(res.Z - full.Z).max() <= 1e-6
 
 
+def test_frozen_weight_option_moves_only_the_preconditioner_split(flat):
+    """``frozen_weight`` below every w_v (w ≡ 1 without a region) puts all vertices on time
+    chains: the statistics say so and the solution is the same minimum."""
+    _, _, kf = _rotating_pair(flat)
+    opts = {"grad_tol": 1e-9}
+    ref = interpolate_keyframes(flat, kf, solver_options=opts)
+    chains = interpolate_keyframes(flat, kf, solver_options={**opts, "frozen_weight": 0.5})
+    assert ref.stats["frozen_vertices"] == 0
+    assert chains.stats["frozen_vertices"] == flat.n_vertices
+    assert chains.stats["grad_norm"] < 1e-7
+    assert np.abs(chains.z - ref.z).max() <= 1e-6
+
+
 def test_several_keyframes_decouple_into_segments(flat):
     v0 = np.array([7.0, 0, 0])
     a = np.ones(flat.n_vertices)
