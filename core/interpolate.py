@@ -37,7 +37,8 @@ preconditioner instead of the spatial block factorisation (they stay variables; 
 option ``frozen_weight``). Measured (Newton / CG iterations, seconds; bench/interpolate.py
 cases): 10 → bunny 54 / 408, Loop ×1 68 / 562, Loop ×2 129 / 1239 in 262 s; 3 → 55 / 404,
 72 / 535, 124 / 1098 in 187 s (smaller per-frame factors, no more CG iterations); 100 → ×1
-68 / 567; 1.5 and 1 → ×1 73–76 / 563–566."""
+68 / 567; 1.5 and 1 → ×1 73–76 / 563–566 (with the exact-phase time chains of
+:func:`core.newton.newton_pcg` this split only concerns the projected phase)."""
 
 
 @dataclass(frozen=True)

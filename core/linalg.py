@@ -80,15 +80,17 @@ class FramePattern:
     def compute_ordering(self):
         """Fill-reducing symmetric ordering of the pattern, computed once and reused.
 
-        Returns (perm, src, indices, indptr): the permuted block is
+        Returns (perm, src, indices, indptr) and sets ``fill`` (the nonzeros of L + U of
+        frame 0, the memory estimate of every frame's factors); the permuted block is
         ``csc((data[src], indices, indptr))`` = B[perm][:, perm], factorised with the
         natural ordering — so SuperLU's ordering step runs once, not once per frame per
         Newton iteration (scipy cannot reuse a symbolic factorisation otherwise)."""
         n = self.indptr.size - 1
         B = sp.csc_matrix((self.data[0], self.indices, self.indptr), shape=(n, n))
-        perm = spla.splu(B, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                         options={"SymmetricMode": True}).perm_c
-        perm = np.argsort(perm)             # SuperLU: column j goes to position perm_c[j]
+        lu = spla.splu(B, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                       options={"SymmetricMode": True})
+        self.fill = int(lu.L.nnz + lu.U.nnz)          # nonzeros of one frame's factors
+        perm = np.argsort(lu.perm_c)        # SuperLU: column j goes to position perm_c[j]
         T = sp.csc_matrix((np.arange(1, self.data.shape[1] + 1, dtype=np.float64),
                            self.indices, self.indptr), shape=(n, n))[perm][:, perm].tocsc()
         T.sort_indices()

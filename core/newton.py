@@ -163,8 +163,8 @@ def newton_reference(obj, Z0, hs=None, *, max_iter=1000, grad_tol=1e-6, x_tol=1e
 
 def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, rel_tol=1e-13,
                max_cg=500, eta=0.1, refresh=10, switch_tol=1e-3, reg_growth=8.0,
-               exact_prec=True, exact_refresh=3, reg_shrink=2.0, expand=16.0,
-               expand_exact=16.0, stall_tol=1e-10, progress=None,
+               exact_prec=True, exact_refresh=None, reg_shrink=2.0, expand=16.0,
+               expand_exact=16.0, stall_tol=1e-10, exact_block=None, block_budget=512e6, progress=None,
                should_cancel=None):
     """The reference's Newton schedule (A §2.8) with PCG linear solves (the fast solver).
 
@@ -189,6 +189,18 @@ def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, r
     definite (its pivots are checked), else from the projected one — on the bunny this
     halves the CG count (392 → ~450 CG with refresh 3 instead of 1, but 20 % less time on
     the bunny and its Loop refinement).
+
+    Which preconditioner: the projected phase uses the block factorisation on ``active``
+    (time chains elsewhere) unless its factors would exceed ``block_budget`` bytes (then
+    time chains everywhere: a global edit on an 8k-vertex mesh needed 3.1 GB with the
+    block and ≈ 15 min; with chains 0.69 GB and 101 s). In the exact phase, when the time
+    coupling dominates (median Knöppel / kinetic diagonal ≤ 1 over the block vertices, as
+    with 51 frames: 0.6 on the bunny edit; 11 frames give 16), the preconditioner is
+    per-vertex time chains of the shifted exact Hessian rebuilt every iteration: ≈ 1.5×
+    the CG iterations at a fraction of the cost (bunny 3.0 → 1.9 s, Loop ×1 18 → 12 s,
+    ×2 190 → 120 s, same minima); otherwise the block one, rebuilt every 3 iterations
+    (the flat space-dominated test problems need 2–4 CG per step with it, 15–40 without).
+    Chains in the projected phase too end the bunny in another minimum (504.26).
 
     Step expansion (``expand`` in the projected phase, ``expand_exact`` in the exact one):
     an accepted full step that decreased E by more than 1e−8·|E| is doubled while E keeps
@@ -247,7 +259,12 @@ def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, r
     expand, expand_exact : largest step-length factor of the line search in the projected
               and exact phases (1 = Armijo halving from α = 1 only, the reference's)
     exact_prec, exact_refresh : build the exact-phase preconditioner from the shifted exact
-              Hessian (when PD), every ``exact_refresh`` iterations
+              Hessian (when PD), every ``exact_refresh`` iterations (None: 1 with time
+              chains, 3 with the block factorisation)
+    exact_block : exact-phase preconditioner: None = chains when time-dominated (above),
+              True = the projected phase's block/chain split, False = chains
+    block_budget : bytes allowed for the projected phase's block factors (estimated from
+              the first frame's fill × frames × 12 bytes)
     progress(fraction, message), should_cancel() : job callbacks, per iteration (cancel
               also inside CG); cancelling raises :class:`core.errors.Cancelled`
 
@@ -255,7 +272,8 @@ def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, r
     """
     t0 = time.perf_counter()
     hs = obj.hessian_structure() if hs is None else hs
-    prec = SpaceTimePreconditioner(obj, hs, active)
+    prec = SpaceTimePreconditioner(obj, hs, active, Z=Z0, max_block_bytes=block_budget)
+    switched = False
     Z = Z0.copy()
     f = obj.energy(Z)
     g = hs.to_vector(obj.gradient(Z))
@@ -272,6 +290,16 @@ def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, r
             reason, it = "gradient tolerance", it - 1
             break
         He = Hp = res = None                       # free last iteration's matrices first
+        if not projected and not switched:
+            switched = True
+            chains = exact_block is False or (exact_block is None and prec.time_dominated())
+            if chains and prec.A.size:
+                # exact phase: per-vertex time chains only (cheap to rebuild every iteration)
+                prec = None
+                prec = SpaceTimePreconditioner(obj, hs, np.zeros(hs.q, dtype=bool))
+                exact_built = False
+            if exact_refresh is None:
+                exact_refresh = 1 if chains else 3
         if not projected and exact_prec:
             if since >= exact_refresh or not exact_built:
                 # exact + shift when PD, else projected
@@ -360,10 +388,14 @@ class SpaceTimePreconditioner:
     vertices whose kinetic weight dwarfs their spatial coupling (w_v up to 1e10 in the
     reference's edits) — get exact per-vertex time chains (:class:`ChainPreconditioner`),
     which cost almost nothing. The coupling between the two sets is left to CG.
-    Both parts use the SPD-projected unit term.
+    Both parts use the SPD-projected unit term (or the shifted exact one, see update).
+
+    With ``Z`` and ``max_block_bytes`` the block part is estimated first (fill-reducing
+    ordering and one frame's factorisation, kept for :meth:`update`) and dropped in favour
+    of chains everywhere when P × fill × 12 bytes would exceed the budget.
     """
 
-    def __init__(self, obj, hs, active=None):
+    def __init__(self, obj, hs, active=None, *, Z=None, max_block_bytes=None):
         n = obj.mesh.n_vertices
         if hs.q != n:
             raise SolverError("internal: SpaceTimePreconditioner needs all vertices variable")
@@ -374,16 +406,37 @@ class SpaceTimePreconditioner:
         else:
             act = np.zeros(n, dtype=bool)
             act[np.asarray(active, dtype=np.int64)] = True
-        self.A = np.flatnonzero(act)
+        A = np.flatnonzero(act)
+        hsA = None
+        if A.size:
+            hsA = hs if A.size == n else obj.hessian_structure(A)
+            if max_block_bytes is not None and Z is not None and hs.P > 0:
+                # the factors of every frame cost ≈ P × fill(frame 0) × 12 bytes
+                hsA.frame_pattern(hsA.matrix(Z, True))    # ordering, cached for update()
+                if hsA.frame_fill * hs.P * 12 > max_block_bytes:
+                    A, hsA = A[:0], None
+        act = np.zeros(n, dtype=bool)
+        act[A] = True
+        self.A = A
         self.B = np.flatnonzero(~act)
         self.hs = hs
-        self.hsA = hs if self.B.size == 0 else obj.hessian_structure(self.A)
+        self.hsA = hsA
         self.coupling = hs.coupling()
         self.P, self.n = hs.P, n
         # flat indices of the A and B unknowns (time-major, (frame, vertex, re/im))
         base = (np.arange(hs.P)[:, None] * n)
         self._ia = (2 * (base + self.A)[..., None] + np.arange(2)).ravel()
         self._ib = (2 * (base + self.B)[..., None] + np.arange(2)).ravel()
+
+    def time_dominated(self, ratio=1.0):
+        """True when, over the block vertices, the median of (Knöppel diagonal) / (kinetic
+        diagonal) is at most ``ratio``: time chains then capture the dominant coupling."""
+        if not self.A.size:
+            return True
+        hs = self.hs
+        kin = hs.diag_kin[:, self.A]
+        kd = hs.diag_const[:, self.A] - kin
+        return bool(np.median(kd / np.maximum(kin, 1e-300)) <= ratio)
 
     def update(self, Z, project=True, shift=0.0):
         """Rebuild at Z from the projected Hessian, or from the exact one + shift·I.
@@ -392,17 +445,18 @@ class SpaceTimePreconditioner:
         ``project=True``; the projected one always is)."""
         hsA = self.hsA
         self.precA = self.chain = None            # free the old factors first (peak memory)
-        HA = hsA.matrix(Z, project, shift=shift)
         d2 = self.hs.diagonal_blocks(Z, project)
         if shift:
             d2[..., 0, 0] += shift
             d2[..., 1, 1] += shift
-        precA = (BlockTridiagonalPreconditioner(hsA.frame_pattern(HA), d2[:, self.A],
-                                                self.coupling[:, self.A])
-                 if self.A.size else None)
+        precA = None
+        if self.A.size:
+            HA = hsA.matrix(Z, project, shift=shift)
+            precA = BlockTridiagonalPreconditioner(hsA.frame_pattern(HA), d2[:, self.A],
+                                                   self.coupling[:, self.A])
+            del HA
         chain = (ChainPreconditioner(d2[:, self.B], self.coupling[:, self.B])
                  if self.B.size else None)
-        del HA
         self.precA, self.chain = precA, chain
         return project or all(x.positive_definite for x in (precA, chain) if x is not None)
 

@@ -324,6 +324,7 @@ class HessianStructure:
         fp = FramePattern(H.data[sel].reshape(self.P, -1), idx, ptr, pos, order)
         if order is None:
             self._fpat[3] = fp.compute_ordering()
+            self.frame_fill = fp.fill
         return fp
 
     def frame_blocks(self, H):

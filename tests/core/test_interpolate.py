@@ -148,6 +148,34 @@ def test_frozen_weight_option_moves_only_the_preconditioner_split(flat):
     assert np.abs(chains.z - ref.z).max() <= 1e-6
 
 
+def test_preconditioner_choices_do_not_change_the_minimum(flat):
+    """Exact phase with time chains or with the block factorisation, and the memory-budget
+    fallback to chains everywhere: same minimum (only the linear solves differ)."""
+    track, obj = _small_obj(flat)
+    Z0 = track.linear_z()
+    ref = newton_pcg(obj, Z0, grad_tol=1e-9, exact_block=True)
+    for opts in ({"exact_block": False}, {"block_budget": 1.0}):
+        res = newton_pcg(obj, Z0, grad_tol=1e-9, **opts)
+        assert res.grad_norm < 1e-7
+        assert res.energy == pytest.approx(ref.energy, rel=1e-10)
+        assert np.abs(res.Z - ref.Z).max() <= 1e-6
+
+
+def test_budget_and_coupling_rules_of_the_preconditioner(flat):
+    from core.newton import SpaceTimePreconditioner
+    track, obj = _small_obj(flat)
+    hs = obj.hessian_structure()
+    Z0 = track.linear_z()
+    big = SpaceTimePreconditioner(obj, hs, Z=Z0, max_block_bytes=1e9)
+    small = SpaceTimePreconditioner(obj, hs, Z=Z0, max_block_bytes=1.0)
+    assert big.A.size == flat.n_vertices and small.A.size == 0
+    assert small.B.size == flat.n_vertices
+    # Knöppel β ∝ dt, kinetic κ ∝ 1/dt: few frames are space-dominated, many time-dominated
+    assert not big.time_dominated()
+    track81, obj81 = _small_obj(flat, K=81)
+    assert SpaceTimePreconditioner(obj81, obj81.hessian_structure()).time_dominated()
+
+
 def test_several_keyframes_decouple_into_segments(flat):
     v0 = np.array([7.0, 0, 0])
     a = np.ones(flat.n_vertices)
