@@ -12,7 +12,8 @@ Prints, each case in its own subprocess (so peak memory is per case):
 * guide frames N' = 11 and 26: seconds and the max |z̃| difference to the 51-frame solve;
 * scaling: the bunny Loop-subdivided once and twice (keyframes upsampled with CWF Loop, the
   edit region mapped by parent face), 51 frames: seconds, iterations, peak resident memory;
-  the same with the Knöppel ratio × 4^L (diagnostic, see below); the bunny over 101 frames.
+  the same with the Knöppel ratio × 4^L (diagnostic, see below); without an edit region
+  (bunny and Loop ×2: all vertices active); the bunny over 101 frames.
   Each is followed by its time, CG count and time per CG iteration relative to the bunny's,
   per unknown (1.00x = linear).
 
@@ -141,6 +142,28 @@ def case_guides(n_guide):
             "energy_on_51_frames": seq.stats["energy_full_frames"], "peak_mb": _peak_mb()}
 
 
+def case_global(levels):
+    """The bunny keyframes (Loop-subdivided ``levels`` times) interpolated without an edit
+    region (w ≡ 1, every vertex active): the memory-budget rule of the preconditioner."""
+    from core.interpolate import Keyframe, interpolate_keyframes
+    from core.mesh import TriMesh
+    from core.subdivision import Upsampler
+    mesh, kfs, _ = _bunny_problem()
+    if levels:
+        up = Upsampler(mesh, levels)
+        perm = up.edge_permutation()
+        kfs = [Keyframe.from_full_z(k.frame, r.omega[perm], r.z)
+               for k, r in ((k, up(k.omega, None, k.amp * k.z)) for k in kfs)]
+        mesh = TriMesh(up.V, up.F)
+    t = time.perf_counter()
+    seq = interpolate_keyframes(mesh, kfs, region=None)
+    wall = time.perf_counter() - t
+    st = seq.stats
+    return {"vertices": mesh.n_vertices, "frames": len(seq), "unknowns": st["unknowns"],
+            "wall_s": wall, "newton_iters": st["iterations"], "cg_iters": st["linear_iterations"],
+            "energy": st["energy"], "grad_norm": st["grad_norm"], "peak_mb": _peak_mb()}
+
+
 def case_scaling(levels, compensate=0):
     """The bunny Loop-subdivided ``levels`` times, same edit; with ``compensate`` the Knöppel
     ratio is multiplied by 4^levels (diagnostic: A §2.6 weighs the Knöppel term by edge
@@ -216,7 +239,7 @@ def main():
     if a.worker:
         case, *rest = a.worker
         fn = {"fast": case_fast, "baseline": case_baseline, "guides": case_guides,
-              "scaling": case_scaling, "frames": case_frames}[case]
+              "scaling": case_scaling, "frames": case_frames, "global": case_global}[case]
         print(json.dumps(fn(*map(int, rest))))
         return
     fast = _run("fast")
@@ -241,6 +264,8 @@ def main():
             print(f"Loop level {lev}, Knoppel ratio x{4 ** lev} (bunny's spatial balance; "
                   f"diagnostic): {r}")
             print(_linearity(r, fast))
+        for lev in (0, 2):
+            print(f"no edit region (global), Loop level {lev}: {_run('global', lev)}")
         r = _run("frames", 101)
         print(f"bunny, 101 frames: {r}")
         print(_linearity(r, fast))

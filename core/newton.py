@@ -192,8 +192,9 @@ def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, r
 
     Which preconditioner: the projected phase uses the block factorisation on ``active``
     (time chains elsewhere) unless its factors would exceed ``block_budget`` bytes (then
-    time chains everywhere: a global edit on an 8k-vertex mesh needed 3.1 GB with the
-    block and ≈ 15 min; with chains 0.69 GB and 101 s). In the exact phase, when the time
+    time chains everywhere: interpolating the Loop ×2 bunny without a region took 3.1 GB
+    with the block, still at Newton iteration 55 after 6 min; with chains 0.91 GB and 93 s
+    in all). In the exact phase, when the time
     coupling dominates (median Knöppel / kinetic diagonal ≤ 1 over the block vertices, as
     with 51 frames: 0.6 on the bunny edit; 11 frames give 16), the preconditioner is
     per-vertex time chains of the shifted exact Hessian rebuilt every iteration: ≈ 1.5×
