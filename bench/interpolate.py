@@ -20,27 +20,28 @@ Prints, each case in its own subprocess (so peak memory is per case):
 Figures of the last full run (2026-12-14, shared 2-core machine, Python 3.13, numpy 2.5,
 scipy 1.18; `.venv/bin/python bench/interpolate.py`; previous session's figures in brackets;
 iteration counts move by ±10 % with round-off-level changes, the problem is non-convex):
-  bunny 51 frames: 3.0 s wall [3.7–3.9], 55 Newton / 404 CG [54 / 408], E = 506.44045646
-      (‖∇E‖ 4.0e−6; frame 10 within 2.2e−8 of the stored file), peak 146 MB
-  literal reference Newton + SuperLU: 15.3 s per iteration → 1969 s for 129 iterations:
-      657× slower (the authors' C++ with CHOLMOD, 276 s: 92×), peak 2.46 GB
-  guide frames N' = 11: 0.51 s, max |Δz̃| 1.94 (mean 0.099), E on 51 frames 600.5
-               N' = 26: 1.30 s, max |Δz̃| 1.48 (mean 0.033), E on 51 frames 516.7
-  Loop ×1 (2 002 v, 196 196 unknowns): 18.1 s [22.8], 68 / 519 [68 / 562], E = 275.0851957,
-      peak 287 MB — 6.0× the bunny's time for 4.0× the unknowns (1.51× per unknown)
-  Loop ×2 (8 002 v, 784 196 unknowns): 198 s [262], 136 / 1161 [129 / 1239], E = 134.6092059,
-      peak 1.05 GB [1.28] — 66× for 15.9× (4.1× per unknown: 2.87× the CG iterations,
-      1.44× the time per CG iteration and unknown); 187–193 s, 124 / 1098 in other runs
-  Loop ×1, R_kn × 4 (diagnostic): 14.1 s, 39 / 436 — 4.7× (1.18× per unknown)
-  Loop ×2, R_kn × 16 (diagnostic): 81 s, 31 / 554 — 27× (1.70× per unknown)
-  bunny, 101 frames: 8.4–9.5 s, 48 / 468 — 2.6–3.2× for 2.0×
+  bunny 51 frames: 1.92 s wall [3.7–3.9], 51 Newton / 629 CG [54 / 408], E = 506.44045646
+      (‖∇E‖ 4.0e−6; frame 10 within 1.9e−7 of the stored file), peak 126 MB
+  literal reference Newton + SuperLU: 13.1 s per iteration → 1684 s for 129 iterations:
+      877× slower (the authors' C++ with CHOLMOD, 276 s: 144×), peak 2.46 GB
+  guide frames N' = 11: 0.49 s, max |Δz̃| 1.94 (mean 0.099), E on 51 frames 600.5
+               N' = 26: 1.17 s, max |Δz̃| 1.48 (mean 0.033), E on 51 frames 516.7
+  Loop ×1 (2 002 v, 196 196 unknowns): 11.6 s [22.8], 75 / 832 [68 / 562], E = 275.0851957,
+      peak 280 MB — 6.1× the bunny's time for 4.0× the unknowns (1.52× per unknown)
+  Loop ×2 (8 002 v, 784 196 unknowns): 116 s [262], 131 / 1639 [129 / 1239], E = 134.6092059,
+      peak 1.06 GB [1.28] — 60× for 15.9× (3.8× per unknown: 2.6× the CG iterations,
+      1.45× the time per CG iteration and unknown)
+  Loop ×1, R_kn × 4 (diagnostic): 11.8 s, 39 / 436 — 6.2×; Loop ×2, R_kn × 16: 72 s,
+      31 / 554 — 38× (with these ratios the exact phase is space-dominated and keeps the
+      block preconditioner, whose per-CG cost grows faster than the frame size)
+  no edit region: bunny 2.8 s, 47 / 602, E 561.7057; Loop ×2 94 s, 123 / 1515, 0.91 GB
+      (time chains everywhere: the block factors would need ≈ 1.2 GB)
+  bunny, 101 frames: 4.0 s, 49 / 609 — 2.1× for 2.0× (1.03× per unknown)
   Why: A §2.6 weighs the Knöppel term by edge areas (β_e = R_kn·A_e·dt), so on a refined mesh
   it shrinks ≈ 4× per level against the unit term (initial guess Knöppel / unit: bunny
   924 / 262, ×1 599 / 268, ×2 255 / 248); the refined problems are less spatially coupled,
-  more non-convex ones and take more Newton iterations (55 → 72 → 124). Holding the bunny's
-  balance (R_kn × 4^L), the same solver needs 55 → 39 → 31 iterations and its time is within
-  1.1–1.7× of linear; what remains is the CG count (7 → 11 → 18 per Newton step) and the
-  per-frame SuperLU fill (n log n).
+  more non-convex ones and take more Newton iterations (51 → 75 → 131). Holding the bunny's
+  balance (R_kn × 4^L), the same solver needs 51 → 39 → 31 iterations.
 """
 from __future__ import annotations
 
