@@ -195,12 +195,15 @@ def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, r
     time chains everywhere: interpolating the Loop ×2 bunny without a region took 3.1 GB
     with the block, still at Newton iteration 55 after 6 min; with chains 0.91 GB and 93 s
     in all). In the exact phase, when the time
-    coupling dominates (median Knöppel / kinetic diagonal ≤ 1 over the block vertices, as
-    with 51 frames: 0.6 on the bunny edit; 11 frames give 16), the preconditioner is
+    coupling dominates (median Knöppel / kinetic diagonal ≤ 4 over the block vertices: 0.6
+    on the bunny edit with 51 frames at every Loop level; 16 with 11 frames; the ratio
+    grows with R_kn·dt²), the preconditioner is
     per-vertex time chains of the shifted exact Hessian rebuilt every iteration: ≈ 1.5×
     the CG iterations at a fraction of the cost (bunny 3.0 → 1.9 s, Loop ×1 18 → 12 s,
     ×2 190 → 120 s, same minima); otherwise the block one, rebuilt every 3 iterations
-    (the flat space-dominated test problems need 2–4 CG per step with it, 15–40 without).
+    (the flat space-dominated test problems need 2–4 CG per step with it, 15–40 without;
+    crossover measured between ratio 2.5 — Loop ×1 with R_kn × 4: chains 10.4 s, block
+    11.8 s — and 10 — Loop ×2 with R_kn × 16: chains 93 s, block 72 s).
     Chains in the projected phase too end the bunny in another minimum (504.26).
 
     Step expansion (``expand`` in the projected phase, ``expand_exact`` in the exact one):
@@ -429,7 +432,7 @@ class SpaceTimePreconditioner:
         self._ia = (2 * (base + self.A)[..., None] + np.arange(2)).ravel()
         self._ib = (2 * (base + self.B)[..., None] + np.arange(2)).ravel()
 
-    def time_dominated(self, ratio=1.0):
+    def time_dominated(self, ratio=4.0):
         """True when, over the block vertices, the median of (Knöppel diagonal) / (kinetic
         diagonal) is at most ``ratio``: time chains then capture the dominant coupling."""
         if not self.A.size:
