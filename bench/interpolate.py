@@ -31,9 +31,9 @@ iteration counts move by ±10 % with round-off-level changes, the problem is non
   Loop ×2 (8 002 v, 784 196 unknowns): 116 s [262], 131 / 1639 [129 / 1239], E = 134.6092059,
       peak 1.06 GB [1.28] — 60× for 15.9× (3.8× per unknown: 2.6× the CG iterations,
       1.45× the time per CG iteration and unknown)
-  Loop ×1, R_kn × 4 (diagnostic): 11.8 s, 39 / 436 — 6.2×; Loop ×2, R_kn × 16: 72 s,
-      31 / 554 — 38× (with these ratios the exact phase is space-dominated and keeps the
-      block preconditioner, whose per-CG cost grows faster than the frame size)
+  Loop ×1, R_kn × 4 (diagnostic): 10.8 s, 39 / 1186 — 5.6× (exact phase on time chains);
+      Loop ×2, R_kn × 16: 72 s, 31 / 554 — 38× (Knöppel / kinetic ratio ≈ 10: the exact
+      phase keeps the block preconditioner, whose per-CG cost grows faster than the frame)
   no edit region: bunny 2.8 s, 47 / 602, E 561.7057; Loop ×2 94 s, 123 / 1515, 0.91 GB
       (time chains everywhere: the block factors would need ≈ 1.2 GB)
   bunny, 101 frames: 4.0 s, 49 / 609 — 2.1× for 2.0× (1.03× per unknown)
