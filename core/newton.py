@@ -204,7 +204,8 @@ def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, r
     (the flat space-dominated test problems need 2–4 CG per step with it, 15–40 without;
     crossover measured between ratio 2.5 — Loop ×1 with R_kn × 4: chains 10.4 s, block
     11.8 s — and 10 — Loop ×2 with R_kn × 16: chains 93 s, block 72 s).
-    Chains in the projected phase too end the bunny in another minimum (504.26).
+    Chains in the projected phase too end the bunny in another minimum (504.26; Loop ×2:
+    104 s instead of 116 s, also another minimum, 133.40).
 
     Step expansion (``expand`` in the projected phase, ``expand_exact`` in the exact one):
     an accepted full step that decreased E by more than 1e−8·|E| is doubled while E keeps
