@@ -1,6 +1,7 @@
 """Bake benchmark: 100 frames on the bunny at 4 Loop levels (128 002 fine vertices).
 
-Prints, for shape keys and for PC2 (each run in its own process, so peak memory is its own):
+Prints, for shape keys (double and single precision upsampling) and for PC2 (each run in its
+own process, so peak memory is its own):
 the core's time (interpolation input + 100 upsamplings; the baseline), the seconds spent in
 Blender beyond it (gather + write), their ratio, the peak resident memory and the size of
 the saved .blend (and of the PC2 file). Target (issue 5): ≤ 10 s beyond the core, ≤ 2 GB.
@@ -45,6 +46,7 @@ def run_one(mode, frames, levels, workdir):
     kf = core.cwf.CWF.from_full_z(mesh, ref.omega0, ref.z0)
     api.add_keyframe(ob, 1, kf, mesh=mesh)
     ob.cwf.amplitude_scale = 1.0
+    ob.cwf.use_single_precision = mode.endswith("-single")
     seq = [core.cwf.CWF(kf.omega, kf.amp, kf.z * np.exp(2j * np.pi * i / frames))
            for i in range(frames)]
     t_import = time.perf_counter() - t_import
@@ -106,7 +108,8 @@ def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--frames", type=int, default=100)
     ap.add_argument("--levels", type=int, default=4)
-    ap.add_argument("--one", choices=("shapekeys", "pc2", "pipeline"), help=argparse.SUPPRESS)
+    ap.add_argument("--one", choices=("shapekeys", "shapekeys-single", "pc2", "pipeline"),
+                    help=argparse.SUPPRESS)
     ap.add_argument("--workdir", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.one == "pipeline":
@@ -117,7 +120,7 @@ def main(argv=None):
         return 0
     rows = []
     with tempfile.TemporaryDirectory(prefix="cwf-bench-") as tmp:
-        for mode in ("shapekeys", "pc2"):
+        for mode in ("shapekeys", "shapekeys-single", "pc2"):
             out = subprocess.run([sys.executable, __file__, "--one", mode, "--frames",
                                   str(args.frames), "--levels", str(args.levels),
                                   "--workdir", tmp], capture_output=True, text=True)
@@ -128,15 +131,18 @@ def main(argv=None):
             rows.append(json.loads(line[7:]))
     print(f"bake benchmark: bunny, {rows[0]['frames']} frames, {rows[0]['levels']} levels, "
           f"{rows[0]['fine_vertices']} fine vertices (Python {sys.version.split()[0]})")
-    print(f"{'mode':10s} {'ops s':>6s} {'core s':>7s} {'blender s':>9s} {'ratio':>6s} "
+    print(f"{'mode':16s} {'ops s':>6s} {'core s':>7s} {'blender s':>9s} {'ratio':>6s} "
           f"{'(gather':>8s} {'write':>6s} {'save)':>6s} {'peak MiB':>9s} {'.blend MiB':>10s} "
           f"{'PC2 MiB':>8s}")
     for r in rows:
         blender = r["gather_s"] + r["write_s"] + r["save_s"]
-        print(f"{r['mode']:10s} {r['operators_s']:6.2f} {r['core_s']:7.2f} {blender:9.2f} "
+        print(f"{r['mode']:16s} {r['operators_s']:6.2f} {r['core_s']:7.2f} {blender:9.2f} "
               f"{blender / r['core_s']:6.2f} {r['gather_s']:8.2f} {r['write_s']:6.2f} "
               f"{r['save_s']:6.2f} {r['peak_mib']:9.0f} {r['blend_mib']:10.1f} "
               f"{r['pc2_mib']:8.1f}")
+    print(f"single precision (the Single Precision bake setting): core "
+          f"{rows[1]['core_s']:.2f} s vs {rows[0]['core_s']:.2f} s double, ratio "
+          f"{rows[0]['core_s'] / rows[1]['core_s']:.2f}x")
     with tempfile.TemporaryDirectory(prefix="cwf-bench-") as tmp:
         out = subprocess.run([sys.executable, __file__, "--one", "pipeline", "--workdir", tmp],
                              capture_output=True, text=True)

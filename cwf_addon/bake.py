@@ -56,6 +56,7 @@ class BakeInput:
     frame_attributes: bool = False
     attr_frame: int | None = None
     interp_options: dict = field(default_factory=dict)
+    precision: str = "double"
 
 
 @dataclass
@@ -188,7 +189,7 @@ def compute(inp: BakeInput, progress, should_cancel):
         else:
             # Full z = a·z̃ with amp=None: z̃ of interpolated frames is not unit (the CWF
             # model), and the reference upsamples exactly a·z̃ (ALGORITHMS.md B.1).
-            r = up(c.omega, None, np.asarray(c.amp) * np.asarray(c.z))
+            r = up(c.omega, None, np.asarray(c.amp) * np.asarray(c.z), precision=inp.precision)
             zr = r.z.real
             amp[i] = r.amp
             phase[i] = np.angle(r.z)
@@ -214,7 +215,7 @@ def result_name(obj):
 
 
 def gather(obj, scene=None, frames=None, levels=None, pc2_path=None, use_pc2=None,
-           sequence=None, deform=None, interp_options=None):
+           sequence=None, deform=None, interp_options=None, precision=None):
     """Read a :class:`BakeInput` from ``obj`` (main thread; the scene is left unchanged).
 
     Parameters
@@ -227,6 +228,8 @@ def gather(obj, scene=None, frames=None, levels=None, pc2_path=None, use_pc2=Non
     interp_options : dict of keyword arguments for core.interpolate.interpolate_keyframes
         (``region`` defaults to the labels of the object's regions, see
         :func:`region_labels`; ``ratios``, ``guide_frames``, ``solver``, …)
+    precision : 'double' | 'single' or None (object setting ``use_single_precision``):
+        arithmetic of the per-frame upsampling (core.subdivision.Upsampler)
     """
     import bpy
     scene = bpy.context.scene if scene is None else scene
@@ -253,6 +256,10 @@ def gather(obj, scene=None, frames=None, levels=None, pc2_path=None, use_pc2=Non
         parent = Path(path).parent
         if not parent.is_dir():
             raise _core.CWFError(f"pc2_path: folder {parent} does not exist")
+    if precision is None:
+        precision = "single" if s.use_single_precision else "double"
+    if precision not in ("double", "single"):
+        raise _core.CWFError(f"precision: expected 'double' or 'single', got {precision!r}")
     deform = s.deform if deform is None else deform
     deformed = None
     if deform == 'ON' or (deform == 'AUTO' and bridge.is_deforming(obj)):
@@ -264,7 +271,8 @@ def gather(obj, scene=None, frames=None, levels=None, pc2_path=None, use_pc2=Non
                      keyframes=keyframes, frames=fr, levels=levels,
                      scale=float(s.amplitude_scale), deformed=deformed, sequence=sequence,
                      pc2_path=path, frame_attributes=bool(s.store_frame_attributes),
-                     attr_frame=int(scene.frame_current), interp_options=options)
+                     attr_frame=int(scene.frame_current), interp_options=options,
+                     precision=precision)
 
 
 def region_labels(obj, mesh):
@@ -410,7 +418,7 @@ def write(obj, inp: BakeInput, result: BakeResult, scene=None):
 
 def bake_object(obj, frames=None, levels=None, pc2_path=None, use_pc2=None, sequence=None,
                 progress=None, should_cancel=None, scene=None, deform=None,
-                interp_options=None):
+                interp_options=None, precision=None):
     """Gather, compute and write in this thread; returns (result object, BakeResult).
 
     ``progress(fraction, message)`` and ``should_cancel()`` as in :mod:`cwf_addon.jobs`."""
@@ -418,7 +426,7 @@ def bake_object(obj, frames=None, levels=None, pc2_path=None, use_pc2=None, sequ
     should_cancel = (lambda: False) if should_cancel is None else should_cancel
     inp = gather(obj, scene=scene, frames=frames, levels=levels, pc2_path=pc2_path,
                  use_pc2=use_pc2, sequence=sequence, deform=deform,
-                 interp_options=interp_options)
+                 interp_options=interp_options, precision=precision)
     result = compute(inp, progress, should_cancel)
     ob = write(obj, inp, result, scene=scene)
     return ob, result

@@ -6,9 +6,9 @@ One handler, :func:`main` (``argv -> int``), serves both: Blender calls
 
 Commands
 --------
-``bake --object NAME [--blend FILE] [--frames A:B] [--levels N] [--pc2 PATH] [--out OUT.blend]``
+``bake --object NAME [--blend FILE] [--frames A:B] [--levels N] [--pc2 PATH] [--single] [--out OUT.blend]``
     Bake the object's wrinkle keyframes. Without ``--out`` the open file is saved in place.
-``bake-data DATA.json --out OUT.blend [--frames A:B] [--levels N] [--pc2 PATH] [--name NAME]``
+``bake-data DATA.json --out OUT.blend [--frames A:B] [--levels N] [--pc2 PATH] [--single] [--name NAME]``
     Import a reference-format data set into an empty file (mesh, keyframe 0, data.json's
     edit as the target keyframe; scene frames 1..num_frame = data frames 0..num_frame−1),
     bake it and save.
@@ -62,6 +62,9 @@ def _common(p):
     p.add_argument("--levels", type=int, metavar="N", help="Loop levels (default: the object's)")
     p.add_argument("--pc2", metavar="PATH", help="write a PC2 cache + Mesh Cache modifier "
                                                  "instead of shape keys")
+    p.add_argument("--single", action="store_true",
+                   help="upsample in single precision (faster; default: the object's setting, "
+                        "double for bake-data)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
 
 
@@ -119,7 +122,7 @@ def _run_bake(args):
     progress = (lambda f, m="": None) if args.quiet else jobs.print_progress()
     t0 = time.perf_counter()
     ob, res = bake.bake_object(obj, frames=frames, levels=args.levels, pc2_path=args.pc2,
-                               progress=progress)
+                               progress=progress, precision="single" if args.single else None)
     target = _save_blend(out if out is not None else bpy.data.filepath)
     k = res.frames.size
     print(f"baked {ob.name}: {k} frames {res.frames[0]}..{res.frames[-1]}, "
@@ -143,7 +146,8 @@ def _run_bake_data(args):
     obj = api.import_reference(data, name=args.name)
     options = api.reference_interp_options(data, obj)
     ob, res = bake.bake_object(obj, frames=frames, levels=args.levels, pc2_path=args.pc2,
-                               progress=progress, interp_options=options)
+                               progress=progress, interp_options=options,
+                               precision="single" if args.single else None)
     target = _save_blend(out)
     print(f"baked {ob.name}: {res.frames.size} frames {res.frames[0]}..{res.frames[-1]}, "
           f"{res.Vf.shape[0]} vertices; saved {target} ({time.perf_counter() - t0:.1f} s)",

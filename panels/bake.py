@@ -29,6 +29,7 @@ class CWF_PT_bake(bpy.types.Panel):
         sub.prop(s, "frame_start")
         sub.prop(s, "frame_end")
         col.prop(s, "store_frame_attributes")
+        col.prop(s, "use_single_precision")
         col.prop(s, "use_pc2")
         row = col.row()
         row.active = s.use_pc2

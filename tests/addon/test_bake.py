@@ -85,6 +85,32 @@ def test_shape_keys_switch_and_positions_equal_the_core(ext):
     assert "cwf_phase" in res_ob.data.attributes
 
 
+def test_single_precision_bake_follows_the_single_upsampler(ext):
+    """``use_single_precision`` (or precision='single') bakes exactly the single-precision
+    Upsampler output, within 4e-7 of the wrinkle amplitude of the double bake."""
+    api = ext.cwf_addon.api
+    ob, mesh = sphere_object(ext, level=1)
+    n, levels = 3, 2
+    seq = _sequence(ext, mesh, n)
+    api.add_keyframe(ob, 1, seq[0])
+    up = ext.core.subdivision.Upsampler(mesh, levels)
+    _, dbl = api.bake_object(ob, frames=(1, n), levels=levels, sequence=seq)
+    ob.cwf.use_single_precision = True
+    res_ob, sgl = api.bake_object(ob, frames=(1, n), levels=levels, sequence=seq)
+    for i in range(n):
+        r = up(seq[i].omega, None, seq[i].amp * seq[i].z, precision="single")
+        assert np.array_equal(_key_positions(res_ob, f"frame_{1 + i:04d}"),
+                              r.wrinkled(1.0).astype(np.float32))
+        zmax = float(np.abs(r.z).max())
+        assert np.abs(sgl.positions[i] - dbl.positions[i]).max() <= 4e-7 * zmax + 1e-7
+    assert not np.array_equal(sgl.phase, dbl.phase)          # the option took effect
+    _, again = api.bake_object(ob, frames=(1, n), levels=levels, sequence=seq,
+                               precision="double")
+    assert np.array_equal(again.positions, dbl.positions)
+    with pytest.raises(ext.core.errors.CWFError, match="precision: expected"):
+        api.bake_object(ob, frames=(1, n), levels=levels, sequence=seq, precision="half")
+
+
 @pytest.mark.skipif("fcurves" not in bpy.types.Action.bl_rna.properties,
                     reason="this Blender has only layered Actions")
 def test_legacy_action_fcurves_path(ext):

@@ -89,6 +89,26 @@ def test_bake_in_process_saves_out_and_in_place(ext, tmp_path, capsys):
     assert pos.shape == (2, len(res.data.vertices), 3) and start == 1.0
 
 
+def test_bake_single_flag(ext, tmp_path, monkeypatch):
+    """--single reaches the bake as precision='single' (default: the object's setting)."""
+    scene = tmp_path / "scene.blend"
+    _scene_with_keyframe(ext, scene)
+    bake = ext.cwf_addon.bake
+    seen = []
+    orig = bake.bake_object
+
+    def spy(*a, **k):
+        seen.append(k.get("precision"))
+        return orig(*a, **k)
+    monkeypatch.setattr(bake, "bake_object", spy)
+    for extra in ([], ["--single"]):
+        assert ext.cwf_addon.cli.cli_command(["bake", "--object", "Base", "--frames", "2:3",
+                                              "--levels", "1", "--quiet", *extra,
+                                              "--out", str(tmp_path / "o.blend")]) == 0
+        bpy.ops.wm.open_mainfile(filepath=str(scene))
+    assert seen == [None, "single"]
+
+
 def _run_module(args, cwd=ROOT, timeout=300):
     env = dict(os.environ)
     env["BLENDER_USER_RESOURCES"] = str(Path(cwd if cwd != ROOT else "/tmp") / "cwf-cli-user")
