@@ -143,26 +143,44 @@ def case_guides(n_guide):
             "energy_on_51_frames": seq.stats["energy_full_frames"], "peak_mb": _peak_mb()}
 
 
-def case_global(levels):
-    """The bunny keyframes (Loop-subdivided ``levels`` times) interpolated without an edit
-    region (w ≡ 1, every vertex active): the memory-budget rule of the preconditioner."""
-    from core.interpolate import Keyframe, interpolate_keyframes
+def _refined(levels):
+    """(mesh, keyframes, labels) of the bunny edit Loop-subdivided ``levels`` times: keyframes
+    upsampled with CWF Loop, the edit region mapped by parent face (4^L·f + j)."""
+    from core.interpolate import Keyframe
     from core.mesh import TriMesh
+    from core.regions import RegionLabels
     from core.subdivision import Upsampler
-    mesh, kfs, _ = _bunny_problem()
-    if levels:
-        up = Upsampler(mesh, levels)
-        perm = up.edge_permutation()
-        kfs = [Keyframe.from_full_z(k.frame, r.omega[perm], r.z)
-               for k, r in ((k, up(k.omega, None, k.amp * k.z)) for k in kfs)]
-        mesh = TriMesh(up.V, up.F)
+    mesh, kfs, labels = _bunny_problem()
+    if not levels:
+        return mesh, kfs, labels
+    up = Upsampler(mesh, levels)
+    fine = TriMesh(up.V, up.F)
+    perm = up.edge_permutation()
+    fk = []
+    for k in kfs:
+        r = up(k.omega, None, k.amp * k.z)
+        fk.append(Keyframe.from_full_z(k.frame, r.omega[perm], r.z))
+    return fine, fk, RegionLabels(fine, np.repeat(labels.face_labels, 4 ** levels))
+
+
+def _timed(mesh, kfs, **kw):
+    """Interpolate and report seconds, iterations, objective and peak memory."""
+    from core.interpolate import interpolate_keyframes
     t = time.perf_counter()
-    seq = interpolate_keyframes(mesh, kfs, region=None)
+    seq = interpolate_keyframes(mesh, kfs, **kw)
     wall = time.perf_counter() - t
     st = seq.stats
     return {"vertices": mesh.n_vertices, "frames": len(seq), "unknowns": st["unknowns"],
             "wall_s": wall, "newton_iters": st["iterations"], "cg_iters": st["linear_iterations"],
-            "energy": st["energy"], "grad_norm": st["grad_norm"], "peak_mb": _peak_mb()}
+            "energy": st["energy"], "grad_norm": st["grad_norm"],
+            "frozen": st.get("frozen_vertices"), "peak_mb": _peak_mb()}
+
+
+def case_global(levels):
+    """The bunny keyframes (Loop-subdivided ``levels`` times) interpolated without an edit
+    region (w ≡ 1, every vertex active): the memory-budget rule of the preconditioner."""
+    mesh, kfs, _ = _refined(levels)
+    return _timed(mesh, kfs, region=None)
 
 
 def case_scaling(levels, compensate=0):
@@ -171,43 +189,16 @@ def case_scaling(levels, compensate=0):
     areas, so on a refined mesh it shrinks ≈ 4× per level against the unit term and the
     refined problem is a different, less spatially coupled one; compensating keeps the
     bunny's balance and shows how the solver itself scales)."""
-    from core.interpolate import Keyframe, interpolate_keyframes
-    from core.mesh import TriMesh
-    from core.regions import RegionLabels
-    from core.subdivision import Upsampler
-    mesh, kfs, labels = _bunny_problem()
-    up = Upsampler(mesh, levels)
-    fine = TriMesh(up.V, up.F)
-    perm = up.edge_permutation()
-    fk = []
-    for k in kfs:
-        r = up(k.omega, None, k.amp * k.z)
-        fk.append(Keyframe.from_full_z(k.frame, r.omega[perm], r.z))
-    lab = RegionLabels(fine, np.repeat(labels.face_labels, 4 ** levels))   # parent face 4^L·f+j
+    mesh, kfs, labels = _refined(levels)
     ratios = (1000.0, 1000.0 * 4.0 ** levels if compensate else 1000.0)
-    t = time.perf_counter()
-    seq = interpolate_keyframes(fine, fk, region=lab, ratios=ratios)
-    wall = time.perf_counter() - t
-    st = seq.stats
-    return {"vertices": fine.n_vertices, "knoppel_ratio": ratios[1], "frames": len(seq), "unknowns": st["unknowns"],
-            "wall_s": wall, "newton_iters": st["iterations"], "cg_iters": st["linear_iterations"],
-            "energy": st["energy"], "grad_norm": st["grad_norm"],
-            "frozen": st["frozen_vertices"], "peak_mb": _peak_mb()}
+    return {"knoppel_ratio": ratios[1], **_timed(mesh, kfs, region=labels, ratios=ratios)}
 
 
 def case_frames(n_frames):
     """The bunny edit over n_frames frames (keyframes at 0 and n_frames − 1)."""
     from dataclasses import replace
-    from core.interpolate import interpolate_keyframes
     mesh, kfs, labels = _bunny_problem()
-    kfs = [kfs[0], replace(kfs[1], frame=n_frames - 1)]
-    t = time.perf_counter()
-    seq = interpolate_keyframes(mesh, kfs, region=labels)
-    wall = time.perf_counter() - t
-    st = seq.stats
-    return {"vertices": mesh.n_vertices, "frames": len(seq), "unknowns": st["unknowns"],
-            "wall_s": wall, "newton_iters": st["iterations"], "cg_iters": st["linear_iterations"],
-            "energy": st["energy"], "grad_norm": st["grad_norm"], "peak_mb": _peak_mb()}
+    return _timed(mesh, [kfs[0], replace(kfs[1], frame=n_frames - 1)], region=labels)
 
 
 def _linearity(case, base):
