@@ -144,6 +144,8 @@ def _solve_cwf(mesh, track, labels, weights, ratios, progress, should_cancel, so
              "iterations": res.iterations, "linear_iterations": res.linear_iterations,
              "stop_reason": res.reason, "solve_seconds": res.seconds,
              "terms": obj.terms(res.Z), "unknowns": hs.N}
+    if res.block_vertices >= 0:
+        stats["frozen_vertices"] = mesh.n_vertices - res.block_vertices
     return res.Z, stats
 
 
@@ -201,8 +203,6 @@ def interpolate_keyframes(mesh, keyframes, *, region=None, ratios=(1000.0, 1000.
         Z = _knoppel_frames(mesh, track, ref, amps, progress, should_cancel)
     else:
         weights = kinetic_vertex_weights(mesh, labels)
-        fw = (solver_options or {}).get("frozen_weight", FROZEN_WEIGHT)
-        stats["frozen_vertices"] = int(np.count_nonzero(weights > fw))
         if guide_frames is None or int(guide_frames) >= track.n_frames:
             Z, st = _solve_cwf(mesh, track, labels, weights, ratios, progress, should_cancel,
                                solver, solver_options)

@@ -37,7 +37,9 @@ class NewtonResult:
     """Z (K, n) complex solution; energy; grad_norm; iterations; reason (why it stopped);
     history: one dict per iteration (energy, grad_norm, step, alpha, projected; newton_pcg
     adds cg — all CG iterations of the iteration, shift retries included —, shifts — the
-    number of reg increases after negative curvature — and reg, the shift used)."""
+    number of reg increases after negative curvature — and reg, the shift used);
+    block_vertices: newton_pcg's vertices in the projected phase's block factorisation
+    (after the memory budget; −1 for newton_reference)."""
     Z: np.ndarray
     energy: float
     grad_norm: float
@@ -46,6 +48,7 @@ class NewtonResult:
     seconds: float = 0.0
     history: list = field(default_factory=list)
     linear_iterations: int = 0
+    block_vertices: int = -1
 
 
 def _line_search(obj, hs, Z, f, gdx, dx, c1=0.2, min_alpha=1e-12, max_alpha=1.0,
@@ -278,6 +281,7 @@ def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, r
     t0 = time.perf_counter()
     hs = obj.hessian_structure() if hs is None else hs
     prec = SpaceTimePreconditioner(obj, hs, active, Z=Z0, max_block_bytes=block_budget)
+    block_vertices = int(prec.A.size)
     switched = False
     Z = Z0.copy()
     f = obj.energy(Z)
@@ -382,7 +386,8 @@ def newton_pcg(obj, Z0, hs=None, *, active=None, max_iter=1000, grad_tol=1e-6, r
         if alpha < 1e-8:
             reason = "step too small"
             break
-    return NewtonResult(Z, f, gn, it, reason, time.perf_counter() - t0, hist, total_cg)
+    return NewtonResult(Z, f, gn, it, reason, time.perf_counter() - t0, hist, total_cg,
+                        block_vertices)
 
 
 class SpaceTimePreconditioner:

@@ -36,8 +36,13 @@ class CWFObjectOperator:
         return {'FINISHED'}
 
 
+def pick(index, active):
+    """The operator's ``index`` property, −1 meaning the list's active item."""
+    return active if index < 0 else index
+
+
 def _index(ob, index):
-    return ob.cwf.active_keyframe if index < 0 else index
+    return pick(index, ob.cwf.active_keyframe)
 
 
 class CWF_OT_keyframe_add(CWFObjectOperator, bpy.types.Operator):

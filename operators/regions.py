@@ -8,7 +8,7 @@ from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, St
 
 from ..cwf_addon import _core, authoring
 from ..cwf_addon.props import REGION_OPERATIONS
-from .keyframes import CWFObjectOperator
+from .keyframes import CWFObjectOperator, pick
 
 
 def _selected_polygons(ob):
@@ -97,7 +97,7 @@ class CWF_OT_region_remove(CWFObjectOperator, bpy.types.Operator):
     index: IntProperty(name="Index", default=-1, description="Region (-1: the active one)")
 
     def run(self, context, ob):
-        authoring.remove_region(ob, ob.cwf.active_region if self.index < 0 else self.index)
+        authoring.remove_region(ob, pick(self.index, ob.cwf.active_region))
 
 
 CLASSES = (CWF_OT_region_group_from_selection, CWF_OT_region_group_from_seed,

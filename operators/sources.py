@@ -9,7 +9,7 @@ import bpy
 from bpy.props import FloatProperty, FloatVectorProperty, IntProperty
 
 from ..cwf_addon import _core, arrows, authoring, preview
-from .keyframes import CWFObjectOperator
+from .keyframes import CWFObjectOperator, pick
 
 
 def _followed(ob):
@@ -47,7 +47,7 @@ class CWF_OT_source_remove(CWFObjectOperator, bpy.types.Operator):
     index: IntProperty(name="Index", default=-1, description="Source (-1: the active one)")
 
     def run(self, context, ob):
-        arrows.remove_source(ob, ob.cwf.active_source if self.index < 0 else self.index)
+        arrows.remove_source(ob, pick(self.index, ob.cwf.active_source))
         return _followed(ob)
 
 
@@ -58,7 +58,7 @@ class CWF_OT_source_snap(CWFObjectOperator, bpy.types.Operator):
     index: IntProperty(name="Index", default=-1, description="Source (-1: the active one)")
 
     def run(self, context, ob):
-        i = ob.cwf.active_source if self.index < 0 else self.index
+        i = pick(self.index, ob.cwf.active_source)
         src = ob.cwf.sources[i] if 0 <= i < len(ob.cwf.sources) else None
         arrows.set_source(ob, i, location=None if src is None else tuple(src.location))
         return _followed(ob)
