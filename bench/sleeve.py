@@ -1,0 +1,99 @@
+"""The fast-iteration issue's sleeve scene (bench/scenes.py): bake timings through ``bpy.ops``.
+
+Each case runs in its own process (peak memory is its own):
+* ``full``: the whole 120-frame bake at exact settings;
+* ``range``: ``frames 1:40`` only;
+* ``tweak``: a full bake, then a change of the last keyframe's region values, then a re-bake
+  (the second time is reported);
+* ``reopen``: a full bake, save, reopen, re-bake without changes (the second time reported).
+Ratios are against ``full`` of the same run.
+
+    .venv/bin/python bench/sleeve.py [--nu 48 --nv 33] [--cases full,range,tweak,reopen]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+
+def _bake(bpy, ob, **kw):
+    t0 = time.perf_counter()
+    with bpy.context.temp_override(object=ob, active_object=ob):
+        bpy.ops.cwf.bake(**kw)
+    return time.perf_counter() - t0
+
+
+def run_case(case, nu, nv, workdir):
+    from bench import scenes
+
+    bpy, _ext = scenes.enable_extension(workdir)
+    bpy.ops.wm.read_homefile(use_empty=True)
+    t0 = time.perf_counter()
+    ob = scenes.sleeve(bpy, nu, nv)
+    t_build = time.perf_counter() - t0
+    out = {"case": case, "vertices": len(ob.data.vertices), "build_s": t_build}
+    if case == "range":
+        ob.cwf.use_frame_range, ob.cwf.frame_start, ob.cwf.frame_end = True, 1, 40
+    t = _bake(bpy, ob)
+    if case == "tweak":
+        r = ob.cwf.regions[0]
+        r.rotate_angle = math.radians(120)
+        r.keyframe_insert("rotate_angle", frame=bpy.context.scene.frame_end)
+        out["first_s"] = t
+        t = _bake(bpy, ob)
+    elif case == "reopen":
+        blend = Path(workdir) / "sleeve.blend"
+        bpy.ops.wm.save_as_mainfile(filepath=str(blend))
+        bpy.ops.wm.open_mainfile(filepath=str(blend))
+        out["first_s"] = t
+        t = _bake(bpy, bpy.data.objects["Sleeve"])
+    out["bake_s"] = t
+    out["peak_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**10
+    return out
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--nu", type=int, default=48)
+    ap.add_argument("--nv", type=int, default=33)
+    ap.add_argument("--cases", default="full,range,tweak,reopen")
+    ap.add_argument("--one", help=argparse.SUPPRESS)
+    ap.add_argument("--workdir", help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.one:
+        print("RESULT " + json.dumps(run_case(args.one, args.nu, args.nv, args.workdir)))
+        return 0
+    rows = []
+    for case in args.cases.split(","):
+        with tempfile.TemporaryDirectory(prefix="cwf-sleeve-") as wd:
+            p = subprocess.run([sys.executable, __file__, "--one", case, "--nu", str(args.nu),
+                                "--nv", str(args.nv), "--workdir", wd],
+                               capture_output=True, text=True, cwd=ROOT)
+            line = [ln for ln in p.stdout.splitlines() if ln.startswith("RESULT ")]
+            if p.returncode or not line:
+                print(f"{case}: failed\n{p.stdout[-2000:]}\n{p.stderr[-2000:]}")
+                continue
+            rows.append(json.loads(line[-1][7:]))
+    base = next((r["bake_s"] for r in rows if r["case"] == "full"), None)
+    print(f"sleeve {args.nu} x {args.nv}")
+    print(f"{'case':8s} {'bake s':>8s} {'/ full':>7s} {'first s':>8s} {'peak MiB':>9s}")
+    for r in rows:
+        ratio = f"{r['bake_s'] / base:7.3f}" if base else "      -"
+        first = f"{r['first_s']:8.2f}" if "first_s" in r else "       -"
+        print(f"{r['case']:8s} {r['bake_s']:8.2f} {ratio} {first} {r['peak_mib']:9.0f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
