@@ -79,7 +79,7 @@ def _bunny_data(tmp):
 
 def _bunny_problem():
     """(mesh, keyframes, labels, ratios) of the bunny example (target from the stored files)."""
-    from core.interpolate import Keyframe
+    from core.cwf import CWF, Keyframe
     from core.io import load_reference
     from core.mesh import TriMesh
     from core.regions import labels_from_reference
@@ -88,12 +88,12 @@ def _bunny_problem():
     mesh = TriMesh(ref.V, ref.F)
     labels, _ = labels_from_reference(mesh, ref.config)
     K = ref.config["num_frame"]
-    return mesh, [Keyframe.from_full_z(0, ref.omega0, ref.z0),
-                  Keyframe.from_full_z(K - 1, ref.omega1, ref.z1)], labels
+    return mesh, [Keyframe(0, CWF.from_full_z(mesh, ref.omega0, ref.z0)),
+                  Keyframe(K - 1, CWF.from_full_z(mesh, ref.omega1, ref.z1))], labels
 
 
 def case_fast():
-    from core.interpolate import interpolate_reference
+    from core.interpolation import interpolate_reference
     from core.io import read_zvals
     with tempfile.TemporaryDirectory() as d:
         data = _bunny_data(Path(d))
@@ -111,19 +111,17 @@ def case_fast():
 
 
 def case_baseline(iters):
-    from core.geodesic import kinetic_vertex_weights
-    from core.newton import newton_reference
-    from core.objective import SpaceTimeObjective
-    from core.omega_interp import KeyframeTrack
+    from core.interpolation import (KeyframeTrack, NewtonOptions, SpaceTimeObjective,
+                                    kinetic_vertex_weights, newton_reference)
     mesh, kfs, labels = _bunny_problem()
     t0 = time.perf_counter()
-    track = KeyframeTrack(mesh, [k.frame for k in kfs], [k.omega for k in kfs],
-                          [k.amp for k in kfs], [k.z for k in kfs])
+    track = KeyframeTrack(mesh, [k.frame for k in kfs], [k.cwf.omega for k in kfs],
+                          [k.cwf.amp for k in kfs], [k.cwf.z for k in kfs])
     obj = SpaceTimeObjective(mesh, track, labels=labels,
                              vertex_weight=kinetic_vertex_weights(mesh, labels))
     hs = obj.hessian_structure()
     setup = time.perf_counter() - t0
-    res = newton_reference(obj, track.linear_z(), hs, max_iter=iters)
+    res = newton_reference(obj, track.linear_z(), hs, NewtonOptions(max_iter=iters))
     per = res.seconds / res.iterations
     return {"setup_s": setup, "iters_run": res.iterations, "s_per_iter": per,
             "extrapolated_s": setup + per * REF_LITERAL_ITERS, "energy_after": res.energy,
@@ -131,7 +129,7 @@ def case_baseline(iters):
 
 
 def case_guides(n_guide):
-    from core.interpolate import interpolate_keyframes
+    from core.interpolation import interpolate_keyframes
     mesh, kfs, labels = _bunny_problem()
     t = time.perf_counter()
     seq = interpolate_keyframes(mesh, kfs, region=labels, guide_frames=n_guide)
@@ -146,7 +144,7 @@ def case_guides(n_guide):
 def _refined(levels):
     """(mesh, keyframes, labels) of the bunny edit Loop-subdivided ``levels`` times: keyframes
     upsampled with CWF Loop, the edit region mapped by parent face (4^L·f + j)."""
-    from core.interpolate import Keyframe
+    from core.cwf import CWF, Keyframe
     from core.mesh import TriMesh
     from core.regions import RegionLabels
     from core.subdivision import Upsampler
@@ -158,14 +156,14 @@ def _refined(levels):
     perm = up.edge_permutation()
     fk = []
     for k in kfs:
-        r = up(k.omega, None, k.amp * k.z)
-        fk.append(Keyframe.from_full_z(k.frame, r.omega[perm], r.z))
+        r = up(k.cwf.omega, None, k.cwf.full_z())
+        fk.append(Keyframe(k.frame, CWF.from_full_z(fine, r.omega[perm], r.z)))
     return fine, fk, RegionLabels(fine, np.repeat(labels.face_labels, 4 ** levels))
 
 
 def _timed(mesh, kfs, **kw):
     """Interpolate and report seconds, iterations, objective and peak memory."""
-    from core.interpolate import interpolate_keyframes
+    from core.interpolation import interpolate_keyframes
     t = time.perf_counter()
     seq = interpolate_keyframes(mesh, kfs, **kw)
     wall = time.perf_counter() - t

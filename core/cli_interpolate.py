@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import Cancelled, CWFError
-from .interpolate import METHODS, interpolate_reference
+from .interpolation import METHODS, interpolate_reference
 from .io import write_amp, write_omega, write_zvals
 
 __all__ = ["add_interpolate_parser", "run_interpolate", "write_sequence_reference"]

@@ -13,7 +13,7 @@ import numpy as np
 from .errors import CWFError
 
 __all__ = [
-    "CWF", "validate_cwf", "corner_vectors", "project_corner_vectors", "vertex_a_omega2",
+    "CWF", "Keyframe", "validate_cwf", "unit_phase", "rotate", "corner_vectors", "project_corner_vectors", "vertex_a_omega2",
     "consistency_split", "vector_field_to_omega", "face_vectors", "vertex_vectors",
     "compatibility_energy", "unit_energy", "edge_incompatibility",
 ]
@@ -47,6 +47,29 @@ def validate_cwf(mesh, omega=None, amp=None, z=None):
     return omega, amp, z
 
 
+def unit_phase(z):
+    """z/|z| per entry, 0 where z = 0 (the unit phase z̃ of a full value z = a·z̃, A §1.3).
+
+    z : (...) complex128  ->  (...) complex128 with |z̃| = 1 where z ≠ 0
+    """
+    z = np.asarray(z, dtype=np.complex128)
+    a = np.abs(z)
+    return np.where(a > 0, z / np.where(a > 0, a, 1.0), 0.0)
+
+
+def rotate(u, axis, angle, *, axial=None):
+    """Rodrigues rotation of vectors u about unit axes by angles (radians, counter-clockwise).
+
+    u, axis : (..., 3) float64; angle : (...) float64  ->  (..., 3) float64
+    axial : (...) float64 or None   axis·u when the caller has it (else computed by einsum;
+        einsum and ``np.sum(axis * u, -1)`` round differently in the last bit)
+    """
+    if axial is None:
+        axial = np.einsum("...k,...k->...", axis, u)
+    c, s = np.cos(angle)[..., None], np.sin(angle)[..., None]
+    return u * c + np.cross(axis, u) * s + axis * axial[..., None] * (1.0 - c)
+
+
 @dataclass(frozen=True)
 class CWF:
     """One complex wrinkle field keyframe.
@@ -63,34 +86,53 @@ class CWF:
     def from_full_z(cls, mesh, omega, zfull):
         """From the reference's full z = a·z̃ (A §1.3): a = |z|, z̃ = z/|z| (0 where z = 0)."""
         omega, _, zfull = validate_cwf(mesh, omega, None, zfull)
-        amp = np.abs(zfull)
-        zt = np.where(amp > 0, zfull / np.where(amp > 0, amp, 1.0), 0.0)
-        return cls(omega, amp, zt)
+        return cls(omega, np.abs(zfull), unit_phase(zfull))
 
     def full_z(self):
         """(n,) complex128: a·z̃."""
         return self.amp * self.z
 
     def validated(self, mesh):
+        """This CWF with its arrays converted and checked against ``mesh`` (validate_cwf)."""
         return CWF(*validate_cwf(mesh, self.omega, self.amp, self.z))
 
 
+@dataclass(frozen=True)
+class Keyframe:
+    """A CWF at an integer frame number: the input of :func:`core.interpolation.interpolate_keyframes`.
+
+    frame : int; cwf : CWF
+    """
+    frame: int
+    cwf: CWF
+
+    def __post_init__(self):
+        if isinstance(self.frame, bool) or not isinstance(self.frame, (int, np.integer)):
+            raise CWFError(f"frame: expected an integer, got {self.frame!r}")
+        if not isinstance(self.cwf, CWF):
+            raise CWFError(f"cwf: expected a core.cwf.CWF, got {type(self.cwf).__name__}")
+        object.__setattr__(self, "frame", int(self.frame))
+
+
 # --------------------------------------------------------------- corner vectors
-def corner_vectors(mesh, omega):
+def corner_vectors(mesh, omega, faces=None):
     """Per-corner frequency vectors of ALGORITHMS.md A §1.5.
 
     Parameters
     ----------
     mesh : TriMesh
     omega : (e,) float64
+    faces : (k,) int64 or None   only these faces (same operations, same rounding)
 
     Returns
     -------
-    U : (m, 3, 3) float64   U[f, c] is the tangent vector u in span(r0, r1) with
-        u·r0 = s0·ω[e0] and u·r1 = s1·ω[e1] (the two edges at corner c).
+    U : (m, 3, 3) float64, or (k, 3, 3)   U[f, c] is the tangent vector u in span(r0, r1)
+        with u·r0 = s0·ω[e0] and u·r1 = s1·ω[e1] (the two edges at corner c).
     """
     omega = np.asarray(omega, dtype=np.float64)
     e0, e1, r0, r1, s0, s1 = mesh.corner_frames()
+    if faces is not None:
+        e0, e1, r0, r1, s0, s1 = (x[faces] for x in (e0, e1, r0, r1, s0, s1))
     g00 = np.einsum("fck,fck->fc", r0, r0)
     g01 = np.einsum("fck,fck->fc", r0, r1)
     g11 = np.einsum("fck,fck->fc", r1, r1)

@@ -29,7 +29,7 @@ from typing import Optional, Sequence
 import numpy as np
 import scipy.sparse as sp
 
-from .edit import Keyframe
+from .cwf import CWF
 from .errors import CWFError, SolverError
 from .fields import (VectorHeat, omega_from_vectors, principal_direction_field,
                      project_to_tangent, smoothest_vector_field)
@@ -283,7 +283,7 @@ class Designer:
 
         Returns
         -------
-        Keyframe(omega (e,), amp (n,), z (n,) unit phase, 0 outside the influenced vertices)
+        CWF(omega (e,), amp (n,), z (n,) unit phase, 0 outside the influenced vertices)
         """
         omega, amp, infl = self.fields(sources)
         n = self.mesh.n_vertices
@@ -293,7 +293,7 @@ class Designer:
         else:
             u = self.stripes.solve_fixed(omega, ~infl, np.zeros(n), None, raw=True)
             z = np.where(infl, np.exp(1j * np.angle(u)), 0.0)
-        return Keyframe(omega, amp, z)
+        return CWF(omega, amp, z)
 
 
 def design_keyframe(mesh, sources, t_coef=1.0, s_coef=1.0, area_scaled=True):
@@ -316,7 +316,7 @@ def design_from_field(mesh, wavelength, amplitude, field=None, solver=None):
 
     Returns
     -------
-    Keyframe(omega, amp, z unit): ω = ½(v_a + v_b)·(x_b − x_a) with |v| = 2π/wavelength,
+    CWF(omega, amp, z unit): ω = ½(v_a + v_b)·(x_b − x_a) with |v| = 2π/wavelength,
     z̃ from the whole-mesh stripe solve.
     """
     lam = _num(wavelength, "wavelength", "")
@@ -343,4 +343,4 @@ def design_from_field(mesh, wavelength, amplitude, field=None, solver=None):
     omega = omega_from_vectors(mesh, X * (2 * np.pi / lam))
     solver = solver or StripeSolver(mesh)
     x = solver.eigenvector(omega)
-    return Keyframe(omega, amp, np.exp(1j * np.angle(x)))
+    return CWF(omega, amp, np.exp(1j * np.angle(x)))

@@ -18,31 +18,22 @@ and :func:`edit_from_reference` (data.json's ``region_local_details`` /
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple
-
 import numpy as np
 import scipy.sparse as sp
 
-from .cwf import validate_cwf
+from .cwf import CWF, corner_vectors, rotate, unit_phase, validate_cwf
 from .errors import CWFError, SolverError
 from .linalg import factorize
 from .regions import (Region, labels_from_reference, labels_from_regions,
                       region_from_faces, region_from_weights)
 from .stripes import StripeSolver
 
-__all__ = ["VertexOps", "RegionEdit", "Keyframe", "edited_omega_amp", "blend_omega",
+__all__ = ["VertexOps", "RegionEdit", "edited_omega_amp", "blend_omega",
            "blend_amp", "target_z", "edit_keyframe", "edit_from_reference",
            "ops_from_reference", "REG"]
 
 REG = 1e-3
 """Weight of the ‖x − x⁰‖² regulariser of the interface blends (A §3.4, §3.5)."""
-
-
-class Keyframe(NamedTuple):
-    """A keyframe: omega (e,) float64, amp (n,) float64, z (n,) complex128 unit phase z̃."""
-    omega: np.ndarray
-    amp: np.ndarray
-    z: np.ndarray
 
 
 @dataclass
@@ -132,23 +123,6 @@ class RegionEdit:
 
 
 # ------------------------------------------------------------------ A §3.3
-def _corner_vectors(r0, r1, b0, b1):
-    """cwf.corner_vectors on a subset of corners (same operations, same rounding)."""
-    g00 = np.einsum("fck,fck->fc", r0, r0)
-    g01 = np.einsum("fck,fck->fc", r0, r1)
-    g11 = np.einsum("fck,fck->fc", r1, r1)
-    det = g00 * g11 - g01 * g01
-    x0 = (g11 * b0 - g01 * b1) / det
-    x1 = (g00 * b1 - g01 * b0) / det
-    return x0[..., None] * r0 + x1[..., None] * r1
-
-
-def _rotate(U, n, theta):
-    """Rotate vectors U (k, 3) about unit axes n (k, 3) by angles theta (k,) (Rodrigues)."""
-    c, s = np.cos(theta)[:, None], np.sin(theta)[:, None]
-    return U * c + np.cross(n, U) * s + n * np.sum(n * U, axis=1, keepdims=True) * (1 - c)
-
-
 def edited_omega_amp(mesh, omega0, amp0, ops):
     """Edited ω and amplitude before blending: the literal corner loop of A §3.3.
 
@@ -185,10 +159,10 @@ def edited_omega_amp(mesh, omega0, amp0, ops):
     if act.size:
         e0, e1, r0, r1, s0, s1 = (x[act] for x in (e0, e1, r0, r1, s0, s1))
         Fa, ed = F[act], ed_all[act]
-        U = _corner_vectors(r0, r1, s0 * omega0[e0], s1 * omega0[e1])
+        U = corner_vectors(mesh, omega0, act)
         nrm = np.repeat(mesh.face_normals[act][:, None, :], 3, axis=1)
-        Ur = _rotate(U.reshape(-1, 3), nrm.reshape(-1, 3),
-                     ops.angle[Fa].ravel()).reshape(U.shape)
+        # n·U by np.sum: the rounding the reference figures of the edit were pinned with
+        Ur = rotate(U, nrm, ops.angle[Fa], axial=np.sum(nrm * U, axis=-1))
         Ur = Ur * ops.freq_scale[Fa][..., None]
         c0 = s0 * np.einsum("fck,fck->fc", Ur, r0) / (2.0 * d[e0])
         c1 = s1 * np.einsum("fck,fck->fc", Ur, r1) / (2.0 * d[e1])
@@ -303,19 +277,19 @@ def target_z(mesh, labels, omega1, amp1, z0_full, solver=None):
 
 # ------------------------------------------------------------------ drivers
 def _run(mesh, omega0, amp0, z0_unit, z0_full, ops, labels, whole_mesh, solver):
-    """Shared pipeline; returns (Keyframe with unit z, full z¹)."""
+    """Shared pipeline; returns (CWF with unit z, full z¹)."""
     omega_edit, amp_edit = edited_omega_amp(mesh, omega0, amp0, ops)
     if whole_mesh:
         solver = solver or StripeSolver(mesh)
         x = solver.eigenvector(omega_edit, amp_edit)
         unit = np.exp(1j * np.angle(x))
-        return Keyframe(omega_edit, amp_edit, unit), amp_edit * unit
+        return CWF(omega_edit, amp_edit, unit), amp_edit * unit
     omega1 = blend_omega(mesh, labels, omega_edit, omega0)
     amp1 = blend_amp(mesh, labels, amp_edit, amp0, omega1)
     z1, unit = target_z(mesh, labels, omega1, amp1, z0_full, solver)
     fix = labels.V_fix
     # a¹ = |z¹| (A §3.6): on V_fix that is a⁰, kept bit for bit; likewise z̃⁰ there.
-    return Keyframe(omega1, np.where(fix, amp0, amp1), np.where(fix, z0_unit, unit)), z1
+    return CWF(omega1, np.where(fix, amp0, amp1), np.where(fix, z0_unit, unit)), z1
 
 
 def edit_keyframe(mesh, omega, amp, z, regions, *, solver=None):
@@ -337,7 +311,7 @@ def edit_keyframe(mesh, omega, amp, z, regions, *, solver=None):
 
     Returns
     -------
-    Keyframe(omega1 (e,), amp1 (n,), z1 (n,) unit)
+    CWF(omega1 (e,), amp1 (n,), z1 (n,) unit)
         On V_fix the amplitude and z̃ are kept bit for bit, and so is ω on every E_fix edge
         without an endpoint in V_sel (all of E_fix unless a fixed face touches a selected
         vertex, which needs a very thin interface: there the reference's corner loop mixes
@@ -444,6 +418,6 @@ def edit_from_reference(mesh, omega0, z0_full, config, *, solver=None):
     omega0, _, z0_full = validate_cwf(mesh, omega0, None, z0_full)
     ops, labels, whole = ops_from_reference(mesh, config)
     amp0 = np.abs(z0_full)
-    z0_unit = np.where(amp0 > 0, z0_full / np.where(amp0 > 0, amp0, 1.0), 0.0)
+    z0_unit = unit_phase(z0_full)
     kf, z1 = _run(mesh, omega0, amp0, z0_unit, z0_full, ops, labels, whole, solver)
     return kf.omega, kf.amp, z1

@@ -37,6 +37,7 @@ from functools import cached_property
 import numpy as np
 
 from .errors import CWFError
+from .mesh import _readonly
 
 __all__ = ["FIXED", "INTERFACE", "SELECTED", "Region", "RegionLabels", "grow_faces",
            "region_from_seed", "region_from_faces", "region_from_vertices",
@@ -44,12 +45,6 @@ __all__ = ["FIXED", "INTERFACE", "SELECTED", "Region", "RegionLabels", "grow_fac
            "labels_from_reference", "vertex_weights"]
 
 FIXED, INTERFACE, SELECTED = 0, 1, 2
-
-
-def _readonly(a):
-    a = np.ascontiguousarray(a)
-    a.flags.writeable = False
-    return a
 
 
 def _int_arg(value, name, minimum=0):

@@ -25,6 +25,7 @@ from functools import cached_property
 import numpy as np
 import scipy.sparse as sp
 
+from .cwf import unit_phase
 from .errors import CWFError
 from .loop_stencils import LevelTopology, loop_alpha, sec_edges
 from .mesh import TriMesh
@@ -504,8 +505,7 @@ class Upsampler:
         if z is None or omega is None:
             raise CWFError("omega and z are required")
         if amp is not None:
-            mod = np.abs(z)
-            z = amp * np.where(mod > 0, z / np.where(mod > 0, mod, 1.0), 0.0)
+            z = amp * unit_phase(z)
         amp_in = np.abs(z)
         w = omega[self.mc_of_sec] if self.levels else omega
         S1_last = None                      # the finest S1 @ ω is left to the result

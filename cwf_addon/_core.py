@@ -28,7 +28,7 @@ def submodule(name):
 
 
 # Import the submodules the add-on uses, so ``core.<name>`` works as an attribute.
-for _name in ("cwf", "io", "stripes", "regions", "edit", "subdivision", "interpolate"):
+for _name in ("cwf", "io", "stripes", "regions", "edit", "subdivision", "interpolation"):
     submodule(_name)
 
 errors = core.errors

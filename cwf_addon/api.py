@@ -160,8 +160,7 @@ def import_reference(data_json, name=None, scene=None):
         kind1 = 'IMPORTED'
     else:
         omega1, amp1, z1 = core.edit.edit_from_reference(mesh, ref.omega0, z0, cfg)
-        mod = np.abs(z1)
-        kf1 = core.cwf.CWF(omega1, amp1, np.where(mod > 0, z1 / np.where(mod > 0, mod, 1), 0))
+        kf1 = core.cwf.CWF(omega1, amp1, core.cwf.unit_phase(z1))
         # Stored as computed (IMPORTED): the reference's seed-face region is not exactly a
         # vertex-group region, so the authoring tools must not re-derive this edit.
         kind1 = 'IMPORTED'

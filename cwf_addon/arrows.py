@@ -297,5 +297,4 @@ def design_from_sources(design, mesh, sources):
                          direction=tuple(float(x) for x in d["vector"]))
            for d in sources]
     key = (mesh.fingerprint, 0, ("designer", cache.positions_digest(mesh.V)))
-    k = cache.get(key, lambda: design.Designer(mesh)).design(src)
-    return _core.core.cwf.CWF(np.asarray(k.omega), np.asarray(k.amp), np.asarray(k.z))
+    return cache.get(key, lambda: design.Designer(mesh)).design(src)

@@ -498,9 +498,8 @@ def region_edits(obj, mesh, frame, fcurves=None):
 def edit_keyframe(obj, mesh, base, frame, fcurves=None, solver=None):
     """``core.cwf.CWF``: the §6.2 edit of ``base`` (a CWF) by the regions at ``frame``."""
     edit = _core.submodule("edit")
-    k = edit.edit_keyframe(mesh, base.omega, base.amp, base.z,
-                           region_edits(obj, mesh, frame, fcurves), solver=solver)
-    return _core.core.cwf.CWF(np.asarray(k.omega), np.asarray(k.amp), np.asarray(k.z))
+    return edit.edit_keyframe(mesh, base.omega, base.amp, base.z,
+                              region_edits(obj, mesh, frame, fcurves), solver=solver)
 
 
 def _base_before(obj, frame, mesh):
@@ -584,7 +583,7 @@ def collect_wrinkle_keyframes(obj, mesh=None):
 def edit_region_labels(obj, mesh=None):
     """``core.regions.RegionLabels`` of all the object's regions (selected / interface /
     fixed faces), or None without regions: the ``region`` argument of
-    ``core.interpolate.interpolate_keyframes`` (active set and kinetic weight, A §2.6–2.7)."""
+    ``core.interpolation.interpolate_keyframes`` (active set and kinetic weight, A §2.6–2.7)."""
     from . import bridge
     s = _settings(obj)
     if not len(s.regions):

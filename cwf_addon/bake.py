@@ -6,7 +6,7 @@ Three steps, so that a cancel or an error leaves the scene exactly as it was:
    (rest mesh, keyframes with the topology check, the evaluated base positions per frame
    when the base deforms; the current frame is restored afterwards).
 2. :func:`compute` (any thread; numpy only, no ``bpy``) is the job: one space-time
-   interpolation over all keyframes (core.interpolate), then per frame the CWF upsampling
+   interpolation over all keyframes (core.interpolation), then per frame the CWF upsampling
    (core.subdivision.Upsampler, cached) and the displacement ``x + s·Re(z')·n`` along the
    normals of the (deformed) fine surface. Returns a :class:`BakeResult` of float32 arrays.
 3. :func:`write` (main thread) creates the result object (shape keys with CONSTANT
@@ -115,13 +115,9 @@ def interpolate_sequence(mesh, keyframes, frames, progress, should_cancel, **opt
     if len(keyframes) == 1:
         progress(1.0, "one keyframe: constant")
         return [keyframes[0][1]] * frames.size
-    interp = _core.submodule("interpolate")
-    if interp is None or not hasattr(interp, "interpolate_keyframes"):
-        raise _core.CWFError("core.interpolate is not available in this build: "
-                             "bake with a single keyframe or a precomputed sequence")
-    kfs = [interp.Keyframe(int(f), c.omega, c.amp, c.z) for f, c in keyframes]
-    solved = interp.interpolate_keyframes(mesh, kfs, progress=progress,
-                                          should_cancel=should_cancel, **options)
+    kfs = [_core.core.cwf.Keyframe(int(f), c) for f, c in keyframes]
+    solved = _core.core.interpolation.interpolate_keyframes(
+        mesh, kfs, progress=progress, should_cancel=should_cancel, **options)
     by_frame = _sequence_by_frame(solved, kf_frames)
     first, last = int(kf_frames[0]), int(kf_frames[-1])
     return [by_frame[min(max(int(f), first), last)] for f in frames]
@@ -176,7 +172,6 @@ def compute(inp: BakeInput, progress, should_cancel):
     positions = np.empty((k, nf, 3), dtype=np.float32)
     amp = np.empty((k, nf), dtype=np.float32)
     phase = np.empty((k, nf), dtype=np.float32)
-    vertex_normals = _core.core.subdivision.vertex_normals
     s = float(inp.scale)
     t2 = time.perf_counter()
     prev = None
@@ -194,11 +189,8 @@ def compute(inp: BakeInput, progress, should_cancel):
             amp[i] = r.amp
             phase[i] = np.angle(r.z)
         if inp.deformed is not None:
-            X = inp.deformed[i]
-            for S in up.S0:
-                X = S @ X
-            N = vertex_normals(X, Ff)
-            positions[i] = X + (s * zr)[:, None] * N
+            X = up.fine_positions(inp.deformed[i])
+            positions[i] = X + (s * zr)[:, None] * up.fine_normals(X)
         elif prev is None or c is not prev:
             positions[i] = Vf + (s * zr)[:, None] * np.asarray(up.N)
         prev = c
@@ -225,7 +217,7 @@ def gather(obj, scene=None, frames=None, levels=None, pc2_path=None, use_pc2=Non
     pc2_path : path or None; ``use_pc2`` None means the object's setting
     sequence : optional list of per-frame CWFs replacing the interpolation
     deform : 'AUTO' | 'ON' | 'OFF' or None (object setting)
-    interp_options : dict of keyword arguments for core.interpolate.interpolate_keyframes
+    interp_options : dict of keyword arguments for core.interpolation.interpolate_keyframes
         (``region`` defaults to the labels of the object's regions, see
         :func:`region_labels`; ``ratios``, ``guide_frames``, ``solver``, …)
     precision : 'double' | 'single' or None (object setting ``use_single_precision``):

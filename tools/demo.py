@@ -2,7 +2,7 @@
 
 1. ``python -m cwf_addon bake-data ../shared/data/bunny_localRotation/data.json`` in this
    process (the bpy module): import the mesh and keyframe 0, build the target keyframe from
-   data.json's region edit (core.edit), interpolate all 51 frames (core.interpolate, one
+   data.json's region edit (core.edit), interpolate all 51 frames (core.interpolation, one
    space-time solve), bake one shape key per frame on our Loop mesh (core.subdivision).
 2. Add a camera, a light and a clay material; save ``out/bunny.blend``.
 3. Render frames 1, 26 and 51 with Cycles on the CPU (320×240, 16 samples) to

@@ -353,8 +353,6 @@ def _two_keyframes(ext):
 
 
 def test_interpolated_bake_holds_keyframes_and_range_ends(ext):
-    if not hasattr(getattr(ext.core, "interpolate", None), "interpolate_keyframes"):
-        pytest.skip("core.interpolate.interpolate_keyframes has not landed")
     api = ext.cwf_addon.api
     ob, mesh, a, b = _two_keyframes(ext)
     seen = []
@@ -373,8 +371,6 @@ def test_interpolated_bake_holds_keyframes_and_range_ends(ext):
 
 
 def test_cancel_during_interpolation_leaves_scene_unchanged(ext):
-    if not hasattr(getattr(ext.core, "interpolate", None), "interpolate_keyframes"):
-        pytest.skip("core.interpolate.interpolate_keyframes has not landed")
     api = ext.cwf_addon.api
     ob, _, _, _ = _two_keyframes(ext)
     before = data_snapshot()

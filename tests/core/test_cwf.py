@@ -1,9 +1,10 @@
 import numpy as np
 import pytest
 
-from core.cwf import (CWF, compatibility_energy, consistency_split, corner_vectors,
-                      edge_incompatibility, face_vectors, project_corner_vectors, unit_energy,
-                      validate_cwf, vector_field_to_omega, vertex_a_omega2, vertex_vectors)
+from core.cwf import (CWF, Keyframe, compatibility_energy, consistency_split, corner_vectors,
+                      edge_incompatibility, face_vectors, project_corner_vectors, rotate,
+                      unit_energy, unit_phase, validate_cwf, vector_field_to_omega,
+                      vertex_a_omega2, vertex_vectors)
 from core.errors import CWFError
 from core.io import read_omega, read_zvals
 from core.mesh import TriMesh
@@ -96,3 +97,53 @@ def test_cwf_from_full_z_and_validation():
         validate_cwf(m, z=zz)
     with pytest.raises(CWFError, match=r"where: expected 'vertex' or 'face'"):
         vector_field_to_omega(m, np.zeros((m.n_vertices, 3)), where="edge")
+
+
+def test_unit_phase_is_z_over_its_modulus_and_zero_at_zero():
+    z = np.array([3 + 4j, 0j, -2.0, 1e-300j])
+    u = unit_phase(z)
+    np.testing.assert_allclose(u[[0, 2, 3]], [0.6 + 0.8j, -1.0, 1j], rtol=1e-15)
+    assert u[1] == 0
+    rng = np.random.default_rng(4)
+    z = rng.standard_normal((5, 7)) + 1j * rng.standard_normal((5, 7))
+    assert np.allclose(np.abs(unit_phase(z)), 1.0, atol=1e-15)
+    np.testing.assert_allclose(np.abs(z) * unit_phase(z), z, rtol=1e-15)
+
+
+def test_rotate_is_rodrigues_about_the_axis():
+    """Quarter turn about z maps x to y; any rotation keeps lengths and the axial part, and
+    a precomputed axis·u gives the same rotation."""
+    x = np.array([[1.0, 0, 0]])
+    np.testing.assert_allclose(rotate(x, np.array([[0, 0, 1.0]]), np.array([np.pi / 2])),
+                               [[0, 1.0, 0]], atol=1e-15)
+    rng = np.random.default_rng(1)
+    u = rng.standard_normal((4, 3, 3))
+    n = rng.standard_normal((4, 3, 3))
+    n /= np.linalg.norm(n, axis=-1, keepdims=True)
+    t = rng.uniform(-np.pi, np.pi, (4, 3))
+    r = rotate(u, n, t)
+    np.testing.assert_allclose(np.linalg.norm(r, axis=-1), np.linalg.norm(u, axis=-1),
+                               rtol=1e-14)
+    np.testing.assert_allclose(np.sum(r * n, -1), np.sum(u * n, -1), atol=1e-14)
+    np.testing.assert_allclose(rotate(u, n, t, axial=np.sum(n * u, -1)), r, atol=1e-15)
+    np.testing.assert_allclose(rotate(r, n, -t), u, atol=1e-14)
+
+
+def test_keyframe_pairs_a_frame_with_a_cwf():
+    mesh = TriMesh(*disc(rings=2, seed=1))
+    c = CWF(np.zeros(mesh.n_edges), np.ones(mesh.n_vertices), np.ones(mesh.n_vertices, complex))
+    k = Keyframe(np.int64(4), c)
+    assert k.frame == 4 and type(k.frame) is int and k.cwf is c
+    with pytest.raises(AttributeError):
+        k.frame = 5                                     # frozen
+    with pytest.raises(CWFError, match="frame: expected an integer, got 2.5"):
+        Keyframe(2.5, c)
+    with pytest.raises(CWFError, match="cwf: expected a core.cwf.CWF, got tuple"):
+        Keyframe(1, (c.omega, c.amp, c.z))
+
+
+def test_corner_vectors_of_a_face_subset_equal_the_full_ones_bit_for_bit():
+    mesh = TriMesh(*bunny())
+    w = read_omega(BUNNY / "omega.txt")
+    faces = np.array([5, 17, 400, 999])
+    assert np.array_equal(corner_vectors(mesh, w, faces), corner_vectors(mesh, w)[faces])

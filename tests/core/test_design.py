@@ -47,7 +47,7 @@ def test_single_source_on_plane_wavelength(plane, radius):
     assert np.all(kf.z[~infl] == 0) and np.all(kf.omega[~np.isin(
         np.arange(mesh.n_edges), mesh.face_edges[np.any(infl[mesh.F], 1)])] == 0)
     np.testing.assert_allclose(np.abs(kf.z[infl]), 1.0, rtol=1e-14)
-    validate_cwf(mesh, *kf)
+    validate_cwf(mesh, kf.omega, kf.amp, kf.z)
 
 
 def test_single_source_on_sphere_wavelength_and_amplitude(sphere):
@@ -117,7 +117,7 @@ def test_design_from_field(plane):
     np.testing.assert_allclose(kf.amp, 0.01)
     small = TriMesh(*icosphere(3))
     ks = design_from_field(small, 0.3, 0.01)                  # smoothest field
-    om, amp, z = validate_cwf(small, *ks)
+    om, amp, z = validate_cwf(small, ks.omega, ks.amp, ks.z)
     np.testing.assert_allclose(np.abs(z), 1.0, rtol=1e-12)
     # ω has the requested wavelength away from the field's singularities
     X = vertex_vectors(small, om)

@@ -202,7 +202,7 @@ def test_result_is_valid_keyframe(bunny_ref):
     kf = edit_keyframe(mesh, c.omega, c.amp, c.z, [
         RegionEdit(region_from_seed(mesh, 532, 4, 2), rotate_deg=45, amp_scale=2),
         RegionEdit(region_from_seed(mesh, 10, 2, 2), freq_scale=1.5, coupled=True)])
-    om, amp, z = validate_cwf(mesh, *kf)
+    om, amp, z = validate_cwf(mesh, kf.omega, kf.amp, kf.z)
     assert np.all(amp >= 0)
     np.testing.assert_allclose(np.abs(z), 1.0, rtol=1e-12)
 
@@ -274,4 +274,5 @@ def test_reference_enlarge_coupled_equals_general_api_and_is_deterministic(bunny
     np.testing.assert_allclose(kf.amp * kf.z, z, atol=1e-15)
     kf2 = edit_keyframe(mesh, c.omega, c.amp, c.z, RegionEdit(
         region_from_seed(mesh, 532, 7, 3), freq_scale=2.0, coupled=True))
-    assert all(np.array_equal(a, b) for a, b in zip(kf, kf2))      # deterministic
+    assert all(np.array_equal(getattr(kf, f), getattr(kf2, f))
+               for f in ("omega", "amp", "z"))                         # deterministic

@@ -6,14 +6,18 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from core.errors import Cancelled, CWFError
-from core.interpolate import Keyframe, interpolate_keyframes, interpolate_reference
+from core.errors import Cancelled, CWFError, SolverError
+from core.cwf import CWF, Keyframe
 from core.io import read_amp, read_omega, read_zvals
 from core.mesh import TriMesh
-from core.newton import newton_pcg, newton_reference
-from core.objective import SpaceTimeObjective
-from core.omega_interp import KeyframeTrack, omega_interp
+from core.interpolation import (NewtonOptions, SpaceTimeObjective, interpolate_keyframes,
+                                interpolate_reference, newton_pcg, newton_reference)
+from core.interpolation.omega_interp import KeyframeTrack, omega_interp
 from tests.core.fixtures import BUNNY, disc
+
+
+def _kf(frame, omega, amp, z):
+    return Keyframe(frame, CWF(omega, amp, z))
 
 
 def _rot(theta):
@@ -36,13 +40,13 @@ def _rotating_pair(mesh, theta=np.deg2rad(80), k=7.0):
     w0, z0 = _wave(mesh, v0)
     w1, z1 = _wave(mesh, _rot(theta) @ v0)
     a = np.ones(mesh.n_vertices)
-    return v0, theta, [Keyframe(0, w0, a, z0), Keyframe(8, w1, a, z1)]
+    return v0, theta, [_kf(0, w0, a, z0), _kf(8, w1, a, z1)]
 
 
 def test_rigid_rotation_of_a_plane_wave_rotates_at_constant_speed(flat):
     v0, theta, (k0, k1) = _rotating_pair(flat, np.deg2rad(120))
     for t in np.linspace(0, 1, 9):
-        w = omega_interp(flat, k0.omega, k1.omega, k0.amp, k1.amp, t)
+        w = omega_interp(flat, k0.cwf.omega, k1.cwf.omega, k0.cwf.amp, k1.cwf.amp, t)
         expect = flat.d0 @ (flat.V @ (_rot(t * theta) @ v0))
         assert np.abs(w - expect).max() <= 1e-10 * np.abs(expect).max()
     # the sequence's reference ω: measured angle of the recovered frequency = t·θ
@@ -67,7 +71,7 @@ def test_amplitude_weighting_of_the_magnitude(flat):
 def test_two_equal_keyframes_give_a_constant_sequence(flat):
     w, z = _wave(flat, np.array([4.0, 3.0, 0]))
     a = 0.5 + 0.1 * flat.V[:, 0] ** 2
-    seq = interpolate_keyframes(flat, [Keyframe(3, w, a, z), Keyframe(9, w, a, z)])
+    seq = interpolate_keyframes(flat, [_kf(3, w, a, z), _kf(9, w, a, z)])
     assert np.array_equal(seq.frames, np.arange(3, 10))
     assert np.abs(seq.z - z).max() <= 1e-12
     assert np.abs(seq.omega - w).max() <= 1e-12
@@ -77,21 +81,21 @@ def test_two_equal_keyframes_give_a_constant_sequence(flat):
 
 def _small_obj(flat, K=9):
     _, _, kf = _rotating_pair(flat)
-    track = KeyframeTrack(flat, [0, K - 1], [k.omega for k in kf], [k.amp for k in kf],
-                          [k.z for k in kf])
+    track = KeyframeTrack(flat, [0, K - 1], [k.cwf.omega for k in kf],
+                          [k.cwf.amp for k in kf], [k.cwf.z for k in kf])
     return track, SpaceTimeObjective(flat, track)
 
 
 def test_pcg_and_direct_solvers_agree_and_solution_is_a_fixed_point(flat):
     track, obj = _small_obj(flat)
     Z0 = track.linear_z()
-    fast = newton_pcg(obj, Z0, grad_tol=1e-9)
-    ref = newton_reference(obj, Z0, grad_tol=1e-9)
+    fast = newton_pcg(obj, Z0, options=NewtonOptions(grad_tol=1e-9))
+    ref = newton_reference(obj, Z0, options=NewtonOptions(grad_tol=1e-9))
     assert fast.grad_norm < 1e-7 and ref.grad_norm < 1e-7
     assert fast.energy == pytest.approx(ref.energy, rel=1e-10)
     assert np.abs(fast.Z - ref.Z).max() <= 1e-6
     # starting from the answer, the solver stays there
-    again = newton_pcg(obj, fast.Z, grad_tol=1e-9)
+    again = newton_pcg(obj, fast.Z, options=NewtonOptions(grad_tol=1e-9))
     assert again.iterations <= 1
     assert np.abs(again.Z - fast.Z).max() <= 1e-9
     # the reference's stopping rules are honoured (gradient below tolerance)
@@ -103,8 +107,8 @@ def test_pcg_stops_at_the_round_off_floor(flat):
     iterations after the converged run, at the same minimum (no iterations at the floor)."""
     track, obj = _small_obj(flat)
     Z0 = track.linear_z()
-    conv = newton_pcg(obj, Z0, grad_tol=1e-9)
-    floor = newton_pcg(obj, Z0, grad_tol=0.0)
+    conv = newton_pcg(obj, Z0, options=NewtonOptions(grad_tol=1e-9))
+    floor = newton_pcg(obj, Z0, options=NewtonOptions(grad_tol=0.0))
     assert floor.reason in ("gradient stagnation at round-off", "energy stagnation at round-off")
     assert floor.iterations <= conv.iterations + 3
     assert floor.grad_norm < 1e-9
@@ -118,7 +122,7 @@ def test_short_gaps_between_keyframes(flat, gap):
     seq = interpolate_keyframes(flat, [kf[0], replace(kf[1], frame=gap)],
                                 solver_options={"grad_tol": 1e-8})
     assert len(seq) == gap + 1
-    assert np.array_equal(seq.z[-1], kf[1].z)
+    assert np.array_equal(seq.z[-1], kf[1].cwf.z)
     assert seq.stats["grad_norm"] < 1e-8 or gap == 1
 
 
@@ -126,10 +130,11 @@ def test_preconditioner_split_does_not_change_the_solution(flat):
     """Vertices outside ``active`` only get a cheaper preconditioner; they stay variables."""
     track, obj = _small_obj(flat)
     Z0 = track.linear_z()
-    full = newton_pcg(obj, Z0, grad_tol=1e-9)
+    full = newton_pcg(obj, Z0, options=NewtonOptions(grad_tol=1e-9))
     r = np.linalg.norm(flat.V[:, :2], axis=1)
-    split = newton_pcg(obj, Z0, active=r < 0.5, grad_tol=1e-9)
-    none = newton_pcg(obj, Z0, active=np.zeros(flat.n_vertices, dtype=bool), grad_tol=1e-9)
+    split = newton_pcg(obj, Z0, options=NewtonOptions(grad_tol=1e-9), active=r < 0.5)
+    none = newton_pcg(obj, Z0, options=NewtonOptions(grad_tol=1e-9),
+                      active=np.zeros(flat.n_vertices, dtype=bool))
     for res in (split, none):
         assert res.grad_norm < 1e-7
         assert np.abs(res.Z - full.Z).max() <= 1e-6
@@ -153,16 +158,16 @@ def test_preconditioner_choices_do_not_change_the_minimum(flat):
     fallback to chains everywhere: same minimum (only the linear solves differ)."""
     track, obj = _small_obj(flat)
     Z0 = track.linear_z()
-    ref = newton_pcg(obj, Z0, grad_tol=1e-9, exact_block=True)
+    ref = newton_pcg(obj, Z0, options=NewtonOptions(grad_tol=1e-9, exact_block=True))
     for opts in ({"exact_block": False}, {"block_budget": 1.0}):
-        res = newton_pcg(obj, Z0, grad_tol=1e-9, **opts)
+        res = newton_pcg(obj, Z0, options=NewtonOptions(grad_tol=1e-9, **opts))
         assert res.grad_norm < 1e-7
         assert res.energy == pytest.approx(ref.energy, rel=1e-10)
         assert np.abs(res.Z - ref.Z).max() <= 1e-6
 
 
 def test_budget_and_coupling_rules_of_the_preconditioner(flat):
-    from core.newton import SpaceTimePreconditioner
+    from core.interpolation.preconditioners import SpaceTimePreconditioner
     track, obj = _small_obj(flat)
     hs = obj.hessian_structure()
     Z0 = track.linear_z()
@@ -182,14 +187,14 @@ def test_several_keyframes_decouple_into_segments(flat):
     kfs = []
     for fr, ang in ((0, 0.0), (4, 70.0), (10, 150.0)):
         w, z = _wave(flat, _rot(np.deg2rad(ang)) @ v0, phase=0.1 * fr)
-        kfs.append(Keyframe(fr, w, a * (1 + fr / 20), z))
+        kfs.append(_kf(fr, w, a * (1 + fr / 20), z))
     full = interpolate_keyframes(flat, kfs, solver_options={"grad_tol": 1e-9})
     left = interpolate_keyframes(flat, kfs[:2], solver_options={"grad_tol": 1e-9})
     right = interpolate_keyframes(flat, kfs[1:], solver_options={"grad_tol": 1e-9})
     assert np.array_equal(full.frames, np.arange(11))
     for k in kfs:
         i = k.frame
-        assert np.array_equal(full.z[i], k.z) and np.array_equal(full.omega[i], k.omega)
+        assert np.array_equal(full.z[i], k.cwf.z) and np.array_equal(full.omega[i], k.cwf.omega)
     assert np.abs(full.z[:5] - left.z).max() <= 1e-6
     assert np.abs(full.z[4:] - right.z).max() <= 1e-6
     assert np.allclose(full.amp[:5], left.amp) and np.allclose(full.omega[4:], right.omega)
@@ -212,10 +217,10 @@ def test_baselines(flat):
     _, _, kf = _rotating_pair(flat)
     lin = interpolate_keyframes(flat, kf, method="linear")
     t = np.arange(9)[:, None] / 8
-    assert np.allclose(lin.z, (1 - t) * kf[0].z + t * kf[1].z, atol=1e-15)
+    assert np.allclose(lin.z, (1 - t) * kf[0].cwf.z + t * kf[1].cwf.z, atol=1e-15)
     kn = interpolate_keyframes(flat, kf, method="knoppel")
     assert np.allclose(np.abs(kn.z), 1.0)
-    assert np.array_equal(kn.z[0], kf[0].z) and np.array_equal(kn.z[-1], kf[1].z)
+    assert np.array_equal(kn.z[0], kf[0].cwf.z) and np.array_equal(kn.z[-1], kf[1].cwf.z)
     # each stripe frame is compatible with its ω(t): residual well below the linear blend's
     E = flat.E
     res = lambda z, w: np.abs(z[E[:, 0]] * np.exp(1j * w) - z[E[:, 1]]).mean()
@@ -250,13 +255,13 @@ def test_region_labels_weight_the_far_field(flat):
     # outside the region both keyframes agree (as an edit leaves them)
     outside = np.ones(flat.n_vertices, dtype=bool)
     outside[flat.F[lab != FIXED].ravel()] = False
-    k1 = replace(kf[1], z=np.where(outside, kf[0].z, kf[1].z))
+    k1 = replace(kf[1], cwf=replace(kf[1].cwf, z=np.where(outside, kf[0].cwf.z, kf[1].cwf.z)))
     seq = interpolate_keyframes(flat, [kf[0], k1], region=lab, solver_options={"grad_tol": 1e-8})
     assert seq.stats["frozen_vertices"] > 0
     assert seq.stats["grad_norm"] < 1e-4          # round-off floor of weights up to 1e10
     far = np.linalg.norm(flat.V[:, :2], axis=1) > 0.9
-    assert np.abs(seq.z[:, far] - kf[0].z[far]).max() < 1e-3
-    assert np.abs(seq.z[4, ~outside] - kf[0].z[~outside]).max() > 0.1
+    assert np.abs(seq.z[:, far] - kf[0].cwf.z[far]).max() < 1e-3
+    assert np.abs(seq.z[4, ~outside] - kf[0].cwf.z[~outside]).max() > 0.1
 
 
 def test_input_errors(flat):
@@ -267,7 +272,7 @@ def test_input_errors(flat):
         interpolate_keyframes(flat, [kf[0], replace(kf[1], frame=0)])
     with pytest.raises(CWFError, match="method: expected one of cwf, linear, knoppel"):
         interpolate_keyframes(flat, kf, method="cubic")
-    bad = Keyframe(8, kf[1].omega[:-1], kf[1].amp, kf[1].z)
+    bad = _kf(8, kf[1].cwf.omega[:-1], kf[1].cwf.amp, kf[1].cwf.z)
     with pytest.raises(CWFError, match=r"keyframes\[1\] \(frame 8\): omega: expected shape"):
         interpolate_keyframes(flat, [kf[0], bad])
     with pytest.raises(CWFError, match=r"face_labels: expected shape \(96,\), got \(5,\)"):
@@ -275,6 +280,50 @@ def test_input_errors(flat):
     with pytest.raises(CWFError, match="guide_frames: 3 guide frames cannot separate"):
         interpolate_keyframes(flat, [kf[0], replace(kf[1], frame=1),
                                      replace(kf[1], frame=40)], guide_frames=3)
+    with pytest.raises(CWFError, match=r"keyframes\[1\]: expected a core.cwf.Keyframe"):
+        interpolate_keyframes(flat, [kf[0], kf[1].cwf])
+    with pytest.raises(CWFError, match="solver: expected 'pcg' or 'direct', got 'lu'"):
+        interpolate_keyframes(flat, kf, solver="lu")
+    with pytest.raises(CWFError, match="solver_options: unknown option 'gradtol'"):
+        interpolate_keyframes(flat, kf, solver_options={"gradtol": 1e-9})
+    with pytest.raises(CWFError, match=r"solver_options.max_iter: expected an integer >= 1, "
+                                       r"got 0"):
+        interpolate_keyframes(flat, kf, solver_options=NewtonOptions(max_iter=0))
+
+
+def test_solver_options_are_frozen_and_validated():
+    o = NewtonOptions(grad_tol=1e-9)
+    with pytest.raises(AttributeError):
+        o.grad_tol = 1.0
+    assert NewtonOptions.from_mapping({"grad_tol": 1e-9}) == o
+    for bad, msg in [({"eta": 0.0}, r"eta: expected > 0.0"), ({"eta": 2.0}, "eta: expected <= 1"),
+                     ({"expand": 0.5}, "expand: expected >= 1"),
+                     ({"reg_growth": 1.0}, r"reg_growth: expected > 1.0"),
+                     ({"grad_tol": float("nan")}, "grad_tol: expected a number, got nan"),
+                     ({"exact_block": 1}, "exact_block: expected True or False, got 1"),
+                     ({"refresh": 2.5}, "refresh: expected an integer >= 1, got 2.5")]:
+        with pytest.raises(CWFError, match="solver_options." + msg):
+            NewtonOptions(**bad)
+
+
+def test_divergence_stops_at_once(flat):
+    """Non-physical ratios are refused before any work, naming the ratio (a knoppel_ratio of
+    1e308 used to iterate for minutes) and so are keyframes whose a|ω|² overflows; a
+    non-finite energy stops the Newton solvers at once instead of returning NaN."""
+    _, _, kf = _rotating_pair(flat)
+    with pytest.raises(CWFError, match=r"ratios\[1\] \(knoppel_ratio\): expected a number in "
+                                       r"\(0, 1e\+12\], got 1e\+308"):
+        interpolate_keyframes(flat, kf, ratios=(1000.0, 1e308))
+    huge = [replace(k, cwf=replace(k.cwf, amp=k.cwf.amp * 1e160)) for k in kf]
+    with pytest.raises(CWFError, match="keyframes: kinetic weight not finite at vertex 0"):
+        interpolate_keyframes(flat, huge)
+    track, obj = _small_obj(flat)
+    Z0 = track.linear_z()
+    Z0[3, 5] = np.inf                                   # a diverged iterate
+    for solve in (newton_pcg, newton_reference):
+        with pytest.raises(SolverError, match="newton: energy inf / gradient norm nan is not "
+                                              "finite at iteration 0"):
+            solve(obj, Z0)
 
 
 # ---------------------------------------------------------------- bunny acceptance
@@ -327,7 +376,7 @@ class _Quadratic:
 
 
 def test_line_search_expands_a_short_step_only_while_it_pays():
-    from core.newton import _line_search
+    from core.interpolation.newton import _line_search
     t, Z = np.array([3.0, -1.0]), np.zeros(2)
     q = _Quadratic(t)
     dx = 0.25 * (t - Z)                              # a quarter of the exact step
@@ -351,8 +400,9 @@ def test_line_search_expands_a_short_step_only_while_it_pays():
 def test_step_expansion_reaches_the_same_minimum(flat):
     track, obj = _small_obj(flat)
     Z0 = track.linear_z()
-    plain = newton_pcg(obj, Z0, grad_tol=1e-9, expand=1.0, expand_exact=1.0)
-    fast = newton_pcg(obj, Z0, grad_tol=1e-9)
+    plain = newton_pcg(obj, Z0,
+                       options=NewtonOptions(grad_tol=1e-9, expand=1.0, expand_exact=1.0))
+    fast = newton_pcg(obj, Z0, options=NewtonOptions(grad_tol=1e-9))
     assert max(h["alpha"] for h in plain.history) <= 1.0
     assert max(h["alpha"] for h in fast.history) > 1.0      # expansion did happen
     assert fast.grad_norm < 1e-7 and plain.grad_norm < 1e-7

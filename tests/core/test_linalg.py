@@ -6,8 +6,9 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from core.errors import Cancelled, SolverError
-from core.linalg import (BlockTridiagonalPreconditioner, ChainPreconditioner, FramePattern,
-                         factorize, pcg)
+from core.interpolation.preconditioners import (BlockTridiagonalPreconditioner,
+                                                ChainPreconditioner, FramePattern)
+from core.linalg import factorize, pcg
 
 
 def _spd_blocks(rng, k):
@@ -95,8 +96,9 @@ def test_block_preconditioner_with_spatial_coupling_accelerates_cg():
     d2 = d2 + 2 * np.eye(2)       # the diagonal 2×2 blocks include the spatial diagonal
     M = BlockTridiagonalPreconditioner(blocks, d2, c)
     b = rng.standard_normal(H.shape[0])
-    plain = pcg(H.dot, b, lambda r: r, rtol=1e-10, maxiter=1000)
-    prec = pcg(H.dot, b, M.solve, rtol=1e-10, maxiter=1000)
+    plain = pcg(H, b, rtol=1e-10, maxiter=1000)
+    prec = pcg(H, b, rtol=1e-10, maxiter=1000,
+               M=spla.LinearOperator(H.shape, matvec=M.solve, dtype=np.float64))
     assert prec.converged and plain.converged
     assert prec.iterations < plain.iterations / 2
     assert np.allclose(prec.x, spla.spsolve(H.tocsc(), b), rtol=1e-8, atol=1e-9)
@@ -104,10 +106,26 @@ def test_block_preconditioner_with_spatial_coupling_accelerates_cg():
 
 def test_pcg_reports_negative_curvature_and_cancels():
     A = sp.diags([1.0, 2.0, -3.0])
-    res = pcg(A.dot, np.array([0.0, 0.0, 1.0]), lambda r: r)
+    res = pcg(A, np.array([0.0, 0.0, 1.0]))
     assert res.negative_curvature and res.x is None
     with pytest.raises(Cancelled):
-        pcg(sp.identity(3).dot, np.ones(3), lambda r: r, should_cancel=lambda: True)
+        pcg(sp.identity(3), np.ones(3), should_cancel=lambda: True)
+
+
+def test_pcg_arguments_follow_scipy_cg():
+    """Same positional order (A, b, x0) and keywords (rtol, maxiter, M) as scipy's cg, and
+    the same answer; a starting guess that is the solution needs no iteration."""
+    rng = np.random.default_rng(2)
+    B = rng.standard_normal((8, 8))
+    A = sp.csr_matrix(B @ B.T + 8 * np.eye(8))
+    b = rng.standard_normal(8)
+    D = sp.diags(1.0 / A.diagonal())
+    ours = pcg(A, b, None, rtol=1e-12, maxiter=100, M=D)
+    theirs, info = spla.cg(A, b, None, rtol=1e-12, maxiter=100, M=D)
+    assert ours.converged and info == 0
+    assert np.allclose(ours.x, theirs, rtol=1e-9, atol=1e-12)
+    again = pcg(A, b, ours.x, rtol=1e-6, M=D)
+    assert again.iterations <= 1 and np.allclose(again.x, ours.x, atol=1e-12)
 
 
 def test_factorize_pd_test_and_errors():

@@ -4,18 +4,17 @@ import numpy as np
 import pytest
 
 from core.errors import CWFError
-from core.geodesic import heat_geodesic_distance, kinetic_vertex_weights
+from core.geodesic import heat_geodesic_distance
 from core.io import read_amp, read_data_json, read_obj, read_omega, read_zvals
 from core.mesh import TriMesh
-from core.objective import SpaceTimeObjective, unit_block_hessian
-from core.omega_interp import KeyframeTrack
+from core.cwf import unit_phase as _unit
+from core.interpolation.hessian import unit_block_hessian
+from core.interpolation.objective import SpaceTimeObjective
+from core.interpolation.omega_interp import KeyframeTrack
+from core.interpolation.preconditioners import FrameLayout
+from core.interpolation.weights import kinetic_vertex_weights
 from core.regions import labels_from_reference
 from tests.core.fixtures import BUNNY, disc
-
-
-def _unit(z):
-    a = np.abs(z)
-    return np.where(a > 0, z / np.where(a > 0, a, 1), 0)
 
 
 @pytest.fixture(scope="module")
@@ -127,7 +126,7 @@ def test_hessian_matches_finite_differences_and_is_symmetric():
     assert abs(Hs - H[idx][:, idx]).max() <= 1e-12 * abs(H).max()
     # frame blocks are the diagonal blocks
     n2 = 2 * mesh.n_vertices
-    for p, B in enumerate(hs.frame_blocks(H)):
+    for p, B in enumerate(FrameLayout(hs).blocks(H)):
         assert abs(B - H[p * n2:(p + 1) * n2, p * n2:(p + 1) * n2]).max() == 0.0
 
 
@@ -164,7 +163,35 @@ def test_g_ave_doubles_area_without_selection():
 
 def test_objective_errors():
     mesh, track, obj = _small_problem()
-    with pytest.raises(CWFError, match="ratios: expected two positive numbers"):
+    with pytest.raises(CWFError, match=r"ratios\[0\] \(amp_ratio\): expected a number in "
+                                       r"\(0, 1e\+12\], got 0.0"):
         SpaceTimeObjective(mesh, track, ratios=(0, 1))
+    with pytest.raises(CWFError, match=r"ratios\[1\] \(knoppel_ratio\): .* got 1e\+308"):
+        SpaceTimeObjective(mesh, track, ratios=(1000, 1e308))
+    with pytest.raises(CWFError, match=r"ratios\[1\] \(knoppel_ratio\): .* got nan"):
+        SpaceTimeObjective(mesh, track, ratios=(1000, float("nan")))
+    with pytest.raises(CWFError, match="ratios: expected two numbers"):
+        SpaceTimeObjective(mesh, track, ratios=(1000,))
     with pytest.raises(CWFError, match=r"vertex_weight: expected shape \(37,\), got \(3,\)"):
         SpaceTimeObjective(mesh, track, vertex_weight=np.ones(3))
+
+
+def test_hessian_structure_is_immutable():
+    """No attribute can be added or replaced after construction and its arrays are read-only;
+    the frame-block view is a separate FrameLayout (the structure stays as built)."""
+    mesh, track, obj = _small_problem()
+    hs = obj.hessian_structure()
+    with pytest.raises(AttributeError, match="HessianStructure is immutable"):
+        hs.frame_fill = 1
+    with pytest.raises(AttributeError, match="HessianStructure is immutable"):
+        hs.var = np.arange(3)
+    with pytest.raises(ValueError):
+        hs.diag_const[0, 0] = 1.0
+    before = set(vars(hs))
+    H = hs.matrix(track.linear_z(), True)
+    layout = FrameLayout(hs)
+    fp = layout.pattern(H)
+    assert set(vars(hs)) == before and fp.ordering.fill > 0
+    assert all((B != b).nnz == 0 for B, b in zip(layout.blocks(H), [
+        H[2 * hs.q * p:2 * hs.q * (p + 1), 2 * hs.q * p:2 * hs.q * (p + 1)]
+        for p in range(hs.P)]))

@@ -1,9 +1,9 @@
 """Temporal interpolation of CWF keyframes (paper §4): the public entry points.
 
 ``interpolate_keyframes(mesh, keyframes, ...)`` returns every frame between the first and
-the last keyframe: ω(t) and a(t) explicitly (:mod:`core.omega_interp`), z̃(t) from one
-space-time solve over all frames with every keyframe fixed (:mod:`core.objective`,
-:mod:`core.newton`), or from a baseline (linear blend of z̃, per-frame Knöppel solve).
+the last keyframe: ω(t) and a(t) explicitly (:mod:`.omega_interp`), z̃(t) from one
+space-time solve over all frames with every keyframe fixed (:mod:`.objective`,
+:mod:`.newton`), or from a baseline (linear blend of z̃, per-frame Knöppel solve).
 ``interpolate_reference(data_json)`` runs the reference data format's pipeline (A §4.2).
 
 Sequence contents (all frames f_0 .. f_last, K of them):
@@ -16,50 +16,27 @@ Sequence contents (all frames f_0 .. f_last, K of them):
 from __future__ import annotations
 
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from .cwf import validate_cwf
-from .errors import CWFError
-from .geodesic import kinetic_vertex_weights
+from ..cwf import CWF, Keyframe, unit_phase
+from ..edit import edit_from_reference
+from ..errors import Cancelled, CWFError
+from ..io import load_reference
+from ..mesh import TriMesh
+from ..regions import RegionLabels, labels_from_reference
+from ..stripes import StripeSolver, stripes
 from .newton import newton_pcg, newton_reference
 from .objective import SpaceTimeObjective
 from .omega_interp import KeyframeTrack
+from .options import NewtonOptions
+from .weights import kinetic_vertex_weights
 
-__all__ = ["Keyframe", "Sequence", "interpolate_keyframes", "interpolate_reference",
-           "METHODS", "FROZEN_WEIGHT"]
+__all__ = ["Sequence", "interpolate_keyframes", "interpolate_reference", "METHODS"]
 
 METHODS = ("cwf", "linear", "knoppel")
-FROZEN_WEIGHT = 3.0
-"""Vertices whose kinetic weight w_v exceeds this get the cheap per-vertex time-chain
-preconditioner instead of the spatial block factorisation (they stay variables; solver
-option ``frozen_weight``). Measured (Newton / CG iterations, seconds; bench/interpolate.py
-cases): 10 → bunny 54 / 408, Loop ×1 68 / 562, Loop ×2 129 / 1239 in 262 s; 3 → 55 / 404,
-72 / 535, 124 / 1098 in 187 s (smaller per-frame factors, no more CG iterations); 100 → ×1
-68 / 567; 1.5 and 1 → ×1 73–76 / 563–566 (with the exact-phase time chains of
-:func:`core.newton.newton_pcg` this split only concerns the projected phase)."""
-
-
-@dataclass(frozen=True)
-class Keyframe:
-    """A keyframe at an integer frame number.
-
-    frame : int; omega : (e,) float64; amp : (n,) float64;
-    z : (n,) complex128 unit phase z̃ (use :meth:`from_full_z` for the reference's a·z̃)
-    """
-    frame: int
-    omega: np.ndarray
-    amp: np.ndarray
-    z: np.ndarray
-
-    @classmethod
-    def from_full_z(cls, frame, omega, zfull):
-        """a = |z|, z̃ = z/|z| (0 where z = 0), A §1.3."""
-        zfull = np.asarray(zfull, dtype=np.complex128)
-        amp = np.abs(zfull)
-        return cls(int(frame), np.asarray(omega, dtype=np.float64), amp,
-                   np.where(amp > 0, zfull / np.where(amp > 0, amp, 1.0), 0.0))
 
 
 @dataclass
@@ -83,7 +60,6 @@ class Sequence:
 def _labels(mesh, region):
     if region is None:
         return None
-    from .regions import RegionLabels
     if isinstance(region, RegionLabels):
         if region.face_labels.shape != (mesh.n_faces,):
             raise CWFError(f"region: labels for {region.face_labels.size} faces, mesh has "
@@ -95,21 +71,30 @@ def _labels(mesh, region):
 def _check_keyframes(mesh, keyframes):
     if len(keyframes) < 2:
         raise CWFError(f"keyframes: expected at least 2, got {len(keyframes)}")
-    kfs = sorted(keyframes, key=lambda k: int(k.frame))
+    for i, k in enumerate(keyframes):
+        if not isinstance(k, Keyframe):
+            raise CWFError(f"keyframes[{i}]: expected a core.cwf.Keyframe(frame, cwf), got "
+                           f"{type(k).__name__}")
+    kfs = sorted(keyframes, key=lambda k: k.frame)
     out = []
     for i, k in enumerate(kfs):
         try:
-            om, amp, z = validate_cwf(mesh, k.omega, k.amp, k.z)
+            cwf = k.cwf.validated(mesh)
         except CWFError as err:
             raise CWFError(f"keyframes[{i}] (frame {k.frame}): {err}") from None
-        out.append(Keyframe(int(k.frame), om, amp, z))
+        out.append(Keyframe(k.frame, cwf))
     return out
 
 
-def _progress_wrapper(progress, lo, hi):
-    if progress is None:
-        return None
-    return lambda f, msg: progress(lo + (hi - lo) * f, msg)
+def _options(solver_options):
+    if solver_options is None:
+        return NewtonOptions()
+    if isinstance(solver_options, NewtonOptions):
+        return solver_options
+    if isinstance(solver_options, Mapping):
+        return NewtonOptions.from_mapping(solver_options)
+    raise CWFError(f"solver_options: expected a NewtonOptions or a dict, got "
+                   f"{type(solver_options).__name__}")
 
 
 def _guide_positions(key_frames, n_guide):
@@ -125,21 +110,17 @@ def _guide_positions(key_frames, n_guide):
     return g
 
 
-def _solve_cwf(mesh, track, labels, weights, ratios, progress, should_cancel, solver,
-               solver_options):
+def _solve_cwf(mesh, track, labels, weights, ratios, progress, should_cancel, solver, options):
     obj = SpaceTimeObjective(mesh, track, labels=labels, vertex_weight=weights, ratios=ratios)
     Z0 = track.linear_z()
     e0 = obj.energy(Z0)
     hs = obj.hessian_structure()
-    opts = dict(solver_options or {})
     if solver == "pcg":
-        active = opts.pop("active", weights <= opts.pop("frozen_weight", FROZEN_WEIGHT))
-        res = newton_pcg(obj, Z0, hs, active=active, progress=progress,
-                         should_cancel=should_cancel, **opts)
-    elif solver == "direct":
-        res = newton_reference(obj, Z0, hs, progress=progress, should_cancel=should_cancel, **opts)
+        res = newton_pcg(obj, Z0, hs, options, active=weights <= options.frozen_weight,
+                         progress=progress, should_cancel=should_cancel)
     else:
-        raise CWFError(f"solver: expected 'pcg' or 'direct', got {solver!r}")
+        res = newton_reference(obj, Z0, hs, options, progress=progress,
+                               should_cancel=should_cancel)
     stats = {"energy_initial": e0, "energy": res.energy, "grad_norm": res.grad_norm,
              "iterations": res.iterations, "linear_iterations": res.linear_iterations,
              "stop_reason": res.reason, "solve_seconds": res.seconds,
@@ -157,11 +138,12 @@ def interpolate_keyframes(mesh, keyframes, *, region=None, ratios=(1000.0, 1000.
     Parameters
     ----------
     mesh : TriMesh
-    keyframes : list of Keyframe (≥ 2, distinct frames; sorted here)
+    keyframes : list of core.cwf.Keyframe(frame, cwf) (≥ 2, distinct frames; sorted here)
     region : RegionLabels, (m,) face labels (0 fixed / 1 interface / 2 selected) or None.
         The edit region: it sets the g_ave active set and the kinetic weight w_v of
         A §2.6–2.7 (None: w ≡ 1, all vertices active with the reference's doubled area).
-    ratios : (R_amp, R_kn)   spatial ratios (data.json spatial_ratio), default 1000, 1000
+    ratios : (R_amp, R_kn)   spatial ratios (data.json spatial_ratio amp_ratio,
+        knoppel_ratio), default 1000, 1000; each in (0, MAX_RATIO]
     method : 'cwf' (space-time solve), 'linear' (z̃ blended linearly, not renormalised:
         wrinkles fade and pop) or 'knoppel' (independent per-frame stripe solve on ω(t)
         with a(t): no temporal coherence)
@@ -173,9 +155,8 @@ def interpolate_keyframes(mesh, keyframes, *, region=None, ratios=(1000.0, 1000.
         True raises :class:`core.errors.Cancelled`
     solver : 'pcg' (fast, default) or 'direct' (the reference's solver, SuperLU per
         iteration; slow, for comparison)
-    solver_options : dict passed to the Newton solver (max_iter, grad_tol, ...; for 'pcg'
-        also ``frozen_weight`` (default :data:`FROZEN_WEIGHT`) or an explicit ``active``
-        vertex mask for the preconditioner split)
+    solver_options : NewtonOptions, a dict of its fields, or None (defaults); its
+        ``frozen_weight`` sets the preconditioner split of the 'pcg' solver
 
     Returns
     -------
@@ -184,14 +165,17 @@ def interpolate_keyframes(mesh, keyframes, *, region=None, ratios=(1000.0, 1000.
     t0 = time.perf_counter()
     if method not in METHODS:
         raise CWFError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
+    if solver not in ("pcg", "direct"):
+        raise CWFError(f"solver: expected 'pcg' or 'direct', got {solver!r}")
+    options = _options(solver_options)
     kfs = _check_keyframes(mesh, keyframes)
     frames = np.array([k.frame for k in kfs], dtype=np.int64)
     if np.any(np.diff(frames) == 0):
         i = int(np.flatnonzero(np.diff(frames) == 0)[0])
         raise CWFError(f"keyframes: two keyframes at frame {frames[i]}")
     labels = _labels(mesh, region)
-    track = KeyframeTrack(mesh, frames, [k.omega for k in kfs], [k.amp for k in kfs],
-                          [k.z for k in kfs])
+    track = KeyframeTrack(mesh, frames, [k.cwf.omega for k in kfs],
+                          [k.cwf.amp for k in kfs], [k.cwf.z for k in kfs])
     amps = track.amplitudes()
     kno = track.knoppel_omega()
     omega = track.opt_omega(kno)
@@ -205,12 +189,12 @@ def interpolate_keyframes(mesh, keyframes, *, region=None, ratios=(1000.0, 1000.
         weights = kinetic_vertex_weights(mesh, labels)
         if guide_frames is None or int(guide_frames) >= track.n_frames:
             Z, st = _solve_cwf(mesh, track, labels, weights, ratios, progress, should_cancel,
-                               solver, solver_options)
+                               solver, options)
         else:
             g = _guide_positions(frames, int(guide_frames))
             gtrack = KeyframeTrack(mesh, g, track.omega, track.amp, track.z)
             Zg, st = _solve_cwf(mesh, gtrack, labels, weights, ratios, progress,
-                                should_cancel, solver, solver_options)
+                                should_cancel, solver, options)
             Z = _blend_guides(track, g, Zg)
             stats["guide_frames"] = int(guide_frames)
         stats.update(st)
@@ -236,17 +220,13 @@ def _blend_guides(track, g, Zg):
 
 def _knoppel_frames(mesh, track, omega, amps, progress, should_cancel):
     """Baseline: an independent stripe solve per inner frame on ω(t) with a(t)."""
-    from .errors import Cancelled
-    from .stripes import StripeSolver
     solver = StripeSolver(mesh)
     Z = track.linear_z()
     inner = np.flatnonzero(~track.is_key)
     for k, i in enumerate(inner):
         if should_cancel is not None and should_cancel():
             raise Cancelled("interpolation cancelled")
-        zf = solver.solve(omega[i], amps[i])
-        a = np.abs(zf)
-        Z[i] = np.where(a > 0, zf / np.where(a > 0, a, 1.0), 0.0)
+        Z[i] = unit_phase(solver.solve(omega[i], amps[i]))
         if progress is not None:
             progress((k + 1) / inner.size, f"stripe solve frame {track.all_frames[i]}")
     return Z
@@ -262,27 +242,17 @@ def interpolate_reference(data_json, *, method="cwf", guide_frames=None, progres
 
     Returns (mesh, sequence, reference_data).
     """
-    from .io import load_reference
-    from .mesh import TriMesh
-    from .regions import labels_from_reference
-
     ref = load_reference(data_json)
     mesh = TriMesh(ref.V, ref.F)
     if ref.z0 is None:
-        from .stripes import stripes
         ref.z0 = stripes(mesh, ref.omega0, ref.amp0)
     cfg = ref.config
     labels, _ = labels_from_reference(mesh, cfg)
     if ref.omega1 is None:
-        try:
-            from .edit import edit_from_reference
-        except ImportError:
-            raise CWFError(f"{data_json}: no target keyframe files ({cfg['tar_omega']}, "
-                           f"{cfg['tar_zvals']}) and no edit module to build one") from None
         ref.omega1, ref.amp1, ref.z1 = edit_from_reference(mesh, ref.omega0, ref.z0, cfg)
     K = cfg["num_frame"]
-    kfs = [Keyframe.from_full_z(0, ref.omega0, ref.z0),
-           Keyframe.from_full_z(K - 1, ref.omega1, ref.z1)]
+    kfs = [Keyframe(0, CWF.from_full_z(mesh, ref.omega0, ref.z0)),
+           Keyframe(K - 1, CWF.from_full_z(mesh, ref.omega1, ref.z1))]
     sr = cfg["spatial_ratio"]
     seq = interpolate_keyframes(mesh, kfs, region=labels if labels.has_selection else None,
                                 ratios=(sr["amp_ratio"], sr["knoppel_ratio"]), method=method,

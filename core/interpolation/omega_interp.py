@@ -9,19 +9,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from .cwf import consistency_split, corner_vectors, project_corner_vectors
-from .errors import CWFError
+from ..cwf import consistency_split, corner_vectors, project_corner_vectors, rotate
+from ..errors import CWFError
 
 __all__ = ["omega_interp", "omega_interp_frames", "KeyframeTrack"]
 
 _EPS = 1e-10
-
-
-def _rotate(n, u, ang):
-    """Rodrigues rotation of vectors u (..., 3) about unit axes n (..., 3) by ang (...)."""
-    c, s = np.cos(ang)[..., None], np.sin(ang)[..., None]
-    ndu = np.einsum("...k,...k->...", n, u)[..., None]
-    return u * c + np.cross(n, u) * s + n * ndu * (1.0 - c)
 
 
 class _InterpPair:
@@ -56,7 +49,7 @@ class _InterpPair:
         m2 = np.where(self.zero_amp, (1.0 - t) * self.sqA + t * self.sqB,
                       ((1.0 - t) * self.aA * self.sqA + t * self.aB * self.sqB)
                       / np.where(self.zero_amp, 1.0, w))
-        U = _rotate(self.n, self.uA, t * self.phi)
+        U = rotate(self.uA, self.n, t * self.phi)
         nU = np.linalg.norm(U, axis=2)
         U = U * (np.sqrt(m2) / np.where(nU > 0, nU, 1.0))[..., None]
         return np.where(self.lin[..., None], (1.0 - t) * self.uA + t * self.uB, U)
