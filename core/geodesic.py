@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from .errors import CWFError
+from .linalg import factorize
 
 __all__ = ["heat_geodesic_distance", "kinetic_vertex_weights", "region_sources",
            "EFFECTIVE_DISTANCE_FACTOR", "WEIGHT_CAP"]
@@ -62,14 +62,14 @@ def heat_geodesic_distance(mesh, sources, t_factor=1.0):
     t = t_factor * mesh.mean_edge_length ** 2
     rhs = src.astype(np.float64)
     A = (M - t * L).tocsc()
-    u = spla.splu(A).solve(rhs)
+    u = factorize(A).solve(rhs)
     bnd = mesh.boundary_vertices
     if bnd.any():
         # libigl averages the Neumann solution with the zero-Dirichlet one on the boundary.
         free = ~bnd
         uD = np.zeros(n)
         Aff = A[free][:, free].tocsc()
-        uD[free] = spla.splu(Aff).solve(rhs[free])
+        uD[free] = factorize(Aff).solve(rhs[free])
         u = 0.5 * (u + uD)
     G = _face_gradients(mesh)
     gu = np.einsum("fj,fjk->fk", u[mesh.F], G)
@@ -80,7 +80,7 @@ def heat_geodesic_distance(mesh, sources, t_factor=1.0):
     # (−½L) φ = div subject to Σ M φ = 0 (Lagrange multiplier).
     K = sp.bmat([[-0.5 * L, sp.csc_matrix(mvec[:, None])],
                  [sp.csc_matrix(mvec[None, :]), None]], format="csc")
-    phi = spla.splu(K).solve(np.r_[div, 0.0])[:n]
+    phi = factorize(K, spd=False).solve(np.r_[div, 0.0])[:n]
     d = phi - phi[src].mean()
     if d.mean() < 0:
         d = -d

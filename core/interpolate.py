@@ -256,21 +256,20 @@ def interpolate_reference(data_json, *, method="cwf", guide_frames=None, progres
                           should_cancel=None, solver="pcg", solver_options=None):
     """The reference pipeline on a data.json folder (A §4.2), without writing anything.
 
+    ``data_json`` is a path or an already loaded :class:`core.io.ReferenceData`
+    (:func:`core.io.load_reference` completes a missing zvals.txt by a stripe solve).
     The target keyframe comes from the tar_* files beside data.json when present
     (omega_tar.txt / zvals_tar.txt by default), else from the region edit
     (:func:`core.edit.edit_from_reference`).
 
     Returns (mesh, sequence, reference_data).
     """
-    from .io import load_reference
+    from .io import ReferenceData, load_reference
     from .mesh import TriMesh
     from .regions import labels_from_reference
 
-    ref = load_reference(data_json)
+    ref = data_json if isinstance(data_json, ReferenceData) else load_reference(data_json)
     mesh = TriMesh(ref.V, ref.F)
-    if ref.z0 is None:
-        from .stripes import stripes
-        ref.z0 = stripes(mesh, ref.omega0, ref.amp0)
     cfg = ref.config
     labels, _ = labels_from_reference(mesh, cfg)
     if ref.omega1 is None:

@@ -40,7 +40,7 @@ from .errors import CWFError
 
 __all__ = ["FIXED", "INTERFACE", "SELECTED", "Region", "RegionLabels", "grow_faces",
            "region_from_seed", "region_from_faces", "region_from_vertices",
-           "region_from_weights", "labels_from_regions", "labels_from_face_labels",
+           "region_from_weights", "labels_from_regions",
            "labels_from_reference", "vertex_weights"]
 
 FIXED, INTERFACE, SELECTED = 0, 1, 2
@@ -293,11 +293,6 @@ class RegionLabels:
         c = np.bincount(self.face_labels, minlength=3)
         return (f"RegionLabels({c[SELECTED]} selected, {c[INTERFACE]} interface, "
                 f"{c[FIXED]} fixed faces)")
-
-
-def labels_from_face_labels(mesh, face_labels):
-    """:class:`RegionLabels` from a (m,) array of FIXED / INTERFACE / SELECTED."""
-    return RegionLabels(mesh, face_labels)
 
 
 def labels_from_regions(mesh, regions):

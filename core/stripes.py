@@ -148,12 +148,6 @@ class StripeSolver:
             return _realify(A)
         return A
 
-    def mass_matrix(self, real=False):
-        """B = diag(A_v): (n, n) complex CSR, or (2n, 2n) float64 with each area twice."""
-        if real:
-            return sp.diags(np.repeat(self.mesh.vertex_areas, 2)).tocsr()
-        return self.mass
-
     # ----------------------------------------------------------------- solves
     def _smallest(self, A, B, v0):
         n = A.shape[0]

@@ -1,4 +1,4 @@
-"""``python -m core edit | design | stripes`` (core/cli_edit.py)."""
+"""``python -m core edit | design | stripes`` (core/cli/edit.py, design.py, stripes.py)."""
 import json
 import shutil
 import subprocess
@@ -41,7 +41,8 @@ def test_edit_bunny_reproduces_frame50(tmp_path, capsys):
     assert np.abs(om - read_omega(BUNNY / "refOmega" / "omega_50.txt")).max() < 1e-6
     assert np.abs(amp - read_amp(BUNNY / "refAmp" / "amp_50.txt")).max() < 1e-9
     assert np.abs(z - read_zvals(BUNNY / "optZvals" / "zvals_50.txt")).max() < 1e-8
-    assert sorted(p.name for p in out.iterdir()) == ["amp.txt", "omega.txt", "zvals.txt"]
+    assert sorted(p.name for p in out.iterdir()) == [".cwf-output", "amp.txt", "omega.txt",
+                                                     "zvals.txt"]
 
 
 def _bunny_copy(tmp_path, **changes):

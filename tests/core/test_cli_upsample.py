@@ -1,5 +1,4 @@
-"""``python -m core upsample`` (core/cli_upsample.py): outputs, exit codes, messages."""
-import argparse
+"""``python -m core upsample`` (core/cli/upsample.py): outputs, exit codes, messages."""
 import gzip
 import os
 import subprocess
@@ -8,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from core.cli_upsample import add_upsample_parser, run_upsample
+from core.cli import main
 from core.io import read_obj, write_amp, write_obj, write_omega, write_zvals
 from tests.core.fixtures import HOLES
 
@@ -18,9 +17,7 @@ ZVALS0 = HOLES / "optZvals" / "zvals_0.txt"
 
 
 def run(argv):
-    parser = argparse.ArgumentParser(prog="python -m core")
-    add_upsample_parser(parser.add_subparsers(dest="command"))
-    return run_upsample(parser.parse_args(argv))
+    return main(argv)
 
 
 def base_args(out, **kw):
@@ -61,8 +58,21 @@ def test_scale_and_amp(tmp_path):
     a, b = tmp_path / "a.obj", tmp_path / "b.obj"
     assert run(base_args(a, levels=1, extra=["--scale", "3"])) == 0
     assert run(base_args(b, levels=1, zvals=tmp_path / "unit.txt",
-                         extra=["--scale", "3", "--amp", str(tmp_path / "amp.txt")])) == 0
+                         extra=["--displacement-scale", "3", "--amp",
+                                str(tmp_path / "amp.txt")])) == 0
     np.testing.assert_allclose(read_obj(a)[0], read_obj(b)[0], atol=1e-14)
+
+
+def test_scale_is_a_deprecated_alias(tmp_path, capsys):
+    a, b = tmp_path / "a.obj", tmp_path / "b.obj"
+    assert run(base_args(a, levels=1, extra=["--scale", "2.5"])) == 0
+    assert capsys.readouterr().err.strip() == (
+        "warning: --scale is deprecated, use --displacement-scale")
+    assert run(base_args(b, levels=1, extra=["--displacement-scale", "2.5"])) == 0
+    assert a.read_bytes() == b.read_bytes()
+    c = tmp_path / "c.obj"
+    assert run(base_args(c, levels=1, extra=["--displacement-scale", "1"])) == 0
+    assert a.read_bytes() != c.read_bytes()
 
 
 def _bad_cases(tmp_path):
@@ -81,7 +91,7 @@ def _bad_cases(tmp_path):
         (dict(extra=["--amp", str(negamp)]), f"error: {negamp}:4: negative amplitude"),
         (dict(levels=-1), "error: --levels: expected 0..7, got -1"),
         (dict(levels=9), "error: --levels: expected 0..7, got 9"),
-        (dict(extra=["--fields", str(tmp_path)]), f"error: {tmp_path}: --fields is a directory"),
+        (dict(extra=["--fields", str(tmp_path)]), f"error: {tmp_path}: --fields is a folder, expected a file name"),
         (dict(mesh=bowtie), f"error: {bowtie}: faces: non-manifold vertex 0"),
     ]
 
@@ -116,7 +126,8 @@ def test_python_m_core_exit_codes(tmp_path):
     h = subprocess.run([sys.executable, "-m", "core", "upsample", "--help"], cwd=ROOT, env=env,
                        capture_output=True, text=True)
     assert h.returncode == 0
-    for flag in ("--omega", "--zvals", "--amp", "--levels", "--out", "--fields", "--scale",
+    for flag in ("--omega", "--zvals", "--amp", "--levels", "--out", "--fields", "--displacement-scale",
+                 "--scale", "--max-memory",
                  "--fix-boundary"):
         assert flag in h.stdout
 

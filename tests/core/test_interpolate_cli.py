@@ -5,7 +5,8 @@ import shutil
 
 import numpy as np
 
-from core import cli_interpolate
+import core.io
+from core.cli import interpolate as cli_interpolate
 from core.cli import main
 from core.errors import Cancelled
 from core.io import read_amp, read_obj, read_omega, read_zvals
@@ -84,7 +85,7 @@ def test_errors_write_nothing(tmp_path, capsys):
     assert not out.exists()
     data = _data(tmp_path)
     assert main(["interpolate", str(data), "--out", str(out), "--guide-frames", "1"]) == 2
-    assert "--guide-frames: expected >= 2" in capsys.readouterr().err
+    assert "--guide-frames: expected 2 .. 51 (num_frame of" in capsys.readouterr().err
     assert not out.exists()
 
 
@@ -108,7 +109,7 @@ def test_failure_while_writing_leaves_no_partial_output(tmp_path, monkeypatch):
 
     def boom(*a, **k):
         raise OSError(28, "No space left on device", "somefile")
-    monkeypatch.setattr(cli_interpolate, "write_zvals", boom)
+    monkeypatch.setattr(core.io, "write_zvals", boom)
     assert main(["interpolate", str(data), "--out", str(out), "--method", "linear",
                  "--quiet"]) == 2
     assert not out.exists()

@@ -125,7 +125,7 @@ def test_data_json_errors(tmp_path):
     with pytest.raises(CWFError, match=r"missing key 'mesh_name'"):
         io.read_data_json(p)
     p.write_text(json.dumps({"mesh_name": "m.obj", "num_frame": 1}))
-    with pytest.raises(CWFError, match=r"num_frame must be >= 2, got 1"):
+    with pytest.raises(CWFError, match=r"data.json: num_frame: expected an integer 2 .. 1000000, got 1$"):
         io.read_data_json(p)
 
 
