@@ -28,6 +28,7 @@ import scipy.sparse as sp
 from .errors import CWFError
 from .loop_stencils import LevelTopology, loop_alpha, sec_edges
 from .mesh import TriMesh
+from .profiles import as_profile
 
 __all__ = ["Upsampler", "UpsampleResult", "upsample", "vertex_normals", "vertex_face_incidence"]
 
@@ -351,8 +352,18 @@ class UpsampleResult:
             a = S @ a
         return a
 
-    def wrinkled(self, scale=1.0):
-        """(n, 3) wrinkled surface ``V + scale · Re(z') · N`` (B.6, no tangent correction)."""
+    def wrinkled(self, scale=1.0, profile=None):
+        """(n, 3) wrinkled surface ``V + scale · Re(z') · N`` (B.6, no tangent correction).
+
+        ``profile`` (a :class:`~core.profiles.Profile`, a preset name or None = SINE)
+        generalises it to ``V + scale · a · P(φ) · N`` with ``a = |z'|``, ``φ = arg z'``
+        (issue 14); the sine (also any preset at sharpness 0) takes this same expression,
+        bit for bit.
+        """
+        if profile is not None:
+            profile = as_profile(profile)
+            if not profile.is_sine:
+                return self.V + (float(scale) * profile.height(self.z))[:, None] * self.N
         return self.V + (float(scale) * self.z.real)[:, None] * self.N
 
 
