@@ -1,5 +1,5 @@
 # The two set-up commands of the README: `make demo` (main job) and `make test`.
-.PHONY: demo test venv package clean
+.PHONY: demo test venv package gallery clean
 
 demo:
 	tools/venv.sh 313
@@ -7,6 +7,12 @@ demo:
 
 test:
 	tools/test.sh
+
+# The README's pictures (docs/img): bunny animation (GIF, MP4, strip), Fig. 8 methods and plot,
+# profile presets; Cycles CPU with the bpy module. Not part of `make test` (a test runs --tiny).
+gallery:
+	tools/venv.sh 313
+	.venv/bin/python tools/gallery.py
 
 venv:
 	tools/venv.sh 313
