@@ -67,11 +67,12 @@ def _reset():
 
 
 def _render_settings(scene, size, samples):
-    import _cycles  # noqa: F401  (Cycles is built into the bpy module)
+    """Cycles on the CPU; OpenImageDenoise when this bpy module is built with it."""
+    import _cycles  # Cycles' Python module, part of the bpy module
     scene.render.engine = "CYCLES"
     scene.cycles.device = "CPU"
     scene.cycles.samples = samples
-    denoise = bool(getattr(__import__("_cycles"), "with_openimagedenoise", False))
+    denoise = bool(getattr(_cycles, "with_openimagedenoise", False))
     scene.cycles.use_denoising = denoise
     if denoise:
         scene.cycles.denoiser = "OPENIMAGEDENOISE"
@@ -175,7 +176,8 @@ def grid(n, size):
     X, Y = np.meshgrid(x, x, indexing="xy")
     V = np.stack([X.ravel(), Y.ravel(), np.zeros(X.size)], 1)
     idx = np.arange((n + 1) ** 2).reshape(n + 1, n + 1)
-    a, b, c, d = idx[:-1, :-1].ravel(), idx[:-1, 1:].ravel(), idx[1:, 1:].ravel(), idx[1:, :-1].ravel()
+    a, b = idx[:-1, :-1].ravel(), idx[:-1, 1:].ravel()
+    c, d = idx[1:, 1:].ravel(), idx[1:, :-1].ravel()
     return V, np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)]).astype(np.int64)
 
 
