@@ -38,7 +38,7 @@ for p in (ROOT, ROOT / "tools"):
         sys.path.insert(0, str(p))
 BUNNY = ROOT.parent / "shared" / "data" / "bunny_localRotation" / "data.json"
 
-from gallery_images import _publish, line_plot, read_png, write_gif, write_png  # noqa: E402
+from gallery_images import line_plot, read_png, write_gif, write_png  # noqa: E402
 
 
 @dataclass(frozen=True)
@@ -154,19 +154,16 @@ def _render(scene, path):
 
 
 def _atomic_copy(src, dst):
-    fd, tmp = tempfile.mkstemp(suffix=Path(dst).suffix, dir=Path(dst).parent)
-    os.close(fd)
-    shutil.copyfile(src, tmp)
-    _publish(tmp, dst)
+    from core.atomic import atomic_write
+    with open(src, "rb") as fin, atomic_write(dst, "wb") as fout:
+        shutil.copyfileobj(fin, fout)
 
 
 # ------------------------------------------------------------------ core side
 def _interp():
-    """The core's interpolation entry points (core/interpolation/ once it has moved)."""
-    try:
-        from core.interpolation import Keyframe, interpolate_keyframes, interpolate_reference
-    except ImportError:
-        from core.interpolate import Keyframe, interpolate_keyframes, interpolate_reference
+    """The core's interpolation entry points."""
+    from core.cwf import Keyframe
+    from core.interpolation import interpolate_keyframes, interpolate_reference
     return Keyframe, interpolate_keyframes, interpolate_reference
 
 
@@ -253,6 +250,7 @@ def _video(pngs, dst, size, work):
 
 def fig8(cfg, out, work, log):
     """fig8_methods.png and fig8_plot.png: linear blend, per-frame Knöppel, CWF (Fig. 8)."""
+    from core.cwf import CWF
     from core.mesh import TriMesh
     from core.subdivision import Upsampler
     Keyframe, interpolate_keyframes, _ = _interp()
@@ -264,7 +262,7 @@ def fig8(cfg, out, work, log):
     for frame, k in ((0, (f, 0, 0)), (cfg.fig8_frames - 1, (0, f, 0))):
         k = np.array(k, float)
         om = (V[mesh.E[:, 1]] - V[mesh.E[:, 0]]) @ k
-        kfs.append(Keyframe(frame, om, np.ones(len(V)), np.exp(1j * (V @ k))))
+        kfs.append(Keyframe(frame, CWF(om, np.ones(len(V)), np.exp(1j * (V @ k)))))
     t0 = time.perf_counter()
     seqs = {m: interpolate_keyframes(mesh, kfs, method=m) for m in ("linear", "knoppel", "cwf")}
     log(f"fig8: three interpolations of {cfg.fig8_frames} frames "
