@@ -132,7 +132,8 @@ def _per_vertex(x, n, name, lo, lo_open, hi=None):
         bad |= a > hi
     if np.any(bad):
         i = int(np.flatnonzero(bad)[0])
-        rng = f"> {lo}" if lo_open else f">= {lo}" + (f" and <= {hi}" if hi is not None else "")
+        rng = (f"> {lo:g}" if lo_open else f">= {lo:g}") + \
+            (f" and <= {hi:g}" if hi is not None else "")
         raise CWFError(f"{name}: expected finite values {rng}, got {a[i]} at vertex {i}")
     return a
 
