@@ -57,13 +57,12 @@ from .linalg import factorize
 from .mesh import TriMesh
 from .strain import FaceStrain, face_strain, rest_frames, validate_positions
 from .stripes import StripeSolver, _realify
-from .wrinkle_amplitude import length_preserving_amplitude
+from .wrinkle_amplitude import AMPLITUDE_MODES, wrinkle_amplitude
 
 __all__ = ["DeformationKeyframer", "DeformationKeyframe", "CompressionField",
            "keyframe_from_deformation", "keyframes_from_deformation", "AMPLITUDE_MODES",
-           "CRITICAL_STRAIN", "SEED_WEIGHT", "SMOOTHING", "CONFIDENCE"]
+           "ANISOTROPY", "CRITICAL_STRAIN", "SEED_WEIGHT", "SMOOTHING", "CONFIDENCE"]
 
-AMPLITUDE_MODES = ("length", "constant")
 CRITICAL_STRAIN = 1e-3
 """Default ε_c: compression (1 − s) taken up in plane before wrinkles form."""
 SEED_WEIGHT = 0.0
@@ -74,6 +73,10 @@ SMOOTHING = 4.0
 CONFIDENCE = 0.5
 """κ: a vertex keeps its full amplitude where the smoothed line field |u| has at least this
 fraction of the magnitude of a coherent one (|u| = 1)."""
+ANISOTROPY = 1e-2
+"""δ: faces whose principal stretches differ by less than this carry proportionally less
+direction data (an isotropic compression has no direction; its vertices take the direction
+smoothed in from their neighbours, or the globally smoothest line field)."""
 _SEAM_FLOOR = 1e-2
 
 
@@ -196,21 +199,29 @@ class DeformationKeyframer:
         scale = _per_vertex(wavelength_scale, n, "wavelength_scale", 0.0, True)
         lam_v = lam if scale is None else lam * scale
         st = self.strain(V)
-        cf = st.compression * mesh.face_areas                    # A_f (1 − s₁)₊
-        if cf.max() <= self.critical_strain * mesh.face_areas.max():
+        comp = st.compression
+        if comp.max() <= self.critical_strain:
             z3 = np.zeros((n, 3))
             return CompressionField(z3, np.ones(n), np.zeros(n), z3, np.zeros(mesh.n_edges), st)
-        # face directions squared, in each corner's vertex frame, weighted by A_f (1 − s₁)
+        # face directions squared, in each corner's vertex frame, weighted by
+        # A_f (1 − s₁)₊ · min(1, (s₂ − s₁)/δ): an isotropic compression has no direction
+        aniso = np.minimum((st.stretch[:, 1] - st.stretch[:, 0]) / ANISOTROPY, 1.0)
+        cf = mesh.face_areas * comp * aniso
         Fv = F.ravel()
         Dc = np.repeat(st.direction_min, 3, axis=0)
         ang = np.arctan2(np.sum(Dc * conn.frame_y[Fv], 1), np.sum(Dc * conn.frame_x[Fv], 1))
         wc = np.repeat(cf, 3)
         num = np.bincount(Fv, wc * np.cos(2 * ang), n) + 1j * np.bincount(Fv, wc * np.sin(2 * ang), n)
         den = np.bincount(Fv, wc, n)
-        q = np.where(den > 0, num / np.where(den > 0, den, 1.0), 0.0)
-        cv = den / np.bincount(Fv, np.repeat(mesh.face_areas, 3), n)   # vertex compression
+        area = np.bincount(Fv, np.repeat(mesh.face_areas, 3), n)
+        if den.max() <= 1e-9 * area.max() * comp.max():
+            u = conn.smoothest_lines()                # no direction anywhere: the smoothest
+            cv = np.bincount(Fv, np.repeat(mesh.face_areas * comp, 3), n) / area
+        else:
+            q = np.where(den > 0, num / np.where(den > 0, den, 1.0), 0.0)
+            cv = den / area                                       # vertex data weight
+            u = conn.smooth_lines(q, cv / cv.max(), self.smoothing)
         cv = cv / cv.max()
-        u = conn.smooth_lines(q, cv, self.smoothing)
         phi = 0.5 * np.angle(u)
         coh = np.abs(u)
         g = cv * np.minimum(coh, 1.0)
@@ -244,38 +255,17 @@ class DeformationKeyframer:
     # ----------------------------------------------------------------- keyframe
     def amplitude(self, fld, wavelength, *, wavelength_scale=None, mask=None,
                   amplitude_mode="length", amplitude=None):
-        """Step 4: (n,) amplitude of a :class:`CompressionField`, scene units.
-
-        ``"length"``: g(2πa/λ_v) = (1 − ε_c)/s_v, capped at ``amplitude`` if given;
-        ``"constant"``: ``amplitude`` × clip((1 − ε_c − s_v)/ε_c, 0, 1) (a hard mask for
-        ε_c = 0). Both × confidence × ``mask``."""
+        """Step 4: (n,) amplitude of a :class:`CompressionField`, scene units
+        (:func:`core.wrinkle_amplitude.wrinkle_amplitude` of its stretch) × confidence ×
+        ``mask``."""
         n = self.mesh.n_vertices
         lam = _positive(wavelength, "wavelength")
         scale = _per_vertex(wavelength_scale, n, "wavelength_scale", 0.0, True)
         m = _per_vertex(mask, n, "mask", 0.0, False, 1.0)
-        if amplitude_mode not in AMPLITUDE_MODES:
-            raise CWFError(f"amplitude_mode: expected one of {', '.join(AMPLITUDE_MODES)}, "
-                           f"got {amplitude_mode!r}")
-        if amplitude is not None:
-            amplitude = float(amplitude)
-            if not np.isfinite(amplitude) or amplitude < 0:
-                raise CWFError(f"amplitude: expected a number >= 0, got {amplitude}")
-        ec = self.critical_strain
-        sv = fld.stretch
-        if amplitude_mode == "length":
-            lam_v = lam if scale is None else lam * scale
-            a = length_preserving_amplitude(np.maximum(sv, 1e-3), lam_v, ec)
-            if amplitude is not None:
-                a = np.minimum(a, amplitude)
-        else:
-            if amplitude is None:
-                raise CWFError("amplitude: required for amplitude_mode 'constant', got None")
-            excess = 1.0 - ec - sv
-            a = amplitude * (np.clip(excess / ec, 0.0, 1.0) if ec > 0 else (excess > 0) * 1.0)
+        a = wrinkle_amplitude(fld.stretch, lam if scale is None else lam * scale,
+                              amplitude_mode, amplitude, self.critical_strain)
         a = a * fld.confidence
-        if m is not None:
-            a = a * m
-        return a
+        return a if m is None else a * m
 
     def keyframe(self, V, wavelength, *, frame=0, wavelength_scale=None, mask=None,
                  amplitude_mode="length", amplitude=None, previous=None):

@@ -121,6 +121,25 @@ class VertexConnection:
         x = factorize(_realify(H), spd=True).solve(rhs)
         return x[0::2] + 1j * x[1::2]
 
+    def smoothest_lines(self):
+        """The globally smoothest line field: u (n,) complex, the smallest eigenvector of
+        :meth:`line_laplacian` (mass m_v), scaled to mass-weighted rms 1 and phase-normalised
+        (:func:`core.stripes.normalise_phase`); used where no data gives a direction."""
+        from .stripes import normalise_phase
+        n = self.mesh.n_vertices
+        L = self.line_laplacian()
+        M = sp.diags(self.mass.astype(np.complex128)).tocsr()
+        rng = np.random.default_rng(12345)
+        v0 = rng.standard_normal(n) + 1j * rng.standard_normal(n)
+        try:
+            _, X = eigsh(L, k=1, M=M, sigma=SIGMA, which="LM", v0=v0, tol=1e-10,
+                         maxiter=max(1000, 10 * n))
+        except (ArpackNoConvergence, RuntimeError, np.linalg.LinAlgError) as err:
+            raise SolverError(f"smoothest line field eigen-solve failed: {err}") from None
+        u = X[:, 0]
+        u = u / np.sqrt(np.sum(self.mass * np.abs(u) ** 2) / np.sum(self.mass))
+        return normalise_phase(u)
+
     # ------------------------------------------------------------ orientation
     def orient(self, phi, weight):
         """Smoothest orientation of the line field at angles ``phi`` (defined modulo π).

@@ -20,7 +20,10 @@ from scipy.special import ellipe, ellipk
 
 from .errors import CWFError, SolverError
 
-__all__ = ["sinusoid_length_ratio", "length_preserving_amplitude"]
+__all__ = ["sinusoid_length_ratio", "length_preserving_amplitude", "wrinkle_amplitude",
+           "AMPLITUDE_MODES"]
+
+AMPLITUDE_MODES = ("length", "constant")
 
 _SERIES = 1e-6
 """Below this excess length 1/s − 1 the two-term series q = 2√δ(1 + 3δ/8) is used (its error
@@ -96,3 +99,40 @@ def length_preserving_amplitude(stretch, wavelength, critical_strain=0.0):
                               f"{_MAX_ITER} steps (max step {np.max(np.abs(step)):.3g})")
         q[big] = x
     return q * lam / (2.0 * np.pi)
+
+
+def wrinkle_amplitude(stretch, wavelength, mode="length", amplitude=None, critical_strain=0.0):
+    """Wrinkle amplitude from the stretch along the wave direction.
+
+    Parameters
+    ----------
+    stretch : (k,) float > 0   stretch s (values below 1e-3 are taken as 1e-3)
+    wavelength : float or (k,) float > 0   deformed wavelength λ, scene units
+    mode : "length" | "constant"
+        "length": :func:`length_preserving_amplitude`, capped at ``amplitude`` if given;
+        "constant": ``amplitude`` × clip((1 − ε_c − s)/ε_c, 0, 1) (a ramp from compression
+        ε_c to 2ε_c; a hard mask s < 1 for ε_c = 0)
+    amplitude : float >= 0 or None   scene units (required for "constant")
+    critical_strain : float in [0, 1)   ε_c
+
+    Returns
+    -------
+    amp : (k,) float64, scene units, 0 where s >= 1 − ε_c.
+    """
+    if mode not in AMPLITUDE_MODES:
+        raise CWFError(f"amplitude_mode: expected one of {', '.join(AMPLITUDE_MODES)}, "
+                       f"got {mode!r}")
+    if amplitude is not None:
+        if isinstance(amplitude, bool) or not np.isfinite(amplitude) or amplitude < 0:
+            raise CWFError(f"amplitude: expected a number >= 0, got {amplitude!r}")
+        amplitude = float(amplitude)
+    s = np.asarray(stretch, dtype=np.float64)
+    if mode == "length":
+        a = length_preserving_amplitude(np.maximum(s, 1e-3), wavelength, critical_strain)
+        return a if amplitude is None else np.minimum(a, amplitude)
+    if amplitude is None:
+        raise CWFError("amplitude: required for amplitude_mode 'constant', got None")
+    excess = 1.0 - critical_strain - s
+    if critical_strain > 0:
+        return amplitude * np.clip(excess / critical_strain, 0.0, 1.0)
+    return np.where(excess > 0, amplitude, 0.0)

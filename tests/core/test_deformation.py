@@ -79,6 +79,23 @@ def test_compression_along_an_oblique_direction(rectangle):
     np.testing.assert_allclose(kf.field.stretch, 0.85, rtol=1e-12)
 
 
+def test_isotropic_compression_wrinkles_along_the_neighbours_direction(rectangle):
+    """Both stretches 0.9: no direction of its own; with nothing else it takes the smoothest
+    line field (coherent, full amplitude); beside an x-compression it takes x."""
+    V0, F, maker = rectangle
+    exact = length_preserving_amplitude(np.array([0.9]), LAM, 1e-3)[0]
+    kf = maker.keyframe(V0 * [0.9, 0.9, 1.0], LAM)
+    np.testing.assert_allclose(kf.amp, exact, rtol=1e-9)
+    np.testing.assert_allclose(np.linalg.norm(kf.field.wave_vector, axis=1),
+                               2 * np.pi * 0.9 / LAM, rtol=1e-9)
+    V = V0 * [0.9, 1.0, 1.0]
+    V[:, 1] = np.where(V0[:, 1] > 1.0, 1.0 + 0.9 * (V0[:, 1] - 1.0), V0[:, 1])
+    kf = maker.keyframe(V, LAM)
+    K = kf.field.wave_vector[V0[:, 1] > 1.3]
+    assert np.degrees(np.arccos(np.abs(K[:, 0]) / np.linalg.norm(K, axis=1))).max() < 2.0
+    np.testing.assert_allclose(kf.amp[V0[:, 1] > 1.3], exact, rtol=2e-2)
+
+
 @pytest.mark.parametrize("mode", ["length", "constant"])
 def test_stretch_and_rigid_motion_give_no_wrinkles(rectangle, mode):
     V0, F, maker = rectangle

@@ -3,7 +3,8 @@ import numpy as np
 import pytest
 
 from core.errors import CWFError
-from core.wrinkle_amplitude import length_preserving_amplitude, sinusoid_length_ratio
+from core.wrinkle_amplitude import (length_preserving_amplitude, sinusoid_length_ratio,
+                                    wrinkle_amplitude)
 
 
 def _arc_ratio(a, lam, n=8192):
@@ -51,3 +52,17 @@ def test_errors():
         length_preserving_amplitude([0.5, 0.0], 1.0)
     with pytest.raises(CWFError, match=r"critical_strain: expected a number in \[0, 1\), got 1.0"):
         length_preserving_amplitude([0.5], 1.0, critical_strain=1.0)
+
+
+def test_wrinkle_amplitude_modes():
+    s = np.array([1.1, 0.9995, 0.9985, 0.95, 0.5])
+    np.testing.assert_allclose(wrinkle_amplitude(s, 0.3, "constant", 0.02, 1e-3),
+                               [0, 0, 0.01, 0.02, 0.02], atol=1e-15)
+    np.testing.assert_array_equal(wrinkle_amplitude(s, 0.3, "constant", 0.02), [0, .02, .02, .02, .02])
+    a = wrinkle_amplitude(s, 0.3, "length")
+    np.testing.assert_array_equal(a, length_preserving_amplitude(s, 0.3))
+    np.testing.assert_array_equal(wrinkle_amplitude(s, 0.3, "length", 0.05), np.minimum(a, 0.05))
+    with pytest.raises(CWFError, match="amplitude_mode: expected one of length, constant, got 'x'"):
+        wrinkle_amplitude(s, 0.3, "x")
+    with pytest.raises(CWFError, match="amplitude: expected a number >= 0, got -1"):
+        wrinkle_amplitude(s, 0.3, "constant", -1)
