@@ -158,9 +158,10 @@ class VertexConnection:
 
         Returns
         -------
-        s : (n,) float64   orientation field, rms 1 (mass-weighted); the oriented
-            directions are sign(s)·(cos φ, sin φ), and |s| ≪ 1 marks the seam. Deterministic
-            (fixed start vector; sign chosen so that the largest |s| is positive).
+        s : (n,) float64   orientation field, rms 1 (mass-weighted) on each connected
+            component (solved separately); the oriented directions are sign(s)·(cos φ, sin φ),
+            and |s| ≪ 1 marks the seam. Deterministic (fixed start vector; per component the
+            largest |s| is positive).
         """
         n, E = self.mesh.n_vertices, self.mesh.E
         i, j = E[:, 0], E[:, 1]
@@ -171,24 +172,39 @@ class VertexConnection:
         L = sp.coo_matrix((np.concatenate([deg, -W * cos, -W * cos]),
                            (np.concatenate([np.arange(n), i, j]),
                             np.concatenate([np.arange(n), j, i]))), shape=(n, n)).tocsr()
-        M = sp.diags(self.mass).tocsr()
+        s = np.zeros(n)
+        for idx in self._components():                  # one eigenproblem per component
+            s[idx] = self._smallest(L[idx][:, idx], self.mass[idx])
+        return s
+
+    def _components(self):
+        from scipy.sparse.csgraph import connected_components
+        n, E = self.mesh.n_vertices, self.mesh.E
+        G = sp.coo_matrix((np.ones(len(E)), (E[:, 0], E[:, 1])), shape=(n, n))
+        k, lab = connected_components(G, directed=False)
+        order = np.argsort(lab, kind="stable")
+        return np.split(order, np.cumsum(np.bincount(lab, minlength=k))[:-1])
+
+    def _smallest(self, L, mass):
+        """Smallest eigenvector of (L, diag(mass)), mass-rms 1, largest entry positive."""
+        n = L.shape[0]
+        M = sp.diags(mass).tocsr()
         if n <= 3:
             import scipy.linalg as sla
             _, X = sla.eigh(L.toarray(), M.toarray())
             s = X[:, 0]
         else:
             try:
-                _, X = eigsh(L, k=1, M=M, sigma=SIGMA, which="LM", v0=self._v0, tol=1e-10,
+                _, X = eigsh(L, k=1, M=M, sigma=SIGMA, which="LM", v0=self._v0[:n], tol=1e-10,
                              maxiter=max(1000, 10 * n))
             except (ArpackNoConvergence, RuntimeError, np.linalg.LinAlgError) as err:
                 raise SolverError(f"orientation eigen-solve failed: {err}") from None
             s = X[:, 0]
         if not np.all(np.isfinite(s)):
             raise SolverError("orientation eigen-solve failed: non-finite eigenvector")
-        s = s / np.sqrt(np.sum(self.mass * s * s) / np.sum(self.mass))
+        s = s / np.sqrt(np.sum(mass * s * s) / np.sum(mass))
         k = int(np.argmax(np.abs(s)))
         return s if s[k] > 0 else -s
-
 
     def agreement(self, phi, signs, weight):
         """Local consistency of an orientation: (n,) in [−1, 1].

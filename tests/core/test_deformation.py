@@ -96,6 +96,16 @@ def test_isotropic_compression_wrinkles_along_the_neighbours_direction(rectangle
     np.testing.assert_allclose(kf.amp[V0[:, 1] > 1.3], exact, rtol=2e-2)
 
 
+def test_disconnected_pieces_are_oriented_separately():
+    V1, F1 = flat_grid(8, size=1.0, jitter=0.2)
+    V0 = np.vstack([V1, V1 + [3.0, 0.0, 0.0]])
+    F = np.vstack([F1, F1 + len(V1)])
+    kf = keyframe_from_deformation(V0, F, V0 * [0.9, 1.0, 1.0], LAM)
+    assert np.all(kf.field.confidence == 1.0)
+    exact = length_preserving_amplitude(np.array([0.9]), LAM, 1e-3)[0]
+    np.testing.assert_allclose(kf.amp, exact, rtol=2e-2)
+
+
 @pytest.mark.parametrize("mode", ["length", "constant"])
 def test_stretch_and_rigid_motion_give_no_wrinkles(rectangle, mode):
     V0, F, maker = rectangle
