@@ -176,6 +176,27 @@ def test_bend_wrinkles_the_inner_side_only(tube):
         np.testing.assert_allclose(kf.field.stretch[inner], expect[inner], rtol=2e-2)
 
 
+def _two_bone_skin(V, angle, width=0.3):
+    """Linear blend skinning of two bones meeting at z = 1: the top bone rotates by ``angle``
+    about the x axis through (0, 0, 1), towards +y; weights blend over |z − 1| < width."""
+    w = np.clip((V[:, 2] - (1 - width)) / (2 * width), 0, 1)
+    w = w * w * (3 - 2 * w)
+    c, s = np.cos(angle), np.sin(angle)
+    R = np.array([[1, 0, 0], [0, c, s], [0, -s, c]])
+    P = (V - [0, 0, 1]) @ R.T + [0, 0, 1]
+    return (1 - w)[:, None] * V + w[:, None] * P
+
+
+@pytest.mark.parametrize("angle", [0.4, 0.8])
+def test_two_bone_skin_wrinkles_the_inner_side_of_the_elbow(tube, angle):
+    V0, F, maker = tube
+    kf = maker.keyframe(_two_bone_skin(V0, angle), 0.2)
+    y, band = V0[:, 1], np.abs(V0[:, 2] - 1) < 0.2
+    assert np.all(kf.amp[band & (y > 0.3)] > 0)
+    assert np.all(kf.amp[band & (y < 0)] == 0)
+    assert np.all(kf.amp[np.abs(V0[:, 2] - 1) > 0.5] == 0)      # rigid parts: none
+
+
 def test_generated_keyframes_interpolate_without_jumps():
     """Keyframes every 5 frames of a bending sleeve, CWF interpolation, Loop ×1: no fine
     vertex's displacement a·Re z̃ changes by more than the amplitude between frames."""
