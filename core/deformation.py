@@ -7,7 +7,7 @@ From rest positions V0 and deformed positions V (same triangles F) to a CWF keyf
    stretches s₁ ≤ s₂, compression where s₁ < 1 (tension-field theory), wave direction = the
    s₁ direction (with both < 1 the stronger compression, again s₁);
 2. the compression *line* field, squared (e^{2iφ}) and averaged to the vertices with weights
-   A_f·(1 − s₁), smoothed by the compression-weighted smoothest-field solve and oriented by
+   A_f·(1 − s₁)·min(1, (s₂ − s₁)/:data:`ANISOTROPY`), smoothed by the compression-weighted smoothest-field solve and oriented by
    the smoothest-orientation eigenproblem (:mod:`core.line_field`). The confidence
    min(1, |u|/κ)·clip(2α − 1, 0, 1) multiplies the amplitude: |u| (κ = :data:`CONFIDENCE`)
    → 0 at index-½ singularities and where directions conflict; α, the local agreement of
@@ -30,12 +30,9 @@ From rest positions V0 and deformed positions V (same triangles F) to a CWF keyf
    rotated by the global phase that best matches the previous z̃ where both keyframes have
    wrinkles (weights A_v·√(a_prev a)). Optionally (``seed_weight`` μ > 0) z̃ first comes
    from the warm-started solve (A + μW) z = μ W z̃_prev (A the Knöppel matrix of the new ω):
-   the previous pattern projected on the new one's low-energy modes. Measured on the bent
-   cylinder of tests/core/test_deformation.py (24×16 vertices, λ = 0.2, keyframes every 5
-   frames, CWF interpolation, Loop ×1): max per-frame jump of the fine displacement / max
-   amplitude = 0.43 with the global alignment (μ = 0, the default), 1.41 for
-   μ = 1e-6 … 1e-2 (the warm start keeps the old phase on both halves and inserts a
-   dislocation ring between them), 1.63 unseeded.
+   the previous pattern projected on the new one's low-energy modes. It measured worse on
+   the bending sleeve (docs/deformation.md, bench/deformation.py: max per-frame jump /
+   amplitude 1.41 against 0.43 for the global alignment, 1.63 unseeded), hence μ = 0.
 
 Everything is on the rest mesh, built once per :class:`DeformationKeyframer`; only the
 per-frame strain, one smoothing solve, one orientation eigen-solve and one stripe solve
@@ -66,8 +63,7 @@ __all__ = ["DeformationKeyframer", "DeformationKeyframe", "CompressionField",
 CRITICAL_STRAIN = 1e-3
 """Default ε_c: compression (1 − s) taken up in plane before wrinkles form."""
 SEED_WEIGHT = 0.0
-"""Default μ of the warm-started stripe solve: 0, a global phase alignment only (measured
-better, module docstring)."""
+"""Default μ of the warm-started stripe solve: 0, a global phase alignment only."""
 SMOOTHING = 4.0
 """Default τ of the line-field smoothing, in squared edge lengths."""
 CONFIDENCE = 0.5

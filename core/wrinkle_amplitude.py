@@ -12,6 +12,11 @@ wrinkling when ℓ = λ/s, i.e. g(q) = 1/s. To first order g = 1 + q²/4, which 
 s = 0.9 and 12.5 % at s = 0.7. We solve g(q) = 1/s exactly by Newton on q, with
 g'(q) = (g(q) − h(q)) / q, h(q) = (2/π) K(m) / √(1 + q²) (K of the first kind): g is convex and
 increasing in q, so Newton converges from any start after at most one overshoot.
+
+Paper §7 "scales the wrinkle amplitude to preserve surface area" of its simulated cylinder;
+for a single-frequency wrinkle (crests straight across the wave direction) the area of the
+wrinkled strip over one period is its width times ℓ(a), so preserving area is this same
+length relation along the wave direction.
 """
 from __future__ import annotations
 
