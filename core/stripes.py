@@ -107,7 +107,7 @@ class StripeSolver:
         self.w = mesh.edge_areas
         self.mass = sp.diags(mesh.vertex_areas.astype(np.complex128)).tocsr()
         rng = np.random.default_rng(12345)
-        self._v0 = rng.standard_normal(self.n) + 1j * rng.standard_normal(self.n)
+        self._v0 = rng.standard_normal(self.n + 1) + 1j * rng.standard_normal(self.n + 1)
 
     # ----------------------------------------------------------------- matrix
     def matrix(self, omega, amp=None, real=False):
@@ -174,18 +174,81 @@ class StripeSolver:
             raise SolverError("stripe eigen-solve failed: non-finite eigenvector")
         return x.astype(np.complex128)
 
+    def _smallest_per_component(self, A, B, v0, anchor=None):
+        """Smallest eigenvector of (A, B) on each coupled component, B-normalised per share.
+
+        Parameters
+        ----------
+        A, B : (N, N) Hermitian CSR, B diagonal positive
+        v0 : (N,) complex128   start vector (sliced per component: deterministic)
+        anchor : int or None   the s coordinate of the fixed-region solve
+
+        Returns
+        -------
+        y : (N,) complex128
+        s : complex or None   y[anchor] before the anchor's component is divided by it
+            (that component of y then holds y / s, so y[anchor] = 1); None without an
+            anchor or when nothing couples to it (every free component is then solved
+            with c = 0)
+
+        Notes
+        -----
+        The eigenproblem decouples over the connected components of the graph of A's nonzero
+        off-diagonal entries (mesh islands; vertices of zero amplitude in the amplitude-weighted
+        matrix; free patches not touching the fixed values). A single smallest eigenvector then
+        lives on one component only and leaves round-off phases elsewhere (the cause of the
+        wavelength 0.116 vs 0.1 at the second of two antipodal sources, and of the band edit's
+        "|s|·‖c‖_B = 1e-18"). Each component is solved on its own; a component's share of
+        ‖y‖²_B is its share of the mass, and each component without an anchor gets the phase
+        convention of :func:`normalise_phase`.
+        """
+        from scipy.sparse.csgraph import connected_components
+
+        N = A.shape[0]
+        C = A.tocoo()
+        off = (C.row != C.col) & (C.data != 0)
+        G = sp.coo_matrix((np.ones(int(off.sum())), (C.row[off], C.col[off])), shape=(N, N))
+        ncomp, lab = connected_components(G.tocsr(), directed=False)
+        bdiag = np.real(B.diagonal())
+        y = np.zeros(N, dtype=np.complex128)
+        order = np.argsort(lab, kind="stable")
+        starts = np.r_[0, np.flatnonzero(np.diff(lab[order])) + 1, N]
+        sizes = np.diff(starts)
+        # singletons: eigenvector 1 (no Python work per vertex)
+        one = order[starts[:-1][sizes == 1]]
+        total = bdiag.sum()
+        y[one] = 1.0 / np.sqrt(total)
+        s = None
+        for k in np.flatnonzero(sizes > 1):
+            idx = np.sort(order[starts[k]:starts[k + 1]])
+            Ac = A[idx][:, idx]
+            Bc = B[idx][:, idx]
+            yc = self._smallest(Ac, Bc, v0[idx])
+            share = bdiag[idx].sum() / total
+            yc = yc * np.sqrt(share / np.real(np.vdot(yc, Bc @ yc)))
+            if anchor is not None and lab[idx[0]] == lab[anchor]:
+                s = yc[np.searchsorted(idx, anchor)]
+                if abs(s) > 0:
+                    yc = yc / s
+            else:
+                yc = normalise_phase(yc)
+            y[idx] = yc
+        return y, s                 # s None: the anchor is alone (nothing couples to it)
+
     def eigenvector(self, omega, amp=None):
         """Smallest generalised eigenvector x of (A, B), B-normalised, phase-normalised.
 
         Returns
         -------
-        x : (n,) complex128 with ``xᴴ B x = 1`` and the phase convention of
-            :func:`normalise_phase`.
+        x : (n,) complex128 with ``xᴴ B x = 1``. On a mesh of several islands (or, with
+            ``amp``, islands of nonzero amplitude) each island holds its own smallest
+            eigenvector with its share ``xᴴB x`` = its area / total area and the phase
+            convention of :func:`normalise_phase` (a single eigenvector would leave the
+            other islands with round-off phases).
         """
         A = self.matrix(omega, amp)
-        x = self._smallest(A, self.mass, self._v0)
-        x = x / np.sqrt(np.real(np.vdot(x, self.mass @ x)))
-        return normalise_phase(x)
+        x, _ = self._smallest_per_component(A, self.mass, self._v0[:self.n])
+        return x
 
     def solve(self, omega, amp=None):
         """Stripe pattern on the whole mesh (B.7).
@@ -230,8 +293,8 @@ class StripeSolver:
 
         Raises
         ------
-        SolverError if the extra coordinate s of the eigenvector is ≈ 0 (the fixed values
-        cannot be matched by rescaling), CWFError on bad input.
+        SolverError if the extra coordinate s of the eigenvector is ≈ 0 in a component coupled
+        to the fixed values (they cannot be matched by rescaling), CWFError on bad input.
 
         Notes
         -----
@@ -239,6 +302,13 @@ class StripeSolver:
         free entries to themselves and s to u⁰ (= c on clamped vertices, 0 elsewhere).
         Smallest eigenpair of ``(QᴴAQ, QᴴBQ)``; ``u = Q y / s``. With c = 0 the s column is
         dropped and ``u = Q y`` (phase-normalised).
+
+        The reduced problem is solved per coupled component (see
+        :meth:`_smallest_per_component`): the component holding s gives ``u = Q y / s``;
+        free components that no nonzero fixed value reaches (other islands, patches behind
+        vertices of zero amplitude) are solved as ``c = 0`` problems on their own. The single
+        eigenvector of the whole reduced problem would instead land on the component with
+        the smallest eigenvalue, e.g. on a zero-amplitude vertex (eigenvalue 0, s = 0).
         """
         n = self.n
         fixed = np.asarray(fixed_mask)
@@ -264,19 +334,18 @@ class StripeSolver:
         QH = Q.conj().T.tocsr()
         Ar = (QH @ A @ Q).tocsr()
         Br = (QH @ self.mass @ Q).tocsr()
-        v0 = self._v0[:Q.shape[1]]
-        y = self._smallest(Ar, Br, v0)
-        y = y / np.sqrt(np.real(np.vdot(y, Br @ y)))
-        if has_c:
-            s = y[-1]
+        v0 = np.r_[self._v0[free], self._v0[n:]][:Q.shape[1]]
+        y, s = self._smallest_per_component(Ar, Br, v0, nf if has_c else None)
+        if s is not None:
             cnorm = np.sqrt(np.real(np.vdot(c, self.mass @ c)))
             if abs(s) * cnorm < 1e-8:
+                # unreachable for a connected anchor component unless the fixed wrinkles
+                # fight the target frequencies everywhere along the border
                 raise SolverError(
-                    f"fixed-region stripe solve: the fixed values carry no weight in the "
-                    f"eigenvector (|s|·‖c‖_B = {abs(s) * cnorm:.3g}); cannot rescale to s = 1")
-            u = (Q @ y) / s
-        else:
-            u = normalise_phase(Q @ y)
+                    "the edited region's wrinkles cannot be joined to the wrinkles around "
+                    "it (the frequencies disagree all along the border): widen the "
+                    "interface or soften the edit")
+        u = Q[:, :nf] @ y[:nf]
         u[fixed] = c[fixed]
         if raw or amp is None:
             return u

@@ -125,20 +125,55 @@ def test_fixed_region_zero_values_design_variant():
     np.testing.assert_allclose(np.abs(z[~fixed]), 1.0, rtol=1e-14)
 
 
-def test_fixed_region_degenerate_s_is_an_error():
-    # two disconnected grids: the first fixed with incompatible values, the second free with
-    # a compatible ω; the minimiser then puts no weight on the fixed part (s = 0).
-    V1, F1 = flat_grid(4)
-    V2, F2 = flat_grid(4)
+def two_grids():
+    V1, F1 = flat_grid(6, jitter=0.2)
+    V2, F2 = flat_grid(6, jitter=0.2, seed=1)
     V = np.vstack([V1, V2 + [3.0, 0, 0]])
-    F = np.vstack([F1, F2 + len(V1)])
-    mesh = TriMesh(V, F)
+    mesh = TriMesh(V, np.vstack([F1, F2 + len(V1)]))
     omega = (mesh.V[mesh.E[:, 1]] - mesh.V[mesh.E[:, 0]]) @ K
+    return mesh, omega, np.exp(1j * mesh.V @ K), np.arange(mesh.n_vertices) < len(V1)
+
+
+def test_eigenvector_on_two_islands_has_a_pattern_on_each():
+    # one smallest eigenvector lives on one island only (the other keeps round-off phases,
+    # the cause of the two-antipodal-sources failure); per island each holds a plane wave
+    mesh, omega, zt, first = two_grids()
+    sol = StripeSolver(mesh)
+    x = sol.eigenvector(omega)
+    Av = mesh.vertex_areas
+    for part in (first, ~first):
+        assert phase_error(x[part], zt[part]) < 1e-7
+        share = np.sum(Av[part] * np.abs(x[part]) ** 2)
+        assert abs(share - Av[part].sum() / Av.sum()) < 1e-12
+    assert abs(np.real(np.vdot(x, sol.mass @ x)) - 1) < 1e-12
+    assert np.array_equal(sol.eigenvector(omega), x)             # deterministic
+
+
+def test_fixed_region_free_island_without_fixed_neighbours():
+    # the first grid fixed with incompatible values, the second free: nothing couples the
+    # fixed values to the free island, which gets its own plane wave (was "no weight" error)
+    mesh, omega, zt, fixed = two_grids()
     rng = np.random.default_rng(0)
-    fixed = np.arange(mesh.n_vertices) < len(V1)
     c = np.where(fixed, np.exp(1j * rng.uniform(0, 6, mesh.n_vertices)), 0)
-    with pytest.raises(SolverError, match="fixed values carry no weight"):
-        stripes_fixed(mesh, omega, fixed, c)
+    z = stripes_fixed(mesh, omega, fixed, c)
+    assert np.array_equal(z[fixed], c[fixed])
+    assert phase_error(z[~fixed], zt[~fixed]) < 1e-7
+
+
+def test_fixed_region_with_zero_amplitude_free_vertices():
+    # a band edit after one source: the free band has vertices of zero amplitude, whose rows
+    # of the amplitude-weighted matrix vanish (eigenvalue 0 with s = 0 before the fix)
+    mesh, omega, zt = plane_wave_mesh(16)
+    x = mesh.V[:, 0]
+    amp = np.where(x < 0.55, 1.0, 0.0)                    # the source's wrinkles end at 0.55
+    fixed = (x < 0.3) | (x > 0.7)                         # band 0.3 < x < 0.7 is edited
+    c = np.where(fixed, amp * zt, 0)
+    z = stripes_fixed(mesh, omega, fixed, c, amp)
+    assert np.array_equal(z[fixed], c[fixed])
+    live = ~fixed & (amp > 0)
+    # joined to the fixed wrinkles: the exact plane wave, global phase included
+    assert np.abs(np.angle(z[live] * np.conj(zt[live]))).max() < 1e-7
+    assert np.all(z[~fixed & (amp == 0)] == 0)
 
 
 def test_bad_input_messages():
