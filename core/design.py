@@ -48,12 +48,16 @@ class Source:
     Attributes
     ----------
     wavelength : float > 0      scene units; |v| = 2π / wavelength
-    amplitude : float >= 0      target amplitude c_s in the region, scene units
+    amplitude : float > 0       target amplitude c_s in the region, scene units
     radius : int >= 1           rings of influence (faces at the vertex + radius−1 dilations,
                                 the reference's ``effective_domain_radius``), or
-    distance : float > 0        radius of influence in scene units: the faces with a vertex
-                                within this heat-method geodesic distance (the paper's
-                                footnote 3 alternative); exactly one of radius / distance
+    distance : float > 0        radius of influence in scene units: the vertices within this
+                                heat-method geodesic distance (the paper's footnote 3
+                                alternative); inside 0.8 × distance the amplitude is at
+                                least ½ c_s (≈ 0.88 c_s measured), in the core (½ distance)
+                                c_s within 2 %, 0 beyond; exactly one of radius / distance.
+                                Use this for a radius in scene units: rings reach only
+                                0.5–0.9 edge lengths each
     vertex : int or None        source vertex, or
     face, bary : int, (3,)      a surface point (snapped to its dominant corner)
     direction : (3,) or None    wrinkle frequency direction in scene coordinates (projected
@@ -108,10 +112,10 @@ def _check_source(mesh, s, i):
     v = source_vertex(mesh, s, where)
     lam = _num(s.wavelength, "wavelength", where)
     if lam <= 0:
-        raise CWFError(f"{where}wavelength: expected > 0, got {lam}")
+        raise CWFError(f"{where}wavelength: expected > 0 (scene units), got {lam}")
     amp = _num(s.amplitude, "amplitude", where)
-    if amp < 0:
-        raise CWFError(f"{where}amplitude: expected >= 0, got {amp}")
+    if amp <= 0:
+        raise CWFError(f"{where}amplitude: expected > 0 (scene units), got {amp}")
     if (s.radius is None) == (s.distance is None):
         raise CWFError(f"{where}expected exactly one of radius (rings) or distance")
     if s.radius is not None:
@@ -122,7 +126,7 @@ def _check_source(mesh, s, i):
     else:
         r = -_num(s.distance, "distance", where)
         if r >= 0:
-            raise CWFError(f"{where}distance: expected > 0, got {s.distance}")
+            raise CWFError(f"{where}distance: expected > 0 (scene units), got {s.distance}")
     if (s.direction is None) == (s.angle is None):
         raise CWFError(f"{where}expected exactly one of direction or angle")
     if s.angle is not None:
@@ -135,46 +139,71 @@ def _check_source(mesh, s, i):
     return v, lam, amp, r
 
 
-def source_regions(mesh, vertices, radii, distance_solver=None):
-    """Influenced faces of each source.
+def source_regions(mesh, vertices, radii, distance_solver=None, return_vertices=False):
+    """Influenced faces (and vertices) of each source.
 
     Parameters
     ----------
     vertices : (k,) int
     radii : (k,)   an int r >= 1: faces at the vertex grown ``r − 1`` rings (B.9 step 1);
-                   a negative float −d: faces with a vertex within geodesic distance d
+                   a negative float −d: the vertices within geodesic distance d (paper §6.1,
+                   footnote 3's geodesic disc) and the faces with one of them as a corner
     distance_solver : potpourri3d.MeshHeatMethodDistanceSolver, needed for distances
+    return_vertices : bool   also return the vertex sets in_s
 
-    Returns a list of (m,) bool masks."""
-    out = []
+    Returns
+    -------
+    faces : list of (m,) bool masks, and with ``return_vertices`` a list of (n,) bool masks
+        (rings: the vertices of the faces, the reference's; distance: d ≤ radius, so the
+        amplitude, which is 0 outside in_s, reaches exactly the radius).
+    """
+    faces, verts = [], []
     VF = mesh.vertex_faces.tocsr()
+    n = mesh.n_vertices
     for v, r in zip(vertices, radii):
         if r > 0:
-            faces = VF.indices[VF.indptr[v]:VF.indptr[v + 1]]
-            out.append(grow_faces(mesh, faces, r - 1))
+            f = grow_faces(mesh, VF.indices[VF.indptr[v]:VF.indptr[v + 1]], r - 1)
+            vs = np.zeros(n, dtype=bool)
+            vs[mesh.F[f].ravel()] = True
         else:
-            dist = distance_solver.compute_distance(int(v))
-            near = dist <= -r
-            near[v] = True
-            out.append(np.any(near[mesh.F], axis=1))
-    return out
+            vs = distance_solver.compute_distance(int(v)) <= -r
+            vs[v] = True
+            f = np.any(vs[mesh.F], axis=1)
+        faces.append(f)
+        verts.append(vs)
+    return (faces, verts) if return_vertices else faces
 
 
-def amplitude_from_sources(mesh, omega, regions, values, s_coef=1.0, area_scaled=True):
+FALLOFF = 0.1
+"""Amplitude fall-off length at the rim of a source's region, as a fraction of its radius
+(scaled data term of :func:`amplitude_from_sources`)."""
+
+
+def amplitude_from_sources(mesh, omega, regions, values, s_coef=1.0, area_scaled=True,
+                           vertex_sets=None, radii=None):
     """Amplitude of B.9 step 4 (one sparse solve over the influenced vertices).
 
     Parameters
     ----------
     omega : (e,) float64
     regions : list of (m,) bool   influenced faces per source
-    values : (k,) float           target amplitude c_s per source
+    values : (k,) float           target amplitude c_s per source, scene units
     s_coef : float > 0            smoothness weight (``amplitude_extend_coeff``)
     area_scaled : bool
-        True (default): the data term uses A_j / Ā (Ā = mean vertex area), so the result does
-        not depend on the scene scale or the mesh resolution and reaches ≈ c_s a few rings
-        inside the region. False: the literal B.9 weights A_j; the cot Dirichlet term is
-        scale-free in 2D while A_j scales with h², so on fine or small meshes the amplitude
-        stays far below c_s (**[ours≠ref]**, unverified reference behaviour).
+        True (default): the data term of source s weighs A_j · μ_s with
+        μ_s = s_coef / (FALLOFF · R_s)², so that the amplitude rises from 0 outside the
+        region to c_s within a fall-off length ℓ = FALLOFF · R_s of the rim
+        (ℓ = √(s_coef/μ) for −½s_coef·aᵀLa + ½μΣA_j(a_j − c)², Dirichlet vs data): the
+        result depends neither on the scene scale nor on the mesh resolution, and inside
+        0.8 R_s it is ≥ (1 − e⁻²) c_s up to the curl term. False: the literal B.9 weights A_j;
+        the cot Dirichlet term is scale-free in 2D while A_j scales with h², so on fine or
+        small meshes the amplitude stays far below c_s (**[ours≠ref]**, unverified
+        reference behaviour).
+    vertex_sets : list of (n,) bool or None
+        the vertices in_s carrying source s's data term (and the unknowns); default the
+        vertices of its faces. Vertices outside every in_s have a = 0.
+    radii : (k,) float or None
+        R_s, scene units (needed with ``area_scaled``): geodesic radius of the region.
 
     Returns
     -------
@@ -182,16 +211,25 @@ def amplitude_from_sources(mesh, omega, regions, values, s_coef=1.0, area_scaled
     """
     n = mesh.n_vertices
     Av = mesh.vertex_areas
+    k = len(regions)
+    if vertex_sets is None:
+        vertex_sets = []
+        for faces in regions:
+            vs = np.zeros(n, dtype=bool)
+            vs[mesh.F[faces].ravel()] = True
+            vertex_sets.append(vs)
     if area_scaled:
-        Av = Av / Av.mean()
+        if radii is None:
+            radii = [_region_radius(mesh, vs) for vs in vertex_sets]
+        mu = [s_coef / (FALLOFF * float(r)) ** 2 for r in radii]
+    else:
+        mu = [1.0] * k
     data_w = np.zeros(n)
     data_b = np.zeros(n)
     infl = np.zeros(n, dtype=bool)
-    for faces, c in zip(regions, values):
-        vs = np.zeros(n, dtype=bool)
-        vs[mesh.F[faces].ravel()] = True
-        data_w += np.where(vs, Av, 0.0)
-        data_b += np.where(vs, Av * c, 0.0)
+    for vs, c, m in zip(vertex_sets, values, mu):
+        data_w += np.where(vs, m * Av, 0.0)
+        data_b += np.where(vs, m * Av * c, 0.0)
         infl |= vs
     curl = mesh.d1 @ omega
     diag = np.bincount(mesh.F.ravel(), np.repeat(curl ** 2 / 6.0, 3), minlength=n)
@@ -203,6 +241,11 @@ def amplitude_from_sources(mesh, omega, regions, values, s_coef=1.0, area_scaled
     except SolverError as err:
         raise SolverError(f"amplitude solve: {err}") from None
     return np.maximum(amp, 0.0)
+
+
+def _region_radius(mesh, vs):
+    """A radius (scene units) of a vertex set: √(area / π), the radius of a disc of its area."""
+    return max(float(np.sqrt(mesh.vertex_areas[vs].sum() / np.pi)), 1e-300)
 
 
 class Designer:
@@ -264,8 +307,10 @@ class Designer:
             vecs[i] = k * d
         X = self.heat.extend(verts, vecs)
         radii = [c[3] for c in checked]
-        regions = source_regions(mesh, verts, radii,
-                                 self._distance_solver() if min(radii) < 0 else None)
+        regions, vsets = source_regions(mesh, verts, radii,
+                                        self._distance_solver() if min(radii) < 0 else None,
+                                        return_vertices=True)
+        lengths = [-r if r < 0 else _region_radius(mesh, vs) for r, vs in zip(radii, vsets)]
         infl_f = np.zeros(mesh.n_faces, dtype=bool)
         for r in regions:
             infl_f |= r
@@ -275,7 +320,7 @@ class Designer:
         infl_v[mesh.F[infl_f].ravel()] = True
         omega = np.where(infl_e, omega_from_vectors(mesh, X), 0.0)
         amp = amplitude_from_sources(mesh, omega, regions, [c[2] for c in checked],
-                                     self.s_coef, self.area_scaled)
+                                     self.s_coef, self.area_scaled, vsets, lengths)
         return omega, amp, infl_v
 
     def design(self, sources):

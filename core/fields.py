@@ -137,6 +137,7 @@ class VectorHeat:
         -------
         (n, 3) float64   direction from the connection-Laplacian heat solve of the unit source
         vectors; magnitude the source's for one source, else heat(Σ|v_s|δ_s)/heat(Σδ_s).
+        Zero on every island (connected component) without a source.
         """
         v, x = self._check_sources(vertices, vectors, 3)
         T = self.to_tangent(v, x)
@@ -144,15 +145,29 @@ class VectorHeat:
             k = int(np.flatnonzero(np.linalg.norm(T, axis=1) == 0)[0])
             raise CWFError(f"vectors: source {k} has no tangent component at vertex {v[k]}")
         out = self._solver.transport_tangent_vectors(v, T)
-        out = np.asarray(out, dtype=np.float64)
-        if not np.all(np.isfinite(out)):
-            raise SolverError("vector heat extension produced non-finite vectors")
+        out = self._per_component(v, np.asarray(out, dtype=np.float64))
         return self.to_3d(out)
 
+    def _per_component(self, v, out):
+        """Zero on islands without a source (the heat solve divides 0 by 0 there)."""
+        comp = self.mesh.components
+        has = np.zeros(self.mesh.n_components, dtype=bool)
+        has[comp[v]] = True
+        reached = has[comp]
+        out = np.where(reached.reshape((-1,) + (1,) * (out.ndim - 1)), out, 0.0)
+        bad = np.flatnonzero(~np.all(np.isfinite(out.reshape(out.shape[0], -1)), axis=1))
+        if bad.size:
+            raise SolverError(f"the source directions could not be spread over the surface "
+                              f"(vertex {bad[0]} got no direction): check the mesh around "
+                              f"it for very thin or overlapping faces")
+        return out
+
     def extend_scalar(self, vertices, values):
-        """Scalar extension heat(Σ c_s δ_s)/heat(Σ δ_s): (k,) int, (k,) -> (n,)."""
+        """Scalar extension heat(Σ c_s δ_s)/heat(Σ δ_s): (k,) int, (k,) -> (n,), 0 on islands
+        without a source."""
         v, x = self._check_sources(vertices, values, None)
-        return np.asarray(self._solver.extend_scalar(v, x), dtype=np.float64)
+        return self._per_component(v, np.asarray(self._solver.extend_scalar(v, x),
+                                                 dtype=np.float64))
 
     def connection_laplacian(self):
         """(n, n) complex CSC positive semi-definite connection Laplacian in the frames."""

@@ -184,7 +184,7 @@ class TriMesh:
         other = TriMesh.__new__(TriMesh)
         other.V = _readonly(V)
         other.F = self.F
-        for name in ("_topology", "fingerprint"):
+        for name in ("_topology", "fingerprint", "components"):
             if name in self.__dict__:
                 other.__dict__[name] = self.__dict__[name]
         return other
@@ -245,6 +245,26 @@ class TriMesh:
         b = np.zeros(self.n_vertices, dtype=bool)
         b[self.E[self.boundary_edges].ravel()] = True
         return _readonly(b)
+
+    @cached_property
+    def components(self):
+        """(n,) int64: connected component (island) of each vertex, numbered 0, 1, … in
+        the order of their lowest vertex index."""
+        from scipy.sparse.csgraph import connected_components
+        n = self.n_vertices
+        E = self.E
+        G = sp.coo_matrix((np.ones(E.shape[0]), (E[:, 0], E[:, 1])), shape=(n, n)).tocsr()
+        _, lab = connected_components(G, directed=False)
+        # renumber by first vertex (connected_components already does; made explicit)
+        first = np.full(lab.max() + 1, n, dtype=np.int64)
+        np.minimum.at(first, lab, np.arange(n))
+        rank = np.empty_like(first)
+        rank[np.argsort(first)] = np.arange(first.size)
+        return _readonly(rank[lab].astype(np.int64))
+
+    @property
+    def n_components(self):
+        return int(self.components.max()) + 1
 
     @cached_property
     def fingerprint(self):
