@@ -98,7 +98,9 @@ class RegionEdit:
         None means the whole mesh (a global edit, no interface). Weights follow
         :func:`core.regions.region_from_weights` (vertex painted when weight ≥ 0.5, face
         selected when all its corners are painted; other faces with a corner of weight > 0,
-        and the ``interface_width`` rings around the selection, are interface).
+        and the ``interface_width`` rings around the selection, are interface), and are
+        strengths: a vertex of weight w gets rotation w·θ, frequency factor
+        ``freq_scale**w`` and amplitude factor ``amp_scale**w`` (:attr:`Region.strength`).
     rotate_deg : float   rotation of the wrinkle direction, degrees, CCW about the normal
     freq_scale : float   frequency factor (2 = half the wavelength), > 0
     amp_scale : float    amplitude factor, >= 0
@@ -365,8 +367,14 @@ def edit_keyframe(mesh, omega, amp, z, regions, *, solver=None):
         ops.set(np.ones(mesh.n_vertices, bool), np.deg2rad(r.rotate_deg), r.freq_scale,
                 r.amp_scale, r.coupled)
     labels = labels_from_regions(mesh, [reg for _, reg in local])
-    for r, reg in local:
-        ops.set(reg.vertices(mesh), np.deg2rad(r.rotate_deg), r.freq_scale, r.amp_scale,
+    for i, (r, reg) in enumerate(local):
+        vm = reg.vertices(mesh)
+        if not np.any(amp[vm] > 0):
+            raise CWFError(f"regions[{i}]: the region has no wrinkles to edit: add a source "
+                           f"that reaches it")
+        # weights are strengths (issue 12): w of the edit, rotation w·θ, factors s^w, m^w
+        w = np.ones(int(vm.sum())) if reg.strength is None else reg.strength[vm]
+        ops.set(vm, w * np.deg2rad(r.rotate_deg), r.freq_scale ** w, r.amp_scale ** w,
                 r.coupled)
     kf, _ = _run(mesh, omega, amp, z, amp * z, ops, labels, not local, solver)
     return kf

@@ -28,11 +28,14 @@ A vertex is *painted* when its weight is ≥ ``threshold`` (default 0.5). A face
 **all three** of its corners are painted (so edits never leak outside the painted area). The
 interface is the faces within ``interface_width`` face-dilation rings of the selection, plus
 every other face with a corner of weight > 0 (a soft brush fall-off becomes blend zone).
+Weights are strengths: a painted vertex of weight w receives w of the edit
+(:attr:`Region.strength`), so a brush at 0.5 gives half a rotation.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Optional
 
 import numpy as np
 
@@ -120,9 +123,14 @@ class Region:
     ----------
     selected : (m,) bool   faces receiving the edit (F_sel)
     interface : (m,) bool  the region's interface faces (blended), disjoint from ``selected``
+    strength : (n,) float64 in [0, 1] or None
+        how much of the edit each vertex receives (a painted weight): rotation w·θ,
+        frequency factor s^w, amplitude factor m^w (:func:`core.edit.edit_keyframe`);
+        None: the full edit (1) on every vertex of the selected faces
     """
     selected: np.ndarray
     interface: np.ndarray
+    strength: Optional[np.ndarray] = None
 
     def vertices(self, mesh):
         """(n,) bool: the effective vertices (all vertices of the selected faces)."""
@@ -131,9 +139,9 @@ class Region:
         return v
 
 
-def _region(mesh, selected, interface_width, name):
+def _region(mesh, selected, interface_width, name, why="select at least one face"):
     if not selected.any():
-        raise CWFError(f"{name}: empty region (no face selected)")
+        raise CWFError(f"{name}: empty region: {why}")
     width = _int_arg(interface_width, "interface_width")
     big = grow_faces(mesh, selected, width)
     return Region(_readonly(selected), _readonly(big & ~selected))
@@ -185,7 +193,8 @@ def region_from_vertices(mesh, vertices, interface_width=3):
         vm = np.zeros(n, dtype=bool)
         vm[a] = True
     sel = np.all(vm[mesh.F], axis=1)
-    return _region(mesh, sel, interface_width, "vertices")
+    return _region(mesh, sel, interface_width, "vertices",
+                   "select at least one face (all three corners of a triangle)")
 
 
 def region_from_weights(mesh, weights, threshold=0.5, interface_width=3):
@@ -200,7 +209,9 @@ def region_from_weights(mesh, weights, threshold=0.5, interface_width=3):
 
     Returns
     -------
-    Region
+    Region with ``strength`` = the weights on the painted vertices, 0 elsewhere: weights are
+    strengths (a vertex of weight w gets w of the edit), the threshold only says which
+    vertices take part. Refused when no face has all its corners painted.
     """
     n = mesh.n_vertices
     w = np.asarray(weights, dtype=np.float64)
@@ -209,11 +220,21 @@ def region_from_weights(mesh, weights, threshold=0.5, interface_width=3):
     bad = np.flatnonzero(~np.isfinite(w) | (w < 0) | (w > 1))
     if bad.size:
         raise CWFError(f"weights: expected values in [0, 1], got {w[bad[0]]} at vertex {bad[0]}")
-    if not (0 < threshold <= 1):
+    if isinstance(threshold, bool) or not isinstance(threshold, (int, float, np.number)) \
+            or not (0 < threshold <= 1):
         raise CWFError(f"threshold: expected a number in (0, 1], got {threshold}")
-    r = region_from_vertices(mesh, w >= threshold, interface_width)
+    painted = w >= threshold
+    if not painted.any():
+        raise CWFError(f"weights: empty region: no vertex has a weight >= {threshold:g} "
+                       f"(the largest is {w.max():.3g}); paint the region or lower its "
+                       f"threshold")
+    sel = np.all(painted[mesh.F], axis=1)
+    r = _region(mesh, sel, interface_width, "weights",
+                f"no face has all its corners painted with weight >= {threshold:g}; paint a "
+                f"wider area")
     soft = np.any(w[mesh.F] > 0, axis=1) & ~r.selected
-    return Region(r.selected, _readonly(r.interface | soft))
+    return Region(r.selected, _readonly(r.interface | soft),
+                  _readonly(np.where(painted, w, 0.0)))
 
 
 class RegionLabels:

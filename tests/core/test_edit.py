@@ -216,7 +216,7 @@ def test_edit_errors(grid):
         edit_keyframe(grid, omega, amp, z, RegionEdit(w, freq_scale=0))
     with pytest.raises(CWFError, match=r"regions\[0\]: amp_scale: expected >= 0, got -1"):
         edit_keyframe(grid, omega, amp, z, RegionEdit(w, amp_scale=-1))
-    with pytest.raises(CWFError, match=r"regions\[0\]: vertices: empty region"):
+    with pytest.raises(CWFError, match=r"regions\[0\]: weights: empty region: no vertex has a weight >= 0.5 \(the largest is 0\); paint the region or lower its threshold"):
         edit_keyframe(grid, omega, amp, z, RegionEdit(np.zeros(grid.n_vertices)))
     with pytest.raises(CWFError, match="at least one RegionEdit"):
         edit_keyframe(grid, omega, amp, z, [])
@@ -275,3 +275,72 @@ def test_reference_enlarge_coupled_equals_general_api_and_is_deterministic(bunny
     kf2 = edit_keyframe(mesh, c.omega, c.amp, c.z, RegionEdit(
         region_from_seed(mesh, 532, 7, 3), freq_scale=2.0, coupled=True))
     assert all(np.array_equal(a, b) for a, b in zip(kf, kf2))      # deterministic
+
+
+# ------------------------------------------------------------------ weights are strengths
+def _core_vectors(mesh, kf, radius):
+    from core.cwf import vertex_vectors
+    core = np.linalg.norm(mesh.V[:, :2] - 0.5, axis=1) < radius
+    return vertex_vectors(mesh, kf.omega)[core], kf.amp[core]
+
+
+@pytest.mark.parametrize("w", [1.0, 0.5, 0.25])
+def test_weight_is_the_strength_of_the_edit(grid, w):
+    # a region painted with weight w: rotation w·θ, frequency factor s^w, amplitude m^w
+    k = np.array([12.0, 0, 0])
+    omega, z = plane_wave(grid, k)
+    amp = np.full(grid.n_vertices, 0.1)
+    reg = region_from_weights(grid, disc_weights(grid, 0.3) * w, threshold=min(w, 0.5))
+    kf = edit_keyframe(grid, omega, amp, z, RegionEdit(reg, rotate_deg=60, freq_scale=2.0,
+                                                       amp_scale=3.0))
+    X, a = _core_vectors(grid, kf, 0.15)
+    ang = np.degrees(np.arctan2(X[:, 1], X[:, 0]))
+    assert np.abs(ang - 60 * w).max() < 0.5                 # degrees
+    np.testing.assert_allclose(np.linalg.norm(X, axis=1), 12.0 * 2.0 ** w, rtol=5e-3)
+    np.testing.assert_allclose(a, 0.1 * 3.0 ** w, rtol=1e-12)
+
+
+def test_weight_strength_on_a_soft_brush_and_the_threshold(grid):
+    k = np.array([12.0, 0, 0])
+    omega, z = plane_wave(grid, k)
+    amp = np.full(grid.n_vertices, 0.1)
+    r = np.linalg.norm(grid.V[:, :2] - 0.5, axis=1)
+    soft = np.clip(1.5 - 5 * r, 0, 1)                       # 1 in the middle, 0 beyond 0.3
+    reg = region_from_weights(grid, soft, threshold=0.2)
+    sel_v = reg.vertices(grid)
+    assert np.array_equal(reg.strength[sel_v], soft[sel_v])
+    assert np.all(reg.strength[soft < 0.2] == 0)
+    kf = edit_keyframe(grid, omega, amp, z, RegionEdit(reg, amp_scale=2.0))
+    np.testing.assert_allclose(kf.amp[sel_v], 0.1 * 2.0 ** soft[sel_v], rtol=1e-12)
+    # binary regions give the full edit (the reference's regions, unchanged)
+    full = edit_keyframe(grid, omega, amp, z, RegionEdit(disc_weights(grid, 0.3), amp_scale=2.0))
+    inside = region_from_weights(grid, disc_weights(grid, 0.3)).vertices(grid)
+    np.testing.assert_allclose(full.amp[inside], 0.2, rtol=1e-12)
+
+
+def test_region_without_wrinkles_is_refused(grid):
+    k = np.array([12.0, 0, 0])
+    omega, z = plane_wave(grid, k)
+    amp = np.where(grid.V[:, 0] < 0.3, 0.1, 0.0)
+    with pytest.raises(CWFError, match=r"^regions\[0\]: the region has no wrinkles to edit: "
+                                       r"add a source that reaches it$"):
+        edit_keyframe(grid, omega, amp, z, RegionEdit(disc_weights(grid, 0.1), rotate_deg=30))
+
+
+def test_band_edit_after_one_source():
+    # issue 12: "fixed-region stripe solve: the fixed values carry no weight" on a band that
+    # leaves the source's wrinkles (free vertices of zero amplitude)
+    from core.design import Designer, Source
+    mesh = TriMesh(*flat_grid(40, 1.0, jitter=0.2))
+    c = int(np.argmin(np.linalg.norm(mesh.V[:, :2] - 0.5, axis=1)))
+    kf0 = Designer(mesh).design([Source(0.1, 0.02, distance=0.25, vertex=c,
+                                        direction=[1.0, 0, 0])])
+    x = mesh.V[:, 0]
+    band = ((x > 0.6) & (x < 0.85)).astype(float)
+    kf = edit_keyframe(mesh, kf0.omega, kf0.amp, kf0.z, RegionEdit(band, rotate_deg=30))
+    om, amp, z = validate_cwf(mesh, *kf)
+    assert np.all(np.isfinite(z))
+    live = amp > 0
+    np.testing.assert_allclose(np.abs(z[live]), 1.0, rtol=1e-12)
+    fixed = x < 0.45                                         # far from the band: untouched
+    assert np.array_equal(z[fixed], kf0.z[fixed]) and np.array_equal(amp[fixed], kf0.amp[fixed])

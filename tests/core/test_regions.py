@@ -121,8 +121,21 @@ def test_errors(grid, bmesh):
         region_from_seed(grid, 0, 1, 1.5)
     with pytest.raises(CWFError, match=r"faces: face -3 out of range .* \(entry 1\)"):
         region_from_faces(grid, [0, -3])
-    with pytest.raises(CWFError, match="vertices: empty region"):
+    with pytest.raises(CWFError, match=r"^vertices: empty region: select at least one face "
+                                       r"\(all three corners of a triangle\)$"):
         region_from_vertices(grid, [0])
+    with pytest.raises(CWFError, match=r"^faces: empty region: select at least one face$"):
+        region_from_faces(grid, [])
+    w = np.zeros(grid.n_vertices)
+    w[:5] = 0.3
+    with pytest.raises(CWFError, match=r"^weights: empty region: no vertex has a weight >= 0.5 "
+                                       r"\(the largest is 0.3\); paint the region or lower "
+                                       r"its threshold$"):
+        region_from_weights(grid, w)
+    w[3] = 0.9                                               # one painted vertex: no face
+    with pytest.raises(CWFError, match=r"^weights: empty region: no face has all its corners "
+                                       r"painted with weight >= 0.5; paint a wider area$"):
+        region_from_weights(grid, w)
     with pytest.raises(CWFError, match=r"weights: expected values in \[0, 1\], got 2.0 at vertex 3"):
         w = np.zeros(grid.n_vertices)
         w[3] = 2
