@@ -23,13 +23,16 @@ def _readonly(a):
     return a
 
 
-def validate_mesh(V, F):
+def validate_mesh(V, F, face_polygons=None):
     """Check and convert a triangle mesh; raise :class:`MeshError` naming the problem.
 
     Parameters
     ----------
     V : (n, 3) array_like   vertex positions, scene units
     F : (m, 3) array_like   triangles, 0-based vertex indices
+    face_polygons : (m,) int or None
+        the polygon each triangle comes from (:func:`core.polygons.triangulate`): messages and
+        the error's ``indices`` then name the artist's polygons instead of triangles
 
     Returns
     -------
@@ -38,8 +41,11 @@ def validate_mesh(V, F):
     Refuses (rather than repairs): non-triangles, out-of-range indices, NaN/inf
     positions, repeated corners, zero-area faces, edges in more than two faces,
     inconsistently oriented neighbours, bow-tie (non-manifold) vertices and
-    unreferenced vertices. Use :func:`core.io.drop_unreferenced` to remove the
-    latter explicitly.
+    unreferenced vertices. Use :func:`core.polygons.clean_vertices` (or
+    :func:`core.io.drop_unreferenced`) to remove the latter explicitly. Every
+    :class:`MeshError` carries ``kind`` ("vertex", "edge", "polygon" or "face") and
+    ``indices`` (all the offending elements of that first kind of problem, not only the
+    first), for selecting them in Blender.
     """
     V = np.asarray(V, dtype=np.float64)
     if V.ndim != 2 or V.shape[1] != 3:
@@ -56,23 +62,42 @@ def validate_mesh(V, F):
         raise MeshError(f"faces: indices must be integers, got dtype {Fa.dtype}")
     F = Fa.astype(np.int64)
     n = V.shape[0]
+    if face_polygons is not None:
+        poly = np.asarray(face_polygons)
+        if poly.shape != (F.shape[0],) or (poly.size and poly.dtype.kind not in "iu"):
+            raise MeshError(f"face_polygons: expected ({F.shape[0]},) integers, got shape "
+                            f"{poly.shape} and dtype {poly.dtype}")
+        poly = poly.astype(np.int64)
+
+    def faces_err(bad, what):
+        """MeshError for faces ``bad`` (ascending), in the user's polygons when known."""
+        if face_polygons is None:
+            return MeshError(f"faces: face {bad[0]} {what}", kind="face", indices=bad)
+        p = np.unique(poly[bad])
+        return MeshError(f"polygon {poly[bad[0]]} {what}", kind="polygon", indices=p)
+
     bad = np.flatnonzero(~np.all(np.isfinite(V), axis=1))
     if bad.size:
-        raise MeshError(f"vertices: non-finite position at vertex {bad[0]}: {V[bad[0]].tolist()}")
+        raise MeshError(f"vertices: non-finite position at vertex {bad[0]}: {V[bad[0]].tolist()}",
+                        kind="vertex", indices=bad)
     bad = np.flatnonzero(np.any((F < 0) | (F >= n), axis=1))
     if bad.size:
         f = bad[0]
         i = F[f][(F[f] < 0) | (F[f] >= n)][0]
-        raise MeshError(f"faces: index {i} out of range for {n} vertices (face {f})")
+        where = f"face {f}" if face_polygons is None else f"polygon {poly[f]}"
+        err = faces_err(bad, "")
+        raise MeshError(f"faces: index {i} out of range for {n} vertices ({where})",
+                        kind=err.kind, indices=err.indices)
     bad = np.flatnonzero((F[:, 0] == F[:, 1]) | (F[:, 1] == F[:, 2]) | (F[:, 2] == F[:, 0]))
     if bad.size:
-        raise MeshError(f"faces: face {bad[0]} repeats a vertex: {F[bad[0]].tolist()}")
+        raise faces_err(bad, f"repeats a vertex: {F[bad[0]].tolist()}")
     used = np.zeros(n, dtype=bool)
     used[F.ravel()] = True
     if not used.all():
+        loose = np.flatnonzero(~used)
         raise MeshError(
-            f"vertices: {np.count_nonzero(~used)} vertices are in no face "
-            f"(first: vertex {np.flatnonzero(~used)[0]}); drop them first")
+            f"vertices: {loose.size} vertices are in no face (first: vertex {loose[0]}); "
+            f"remove the loose vertices first", kind="vertex", indices=loose)
     e1 = V[F[:, 1]] - V[F[:, 0]]
     e2 = V[F[:, 2]] - V[F[:, 0]]
     dbl = np.linalg.norm(np.cross(e1, e2), axis=1)
@@ -80,27 +105,31 @@ def validate_mesh(V, F):
                                np.sum((e2 - e1) ** 2, 1)]), axis=0)
     bad = np.flatnonzero(dbl <= 1e-12 * longest)
     if bad.size:
-        raise MeshError(f"faces: face {bad[0]} is degenerate (zero area)")
+        raise faces_err(bad, "is degenerate (zero area)")
     # Directed half-edges (F[f,j] -> F[f,j+1]): each may occur once.
     he = np.stack([F, np.roll(F, -1, axis=1)], axis=2).reshape(-1, 2)
+    ukey = np.minimum(he[:, 0], he[:, 1]) * n + np.maximum(he[:, 0], he[:, 1])
+    uk, cnt = np.unique(ukey, return_counts=True)
+    if np.any(cnt > 2):
+        ks = uk[cnt > 2]
+        pairs = np.stack([ks // n, ks % n], 1)
+        a, b = pairs[0]
+        raise MeshError(f"faces: non-manifold edge ({a}, {b}) is in {cnt[cnt > 2][0]} faces",
+                        kind="edge", indices=pairs)
     key = he[:, 0] * n + he[:, 1]
     order = np.argsort(key, kind="stable")
     dup = np.flatnonzero(key[order][1:] == key[order][:-1])
     if dup.size:
-        h = order[dup[0] + 1]
-        a, b = he[h]
-        ukey = np.minimum(he[:, 0], he[:, 1]) * n + np.maximum(he[:, 0], he[:, 1])
-        count = np.count_nonzero(ukey == min(a, b) * n + max(a, b))
-        if count > 2:
-            raise MeshError(f"faces: non-manifold edge ({min(a, b)}, {max(a, b)}) "
-                            f"is in {count} faces")
-        raise MeshError(f"faces: inconsistent orientation at edge ({min(a, b)}, {max(a, b)}) "
-                        f"(faces {order[dup[0]] // 3} and {h // 3} traverse it the same way)")
-    ukey = np.minimum(he[:, 0], he[:, 1]) * n + np.maximum(he[:, 0], he[:, 1])
-    _, cnt = np.unique(ukey, return_counts=True)
-    if np.any(cnt > 2):
-        k = np.unique(ukey)[np.flatnonzero(cnt > 2)[0]]
-        raise MeshError(f"faces: non-manifold edge ({k // n}, {k % n}) is in more than two faces")
+        h = order[dup + 1]
+        pairs = np.unique(np.sort(he[h], axis=1), axis=0)
+        a, b = np.sort(he[h[0]])
+        f0, f1 = order[dup[0]] // 3, h[0] // 3
+        if face_polygons is not None:
+            f0, f1 = poly[f0], poly[f1]
+        what = "faces" if face_polygons is None else "polygons"
+        raise MeshError(f"faces: inconsistent orientation at edge ({a}, {b}) ({what} {f0} and "
+                        f"{f1} traverse it the same way): recalculate the normals",
+                        kind="edge", indices=pairs)
     _check_vertex_fans(F, n, he)
     return V, F
 
@@ -134,7 +163,8 @@ def _check_vertex_fans(F, n, he):
     np.minimum.at(lo, vert, lab)
     np.maximum.at(hi, vert, lab)
     bad = np.flatnonzero(lo != hi)
-    raise MeshError(f"faces: non-manifold vertex {bad[0]} (its faces form more than one fan)")
+    raise MeshError(f"faces: non-manifold vertex {bad[0]} (its faces form more than one fan)",
+                    kind="vertex", indices=bad)
 
 
 class TriMesh:
@@ -154,9 +184,9 @@ class TriMesh:
     edge_faces : (e, 2) int64   face traversing the edge forwards / backwards, -1 if none
     """
 
-    def __init__(self, V, F, *, validate=True):
+    def __init__(self, V, F, *, validate=True, face_polygons=None):
         if validate:
-            V, F = validate_mesh(V, F)
+            V, F = validate_mesh(V, F, face_polygons)
         else:
             V = np.asarray(V, dtype=np.float64)
             F = np.asarray(F, dtype=np.int64)
