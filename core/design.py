@@ -239,7 +239,8 @@ def amplitude_from_sources(mesh, omega, regions, values, s_coef=1.0, area_scaled
     try:
         amp[fi] = factorize(H[fi][:, fi], spd=True).solve(data_b[fi])
     except SolverError as err:
-        raise SolverError(f"amplitude solve: {err}") from None
+        raise SolverError("the sources' amplitude could not be spread over their regions: check "
+                          "the mesh near the sources for overlapping or very thin faces") from err
     return np.maximum(amp, 0.0)
 
 

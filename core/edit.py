@@ -235,7 +235,9 @@ def _solve_free(H, free, x_fixed_full, rhs_extra, what):
     try:
         x[fi] = factorize(Hff, spd=True).solve(b)
     except SolverError as err:
-        raise SolverError(f"{what}: {err}") from None
+        raise SolverError(f"the edit could not be blended into its surroundings ({what}): "
+                          f"widen the region's interface or check the mesh there for very "
+                          f"thin faces") from err
     return x
 
 
@@ -257,7 +259,7 @@ def blend_omega(mesh, labels, omega_edit, omega0):
     D = (mesh.d0.T @ sp.diags(mesh.cot_weights)).tocsr()[np.flatnonzero(iv)]
     H = (C.T @ C + D.T @ D + REG * sp.identity(mesh.n_edges)).tocsr()
     return _solve_free(H, free, np.asarray(omega_edit, dtype=np.float64),
-                       REG * np.asarray(omega0, dtype=np.float64), "omega blend")
+                       REG * np.asarray(omega0, dtype=np.float64), "wrinkle directions")
 
 
 def blend_amp(mesh, labels, amp_edit, amp0, omega1):
@@ -277,7 +279,7 @@ def blend_amp(mesh, labels, amp_edit, amp0, omega1):
     diag = np.bincount(mesh.F.ravel(), np.repeat(w, 3), minlength=mesh.n_vertices)
     H = (-mesh.cotan_laplacian + sp.diags(REG + diag)).tocsr()
     return _solve_free(H, free, np.asarray(amp_edit, dtype=np.float64),
-                       REG * np.asarray(amp0, dtype=np.float64), "amplitude blend")
+                       REG * np.asarray(amp0, dtype=np.float64), "amplitude")
 
 
 # ------------------------------------------------------------------ A §3.6

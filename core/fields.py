@@ -196,7 +196,8 @@ def smoothest_vector_field(mesh, vh=None):
     try:
         _, X = eigsh(L, k=1, M=M, sigma=SIGMA, which="LM", v0=v0, tol=1e-12)
     except (RuntimeError, np.linalg.LinAlgError) as err:
-        raise SolverError(f"smoothest field eigen-solve failed: {err}") from None
+        raise SolverError("no smooth wrinkle direction field could be computed on this mesh: "
+                          "check it for overlapping or very thin faces") from err
     u = normalise_phase(X[:, 0])
     mag = np.abs(u)
     unit = np.where(mag > 1e-12 * mag.max(), u / np.where(mag > 0, mag, 1), 0)

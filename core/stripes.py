@@ -35,6 +35,10 @@ __all__ = ["StripeSolver", "knoppel_matrix", "stripes", "stripes_fixed",
 SIGMA = -1e-6
 """Shift of the shift-invert eigen-solve (the reference's value, B.7)."""
 
+_NO_PATTERN = ("the wrinkle pattern could not be computed on this mesh: check it for "
+               "overlapping or very thin faces, or try a longer wavelength")
+"""Message of a failed eigen-solve (no solver terms: issue 12)."""
+
 _PHASE_TOL = 1e-6
 _TOL = 1e-12
 """ARPACK relative tolerance (eigenvectors then agree with tol=0 to ~1e-13, twice as fast)."""
@@ -169,9 +173,9 @@ class StripeSolver:
                              maxiter=max(1000, 10 * n))
                 x = X[:, 0]
         except (ArpackNoConvergence, RuntimeError, np.linalg.LinAlgError) as err:
-            raise SolverError(f"stripe eigen-solve failed: {err}") from None
+            raise SolverError(_NO_PATTERN) from err
         if not np.all(np.isfinite(x)):
-            raise SolverError("stripe eigen-solve failed: non-finite eigenvector")
+            raise SolverError(_NO_PATTERN)
         return x.astype(np.complex128)
 
     def _smallest_per_component(self, A, B, v0, anchor=None):

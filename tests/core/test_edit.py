@@ -344,3 +344,18 @@ def test_band_edit_after_one_source():
     np.testing.assert_allclose(np.abs(z[live]), 1.0, rtol=1e-12)
     fixed = x < 0.45                                         # far from the band: untouched
     assert np.array_equal(z[fixed], kf0.z[fixed]) and np.array_equal(amp[fixed], kf0.amp[fixed])
+
+
+def test_failed_blend_message_says_what_to_do(grid, monkeypatch):
+    import core.edit as ed
+    from core.errors import SolverError
+
+    def fail(A, spd=True):
+        raise SolverError("factorize: matrix of size 12 is not positive definite")
+    monkeypatch.setattr(ed, "factorize", fail)
+    omega, z = plane_wave(grid, np.array([12.0, 0, 0]))
+    amp = np.full(grid.n_vertices, 0.1)
+    with pytest.raises(SolverError, match=r"^the edit could not be blended into its surroundings "
+                                          r"\(wrinkle directions\): widen the region's interface "
+                                          r"or check the mesh there for very thin faces$"):
+        edit_keyframe(grid, omega, amp, z, RegionEdit(disc_weights(grid, 0.2), rotate_deg=30))

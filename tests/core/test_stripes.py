@@ -195,3 +195,17 @@ def test_bad_input_messages():
         stripes_fixed(mesh, omega, np.ones(3, bool), np.ones(n))
     with pytest.raises(CWFError, match=rf"z_fixed: expected shape \({n},\)"):
         stripes_fixed(mesh, omega, np.zeros(n, bool), np.ones(2))
+
+
+def test_failed_eigen_solve_message_names_no_solver_terms(monkeypatch):
+    import core.stripes as st
+
+    def fail(*a, **k):
+        raise RuntimeError("ARPACK error -9999: Could not build an Arnoldi factorization")
+    monkeypatch.setattr(st, "eigsh", fail)
+    mesh, omega, _ = plane_wave_mesh(6)
+    with pytest.raises(SolverError, match=r"^the wrinkle pattern could not be computed on this "
+                                          r"mesh: check it for overlapping or very thin faces, "
+                                          r"or try a longer wavelength$") as e:
+        stripes(mesh, omega)
+    assert "ARPACK" in str(e.value.__cause__)               # details kept for developers
