@@ -47,6 +47,7 @@ def heat_geodesic_distance(mesh, sources, t_factor=1.0):
     -------
     d : (n,) float64   approximately geodesic distance, shifted so that the mean over the
                        sources is 0 and flipped so that the mean over all vertices is >= 0
+                       (per island); +inf on islands without a source
     """
     n = mesh.n_vertices
     src = np.asarray(sources)
@@ -77,13 +78,17 @@ def heat_geodesic_distance(mesh, sources, t_factor=1.0):
     X = np.where(norm > 0, -gu / np.where(norm > 0, norm, 1.0), 0.0)
     contrib = 0.25 * (2.0 * mesh.face_areas)[:, None] * np.einsum("fjk,fk->fj", G, X)
     div = np.bincount(mesh.F.ravel(), contrib.ravel(), minlength=n)
-    # (−½L) φ = div subject to Σ M φ = 0 (Lagrange multiplier).
-    K = sp.bmat([[-0.5 * L, sp.csc_matrix(mvec[:, None])],
-                 [sp.csc_matrix(mvec[None, :]), None]], format="csc")
-    phi = spla.splu(K).solve(np.r_[div, 0.0])[:n]
-    d = phi - phi[src].mean()
-    if d.mean() < 0:
-        d = -d
+    # (−½L) φ = div subject to Σ_{v ∈ island} M φ = 0 on every island (one Lagrange
+    # multiplier each: L has one null vector per connected component).
+    comp, k = mesh.components, mesh.n_components
+    C = sp.csc_matrix((mvec, (comp, np.arange(n))), shape=(k, n))
+    K = sp.bmat([[-0.5 * L, C.T], [C, None]], format="csc")
+    phi = spla.splu(K).solve(np.r_[div, np.zeros(k)])[:n]
+    cnt = np.bincount(comp[src], minlength=k)
+    shift = np.bincount(comp[src], phi[src], minlength=k) / np.maximum(cnt, 1)
+    d = phi - shift[comp]
+    sgn = np.where(np.bincount(comp, d, minlength=k) < 0, -1.0, 1.0)
+    d = np.where(cnt[comp] > 0, d * sgn[comp], np.inf)
     return d
 
 
@@ -107,7 +112,8 @@ def kinetic_vertex_weights(mesh, labels):
     -------
     w : (n,) float64   1 everywhere without a selection (or if the sources cover the mesh);
                        else min(exp(d²/σ²), 1e10) with d the heat distance from the sources
-                       (0 on them) and σ = (max d − min d)/(2·4)
+                       (0 on them) and σ = (max d − min d)/(2·4) over the islands with
+                       an edit; the cap 1e10 on islands without one (frozen in time)
     """
     n = mesh.n_vertices
     if labels is None or not labels.has_selection:
@@ -117,6 +123,7 @@ def kinetic_vertex_weights(mesh, labels):
         return np.ones(n)
     d = heat_geodesic_distance(mesh, S)
     d[S] = 0.0
-    sigma = (d.max() - d.min()) / (2.0 * EFFECTIVE_DISTANCE_FACTOR)
-    with np.errstate(over="ignore"):
-        return np.minimum(np.exp((d / sigma) ** 2), WEIGHT_CAP)
+    fin = np.isfinite(d)                 # islands without an edit: +inf, frozen (the cap)
+    sigma = (d[fin].max() - d[fin].min()) / (2.0 * EFFECTIVE_DISTANCE_FACTOR)
+    with np.errstate(over="ignore", invalid="ignore"):
+        return np.where(fin, np.minimum(np.exp((d / sigma) ** 2), WEIGHT_CAP), WEIGHT_CAP)
