@@ -180,13 +180,13 @@ def smoothest_vector_field(mesh, vh=None):
     The smallest eigenvector u of the connection Laplacian (in the vertex tangent frames,
     mass = barycentric vertex areas), normalised to unit length per vertex (Knöppel et al.
     2013 without the line-field power). Deterministic: fixed start vector, and the phase
-    convention of :func:`core.stripes.normalise_phase`. Vertices where |u| vanishes
-    (singularities) get the zero vector.
+    convention of :func:`core.stripes.normalise_phase`, per island (connected component):
+    each island gets its own smoothest field. Vertices where |u| vanishes (singularities)
+    get the zero vector.
     """
     import scipy.sparse as sp
-    from scipy.sparse.linalg import eigsh
 
-    from .stripes import SIGMA, normalise_phase
+    from .stripes import smallest_per_component
 
     vh = vh or VectorHeat(mesh)
     L = sp.csr_matrix(vh.connection_laplacian()).astype(np.complex128)
@@ -194,11 +194,10 @@ def smoothest_vector_field(mesh, vh=None):
     rng = np.random.default_rng(12345)
     v0 = rng.standard_normal(mesh.n_vertices) + 1j * rng.standard_normal(mesh.n_vertices)
     try:
-        _, X = eigsh(L, k=1, M=M, sigma=SIGMA, which="LM", v0=v0, tol=1e-12)
-    except (RuntimeError, np.linalg.LinAlgError) as err:
+        u, _ = smallest_per_component(L, M, v0)              # one field per island
+    except SolverError as err:
         raise SolverError("no smooth wrinkle direction field could be computed on this mesh: "
                           "check it for overlapping or very thin faces") from err
-    u = normalise_phase(X[:, 0])
     mag = np.abs(u)
     unit = np.where(mag > 1e-12 * mag.max(), u / np.where(mag > 0, mag, 1), 0)
     return vh.to_3d(np.stack([unit.real, unit.imag], 1))

@@ -30,7 +30,7 @@ from scipy.sparse.linalg import eigsh, ArpackNoConvergence
 from .errors import CWFError, SolverError
 
 __all__ = ["StripeSolver", "knoppel_matrix", "stripes", "stripes_fixed",
-           "normalise_phase", "SIGMA"]
+           "normalise_phase", "smallest_per_component", "SIGMA"]
 
 SIGMA = -1e-6
 """Shift of the shift-invert eigen-solve (the reference's value, B.7)."""
@@ -159,86 +159,6 @@ class StripeSolver:
         return self.mass
 
     # ----------------------------------------------------------------- solves
-    def _smallest(self, A, B, v0):
-        n = A.shape[0]
-        if n == 1:
-            return np.ones(1, dtype=np.complex128)
-        try:
-            if n <= 3:
-                import scipy.linalg as sla
-                w, X = sla.eigh(A.toarray(), B.toarray())
-                x = X[:, 0]
-            else:
-                w, X = eigsh(A, k=1, M=B, sigma=SIGMA, which="LM", v0=v0, tol=_TOL,
-                             maxiter=max(1000, 10 * n))
-                x = X[:, 0]
-        except (ArpackNoConvergence, RuntimeError, np.linalg.LinAlgError) as err:
-            raise SolverError(_NO_PATTERN) from err
-        if not np.all(np.isfinite(x)):
-            raise SolverError(_NO_PATTERN)
-        return x.astype(np.complex128)
-
-    def _smallest_per_component(self, A, B, v0, anchor=None):
-        """Smallest eigenvector of (A, B) on each coupled component, B-normalised per share.
-
-        Parameters
-        ----------
-        A, B : (N, N) Hermitian CSR, B diagonal positive
-        v0 : (N,) complex128   start vector (sliced per component: deterministic)
-        anchor : int or None   the s coordinate of the fixed-region solve
-
-        Returns
-        -------
-        y : (N,) complex128
-        s : complex or None   y[anchor] before the anchor's component is divided by it
-            (that component of y then holds y / s, so y[anchor] = 1); None without an
-            anchor or when nothing couples to it (every free component is then solved
-            with c = 0)
-
-        Notes
-        -----
-        The eigenproblem decouples over the connected components of the graph of A's nonzero
-        off-diagonal entries (mesh islands; vertices of zero amplitude in the amplitude-weighted
-        matrix; free patches not touching the fixed values). A single smallest eigenvector then
-        lives on one component only and leaves round-off phases elsewhere (the cause of the
-        wavelength 0.116 vs 0.1 at the second of two antipodal sources, and of the band edit's
-        "|s|·‖c‖_B = 1e-18"). Each component is solved on its own; a component's share of
-        ‖y‖²_B is its share of the mass, and each component without an anchor gets the phase
-        convention of :func:`normalise_phase`.
-        """
-        from scipy.sparse.csgraph import connected_components
-
-        N = A.shape[0]
-        C = A.tocoo()
-        off = (C.row != C.col) & (C.data != 0)
-        G = sp.coo_matrix((np.ones(int(off.sum())), (C.row[off], C.col[off])), shape=(N, N))
-        ncomp, lab = connected_components(G.tocsr(), directed=False)
-        bdiag = np.real(B.diagonal())
-        y = np.zeros(N, dtype=np.complex128)
-        order = np.argsort(lab, kind="stable")
-        starts = np.r_[0, np.flatnonzero(np.diff(lab[order])) + 1, N]
-        sizes = np.diff(starts)
-        # singletons: eigenvector 1 (no Python work per vertex)
-        one = order[starts[:-1][sizes == 1]]
-        total = bdiag.sum()
-        y[one] = 1.0 / np.sqrt(total)
-        s = None
-        for k in np.flatnonzero(sizes > 1):
-            idx = np.sort(order[starts[k]:starts[k + 1]])
-            Ac = A[idx][:, idx]
-            Bc = B[idx][:, idx]
-            yc = self._smallest(Ac, Bc, v0[idx])
-            share = bdiag[idx].sum() / total
-            yc = yc * np.sqrt(share / np.real(np.vdot(yc, Bc @ yc)))
-            if anchor is not None and lab[idx[0]] == lab[anchor]:
-                s = yc[np.searchsorted(idx, anchor)]
-                if abs(s) > 0:
-                    yc = yc / s
-            else:
-                yc = normalise_phase(yc)
-            y[idx] = yc
-        return y, s                 # s None: the anchor is alone (nothing couples to it)
-
     def eigenvector(self, omega, amp=None):
         """Smallest generalised eigenvector x of (A, B), B-normalised, phase-normalised.
 
@@ -251,7 +171,7 @@ class StripeSolver:
             other islands with round-off phases).
         """
         A = self.matrix(omega, amp)
-        x, _ = self._smallest_per_component(A, self.mass, self._v0[:self.n])
+        x, _ = smallest_per_component(A, self.mass, self._v0[:self.n])
         return x
 
     def solve(self, omega, amp=None):
@@ -308,7 +228,7 @@ class StripeSolver:
         dropped and ``u = Q y`` (phase-normalised).
 
         The reduced problem is solved per coupled component (see
-        :meth:`_smallest_per_component`): the component holding s gives ``u = Q y / s``;
+        :func:`smallest_per_component`): the component holding s gives ``u = Q y / s``;
         free components that no nonzero fixed value reaches (other islands, patches behind
         vertices of zero amplitude) are solved as ``c = 0`` problems on their own. The single
         eigenvector of the whole reduced problem would instead land on the component with
@@ -339,7 +259,7 @@ class StripeSolver:
         Ar = (QH @ A @ Q).tocsr()
         Br = (QH @ self.mass @ Q).tocsr()
         v0 = np.r_[self._v0[free], self._v0[n:]][:Q.shape[1]]
-        y, s = self._smallest_per_component(Ar, Br, v0, nf if has_c else None)
+        y, s = smallest_per_component(Ar, Br, v0, nf if has_c else None)
         if s is not None:
             cnorm = np.sqrt(np.real(np.vdot(c, self.mass @ c)))
             if abs(s) * cnorm < 1e-8:
@@ -356,6 +276,87 @@ class StripeSolver:
         z = u.copy()
         z[free] = amp[free] * _unit(u[free])
         return z
+
+
+def _smallest(A, B, v0):
+    n = A.shape[0]
+    if n == 1:
+        return np.ones(1, dtype=np.complex128)
+    try:
+        if n <= 3:
+            import scipy.linalg as sla
+            w, X = sla.eigh(A.toarray(), B.toarray())
+            x = X[:, 0]
+        else:
+            w, X = eigsh(A, k=1, M=B, sigma=SIGMA, which="LM", v0=v0, tol=_TOL,
+                         maxiter=max(1000, 10 * n))
+            x = X[:, 0]
+    except (ArpackNoConvergence, RuntimeError, np.linalg.LinAlgError) as err:
+        raise SolverError(_NO_PATTERN) from err
+    if not np.all(np.isfinite(x)):
+        raise SolverError(_NO_PATTERN)
+    return x.astype(np.complex128)
+
+def smallest_per_component(A, B, v0, anchor=None):
+    """Smallest eigenvector of (A, B) on each coupled component, B-normalised per share.
+
+    Parameters
+    ----------
+    A, B : (N, N) Hermitian CSR, B diagonal positive
+    v0 : (N,) complex128   start vector (sliced per component: deterministic)
+    anchor : int or None   the s coordinate of the fixed-region solve
+
+    Returns
+    -------
+    y : (N,) complex128
+    s : complex or None   y[anchor] before the anchor's component is divided by it
+        (that component of y then holds y / s, so y[anchor] = 1); None without an
+        anchor or when nothing couples to it (every free component is then solved
+        with c = 0)
+
+    Notes
+    -----
+    The eigenproblem decouples over the connected components of the graph of A's nonzero
+    off-diagonal entries (mesh islands; vertices of zero amplitude in the amplitude-weighted
+    matrix; free patches not touching the fixed values). A single smallest eigenvector then
+    lives on one component only and leaves round-off phases elsewhere (the cause of the
+    wavelength 0.116 vs 0.1 at the second of two antipodal sources, and of the band edit's
+    "|s|·‖c‖_B = 1e-18"). Each component is solved on its own; a component's share of
+    ‖y‖²_B is its share of the mass, and each component without an anchor gets the phase
+    convention of :func:`normalise_phase`.
+    """
+    from scipy.sparse.csgraph import connected_components
+
+    N = A.shape[0]
+    C = A.tocoo()
+    off = (C.row != C.col) & (C.data != 0)
+    G = sp.coo_matrix((np.ones(int(off.sum())), (C.row[off], C.col[off])), shape=(N, N))
+    ncomp, lab = connected_components(G.tocsr(), directed=False)
+    bdiag = np.real(B.diagonal())
+    y = np.zeros(N, dtype=np.complex128)
+    order = np.argsort(lab, kind="stable")
+    starts = np.r_[0, np.flatnonzero(np.diff(lab[order])) + 1, N]
+    sizes = np.diff(starts)
+    # singletons: eigenvector 1 (no Python work per vertex)
+    one = order[starts[:-1][sizes == 1]]
+    total = bdiag.sum()
+    y[one] = 1.0 / np.sqrt(total)
+    s = None
+    for k in np.flatnonzero(sizes > 1):
+        idx = np.sort(order[starts[k]:starts[k + 1]])
+        Ac = A[idx][:, idx]
+        Bc = B[idx][:, idx]
+        yc = _smallest(Ac, Bc, v0[idx])
+        share = bdiag[idx].sum() / total
+        yc = yc * np.sqrt(share / np.real(np.vdot(yc, Bc @ yc)))
+        if anchor is not None and lab[idx[0]] == lab[anchor]:
+            s = yc[np.searchsorted(idx, anchor)]
+            if abs(s) > 0:
+                yc = yc / s
+        else:
+            yc = normalise_phase(yc)
+        y[idx] = yc
+    return y, s                 # s None: the anchor is alone (nothing couples to it)
 
 
 def _unit(x):

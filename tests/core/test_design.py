@@ -264,3 +264,15 @@ def test_islands_without_sources_and_two_islands_with():
 
 _ISLANDS = _islands()
 _ISLAND_DESIGNER = Designer(_ISLANDS[0])
+
+
+def test_design_from_field_gives_every_island_its_field():
+    # the smoothest field is solved per island: one eigenvector alone would leave the other
+    # islands without directions (ω = 0, a constant phase)
+    mesh, offs = _ISLANDS
+    kf = design_from_field(mesh, 0.3, 0.01)
+    X = vertex_vectors(mesh, kf.omega)
+    for i in (0, 1):                                          # the sphere and the cylinder
+        sl = slice(offs[i], offs[i + 1])
+        assert abs(np.median(2 * np.pi / np.linalg.norm(X[sl], axis=1)) / 0.3 - 1) < 0.02
+        np.testing.assert_allclose(np.abs(kf.z[sl]), 1.0, rtol=1e-12)
