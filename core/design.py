@@ -35,7 +35,7 @@ from .fields import (VectorHeat, omega_from_vectors, principal_direction_field,
                      project_to_tangent, smoothest_vector_field)
 from .linalg import factorize
 from .regions import grow_faces
-from .stripes import StripeSolver
+from .stripes import StripeSolver, unit_or_zero
 
 __all__ = ["Source", "source_vertex", "source_regions", "design_keyframe", "design_from_field",
            "amplitude_from_sources", "Designer"]
@@ -335,10 +335,10 @@ class Designer:
         n = self.mesh.n_vertices
         if infl.all():
             x = self.stripes.eigenvector(omega)
-            z = np.exp(1j * np.angle(x))
+            z = unit_or_zero(x)
         else:
             u = self.stripes.solve_fixed(omega, ~infl, np.zeros(n), None, raw=True)
-            z = np.where(infl, np.exp(1j * np.angle(u)), 0.0)
+            z = np.where(infl, unit_or_zero(u), 0.0)
         return Keyframe(omega, amp, z)
 
 

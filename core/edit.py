@@ -28,7 +28,7 @@ from .errors import CWFError, SolverError
 from .linalg import factorize
 from .regions import (Region, labels_from_reference, labels_from_regions,
                       region_from_faces, region_from_weights)
-from .stripes import StripeSolver
+from .stripes import StripeSolver, unit_or_zero
 
 __all__ = ["VertexOps", "RegionEdit", "Keyframe", "edited_omega_amp", "blend_omega",
            "blend_amp", "target_z", "edit_keyframe", "edit_from_reference",
@@ -296,11 +296,15 @@ def target_z(mesh, labels, omega1, amp1, z0_full, solver=None):
     Returns
     -------
     z1_full : (n,) complex128   a¹ e^{i arg u} on free vertices, exactly z⁰ on fixed ones
-    unit : (n,) complex128      e^{i arg u} on free vertices (undefined on fixed ones: 1)
+    unit : (n,) complex128      e^{i arg u} on free vertices, 0 where u = 0 (no wrinkles reach
+                                the vertex), 1 on fixed ones (undefined there)
     """
     solver = solver or StripeSolver(mesh)
     u = solver.solve_fixed(omega1, labels.V_fix, z0_full, amp1, raw=True)
-    unit = np.where(labels.V_fix, 1.0, np.exp(1j * np.angle(u)))
+    # a free vertex with no phase (u = 0: no wrinkles around it) gets z̃ = 0 unless it has
+    # an amplitude of its own (then e^{i arg 0} = 1, as before)
+    unit = np.where(labels.V_fix | (amp1 > 0), np.exp(1j * np.angle(u)), unit_or_zero(u))
+    unit = np.where(labels.V_fix, 1.0, unit)
     z1 = np.where(labels.V_fix, z0_full, amp1 * unit)
     return z1, unit
 
@@ -312,7 +316,7 @@ def _run(mesh, omega0, amp0, z0_unit, z0_full, ops, labels, whole_mesh, solver):
     if whole_mesh:
         solver = solver or StripeSolver(mesh)
         x = solver.eigenvector(omega_edit, amp_edit)
-        unit = np.exp(1j * np.angle(x))
+        unit = np.where(amp_edit > 0, np.exp(1j * np.angle(x)), unit_or_zero(x))
         return Keyframe(omega_edit, amp_edit, unit), amp_edit * unit
     omega1 = blend_omega(mesh, labels, omega_edit, omega0)
     amp1 = blend_amp(mesh, labels, amp_edit, amp0, omega1)

@@ -30,7 +30,7 @@ from scipy.sparse.linalg import eigsh, ArpackNoConvergence
 from .errors import CWFError, SolverError
 
 __all__ = ["StripeSolver", "knoppel_matrix", "stripes", "stripes_fixed",
-           "normalise_phase", "smallest_per_component", "SIGMA"]
+           "normalise_phase", "smallest_per_component", "unit_or_zero", "SIGMA"]
 
 SIGMA = -1e-6
 """Shift of the shift-invert eigen-solve (the reference's value, B.7)."""
@@ -340,7 +340,9 @@ def smallest_per_component(A, B, v0, anchor=None):
     # singletons: eigenvector 1 (no Python work per vertex)
     one = order[starts[:-1][sizes == 1]]
     total = bdiag.sum()
-    y[one] = 1.0 / np.sqrt(total)
+    # a lone vertex without energy (zero row: amplitude 0 around it) has no phase: 0
+    live = np.real(A.diagonal()[one]) > 0
+    y[one] = np.where(live, 1.0 / np.sqrt(total), 0.0)
     s = None
     for k in np.flatnonzero(sizes > 1):
         idx = np.sort(order[starts[k]:starts[k + 1]])
@@ -362,6 +364,13 @@ def smallest_per_component(A, B, v0, anchor=None):
 def _unit(x):
     """e^{i arg x}, with arg 0 = 0 (so 0 ↦ 1, as std::arg does)."""
     return np.exp(1j * np.angle(x))
+
+
+def unit_or_zero(x):
+    """x / |x|, and 0 where x = 0 (a vertex without a phase: no wrinkles reach it)."""
+    x = np.asarray(x, dtype=np.complex128)
+    mag = np.abs(x)
+    return np.where(mag > 0, x / np.where(mag > 0, mag, 1.0), 0.0)
 
 
 def _realify(A):

@@ -359,3 +359,24 @@ def test_failed_blend_message_says_what_to_do(grid, monkeypatch):
                                           r"\(wrinkle directions\): widen the region's interface "
                                           r"or check the mesh there for very thin faces$"):
         edit_keyframe(grid, omega, amp, z, RegionEdit(disc_weights(grid, 0.2), rotate_deg=30))
+
+
+def test_global_and_local_edits_on_islands_without_wrinkles():
+    # issue 12: an island that no source reaches keeps a = 0, ω = 0, z̃ = 0 through edits
+    V1, F1 = flat_grid(20, 1.0, jitter=0.2)
+    V2, F2 = flat_grid(10, 1.0, seed=3, jitter=0.2)
+    mesh = TriMesh(np.vstack([V1, V2 + [2.0, 0, 0]]), np.vstack([F1, F2 + len(V1)]))
+    n1 = len(V1)
+    k = np.array([15.0, 0, 0])
+    omega, z = plane_wave(mesh, k)
+    first = np.arange(mesh.n_vertices) < n1
+    amp = np.where(first, 0.1, 0.0)
+    omega = np.where(first[mesh.E].all(1), omega, 0.0)
+    z = np.where(first, z, 0)
+    for reg in (None, disc_weights(mesh, 0.3)):
+        kf = edit_keyframe(mesh, omega, amp, z, RegionEdit(reg, rotate_deg=40))
+        om, a, zz = validate_cwf(mesh, *kf)
+        assert np.all(np.isfinite(zz))
+        assert np.all(a[~first] == 0) and np.all(zz[~first] == 0)
+        assert np.all(om[~first[mesh.E].any(1)] == 0)
+        np.testing.assert_allclose(np.abs(zz[first]), 1.0, rtol=1e-12)
