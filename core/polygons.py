@@ -82,8 +82,9 @@ def _tri_ok(V, a, b, c, normal):
     """(t,) bool: triangle (a, b, c) has area and the orientation of ``normal``."""
     e1, e2 = V[b] - V[a], V[c] - V[a]
     dbl = np.einsum("ij,ij->i", np.cross(e1, e2), normal)
-    longest = np.max(np.stack([np.sum(e1 * e1, 1), np.sum(e2 * e2, 1),
-                               np.sum((e2 - e1) ** 2, 1)]), axis=0)
+    e3 = e2 - e1
+    longest = np.maximum(np.maximum(np.einsum("ij,ij->i", e1, e1), np.einsum("ij,ij->i", e2, e2)),
+                         np.einsum("ij,ij->i", e3, e3))
     return dbl > AREA_TOL * longest
 
 
@@ -94,55 +95,71 @@ def _newell(P):
     return N / np.where(nn > 0, nn, 1.0), nn[:, 0]
 
 
-def _ear_clip(P2, poly):
-    """Ear clipping of one simple polygon in the plane: (k, 2) → (k − 2, 3) local indices."""
-    k = P2.shape[0]
-    idx = list(range(k))
-    scale2 = float(np.max(np.sum((P2 - P2.mean(0)) ** 2, axis=1))) or 1.0
-    out = []
-    while len(idx) > 3:
-        r = np.array(idx)
-        p, q = np.roll(r, 1), np.roll(r, -1)
-        A, B, C = P2[p], P2[r], P2[q]
+def _ear_clip(P2, polys):
+    """Ear clipping of p simple polygons of k corners at once, in their planes.
+
+    Parameters
+    ----------
+    P2 : (p, k, 2) float64   corners, counter-clockwise
+    polys : (p,) int         polygon indices (for messages)
+
+    Returns
+    -------
+    (p, k − 2, 3) int64 local corner indices of the triangles, counter-clockwise.
+
+    Every polygon loses one ear per step (vectorised over the polygons; one step costs
+    O(p k²)): the best-shaped strictly convex corner whose closed triangle holds no other
+    remaining corner (corners at the ear's own positions aside).
+    """
+    p, k, _ = P2.shape
+    rows = np.arange(p)[:, None]
+    nxt = np.tile((np.arange(k) + 1) % k, (p, 1))
+    prv = np.tile((np.arange(k) - 1) % k, (p, 1))
+    alive = np.ones((p, k), dtype=bool)
+    scale2 = np.max(np.sum((P2 - P2.mean(1, keepdims=True)) ** 2, axis=2), axis=1)
+    scale2 = np.where(scale2 > 0, scale2, 1.0)[:, None, None]
+    out = np.empty((p, k - 2, 3), dtype=np.int64)
+
+    def degenerate(bad):
+        q = polys[np.flatnonzero(bad)]
+        return MeshError(f"polygon {q[0]} is degenerate (zero area) or folds onto itself",
+                         kind="polygon", indices=q)
+
+    for step in range(k - 2):
+        A, B, C = P2[rows, prv], P2, P2[rows, nxt]                  # (p, k, 2)
         u, w = B - A, C - B
-        cross = u[:, 0] * w[:, 1] - u[:, 1] * w[:, 0]
-        l2 = np.stack([np.sum(u * u, 1), np.sum(w * w, 1), np.sum((C - A) ** 2, 1)])
-        convex = cross > AREA_TOL * l2.max(axis=0)
-        # no other remaining corner inside or on the ear (closed triangle); corners at the
-        # same position as the ear's own corners do not count
-        X = P2[r]                                                   # (j, 2)
-        d0 = C - B
-        d1 = A - C
-        d2 = B - A
+        cross = u[..., 0] * w[..., 1] - u[..., 1] * w[..., 0]
+        l2 = np.stack([np.sum(u * u, -1), np.sum(w * w, -1), np.sum((C - A) ** 2, -1)])
+        convex = alive & (cross > AREA_TOL * l2.max(axis=0))
+        if step < k - 3:
+            X = P2[:, None, :, :]                                    # (p, 1, k, 2) points
 
-        def side(O, D):
-            Y = X[None, :, :] - O[:, None, :]
-            return D[:, None, 0] * Y[..., 1] - D[:, None, 1] * Y[..., 0]
+            def side(O, D):
+                Y = X - O[:, :, None, :]
+                return D[..., None, 0] * Y[..., 1] - D[..., None, 1] * Y[..., 0]
 
-        tol = -AREA_TOL * scale2
-        inside = (side(B, d0) >= tol) & (side(C, d1) >= tol) & (side(A, d2) >= tol)
-        same = np.zeros_like(inside)
-        for O in (A, B, C):
-            same |= np.sum((X[None, :, :] - O[:, None, :]) ** 2, axis=2) <= 1e-24 * scale2
-        blocked = np.any(inside & ~same, axis=1)
-        ear = convex & ~blocked
-        if not ear.any():
-            ear = convex                       # self-touching input: still no zero area
-        if not ear.any():
-            raise MeshError(f"polygon {poly} is degenerate (zero area) or folds onto itself",
-                            kind="polygon", indices=[poly])
+            tol = -AREA_TOL * scale2
+            inside = (side(B, C - B) >= tol) & (side(C, A - C) >= tol) & (side(A, B - A) >= tol)
+            same = np.zeros_like(inside)
+            for O in (A, B, C):
+                same |= np.sum((X - O[:, :, None, :]) ** 2, axis=-1) <= 1e-24 * scale2
+            blocked = np.any(inside & ~same & alive[:, None, :], axis=2)
+            ear = convex & ~blocked
+            none = ~ear.any(axis=1)
+            ear[none] = convex[none]                # self-touching input: still no zero area
+        else:
+            ear = convex                            # the last triangle
+        if not ear.any(axis=1).all():
+            raise degenerate(~ear.any(axis=1))
         quality = np.where(ear, cross / l2.sum(axis=0), -np.inf)
-        j = int(np.argmax(quality))
-        out.append((p[j], r[j], q[j]))
-        del idx[j]
-    a, b, c = idx
-    P = P2[[a, b, c]]
-    u, w = P[1] - P[0], P[2] - P[1]
-    if u[0] * w[1] - u[1] * w[0] <= AREA_TOL * max(np.sum(u * u), np.sum(w * w)):
-        raise MeshError(f"polygon {poly} is degenerate (zero area) or folds onto itself",
-                        kind="polygon", indices=[poly])
-    out.append((a, b, c))
-    return np.array(out, dtype=np.int64)
+        j = np.argmax(quality, axis=1)
+        r = np.arange(p)
+        pj, nj = prv[r, j], nxt[r, j]
+        out[:, step] = np.stack([pj, j, nj], axis=1)
+        alive[r, j] = False
+        nxt[r, pj] = nj
+        prv[r, nj] = pj
+    return out
 
 
 def triangulate(V, corner_verts, loop_start, loop_total):
@@ -179,8 +196,9 @@ def triangulate(V, corner_verts, loop_start, loop_total):
             N, _ = _newell(V[R])
             a, b, c, d = R.T
             first = _tri_ok(V, a, b, c, N) & _tri_ok(V, a, c, d, N)
-            second = _tri_ok(V, b, c, d, N) & _tri_ok(V, b, d, a, N)
-            use13 = ~first & second
+            use13 = ~first
+            f = np.flatnonzero(use13)                   # only the few quads that need it
+            use13[f] = _tri_ok(V, b[f], c[f], d[f], N[f]) & _tri_ok(V, b[f], d[f], a[f], N[f])
             T1 = np.where(use13[:, None], np.stack([b, c, d], 1), np.stack([a, b, c], 1))
             T2 = np.where(use13[:, None], np.stack([b, d, a], 1), np.stack([a, c, d], 1))
             tris.append(np.stack([T1, T2], 1).reshape(-1, 3))
@@ -188,23 +206,26 @@ def triangulate(V, corner_verts, loop_start, loop_total):
         else:
             P = V[R]
             N, nn = _newell(P)
-            for i, poly in enumerate(sel):
-                if nn[i] == 0:
-                    raise MeshError(f"polygon {poly} is degenerate (zero area)",
-                                    kind="polygon", indices=[poly])
-                n_ = N[i]
-                t = np.eye(3)[int(np.argmin(np.abs(n_)))]
-                u = np.cross(n_, t)
-                u /= np.linalg.norm(u)
-                w = np.cross(n_, u)
-                Q = P[i] - P[i].mean(0)
-                loc = _ear_clip(np.stack([Q @ u, Q @ w], 1), int(poly))
-                tris.append(R[i][loc])
-                owner.append(np.full(loc.shape[0], poly, dtype=np.int64))
+            flat = np.flatnonzero(nn == 0)
+            if flat.size:
+                raise MeshError(f"polygon {sel[flat[0]]} is degenerate (zero area)",
+                                kind="polygon", indices=sel[flat])
+            # in-plane basis (u, w) with u × w = N: counter-clockwise stays counter-clockwise
+            t = np.eye(3)[np.argmin(np.abs(N), axis=1)]
+            u = np.cross(N, t)
+            u /= np.linalg.norm(u, axis=1, keepdims=True)
+            w = np.cross(N, u)
+            Q = P - P.mean(axis=1, keepdims=True)
+            P2 = np.stack([np.einsum("pkj,pj->pk", Q, u), np.einsum("pkj,pj->pk", Q, w)], -1)
+            loc = _ear_clip(P2, sel)                                     # (p, k − 2, 3)
+            tris.append(np.take_along_axis(R[:, None, :], loc, axis=2).reshape(-1, 3))
+            owner.append(np.repeat(sel, int(k) - 2))
     F = np.concatenate(tris).astype(np.int64)
     tri_poly = np.concatenate(owner).astype(np.int64)
-    order = np.argsort(tri_poly, kind="stable")
-    return F[order], tri_poly[order]
+    if tri_poly.size > 1 and np.any(tri_poly[1:] < tri_poly[:-1]):
+        order = np.argsort(tri_poly, kind="stable")
+        F, tri_poly = F[order], tri_poly[order]
+    return F, tri_poly
 
 
 class CleanResult(NamedTuple):
