@@ -319,7 +319,10 @@ def _run(mesh, omega0, amp0, z0_unit, z0_full, ops, labels, whole_mesh, solver):
         unit = np.where(amp_edit > 0, np.exp(1j * np.angle(x)), unit_or_zero(x))
         return Keyframe(omega_edit, amp_edit, unit), amp_edit * unit
     omega1 = blend_omega(mesh, labels, omega_edit, omega0)
-    amp1 = blend_amp(mesh, labels, amp_edit, amp0, omega1)
+    # the cot Laplacian of obtuse triangles can overshoot below 0 at an amplitude step (a band
+    # leaving a source's wrinkles): amplitudes are >= 0 (**[ours≠ref]**: the reference keeps
+    # the negative values; none occur in its examples, so its target is reproduced)
+    amp1 = np.maximum(blend_amp(mesh, labels, amp_edit, amp0, omega1), 0.0)
     z1, unit = target_z(mesh, labels, omega1, amp1, z0_full, solver)
     fix = labels.V_fix
     # a¹ = |z¹| (A §3.6): on V_fix that is a⁰, kept bit for bit; likewise z̃⁰ there.

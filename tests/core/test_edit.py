@@ -336,14 +336,18 @@ def test_band_edit_after_one_source():
     kf0 = Designer(mesh).design([Source(0.1, 0.02, distance=0.25, vertex=c,
                                         direction=[1.0, 0, 0])])
     x = mesh.V[:, 0]
-    band = ((x > 0.6) & (x < 0.85)).astype(float)
-    kf = edit_keyframe(mesh, kf0.omega, kf0.amp, kf0.z, RegionEdit(band, rotate_deg=30))
-    om, amp, z = validate_cwf(mesh, *kf)
-    assert np.all(np.isfinite(z))
-    live = amp > 0
-    np.testing.assert_allclose(np.abs(z[live]), 1.0, rtol=1e-12)
-    fixed = x < 0.45                                         # far from the band: untouched
-    assert np.array_equal(z[fixed], kf0.z[fixed]) and np.array_equal(amp[fixed], kf0.amp[fixed])
+    # (0.3, 0.7): the interface amplitude blend overshoots below 0 at the rim (obtuse
+    # triangles) and was refused with "amp: expected values >= 0"
+    for lo, hi, far in ((0.6, 0.85, x < 0.45), (0.3, 0.7, x > 0.85)):
+        band = ((x > lo) & (x < hi)).astype(float)
+        kf = edit_keyframe(mesh, kf0.omega, kf0.amp, kf0.z,
+                           RegionEdit(band, rotate_deg=30, amp_scale=0.5))
+        om, amp, z = validate_cwf(mesh, *kf)
+        assert np.all(np.isfinite(z)) and np.all(amp >= 0)
+        live = amp > 0
+        np.testing.assert_allclose(np.abs(z[live]), 1.0, rtol=1e-12)
+        # far from the band: untouched
+        assert np.array_equal(z[far], kf0.z[far]) and np.array_equal(amp[far], kf0.amp[far])
 
 
 def test_failed_blend_message_says_what_to_do(grid, monkeypatch):
