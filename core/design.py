@@ -4,15 +4,21 @@ From a list of :class:`Source` (surface point, frequency direction and wavelengt
 radius of influence):
 
 1. region of each source: the faces incident to its vertex, then ``radius − 1`` rounds of face
-   dilation across edges (**[paper≠ref]** the paper says vertex n-rings); influenced
-   faces/vertices/edges are the unions;
-2. vector heat extension of the source vectors (:class:`core.fields.VectorHeat`);
+   dilation across edges (**[paper≠ref]** the paper says vertex n-rings); or, with
+   ``distance``, the vertices within that geodesic distance and the faces touching them (the
+   paper's footnote 3); influenced faces/vertices/edges are the unions;
+2. vector heat extension of the source vectors (:class:`core.fields.VectorHeat`; zero on
+   islands without a source);
 3. ω_e = ½(v_a + v_b)·(x_b − x_a) on influenced edges, 0 elsewhere;
 4. amplitude: one linear solve over the influenced vertices (0 elsewhere) of
-   E(a) = −½·s_coef·aᵀLa + Σ_f ¼·(a_l²+a_m²+a_n²)/3·curl_f² + Σ_s Σ_{j∈in_s} ½A_j(a_j − c_s)²
-   (**[paper≠ref]**: smoothness weight s_coef and curl weight ½ relative to the data term);
-5. z̃: the fixed-region stripe solve with c = 0 outside the influenced vertices, plain A;
-   z = a·e^{i arg u}.
+   E(a) = −½·s_coef·aᵀLa + Σ_f ¼·(a_l²+a_m²+a_n²)/3·curl_f² + Σ_s Σ_{j∈in_s} ½μ_sA_j(a_j − c_s)²
+   (**[paper≠ref]**: smoothness weight s_coef and curl weight ½ relative to the data term;
+   **[ours≠ref]**: μ_s = s_coef/(0.1 R_s)², so the amplitude reaches c_s within 0.1 × the
+   source's radius R_s of its rim, see :func:`amplitude_from_sources`; the reference's μ = 1
+   with ``area_scaled=False``);
+5. z̃: the fixed-region stripe solve with c = 0 outside the influenced vertices, plain A,
+   solved per influenced patch (:func:`core.stripes.smallest_per_component`); z̃ = e^{i arg u}
+   there and 0 elsewhere (islands without a source: a = 0, ω = 0, z̃ = 0).
 
 Also :func:`design_from_field`: a whole-mesh pattern of one wavelength along a direction
 field (the globally smoothest field by default).

@@ -73,7 +73,7 @@ def _check(V, corner_verts, loop_start, loop_total):
     return V, cv, ls, lt
 
 
-def _ring(cv, ls, lt, k):
+def _ring(cv, ls, k):
     """(p, k) corner vertices of the polygons with k corners."""
     return cv[ls[:, None] + np.arange(k)[None, :]]
 
@@ -188,7 +188,7 @@ def triangulate(V, corner_verts, loop_start, loop_total):
     tris, owner = [], []
     for k in np.unique(lt):
         sel = np.flatnonzero(lt == k)
-        R = _ring(cv, ls[sel], lt[sel], int(k))                    # (p, k)
+        R = _ring(cv, ls[sel], int(k))                    # (p, k)
         if k == 3:
             tris.append(R)
             owner.append(sel)
