@@ -308,7 +308,7 @@ class Designer:
                 nd = np.linalg.norm(t2)
                 if nd <= 1e-9 * max(np.linalg.norm(d), 1e-300):
                     raise CWFError(f"sources[{i}]: direction: has no component tangent to "
-                                   f"the surface at vertex {v}")
+                                   f"the surface at vertex {v}: tilt it along the surface")
                 d = (t2[0] * fx + t2[1] * fy)
                 d = d / nd
             vecs[i] = k * d

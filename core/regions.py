@@ -338,10 +338,13 @@ def labels_from_regions(mesh, regions):
         rv = r.vertices(mesh)
         if np.any(sel & r.selected):
             f = int(np.flatnonzero(sel & r.selected)[0])
-            raise CWFError(f"regions[{i}]: selected faces overlap an earlier region (face {f})")
+            raise CWFError(f"regions[{i}]: selected faces overlap an earlier region (face {f}): "
+                           f"make the regions disjoint or edit them in separate keyframes")
         if np.any(verts & rv):
             v = int(np.flatnonzero(verts & rv)[0])
-            raise CWFError(f"regions[{i}]: vertices overlap an earlier region (vertex {v})")
+            raise CWFError(f"regions[{i}]: vertices overlap an earlier region (vertex {v}): "
+                           f"leave a face between the regions or edit them in separate "
+                           f"keyframes")
         sel |= r.selected
         inter |= r.interface
         verts |= rv

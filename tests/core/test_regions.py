@@ -145,10 +145,14 @@ def test_errors(grid, bmesh):
     with pytest.raises(CWFError, match="weights: expected shape"):
         region_from_weights(grid, np.zeros(3))
     r = region_from_faces(grid, [45], 1)
-    with pytest.raises(CWFError, match=r"regions\[1\]: selected faces overlap"):
+    with pytest.raises(CWFError, match=r"^regions\[1\]: selected faces overlap an earlier region "
+                                       r"\(face 45\): make the regions disjoint or edit them "
+                                       r"in separate keyframes$"):
         labels_from_regions(grid, [r, r])
     near = region_from_faces(grid, [int(grid.face_adjacency[45, 0])], 1)
-    with pytest.raises(CWFError, match=r"regions\[1\]: (selected faces|vertices) overlap"):
+    with pytest.raises(CWFError, match=r"^regions\[1\]: vertices overlap an earlier region "
+                                       r"\(vertex \d+\): leave a face between the regions or "
+                                       r"edit them in separate keyframes$"):
         labels_from_regions(grid, [r, near])
     with pytest.raises(CWFError, match=r"region_local_details\[0\]: missing key 'face_id'"):
         labels_from_reference(grid, {"region_local_details": [{"effective_radius": 1}]})
