@@ -218,3 +218,36 @@ def test_rejects_non_integer_faces():
     V, F = _square()
     with pytest.raises(MeshError, match="indices must be integers"):
         TriMesh(V, F + 0.5)
+
+
+def test_structured_error_attributes_for_selection():
+    # the add-on selects MeshError.indices of MeshError.kind (issue 12, Select Problem Elements)
+    V = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1]])
+    F = np.array([[0, 1, 2], [1, 0, 3], [0, 1, 4]])
+    with pytest.raises(MeshError, match=r"^faces: non-manifold edge \(0, 1\) is in 3 faces$") as e:
+        TriMesh(V, F)
+    assert e.value.kind == "edge" and e.value.indices == ((0, 1),)
+    V = np.array([[0.0, 0, 0], [1, 0, 0], [1, 1, 0], [-1, 0, 0], [-1, -1, 0]])
+    with pytest.raises(MeshError, match="non-manifold vertex 0") as e:
+        TriMesh(V, np.array([[0, 1, 2], [0, 3, 4]]))
+    assert e.value.kind == "vertex" and e.value.indices == (0,)
+    V, F = _square()
+    with pytest.raises(MeshError, match=r"^polygon 3 repeats a vertex: \[0, 0, 2\]$") as e:
+        TriMesh(V, np.array([[0, 1, 2], [0, 0, 2]]), face_polygons=np.array([1, 3]))
+    assert e.value.kind == "polygon" and e.value.indices == (3,)
+    with pytest.raises(MeshError, match=r"^faces: index 9 out of range for 4 vertices "
+                                        r"\(polygon 5\)$") as e:
+        TriMesh(V, np.array([[0, 1, 2], [0, 9, 2]]), face_polygons=np.array([4, 5]))
+    assert e.value.kind == "polygon" and e.value.indices == (5,)
+    with pytest.raises(MeshError, match=r"face_polygons: expected \(2,\) integers"):
+        TriMesh(V, F, face_polygons=np.array([0.5, 1.0]))
+
+
+def test_components_of_islands():
+    V1, F1 = one_triangle()
+    V2, F2 = _square()
+    mesh = TriMesh(np.vstack([V2 + [5.0, 0, 0], V1]), np.vstack([F2, F1 + len(V2)]))
+    assert np.array_equal(mesh.components, [0, 0, 0, 0, 1, 1, 1]) and mesh.n_components == 2
+    other = mesh.with_positions(mesh.V + 1.0)
+    assert other.components is mesh.components                # topology cache shared
+    assert TriMesh(*icosphere(1)).n_components == 1
