@@ -89,7 +89,9 @@ class RegionEdit:
         None means the whole mesh (a global edit, no interface). Weights follow
         :func:`core.regions.region_from_weights` (vertex painted when weight ≥ 0.5, face
         selected when all its corners are painted; other faces with a corner of weight > 0,
-        and the ``interface_width`` rings around the selection, are interface).
+        and the ``interface_width`` rings around the selection, are interface), and are
+        strengths: a vertex of weight w gets rotation w·θ, frequency factor
+        ``freq_scale**w`` and amplitude factor ``amp_scale**w`` (:attr:`Region.strength`).
     rotate_deg : float   rotation of the wrinkle direction, degrees, CCW about the normal
     freq_scale : float   frequency factor (2 = half the wavelength), > 0
     amp_scale : float    amplitude factor, >= 0
@@ -207,7 +209,9 @@ def _solve_free(H, free, x_fixed_full, rhs_extra, what):
     try:
         x[fi] = factorize(Hff, spd=True).solve(b)
     except SolverError as err:
-        raise SolverError(f"{what}: {err}") from None
+        raise SolverError(f"the edit could not be blended into its surroundings ({what}): "
+                          f"widen the region's interface or check the mesh there for very "
+                          f"thin faces") from err
     return x
 
 
@@ -229,7 +233,7 @@ def blend_omega(mesh, labels, omega_edit, omega0):
     D = (mesh.d0.T @ sp.diags(mesh.cot_weights)).tocsr()[np.flatnonzero(iv)]
     H = (C.T @ C + D.T @ D + REG * sp.identity(mesh.n_edges)).tocsr()
     return _solve_free(H, free, np.asarray(omega_edit, dtype=np.float64),
-                       REG * np.asarray(omega0, dtype=np.float64), "omega blend")
+                       REG * np.asarray(omega0, dtype=np.float64), "wrinkle directions")
 
 
 def blend_amp(mesh, labels, amp_edit, amp0, omega1):
@@ -249,7 +253,7 @@ def blend_amp(mesh, labels, amp_edit, amp0, omega1):
     diag = np.bincount(mesh.F.ravel(), np.repeat(w, 3), minlength=mesh.n_vertices)
     H = (-mesh.cotan_laplacian + sp.diags(REG + diag)).tocsr()
     return _solve_free(H, free, np.asarray(amp_edit, dtype=np.float64),
-                       REG * np.asarray(amp0, dtype=np.float64), "amplitude blend")
+                       REG * np.asarray(amp0, dtype=np.float64), "amplitude")
 
 
 # ------------------------------------------------------------------ A §3.6
@@ -266,11 +270,15 @@ def target_z(mesh, labels, omega1, amp1, z0_full, solver=None):
     Returns
     -------
     z1_full : (n,) complex128   a¹ e^{i arg u} on free vertices, exactly z⁰ on fixed ones
-    unit : (n,) complex128      e^{i arg u} on free vertices (undefined on fixed ones: 1)
+    unit : (n,) complex128      e^{i arg u} on free vertices, 0 where u = 0 (no wrinkles reach
+                                the vertex), 1 on fixed ones (undefined there)
     """
     solver = solver or StripeSolver(mesh)
     u = solver.solve_fixed(omega1, labels.V_fix, z0_full, amp1, raw=True)
-    unit = np.where(labels.V_fix, 1.0, np.exp(1j * np.angle(u)))
+    # a free vertex with no phase (u = 0: no wrinkles around it) gets z̃ = 0 unless it has
+    # an amplitude of its own (then e^{i arg 0} = 1, as before)
+    unit = np.where(labels.V_fix | (amp1 > 0), np.exp(1j * np.angle(u)), unit_phase(u))
+    unit = np.where(labels.V_fix, 1.0, unit)
     z1 = np.where(labels.V_fix, z0_full, amp1 * unit)
     return z1, unit
 
@@ -282,10 +290,13 @@ def _run(mesh, omega0, amp0, z0_unit, z0_full, ops, labels, whole_mesh, solver):
     if whole_mesh:
         solver = solver or StripeSolver(mesh)
         x = solver.eigenvector(omega_edit, amp_edit)
-        unit = np.exp(1j * np.angle(x))
+        unit = np.where(amp_edit > 0, np.exp(1j * np.angle(x)), unit_phase(x))
         return CWF(omega_edit, amp_edit, unit), amp_edit * unit
     omega1 = blend_omega(mesh, labels, omega_edit, omega0)
-    amp1 = blend_amp(mesh, labels, amp_edit, amp0, omega1)
+    # the cot Laplacian of obtuse triangles can overshoot below 0 at an amplitude step (a band
+    # leaving a source's wrinkles): amplitudes are >= 0 (**[ours≠ref]**: the reference keeps
+    # the negative values; none occur in its examples, so its target is reproduced)
+    amp1 = np.maximum(blend_amp(mesh, labels, amp_edit, amp0, omega1), 0.0)
     z1, unit = target_z(mesh, labels, omega1, amp1, z0_full, solver)
     fix = labels.V_fix
     # a¹ = |z¹| (A §3.6): on V_fix that is a⁰, kept bit for bit; likewise z̃⁰ there.
@@ -339,8 +350,14 @@ def edit_keyframe(mesh, omega, amp, z, regions, *, solver=None):
         ops.set(np.ones(mesh.n_vertices, bool), np.deg2rad(r.rotate_deg), r.freq_scale,
                 r.amp_scale, r.coupled)
     labels = labels_from_regions(mesh, [reg for _, reg in local])
-    for r, reg in local:
-        ops.set(reg.vertices(mesh), np.deg2rad(r.rotate_deg), r.freq_scale, r.amp_scale,
+    for i, (r, reg) in enumerate(local):
+        vm = reg.vertices(mesh)
+        if not np.any(amp[vm] > 0):
+            raise CWFError(f"regions[{i}]: the region has no wrinkles to edit: add a source "
+                           f"that reaches it")
+        # weights are strengths (issue 12): w of the edit, rotation w·θ, factors s^w, m^w
+        w = np.ones(int(vm.sum())) if reg.strength is None else reg.strength[vm]
+        ops.set(vm, w * np.deg2rad(r.rotate_deg), r.freq_scale ** w, r.amp_scale ** w,
                 r.coupled)
     kf, _ = _run(mesh, omega, amp, z, amp * z, ops, labels, not local, solver)
     return kf
