@@ -23,7 +23,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from core.deformation import DeformationKeyframer, keyframes_from_deformation  # noqa: E402
-from core.interpolate import interpolate_keyframes  # noqa: E402
+from core.interpolation import interpolate_keyframes  # noqa: E402
 from core.mesh import TriMesh  # noqa: E402
 from core.subdivision import Upsampler  # noqa: E402
 from tests.core.fixtures import cylinder  # noqa: E402

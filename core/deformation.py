@@ -46,7 +46,7 @@ from typing import Optional
 import numpy as np
 import scipy.sparse as sp
 
-from .cwf import CWF, validate_cwf
+from .cwf import CWF, Keyframe, validate_cwf
 from .errors import Cancelled, CWFError
 from .fields import omega_from_vectors
 from .line_field import VertexConnection
@@ -96,18 +96,14 @@ class CompressionField:
 
 
 @dataclass(frozen=True)
-class DeformationKeyframe:
-    """A generated keyframe: the fields of :class:`core.interpolate.Keyframe` (frame, omega,
-    amp, z unit) plus the :class:`CompressionField` it came from."""
-    frame: int
-    omega: np.ndarray
-    amp: np.ndarray
-    z: np.ndarray
+class DeformationKeyframe(Keyframe):
+    """A generated :class:`core.cwf.Keyframe` (frame, cwf) that also keeps the
+    :class:`CompressionField` it came from; ``omega``/``amp``/``z`` read its CWF."""
     field: Optional[CompressionField] = field(default=None, compare=False, repr=False)
 
-    @property
-    def cwf(self):
-        return CWF(self.omega, self.amp, self.z)
+    omega = property(lambda self: self.cwf.omega)
+    amp = property(lambda self: self.cwf.amp)
+    z = property(lambda self: self.cwf.z)
 
 
 def _positive(x, name):
@@ -276,12 +272,12 @@ class DeformationKeyframer:
         mask : (n,) float in [0, 1] or None   per-vertex factor on the amplitude
         amplitude_mode : "length" | "constant"
         amplitude : float >= 0 or None   the constant amplitude, or the cap of "length"
-        previous : keyframe-like (omega (e,), amp (n,), z (n,) unit) or None   the previous
+        previous : core.cwf.Keyframe or CWF (omega (e,), amp (n,), z (n,) unit) or None   the previous
             generated keyframe, to seed the orientation and the phase
 
         Returns
         -------
-        DeformationKeyframe(frame, omega (e,), amp (n,), z (n,) unit complex, field)
+        DeformationKeyframe(frame, CWF(omega (e,), amp (n,), z (n,) unit), field)
         """
         mesh = self.mesh
         fld = self.fields(V, wavelength, wavelength_scale)
@@ -290,7 +286,8 @@ class DeformationKeyframer:
         prev = None
         if previous is not None:
             try:
-                prev = validate_cwf(mesh, previous.omega, previous.amp, previous.z)
+                c = previous.cwf if isinstance(previous, Keyframe) else previous
+                prev = validate_cwf(mesh, c.omega, c.amp, c.z)
             except CWFError as err:
                 raise CWFError(f"previous: {err}") from None
             except AttributeError:
@@ -299,9 +296,9 @@ class DeformationKeyframer:
         omega = fld.omega
         if not np.any(omega):
             if prev is not None:                   # nothing compressed: keep the pattern
-                return DeformationKeyframe(int(frame), prev[0].copy(), amp, prev[2].copy(), fld)
-            return DeformationKeyframe(int(frame), omega, amp, np.ones(mesh.n_vertices,
-                                                                       np.complex128), fld)
+                return DeformationKeyframe(int(frame), CWF(prev[0].copy(), amp, prev[2].copy()), fld)
+            return DeformationKeyframe(
+                int(frame), CWF(omega, amp, np.ones(mesh.n_vertices, np.complex128)), fld)
         if prev is not None:
             w = mesh.edge_areas * (0.5 * (prev[1][mesh.E].sum(1) + amp[mesh.E].sum(1)) + 1e-12)
             if np.sum(w * omega * prev[0]) < 0:
@@ -315,7 +312,7 @@ class DeformationKeyframer:
             overlap = np.sqrt(prev[1] * amp) / top if top > 0 else np.zeros_like(amp)
             z = self.phase(omega, prev[2], overlap + _SEAM_FLOOR)
 
-        return DeformationKeyframe(int(frame), omega, amp, z, fld)
+        return DeformationKeyframe(int(frame), CWF(omega, amp, z), fld)
 
     def phase(self, omega, z_previous=None, weight=None):
         """Step 5: unit z̃ (n,) for ω.
@@ -378,8 +375,8 @@ def keyframes_from_deformation(V0, F, frames, positions, wavelength, *, waveleng
 
     Returns
     -------
-    list of DeformationKeyframe, duck-compatible with :class:`core.interpolate.Keyframe`
-    (frame, omega, amp, z), ready for the interpolation entry point.
+    list of DeformationKeyframe (core.cwf.Keyframe), ready for
+    :func:`core.interpolation.interpolate_keyframes`.
     """
     fr = np.asarray(frames)
     if fr.ndim != 1 or fr.size == 0 or fr.dtype.kind not in "iu":

@@ -4,9 +4,10 @@ import pytest
 
 from core.deformation import (DeformationKeyframer, keyframe_from_deformation,
                               keyframes_from_deformation)
+from core.cwf import CWF
 from core.errors import Cancelled, CWFError
 from core.fields import vectors_from_omega
-from core.interpolate import interpolate_keyframes
+from core.interpolation import interpolate_keyframes
 from core.mesh import TriMesh
 from core.subdivision import Upsampler
 from core.wrinkle_amplitude import length_preserving_amplitude
@@ -223,7 +224,7 @@ def test_seeding_from_itself_is_a_fixed_point(tube):
     V0, F, maker = tube
     V = _bend(V0, 0.5)
     kf = maker.keyframe(V, 0.2)
-    rotated = type(kf)(kf.frame, -kf.omega, kf.amp, np.conj(kf.z) * np.exp(0.7j))
+    rotated = type(kf)(kf.frame, CWF(-kf.omega, kf.amp, np.conj(kf.z) * np.exp(0.7j)))
     again = maker.keyframe(V, 0.2, previous=rotated)
     np.testing.assert_array_equal(again.omega, -kf.omega)         # sign follows the seed
     # phase follows the seed: the conjugate pattern of −ω, same global phase as the seed
