@@ -1,9 +1,10 @@
 """Temporal interpolation of CWF keyframes (paper §4): the public entry points.
 
 ``interpolate_keyframes(mesh, keyframes, ...)`` returns every frame between the first and
-the last keyframe: ω(t) and a(t) explicitly (:mod:`.omega_interp`), z̃(t) from one
-space-time solve over all frames with every keyframe fixed (:mod:`.objective`,
-:mod:`.newton`), or from a baseline (linear blend of z̃, per-frame Knöppel solve).
+the last keyframe: ω(t) and a(t) explicitly (:mod:`.omega_interp`), z̃(t) from the
+space-time solve with every keyframe fixed (:mod:`.objective`, :mod:`.newton`) — one
+independent solve per segment between consecutive keyframes (:mod:`.segments`, cached and
+parallel on request) — or from a baseline (linear blend of z̃, per-frame Knöppel solve).
 ``interpolate_reference(data_json)`` runs the reference data format's pipeline (A §4.2).
 
 Sequence contents (all frames f_0 .. f_last, K of them):
@@ -16,27 +17,24 @@ Sequence contents (all frames f_0 .. f_last, K of them):
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..cwf import CWF, Keyframe, unit_phase
+from ..cwf import CWF, Keyframe
 from ..edit import edit_from_reference
-from ..errors import Cancelled, CWFError
+from ..errors import CWFError
 from ..io import ReferenceData, load_reference
 from ..mesh import TriMesh
-from ..regions import RegionLabels, labels_from_reference
-from ..stripes import StripeSolver
-from .newton import newton_pcg, newton_reference
-from .objective import SpaceTimeObjective
+from ..regions import labels_from_reference
 from .omega_interp import KeyframeTrack
-from .options import NewtonOptions
+from .parallel import solve_segments
+from .segment_cache import SegmentCache
+from .segments import METHODS, SegmentSolution, _labels, _options, segment_key
 from .weights import kinetic_vertex_weights
 
-__all__ = ["Sequence", "interpolate_keyframes", "interpolate_reference", "METHODS"]
-
-METHODS = ("cwf", "linear", "knoppel")
+__all__ = ["Sequence", "interpolate_keyframes", "interpolate_reference", "segment_tasks",
+           "METHODS"]
 
 
 @dataclass
@@ -57,17 +55,6 @@ class Sequence:
         return len(self.frames)
 
 
-def _labels(mesh, region):
-    if region is None:
-        return None
-    if isinstance(region, RegionLabels):
-        if region.face_labels.shape != (mesh.n_faces,):
-            raise CWFError(f"region: labels for {region.face_labels.size} faces, mesh has "
-                           f"{mesh.n_faces}")
-        return region
-    return RegionLabels(mesh, region)
-
-
 def _check_keyframes(mesh, keyframes):
     if len(keyframes) < 2:
         raise CWFError(f"keyframes: expected at least 2, got {len(keyframes)}")
@@ -86,17 +73,6 @@ def _check_keyframes(mesh, keyframes):
     return out
 
 
-def _options(solver_options):
-    if solver_options is None:
-        return NewtonOptions()
-    if isinstance(solver_options, NewtonOptions):
-        return solver_options
-    if isinstance(solver_options, Mapping):
-        return NewtonOptions.from_mapping(solver_options)
-    raise CWFError(f"solver_options: expected a NewtonOptions or a dict, got "
-                   f"{type(solver_options).__name__}")
-
-
 def _guide_positions(key_frames, n_guide):
     """Guide-frame positions of the keyframes (strictly increasing), A §4.1 substepping."""
     span = key_frames[-1] - key_frames[0]
@@ -110,59 +86,25 @@ def _guide_positions(key_frames, n_guide):
     return g
 
 
-def _solve_cwf(mesh, track, labels, weights, ratios, progress, should_cancel, solver, options):
-    obj = SpaceTimeObjective(mesh, track, labels=labels, vertex_weight=weights, ratios=ratios)
-    Z0 = track.linear_z()
-    e0 = obj.energy(Z0)
-    hs = obj.hessian_structure()
-    if solver == "pcg":
-        res = newton_pcg(obj, Z0, hs, options, active=weights <= options.frozen_weight,
-                         progress=progress, should_cancel=should_cancel)
-    else:
-        res = newton_reference(obj, Z0, hs, options, progress=progress,
-                               should_cancel=should_cancel)
-    stats = {"energy_initial": e0, "energy": res.energy, "grad_norm": res.grad_norm,
-             "iterations": res.iterations, "linear_iterations": res.linear_iterations,
-             "stop_reason": res.reason, "solve_seconds": res.seconds,
-             "terms": obj.terms(res.Z), "unknowns": hs.N}
-    if res.block_vertices >= 0:
-        stats["frozen_vertices"] = mesh.n_vertices - res.block_vertices
-    return res.Z, stats
+def _segment_regions(mesh, region, n_seg):
+    """One region (RegionLabels or None) per segment from ``region`` (one for all, or a list)."""
+    if isinstance(region, (list, tuple)):
+        if len(region) != n_seg:
+            raise CWFError(f"region: expected one region per segment ({n_seg}), got "
+                           f"{len(region)}")
+        return [_labels(mesh, r) for r in region]
+    lab = _labels(mesh, region)
+    return [lab] * n_seg
 
 
-def interpolate_keyframes(mesh, keyframes, *, region=None, ratios=(1000.0, 1000.0),
-                          method="cwf", guide_frames=None, progress=None, should_cancel=None,
-                          solver="pcg", solver_options=None):
-    """Interpolate CWF keyframes at arbitrary integer frames (paper §4).
+def segment_tasks(mesh, keyframes, *, region=None, ratios=(1000.0, 1000.0), method="cwf",
+                  guide_frames=None, solver="pcg", solver_options=None, resolution=False):
+    """The keyword arguments of :func:`.segments.solve_segment` for each segment.
 
-    Parameters
-    ----------
-    mesh : TriMesh
-    keyframes : list of core.cwf.Keyframe(frame, cwf) (≥ 2, distinct frames; sorted here)
-    region : RegionLabels, (m,) face labels (0 fixed / 1 interface / 2 selected) or None.
-        The edit region: it sets the g_ave active set and the kinetic weight w_v of
-        A §2.6–2.7 (None: w ≡ 1, all vertices active with the reference's doubled area).
-    ratios : (R_amp, R_kn)   spatial ratios (data.json spatial_ratio amp_ratio,
-        knoppel_ratio), default 1000, 1000; each in (0, MAX_RATIO]
-    method : 'cwf' (space-time solve), 'linear' (z̃ blended linearly, not renormalised:
-        wrinkles fade and pop) or 'knoppel' (independent per-frame stripe solve on ω(t)
-        with a(t): no temporal coherence)
-    guide_frames : int or None   solve only this many frames (keyframes mapped to the
-        nearest guide frame) and blend z̃ linearly in between (§4.1 "linear substepping");
-        ω(t) and a(t) are still evaluated exactly at every frame
-    progress : callable(fraction, message) or None   called per Newton iteration / frame
-    should_cancel : callable() -> bool or None   polled per Newton and CG iteration;
-        True raises :class:`core.errors.Cancelled`
-    solver : 'pcg' (fast, default) or 'direct' (the reference's solver, SuperLU per
-        iteration; slow, for comparison)
-    solver_options : NewtonOptions, a dict of its fields, or None (defaults); its
-        ``frozen_weight`` sets the preconditioner split of the 'pcg' solver
-
-    Returns
-    -------
-    Sequence with frames f_0 .. f_last; ``stats`` holds seconds, iterations, energy, …
-    """
-    t0 = time.perf_counter()
+    Validates like :func:`interpolate_keyframes` and returns (sorted keyframes, tasks): one
+    dict per pair of consecutive keyframes, with that segment's region, its share of
+    ``guide_frames`` (the keyframes mapped to the nearest of the evenly spaced guide frames,
+    §4.1) and the kinetic weights computed once per distinct region."""
     if method not in METHODS:
         raise CWFError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
     if solver not in ("pcg", "direct"):
@@ -173,63 +115,142 @@ def interpolate_keyframes(mesh, keyframes, *, region=None, ratios=(1000.0, 1000.
     if np.any(np.diff(frames) == 0):
         i = int(np.flatnonzero(np.diff(frames) == 0)[0])
         raise CWFError(f"keyframes: two keyframes at frame {frames[i]}")
-    labels = _labels(mesh, region)
+    S = len(kfs) - 1
+    regions = _segment_regions(mesh, region, S)
+    guides = [None] * S
+    if guide_frames is not None and int(guide_frames) < frames[-1] - frames[0] + 1:
+        g = _guide_positions(frames, int(guide_frames))
+        guides = [int(g[s + 1] - g[s] + 1) for s in range(S)]
+    weights = {}
+    tasks = []
+    for s in range(S):
+        lab = regions[s]
+        w = None
+        if method == "cwf":
+            key = id(lab)
+            if key not in weights:
+                weights[key] = kinetic_vertex_weights(mesh, lab)
+            w = weights[key]
+        tasks.append({"kf_a": kfs[s], "kf_b": kfs[s + 1], "region": lab, "ratios": ratios,
+                      "method": method, "guide_frames": guides[s], "solver": solver,
+                      "solver_options": options, "resolution": bool(resolution),
+                      "weights": w})
+    return kfs, tasks
+
+
+def interpolate_keyframes(mesh, keyframes, *, region=None, ratios=(1000.0, 1000.0),
+                          method="cwf", guide_frames=None, progress=None, should_cancel=None,
+                          solver="pcg", solver_options=None, resolution=False, cache=None,
+                          parallel="serial", workers=None):
+    """Interpolate CWF keyframes at arbitrary integer frames (paper §4), segment by segment.
+
+    The space-time problem separates between consecutive keyframes (:mod:`.segments`): each
+    segment is solved on its own (optionally from ``cache``, optionally several at once) and
+    the segments are joined at their shared keyframes. The result is the joint solve's.
+
+    Parameters
+    ----------
+    mesh : TriMesh
+    keyframes : list of core.cwf.Keyframe(frame, cwf) (≥ 2, distinct frames; sorted here)
+    region : RegionLabels, (m,) face labels (0 fixed / 1 interface / 2 selected), None, or a
+        list of those with one entry per segment (each segment's own edit region,
+        :func:`.segments.changed_region_labels`). The edit region sets the g_ave active set
+        and the kinetic weight w_v of A §2.6–2.7 (None: w ≡ 1, all vertices active with the
+        reference's doubled area).
+    ratios : (R_amp, R_kn)   spatial ratios (data.json spatial_ratio amp_ratio,
+        knoppel_ratio), default 1000, 1000; each in (0, MAX_RATIO]
+    method : 'cwf' (space-time solve), 'linear' (z̃ blended linearly, not renormalised:
+        wrinkles fade and pop) or 'knoppel' (independent per-frame stripe solve on ω(t)
+        with a(t): no temporal coherence)
+    guide_frames : int or None   solve only this many frames (keyframes mapped to the
+        nearest guide frame) and blend z̃ linearly in between (§4.1 "linear substepping");
+        ω(t) and a(t) are still evaluated exactly at every frame
+    progress : callable(fraction, message) or None   called per Newton iteration / segment
+    should_cancel : callable() -> bool or None   polled per Newton and CG iteration;
+        True raises :class:`core.errors.Cancelled`
+    solver : 'pcg' (fast, default) or 'direct' (the reference's solver, SuperLU per
+        iteration; slow, for comparison)
+    solver_options : NewtonOptions, a dict of its fields, or None (defaults); its
+        ``frozen_weight`` sets the preconditioner split of the 'pcg' solver
+    resolution : bool   resolution- and scale-independent Knöppel ratio
+        (:mod:`.resolution`); False (default) is the reference's literal objective
+    cache : SegmentCache, a folder path, or None   solved segments are read from / written to
+        it by :func:`.segments.segment_key`
+    parallel : 'serial' (default) | 'auto' | 'thread' | 'process'   (:func:`.parallel.solve_segments`)
+    workers : int or None   concurrent segment solves (None: the usable cores)
+
+    Returns
+    -------
+    Sequence with frames f_0 .. f_last; ``stats`` holds seconds, iterations, energy, … summed
+    over the segments, and ``segments``: one stats dict per segment (``cached`` True when read
+    from the cache)
+    """
+    t0 = time.perf_counter()
+    kfs, tasks = segment_tasks(mesh, keyframes, region=region, ratios=ratios, method=method,
+                               guide_frames=guide_frames, solver=solver,
+                               solver_options=solver_options, resolution=resolution)
+    frames = np.array([k.frame for k in kfs], dtype=np.int64)
     track = KeyframeTrack(mesh, frames, [k.cwf.omega for k in kfs],
                           [k.cwf.amp for k in kfs], [k.cwf.z for k in kfs])
+    if cache is not None and not isinstance(cache, SegmentCache):
+        cache = SegmentCache(cache)
+    sols = [None] * len(tasks)
+    keys = [None] * len(tasks)
+    if cache is not None:
+        for s, t in enumerate(tasks):
+            keys[s] = segment_key(mesh, **{k: v for k, v in t.items() if k != "weights"})
+            hit = cache.load(keys[s], np.arange(t["kf_a"].frame, t["kf_b"].frame + 1),
+                             mesh.n_vertices)
+            if hit is not None:
+                sols[s] = SegmentSolution(np.arange(t["kf_a"].frame, t["kf_b"].frame + 1),
+                                          hit[0], {**hit[1], "cached": True})
+    todo = [s for s in range(len(tasks)) if sols[s] is None]
+    solved = solve_segments(mesh, [tasks[s] for s in todo], mode=parallel, workers=workers,
+                            progress=progress, should_cancel=should_cancel)
+    for s, r in zip(todo, solved):
+        r.stats["cached"] = False
+        sols[s] = r
+        if cache is not None:
+            cache.store(keys[s], r.frames, r.z, r.stats)
+    Z = np.empty((track.n_frames, mesh.n_vertices), dtype=np.complex128)
+    for r in sols:
+        Z[r.frames - frames[0]] = r.z
     amps = track.amplitudes()
     kno = track.knoppel_omega()
     omega = track.opt_omega(kno)
     ref = track.ref_omega()
     stats = {"method": method, "frames": int(track.n_frames), "keyframes": frames.tolist()}
-    if method == "linear":
-        Z = track.linear_z()
-    elif method == "knoppel":
-        Z = _knoppel_frames(mesh, track, ref, amps, progress, should_cancel)
-    else:
-        weights = kinetic_vertex_weights(mesh, labels)
-        if guide_frames is None or int(guide_frames) >= track.n_frames:
-            Z, st = _solve_cwf(mesh, track, labels, weights, ratios, progress, should_cancel,
-                               solver, options)
-        else:
-            g = _guide_positions(frames, int(guide_frames))
-            gtrack = KeyframeTrack(mesh, g, track.omega, track.amp, track.z)
-            Zg, st = _solve_cwf(mesh, gtrack, labels, weights, ratios, progress,
-                                should_cancel, solver, options)
-            Z = _blend_guides(track, g, Zg)
-            stats["guide_frames"] = int(guide_frames)
-        stats.update(st)
-        if guide_frames is not None:
-            obj = SpaceTimeObjective(mesh, track, labels=labels, vertex_weight=weights,
-                                     ratios=ratios, knoppel_omega=kno)
-            stats["energy_full_frames"] = obj.energy(Z)
+    stats.update(_sum_stats([r.stats for r in sols]))
+    if guide_frames is not None and method == "cwf":
+        stats["guide_frames"] = int(guide_frames)
     stats["seconds"] = time.perf_counter() - t0
     if progress is not None:
         progress(1.0, f"interpolated {track.n_frames} frames")
     return Sequence(track.all_frames.copy(), omega, amps, Z, ref, stats)
 
 
-def _blend_guides(track, g, Zg):
-    """Linear blend of guide-frame z̃ onto every frame (§4.1): frame at local t of segment s
-    sits at guide coordinate g_s + t (g_{s+1} − g_s)."""
-    s, t = track.segment, track.local_t
-    x = g[s] + t * (g[s + 1] - g[s])
-    j = np.minimum(np.floor(x).astype(np.int64), Zg.shape[0] - 2)
-    u = (x - j)[:, None]
-    return (1.0 - u) * Zg[j] + u * Zg[j + 1]
+_SUMMED = ("energy_initial", "energy", "iterations", "linear_iterations", "solve_seconds",
+           "unknowns", "energy_full_frames", "frozen_vertices")
 
 
-def _knoppel_frames(mesh, track, omega, amps, progress, should_cancel):
-    """Baseline: an independent stripe solve per inner frame on ω(t) with a(t)."""
-    solver = StripeSolver(mesh)
-    Z = track.linear_z()
-    inner = np.flatnonzero(~track.is_key)
-    for k, i in enumerate(inner):
-        if should_cancel is not None and should_cancel():
-            raise Cancelled("interpolation cancelled")
-        Z[i] = unit_phase(solver.solve(omega[i], amps[i]))
-        if progress is not None:
-            progress((k + 1) / inner.size, f"stripe solve frame {track.all_frames[i]}")
-    return Z
+def _sum_stats(per):
+    """Joint statistics of the segments: sums (energies, iterations, unknowns, seconds),
+    ‖∇E‖ of the whole (root of the sum of squares), terms summed, the stop reasons."""
+    out = {"segments": per}
+    for k in _SUMMED:
+        vals = [p[k] for p in per if k in p]
+        if vals:
+            out[k] = type(vals[0])(sum(vals))
+    g = [p["grad_norm"] for p in per if "grad_norm" in p]
+    if g:
+        out["grad_norm"] = float(np.sqrt(np.sum(np.square(g))))
+    terms = [p["terms"] for p in per if "terms" in p]
+    if terms:
+        out["terms"] = {k: float(sum(t[k] for t in terms)) for k in terms[0]}
+    reasons = [p["stop_reason"] for p in per if "stop_reason" in p]
+    if reasons:
+        out["stop_reason"] = reasons[0] if len(set(reasons)) == 1 else "; ".join(reasons)
+    return out
 
 
 def interpolate_reference(data_json, *, method="cwf", guide_frames=None, progress=None,
