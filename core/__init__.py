@@ -18,7 +18,8 @@ from .design import Source, Designer, design_keyframe, design_from_field
 from .design_spec import load_design_spec, spec_to_sources
 from .edit import RegionEdit, edit_keyframe, edit_from_reference
 from .regions import Region, RegionLabels, region_from_seed, labels_from_reference
-from .interpolation import interpolate_keyframes, interpolate_reference
+from .interpolation import (interpolate_keyframes, interpolate_reference, solve_segment,
+                            segment_key, SegmentCache)
 
 __all__ = [
     "CWFError", "MeshError", "SolverError", "TopologyMismatchError", "Cancelled",
@@ -31,5 +32,6 @@ __all__ = [
     "Source", "Designer", "design_keyframe", "design_from_field", "load_design_spec",
     "spec_to_sources", "RegionEdit", "edit_keyframe", "edit_from_reference",
     "Region", "RegionLabels", "region_from_seed", "labels_from_reference",
-    "interpolate_keyframes", "interpolate_reference",
+    "interpolate_keyframes", "interpolate_reference", "solve_segment", "segment_key",
+    "SegmentCache",
 ]

@@ -7,10 +7,19 @@ Modules, in dependency order:
 * :mod:`.hessian`, :mod:`.objective` — the space-time objective and its sparse Hessian;
 * :mod:`.preconditioners` — block-tridiagonal and time-chain preconditioners;
 * :mod:`.options`, :mod:`.newton` — the frozen solver settings and the Newton solvers;
+* :mod:`.resolution` — the resolution- and scale-independent Knöppel ratio;
+* :mod:`.segments` — one segment between two keyframes: :func:`solve_segment`,
+  :func:`segment_key`, :func:`changed_region_labels`;
+* :mod:`.segment_cache`, :mod:`.parallel` — the on-disk segment cache and concurrent solves;
 * :mod:`.interpolate` — the entry points :func:`interpolate_keyframes` and
   :func:`interpolate_reference`.
 """
-from .interpolate import METHODS, Sequence, interpolate_keyframes, interpolate_reference
+from .interpolate import (METHODS, Sequence, interpolate_keyframes, interpolate_reference,
+                          segment_tasks)
+from .parallel import solve_segments
+from .resolution import resolution_factor, resolution_ratios
+from .segment_cache import SegmentCache
+from .segments import SegmentSolution, changed_region_labels, segment_key, solve_segment
 from .newton import NewtonResult, newton_pcg, newton_reference
 from .objective import SpaceTimeObjective
 from .omega_interp import KeyframeTrack, omega_interp
@@ -19,4 +28,7 @@ from .weights import kinetic_vertex_weights
 
 __all__ = ["METHODS", "Sequence", "interpolate_keyframes", "interpolate_reference",
            "NewtonOptions", "NewtonResult", "FROZEN_WEIGHT", "newton_pcg", "newton_reference",
-           "SpaceTimeObjective", "KeyframeTrack", "omega_interp", "kinetic_vertex_weights"]
+           "SpaceTimeObjective", "KeyframeTrack", "omega_interp", "kinetic_vertex_weights",
+           "segment_tasks", "solve_segments", "resolution_factor", "resolution_ratios",
+           "SegmentCache", "SegmentSolution", "changed_region_labels", "segment_key",
+           "solve_segment"]
