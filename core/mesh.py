@@ -13,6 +13,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .errors import MeshError
+from .mesh_validation import validate_mesh
 
 __all__ = ["TriMesh", "validate_mesh"]
 
@@ -21,120 +22,6 @@ def _readonly(a):
     a = np.ascontiguousarray(a)
     a.flags.writeable = False
     return a
-
-
-def validate_mesh(V, F):
-    """Check and convert a triangle mesh; raise :class:`MeshError` naming the problem.
-
-    Parameters
-    ----------
-    V : (n, 3) array_like   vertex positions, scene units
-    F : (m, 3) array_like   triangles, 0-based vertex indices
-
-    Returns
-    -------
-    V : (n, 3) float64, F : (m, 3) int64
-
-    Refuses (rather than repairs): non-triangles, out-of-range indices, NaN/inf
-    positions, repeated corners, zero-area faces, edges in more than two faces,
-    inconsistently oriented neighbours, bow-tie (non-manifold) vertices and
-    unreferenced vertices. Use :func:`core.io.drop_unreferenced` to remove the
-    latter explicitly.
-    """
-    V = np.asarray(V, dtype=np.float64)
-    if V.ndim != 2 or V.shape[1] != 3:
-        raise MeshError(f"vertices: expected shape (n, 3), got {V.shape}")
-    Fa = np.asarray(F)
-    if Fa.ndim != 2 or Fa.shape[1] != 3:
-        raise MeshError(f"faces: expected triangles, shape (m, 3), got {Fa.shape}")
-    if Fa.shape[0] == 0:
-        raise MeshError("faces: the mesh has no faces")
-    if Fa.dtype.kind == "f":
-        if not np.all(np.isfinite(Fa)) or np.any(Fa != np.round(Fa)):
-            raise MeshError("faces: indices must be integers")
-    elif Fa.dtype.kind not in "iu":
-        raise MeshError(f"faces: indices must be integers, got dtype {Fa.dtype}")
-    F = Fa.astype(np.int64)
-    n = V.shape[0]
-    bad = np.flatnonzero(~np.all(np.isfinite(V), axis=1))
-    if bad.size:
-        raise MeshError(f"vertices: non-finite position at vertex {bad[0]}: {V[bad[0]].tolist()}")
-    bad = np.flatnonzero(np.any((F < 0) | (F >= n), axis=1))
-    if bad.size:
-        f = bad[0]
-        i = F[f][(F[f] < 0) | (F[f] >= n)][0]
-        raise MeshError(f"faces: index {i} out of range for {n} vertices (face {f})")
-    bad = np.flatnonzero((F[:, 0] == F[:, 1]) | (F[:, 1] == F[:, 2]) | (F[:, 2] == F[:, 0]))
-    if bad.size:
-        raise MeshError(f"faces: face {bad[0]} repeats a vertex: {F[bad[0]].tolist()}")
-    used = np.zeros(n, dtype=bool)
-    used[F.ravel()] = True
-    if not used.all():
-        raise MeshError(
-            f"vertices: {np.count_nonzero(~used)} vertices are in no face "
-            f"(first: vertex {np.flatnonzero(~used)[0]}); drop them first")
-    e1 = V[F[:, 1]] - V[F[:, 0]]
-    e2 = V[F[:, 2]] - V[F[:, 0]]
-    dbl = np.linalg.norm(np.cross(e1, e2), axis=1)
-    longest = np.max(np.stack([np.sum(e1 * e1, 1), np.sum(e2 * e2, 1),
-                               np.sum((e2 - e1) ** 2, 1)]), axis=0)
-    bad = np.flatnonzero(dbl <= 1e-12 * longest)
-    if bad.size:
-        raise MeshError(f"faces: face {bad[0]} is degenerate (zero area)")
-    # Directed half-edges (F[f,j] -> F[f,j+1]): each may occur once.
-    he = np.stack([F, np.roll(F, -1, axis=1)], axis=2).reshape(-1, 2)
-    key = he[:, 0] * n + he[:, 1]
-    order = np.argsort(key, kind="stable")
-    dup = np.flatnonzero(key[order][1:] == key[order][:-1])
-    if dup.size:
-        h = order[dup[0] + 1]
-        a, b = he[h]
-        ukey = np.minimum(he[:, 0], he[:, 1]) * n + np.maximum(he[:, 0], he[:, 1])
-        count = np.count_nonzero(ukey == min(a, b) * n + max(a, b))
-        if count > 2:
-            raise MeshError(f"faces: non-manifold edge ({min(a, b)}, {max(a, b)}) "
-                            f"is in {count} faces")
-        raise MeshError(f"faces: inconsistent orientation at edge ({min(a, b)}, {max(a, b)}) "
-                        f"(faces {order[dup[0]] // 3} and {h // 3} traverse it the same way)")
-    ukey = np.minimum(he[:, 0], he[:, 1]) * n + np.maximum(he[:, 0], he[:, 1])
-    _, cnt = np.unique(ukey, return_counts=True)
-    if np.any(cnt > 2):
-        k = np.unique(ukey)[np.flatnonzero(cnt > 2)[0]]
-        raise MeshError(f"faces: non-manifold edge ({k // n}, {k % n}) is in more than two faces")
-    _check_vertex_fans(F, n, he)
-    return V, F
-
-
-def _check_vertex_fans(F, n, he):
-    """Raise if the faces around some vertex form more than one fan (bow-tie)."""
-    m = F.shape[0]
-    # Corner c = 3f + j.  Half-edge h = 3f + j goes F[f,j] -> F[f,j+1].  Its twin
-    # (the reverse half-edge) lies in the neighbouring face; link corners at both ends.
-    n_ = np.int64(n)
-    key = he[:, 0] * n_ + he[:, 1]
-    rkey = he[:, 1] * n_ + he[:, 0]
-    order = np.argsort(key)
-    pos = np.searchsorted(key[order], rkey)
-    pos = np.minimum(pos, key.size - 1)
-    has = key[order][pos] == rkey
-    h = np.flatnonzero(has)
-    t = order[pos[has]]
-    f, j = h // 3, h % 3
-    g, k = t // 3, t % 3
-    # h: a=F[f,j] -> b=F[f,j+1]; twin t: b -> a, so F[g,k] = b, F[g,k+1] = a.
-    ca = 3 * f + j              # corner of a in f
-    ca2 = 3 * g + (k + 1) % 3   # corner of a in g
-    A = sp.coo_matrix((np.ones(h.size), (ca, ca2)), shape=(3 * m, 3 * m))
-    ncomp, lab = sp.csgraph.connected_components(A, directed=False)
-    if ncomp == n:
-        return
-    vert = F.ravel()
-    lo = np.full(n, np.iinfo(np.int64).max)
-    hi = np.full(n, -1)
-    np.minimum.at(lo, vert, lab)
-    np.maximum.at(hi, vert, lab)
-    bad = np.flatnonzero(lo != hi)
-    raise MeshError(f"faces: non-manifold vertex {bad[0]} (its faces form more than one fan)")
 
 
 class TriMesh:
@@ -154,9 +41,9 @@ class TriMesh:
     edge_faces : (e, 2) int64   face traversing the edge forwards / backwards, -1 if none
     """
 
-    def __init__(self, V, F, *, validate=True):
+    def __init__(self, V, F, *, validate=True, face_polygons=None):
         if validate:
-            V, F = validate_mesh(V, F)
+            V, F = validate_mesh(V, F, face_polygons)
         else:
             V = np.asarray(V, dtype=np.float64)
             F = np.asarray(F, dtype=np.int64)
@@ -184,7 +71,7 @@ class TriMesh:
         other = TriMesh.__new__(TriMesh)
         other.V = _readonly(V)
         other.F = self.F
-        for name in ("_topology", "fingerprint"):
+        for name in ("_topology", "fingerprint", "components"):
             if name in self.__dict__:
                 other.__dict__[name] = self.__dict__[name]
         return other
@@ -245,6 +132,26 @@ class TriMesh:
         b = np.zeros(self.n_vertices, dtype=bool)
         b[self.E[self.boundary_edges].ravel()] = True
         return _readonly(b)
+
+    @cached_property
+    def components(self):
+        """(n,) int64: connected component (island) of each vertex, numbered 0, 1, … in
+        the order of their lowest vertex index."""
+        from scipy.sparse.csgraph import connected_components
+        n = self.n_vertices
+        E = self.E
+        G = sp.coo_matrix((np.ones(E.shape[0]), (E[:, 0], E[:, 1])), shape=(n, n)).tocsr()
+        _, lab = connected_components(G, directed=False)
+        # renumber by first vertex (connected_components already does; made explicit)
+        first = np.full(lab.max() + 1, n, dtype=np.int64)
+        np.minimum.at(first, lab, np.arange(n))
+        rank = np.empty_like(first)
+        rank[np.argsort(first)] = np.arange(first.size)
+        return _readonly(rank[lab].astype(np.int64))
+
+    @property
+    def n_components(self):
+        return int(self.components.max()) + 1
 
     @cached_property
     def fingerprint(self):

@@ -37,7 +37,8 @@ def kinetic_vertex_weights(mesh, labels):
     -------
     w : (n,) float64   1 everywhere without a selection (or if the sources cover the mesh);
                        else min(exp(d²/σ²), 1e10) with d the heat distance from the sources
-                       (0 on them) and σ = (max d − min d)/(2·4)
+                       (0 on them) and σ = (max d − min d)/(2·4) over the islands with
+                       an edit; the cap 1e10 on islands without one (frozen in time)
     """
     n = mesh.n_vertices
     if labels is None or not labels.has_selection:
@@ -47,6 +48,7 @@ def kinetic_vertex_weights(mesh, labels):
         return np.ones(n)
     d = heat_geodesic_distance(mesh, S)
     d[S] = 0.0
-    sigma = (d.max() - d.min()) / (2.0 * EFFECTIVE_DISTANCE_FACTOR)
-    with np.errstate(over="ignore"):
-        return np.minimum(np.exp((d / sigma) ** 2), WEIGHT_CAP)
+    fin = np.isfinite(d)                 # islands without an edit: +inf, frozen (the cap)
+    sigma = (d[fin].max() - d[fin].min()) / (2.0 * EFFECTIVE_DISTANCE_FACTOR)
+    with np.errstate(over="ignore", invalid="ignore"):
+        return np.where(fin, np.minimum(np.exp((d / sigma) ** 2), WEIGHT_CAP), WEIGHT_CAP)

@@ -121,8 +121,21 @@ def test_errors(grid, bmesh):
         region_from_seed(grid, 0, 1, 1.5)
     with pytest.raises(CWFError, match=r"faces: face -3 out of range .* \(entry 1\)"):
         region_from_faces(grid, [0, -3])
-    with pytest.raises(CWFError, match="vertices: empty region"):
+    with pytest.raises(CWFError, match=r"^vertices: empty region: select at least one face "
+                                       r"\(all three corners of a triangle\)$"):
         region_from_vertices(grid, [0])
+    with pytest.raises(CWFError, match=r"^faces: empty region: select at least one face$"):
+        region_from_faces(grid, [])
+    w = np.zeros(grid.n_vertices)
+    w[:5] = 0.3
+    with pytest.raises(CWFError, match=r"^weights: empty region: no vertex has a weight >= 0.5 "
+                                       r"\(the largest is 0.3\); paint the region or lower "
+                                       r"its threshold$"):
+        region_from_weights(grid, w)
+    w[3] = 0.9                                               # one painted vertex: no face
+    with pytest.raises(CWFError, match=r"^weights: empty region: no face has all its corners "
+                                       r"painted with weight >= 0.5; paint a wider area$"):
+        region_from_weights(grid, w)
     with pytest.raises(CWFError, match=r"weights: expected values in \[0, 1\], got 2.0 at vertex 3"):
         w = np.zeros(grid.n_vertices)
         w[3] = 2
@@ -132,10 +145,14 @@ def test_errors(grid, bmesh):
     with pytest.raises(CWFError, match="weights: expected shape"):
         region_from_weights(grid, np.zeros(3))
     r = region_from_faces(grid, [45], 1)
-    with pytest.raises(CWFError, match=r"regions\[1\]: selected faces overlap"):
+    with pytest.raises(CWFError, match=r"^regions\[1\]: selected faces overlap an earlier region "
+                                       r"\(face 45\): make the regions disjoint or edit them "
+                                       r"in separate keyframes$"):
         labels_from_regions(grid, [r, r])
     near = region_from_faces(grid, [int(grid.face_adjacency[45, 0])], 1)
-    with pytest.raises(CWFError, match=r"regions\[1\]: (selected faces|vertices) overlap"):
+    with pytest.raises(CWFError, match=r"^regions\[1\]: vertices overlap an earlier region "
+                                       r"\(vertex \d+\): leave a face between the regions or "
+                                       r"edit them in separate keyframes$"):
         labels_from_regions(grid, [r, near])
     with pytest.raises(CWFError, match=r"region_local_details\[0\]: missing key 'face_id'"):
         labels_from_reference(grid, {"region_local_details": [{"effective_radius": 1}]})
