@@ -45,7 +45,7 @@ def run_one(mode, frames, levels, workdir):
     mesh = cwf_addon.bridge.mesh_to_trimesh(ob)
     kf = core.cwf.CWF.from_full_z(mesh, ref.omega0, ref.z0)
     api.add_keyframe(ob, 1, kf, mesh=mesh)
-    ob.cwf.amplitude_scale = 1.0
+    ob.cwf.displacement_scale = 1.0
     ob.cwf.use_single_precision = mode.endswith("-single")
     seq = [core.cwf.CWF(kf.omega, kf.amp, kf.z * np.exp(2j * np.pi * i / frames))
            for i in range(frames)]

@@ -47,22 +47,23 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=5)
     args = ap.parse_args(argv)
     from tests.addon import conftest as C
+    from tests.addon.helpers import new_object
     import bpy
     ext = C._enable()
     bpy.ops.wm.read_homefile(use_empty=True)
     core, addon = ext.core, ext.cwf_addon
     V, F = core.io.read_obj(DATA / "mesh.obj")
-    ob = C.new_object(ext, V, F, "Bunny")
+    ob = new_object(ext, V, F, "Bunny")
     mesh = addon.bridge.mesh_to_trimesh(ob)
     omega0 = core.io.read_omega(DATA / "optOmega" / "omega_0.txt", mesh.n_edges)
     z0 = core.io.read_zvals(DATA / "optZvals" / "zvals_0.txt", mesh.n_vertices)
     base = core.cwf.CWF.from_full_z(mesh, omega0, z0)
     addon.storage.add_keyframe(ob, 1, base, kind='DESIGNED', mesh=mesh)
     ob.cwf.levels = args.levels
-    auth = addon.authoring
-    auth.create_region_group(ob, "Region", seed_face=532, seed_rings=7, mesh=mesh)
-    auth.add_region(ob, "Region", rotate_angle=math.radians(90), interface_width=3)
-    auth.add_keyframe(ob, 50, 'EDIT', mesh=mesh)
+    api = addon.api
+    api.create_region_group(ob, "Region", seed_face=532, seed_rings=7, mesh=mesh)
+    api.add_region(ob, "Region", rotate_angle=math.radians(90), interface_width=3)
+    api.add_keyframe(ob, 50, kind='EDIT', mesh=mesh)
     stored = addon.storage.get_keyframe_arrays(ob, 1, mesh=mesh)
     ob.cwf.active_keyframe = 1
 
@@ -79,18 +80,18 @@ def main(argv=None):
         ob.cwf.regions[0].rotate_angle = next(angles)
         addon.preview.update_preview(ob)
     t_live = best(live, args.repeat)
-    t_edit = best(lambda: auth.edit_keyframe(ob, mesh, base, 50), args.repeat)
-    # a designed keyframe follows its arrows: one source on the bunny, keyframe 0 active
-    addon.arrows.add_source(ob, tuple(mesh.V[100]), (1.0, 0.0, 0.0), wavelength=0.02,
-                            amplitude=0.002, radius=0.1, mesh=mesh)
+    t_edit = best(lambda: addon.keyframes.edit_keyframe(ob, mesh, base, 50), args.repeat)
+    # a designed keyframe follows its sources: one source on the bunny, keyframe 0 active
+    api.add_source(ob, tuple(mesh.V[100]), (1.0, 0.0, 0.0), wavelength=0.02,
+                   amplitude=0.002, radius=0.1, mesh=mesh)
     ob.cwf.active_keyframe = 0
-    auth.follow_arrows(ob, mesh=mesh)                     # builds the cached Designer
+    api.follow_sources(ob, mesh=mesh)                     # builds the cached Designer
     addon.preview.update_preview(ob)
     lams = iter(np.linspace(0.02, 0.03, args.repeat))
 
-    def live_design():                                    # what an arrow edit triggers
+    def live_design():                                    # what a source edit triggers
         ob.cwf.sources[0].wavelength = next(lams)
-        auth.follow_arrows(ob)
+        api.follow_sources(ob)
         addon.preview.update_preview(ob)
     t_design = best(live_design, args.repeat)
     print(f"bunny {mesh.n_vertices} vertices, {args.levels} levels -> {nf} fine vertices "
@@ -101,7 +102,7 @@ def main(argv=None):
           f"({t_stored / t_core:5.2f} x baseline)")
     print(f"  update, live edit (slider moved)  : {t_live:8.4f} s   "
           f"({t_live / t_core:5.2f} x baseline; of which edit solve {t_edit:.4f} s)")
-    print(f"  update, live design (arrow moved) : {t_design:8.4f} s   "
+    print(f"  update, live design (source moved): {t_design:8.4f} s   "
           f"({t_design / t_core:5.2f} x baseline)")
     print(f"  target < 0.2 s after the first build: "
           f"{'met' if max(t_stored, t_live, t_design) < 0.2 else 'NOT met'}")

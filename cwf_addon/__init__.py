@@ -6,17 +6,20 @@ Use as a library from Python inside Blender (or with the ``bpy`` module)::
     api.add_keyframe(obj, 1, cwf)        # core.cwf.CWF on obj's rest mesh
     api.bake_object(obj, frames=(1, 50), levels=2)
 
-``register()`` here registers only the property groups, the load_post cache reset and the
-``cwf`` command-line command; operators and panels are registered by the extension root.
+``register()`` here registers only the property groups, the load_post handler (cache reset,
+settings migration) and the ``cwf`` command-line command; operators and panels are
+registered by the extension root with :func:`class_registrar`.
 """
 from __future__ import annotations
 
 _state = {"cli": None}
 
 
-def _classes():
-    from . import props
-    return props.CLASSES
+def class_registrar(classes):
+    """(register, unregister) functions for a tuple of bpy classes (unregistered in reverse
+    order): the one registration loop of the add-on's packages."""
+    import bpy
+    return bpy.utils.register_classes_factory(tuple(classes))
 
 
 def is_registered():
@@ -26,13 +29,13 @@ def is_registered():
 
 def register(cli=True):
     import bpy
-    from . import api, bake, bridge, cache, jobs, pc2, props, shapekeys, storage  # noqa: F401
-    for cls in _classes():
-        bpy.utils.register_class(cls)
+    from . import api, cache, migrate, props  # noqa: F401  (api imports the rest)
+    class_registrar(props.CLASSES)[0]()
     bpy.types.Object.cwf = bpy.props.PointerProperty(type=props.CWFObjectSettings)
     bpy.types.Scene.cwf = bpy.props.PointerProperty(type=props.CWFSceneSettings)
     bpy.app.handlers.load_post.append(_on_load_post)
     cache.clear()
+    migrate.migrate_objects(bpy.data.objects)     # a file opened before the add-on was enabled
     if cli and hasattr(bpy.utils, "register_cli_command"):
         from . import cli as _cli
         _state["cli"] = bpy.utils.register_cli_command("cwf", _cli.cli_command)
@@ -40,7 +43,7 @@ def register(cli=True):
 
 def unregister():
     import bpy
-    from . import cache
+    from . import cache, props
     if _state["cli"] is not None:
         bpy.utils.unregister_cli_command(_state["cli"])
         _state["cli"] = None
@@ -48,8 +51,7 @@ def unregister():
         bpy.app.handlers.load_post.remove(_on_load_post)
     del bpy.types.Scene.cwf
     del bpy.types.Object.cwf
-    for cls in reversed(_classes()):
-        bpy.utils.unregister_class(cls)
+    class_registrar(props.CLASSES)[1]()
     cache.clear()
 
 
@@ -58,8 +60,12 @@ def _make_load_post():
 
     @bpy.app.handlers.persistent
     def cwf_load_post(*_args):
-        from . import cache
+        # bpy is imported here, not taken from the enclosing scope: a handler whose closure
+        # holds the bpy module keeps bpy 4.5's Python alive at exit (the process hangs).
+        import bpy as _bpy
+        from . import cache, migrate
         cache.clear()
+        migrate.migrate_objects(_bpy.data.objects)
     return cwf_load_post
 
 

@@ -1,38 +1,34 @@
-"""The one way Blender-side code reaches the core (STYLE.md 2.9).
+"""The one way Blender-side code reaches the core (STYLE.md 2.9): an import shim.
 
 Inside the extension (``bl_ext.<repo>.complex_wrinkle_fields.cwf_addon``) the core is the
-sibling package ``..core``; when ``cwf_addon`` runs as a top-level package
-(``python -m cwf_addon`` from the repository root) it is the top-level ``core``.
+sibling package ``..core``; when ``cwf_addon`` is a top-level package (``python -m
+cwf_addon`` from the repository root, or the bpy-free tests) it is the top-level ``core``.
+The submodules the add-on uses are imported here, so a missing one fails on import.
 """
-try:
-    from .. import core  # noqa: F401  (extension / package mode)
-except ImportError:  # "attempted relative import beyond top-level package"
-    import sys as _sys
-    from pathlib import Path as _Path
-    _root = str(_Path(__file__).resolve().parents[1])
-    if _root not in _sys.path:  # python -m cwf_addon from another folder
-        _sys.path.insert(0, _root)
-    import core  # noqa: F401
-
+import sys as _sys
 from importlib import import_module as _import_module
+from pathlib import Path as _Path
 
+if "." in (__package__ or ""):          # extension / package mode
+    core = _import_module("..core", __package__)
+else:                                   # top-level cwf_addon
+    _root = str(_Path(__file__).resolve().parents[1])
+    if _root not in _sys.path:          # python -m cwf_addon from another folder
+        _sys.path.insert(0, _root)
+    core = _import_module("core")
 
-def submodule(name):
-    """``core.<name>`` (imported on first use), or None if that module is not there yet."""
-    try:
-        return _import_module(f"{core.__name__}.{name}")
-    except ModuleNotFoundError as err:
-        if err.name == f"{core.__name__}.{name}":
-            return None
-        raise
+arrows = _import_module(".arrows", core.__name__)
+cwf = _import_module(".cwf", core.__name__)
+design = _import_module(".design", core.__name__)
+edit = _import_module(".edit", core.__name__)
+errors = _import_module(".errors", core.__name__)
+interpolate = _import_module(".interpolate", core.__name__)
+io = _import_module(".io", core.__name__)
+regions = _import_module(".regions", core.__name__)
+stripes = _import_module(".stripes", core.__name__)
+subdivision = _import_module(".subdivision", core.__name__)
 
-
-# Import the submodules the add-on uses, so ``core.<name>`` works as an attribute.
-for _name in ("cwf", "io", "stripes", "regions", "edit", "subdivision", "interpolate"):
-    submodule(_name)
-
-errors = core.errors
-CWFError = core.errors.CWFError
-TopologyMismatchError = core.errors.TopologyMismatchError
-Cancelled = core.errors.Cancelled
+CWFError = errors.CWFError
+TopologyMismatchError = errors.TopologyMismatchError
+Cancelled = errors.Cancelled
 TriMesh = core.TriMesh

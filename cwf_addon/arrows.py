@@ -20,7 +20,7 @@ import numpy as np
 
 from . import _core
 
-_arrows = _core.submodule("arrows")
+_arrows = _core.arrows
 
 
 def _geometry(obj, mesh=None, depsgraph=None):
@@ -133,6 +133,13 @@ def remove_source(obj, index):
     s.active_source = min(s.active_source, max(len(s.sources) - 1, 0))
 
 
+def sources_signature(obj):
+    """Hashable summary of the object's sources (detects source edits made in the panel)."""
+    return tuple((tuple(round(x, 7) for x in src.location), tuple(round(x, 7) for x in
+                  src.direction), round(src.wavelength, 9), round(src.amplitude, 9),
+                  round(src.radius, 9)) for src in obj.cwf.sources)
+
+
 def frequency_vector(src):
     """(3,) object-space frequency vector (2π/λ)·direction of a source item."""
     return _arrows.frequency_vector(tuple(src.direction), src.wavelength)
@@ -176,7 +183,7 @@ def place_from_hit(obj, hit, drag_direction, wavelength, index=None, mesh=None):
 
 
 class ArrowDrag:
-    """State of the arrow tool between mouse press and release (no Blender events here).
+    """State of the source tool between mouse press and release (no Blender events here).
 
     ``press(ray, picked)`` starts a drag: on the picked arrow (index ≥ 0; its point and
     surface stay) or at a new surface hit of the object-space ``ray = (origin, direction)``;

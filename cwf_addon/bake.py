@@ -26,7 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import _core, bridge, cache, pc2, shapekeys, storage
+from . import _core, bridge, cache, fcurves, pc2, regions, shapekeys
+from .keyframes import collect_wrinkle_keyframes
 
 RESULT_SUFFIX = "_wrinkles"
 AMP_ATTR, PHASE_ATTR = "cwf_amplitude", "cwf_phase"
@@ -115,10 +116,7 @@ def interpolate_sequence(mesh, keyframes, frames, progress, should_cancel, **opt
     if len(keyframes) == 1:
         progress(1.0, "one keyframe: constant")
         return [keyframes[0][1]] * frames.size
-    interp = _core.submodule("interpolate")
-    if interp is None or not hasattr(interp, "interpolate_keyframes"):
-        raise _core.CWFError("core.interpolate is not available in this build: "
-                             "bake with a single keyframe or a precomputed sequence")
+    interp = _core.interpolate
     kfs = [interp.Keyframe(int(f), c.omega, c.amp, c.z) for f, c in keyframes]
     solved = interp.interpolate_keyframes(mesh, kfs, progress=progress,
                                           should_cancel=should_cancel, **options)
@@ -269,7 +267,7 @@ def gather(obj, scene=None, frames=None, levels=None, pc2_path=None, use_pc2=Non
         options["region"] = region_labels(obj, mesh)
     return BakeInput(name=obj.name, V=np.array(mesh.V), F=np.array(mesh.F),
                      keyframes=keyframes, frames=fr, levels=levels,
-                     scale=float(s.amplitude_scale), deformed=deformed, sequence=sequence,
+                     scale=float(s.displacement_scale), deformed=deformed, sequence=sequence,
                      pc2_path=path, frame_attributes=bool(s.store_frame_attributes),
                      attr_frame=int(scene.frame_current), interp_options=options,
                      precision=precision)
@@ -277,26 +275,14 @@ def gather(obj, scene=None, frames=None, levels=None, pc2_path=None, use_pc2=Non
 
 def region_labels(obj, mesh):
     """The edit regions' labels (core.regions.RegionLabels) for the interpolation's active
-    set and kinetic weight, or None (no regions / no authoring tools)."""
-    try:
-        from . import authoring
-    except ImportError:  # pragma: no cover
-        return None
-    if hasattr(authoring, "edit_region_labels"):
-        return authoring.edit_region_labels(obj, mesh)
-    return None
+    set and kinetic weight, or None without regions."""
+    return regions.edit_region_labels(obj, mesh)
 
 
 def wrinkle_keyframes(obj, mesh):
-    """[(frame, CWF)] the bake interpolates: the authoring tools' wrinkle keyframes (stored
-    keyframes plus region edits, cwf_addon.authoring) when present, else the stored ones."""
-    try:
-        from . import authoring
-    except ImportError:  # pragma: no cover - authoring tools not in this build
-        authoring = None
-    if authoring is not None and hasattr(authoring, "collect_wrinkle_keyframes"):
-        return list(authoring.collect_wrinkle_keyframes(obj, mesh=mesh))
-    return [(f, c) for f, _kind, c in storage.get_keyframes(obj, mesh=mesh)]
+    """[(frame, CWF)] the bake interpolates: the stored keyframes plus the region edits
+    (:func:`cwf_addon.keyframes.collect_wrinkle_keyframes`)."""
+    return collect_wrinkle_keyframes(obj, mesh=mesh)
 
 
 def _evaluated_frames(obj, scene, frames, mesh):
@@ -327,7 +313,7 @@ def _remove_result(obj_res):
     import bpy
     me = obj_res.data
     key = me.shape_keys if me is not None else None
-    action = shapekeys.shape_key_action(key)
+    action = fcurves.id_action(key)
     bpy.data.objects.remove(obj_res, do_unlink=True)
     if me is not None and me.users == 0:
         bpy.data.meshes.remove(me)

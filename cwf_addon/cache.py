@@ -1,4 +1,5 @@
-"""One cache of expensive core objects (STYLE.md 2.4), cleared when a file is loaded.
+"""One cache of expensive core objects (STYLE.md 2.4), cleared when a file is loaded
+(the load_post handler of :mod:`cwf_addon`).
 
 Keys are ``(topology_fingerprint, levels, settings)``; ``settings`` is a hashable tuple that
 must include everything else the object depends on (here: a digest of the rest positions,
@@ -41,11 +42,8 @@ def get(key, build):
 def upsampler(mesh, levels):
     """Cached ``core.subdivision.Upsampler(mesh, levels)``."""
     from . import _core
-    sub = _core.submodule("subdivision")
-    if sub is None:
-        raise _core.CWFError("core.subdivision is not available in this build")
     key = (mesh.fingerprint, int(levels), ("upsampler", positions_digest(mesh.V)))
-    return get(key, lambda: sub.Upsampler(mesh, int(levels)))
+    return get(key, lambda: _core.subdivision.Upsampler(mesh, int(levels)))
 
 
 def clear():
@@ -55,7 +53,3 @@ def clear():
 
 def size():
     return len(_CACHE)
-
-
-def on_load_post(*_args):
-    clear()

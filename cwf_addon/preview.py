@@ -3,14 +3,15 @@
 The preview object ``<name>_cwf_preview`` holds the fine mesh of
 ``core.subdivision.Upsampler(mesh, levels)`` (cached in :mod:`cwf_addon.cache`, so only the
 first build is expensive); an update writes its positions ``V_f + s·Re(z_f)·N_f`` with one
-``foreach_set`` — the same formula as the bake (s = ``amplitude_scale``).
+``foreach_set`` — the same formula as the bake (s = ``displacement_scale``).
 
 Which keyframe is shown (:func:`preview_cwf`): the active keyframe of the list, exactly as the
 bake will use it: an ``EDIT`` keyframe is recomputed from its base with the regions' *current*
 parameters (so dragging a slider shows the edit), a designed or imported one shows its stored
-arrays (arrow edits re-design the active designed keyframe first,
-:func:`cwf_addon.authoring.follow_arrows`). With no keyframe, the arrows' design is shown. Updates are driven by the operators that change sources, regions or
-keyframes and, in the UI, by a depsgraph handler (see :mod:`cwf_addon.ui_state`).
+arrays (source edits re-design the active designed keyframe first,
+:func:`cwf_addon.keyframes.follow_sources`). With no keyframe, the sources' design is shown.
+Updates are driven by the operators that change sources, regions or keyframes and, in the
+UI, by a depsgraph handler (see :mod:`cwf_addon.ui_state`).
 """
 from __future__ import annotations
 
@@ -39,18 +40,18 @@ def find_preview(obj):
 
 def preview_cwf(obj, mesh, live=True):
     """The CWF the preview shows (see module doc); CWFError if there is nothing to show."""
-    from . import authoring, storage
+    from . import keyframes, storage
     s = obj.cwf
     kfs = s.keyframes
     if not len(kfs):
         if live and len(s.sources):
-            return authoring.design_keyframe(obj, mesh)
+            return keyframes.design_keyframe(obj, mesh)
         raise _core.CWFError(f"object '{obj.name}': nothing to preview (add a keyframe or a "
                              "source)")
     item = kfs[min(max(s.active_keyframe, 0), len(kfs) - 1)]
     if live and item.kind == 'EDIT' and len(s.regions):
-        base = authoring._base_before(obj, item.frame, mesh)
-        return authoring.edit_keyframe(obj, mesh, base, item.frame)
+        base = keyframes.base_before(obj, item.frame, mesh)
+        return keyframes.edit_keyframe(obj, mesh, base, item.frame)
     return storage.get_keyframe_arrays(obj, item, mesh=mesh)
 
 
@@ -93,7 +94,7 @@ def update_preview(obj, cwf=None, mesh=None):
     tb = time.perf_counter()
     up = cache.upsampler(mesh, obj.cwf.levels)
     tb = time.perf_counter() - tb
-    X = preview_positions(up, cwf, obj.cwf.amplitude_scale).astype(np.float32)
+    X = preview_positions(up, cwf, obj.cwf.displacement_scale).astype(np.float32)
     ob = _ensure_object(obj, up)
     ob.data.vertices.foreach_set("co", X.ravel())
     ob.data.update()

@@ -8,8 +8,8 @@ arrays on the keyframe item, read and written only through :mod:`cwf_addon.stora
 Layout on an object::
 
     obj.cwf : CWFObjectSettings
-        levels, wavelength, amplitude, amplitude_scale, frame range, PC2 settings, ...
-        sources[]   : CWFSource     arrows for designed keyframes (paper §6.1)
+        levels, wavelength, amplitude, displacement_scale, frame range, PC2 settings, ...
+        sources[]   : CWFSource     sources for designed keyframes (paper §6.1)
         regions[]   : CWFRegion     vertex-group regions + their edit (paper §6.2)
         keyframes[] : CWFKeyframe   frame + kind + arrays (via storage) + fingerprint
         result      : Object        the last bake's ``<name>_wrinkles`` object
@@ -25,7 +25,7 @@ from bpy.props import (BoolProperty, CollectionProperty, EnumProperty, FloatProp
 _PATH_OPTIONS = {'PATH_SUPPORTS_BLEND_RELATIVE'} if bpy.app.version >= (4, 5, 0) else set()
 
 KEYFRAME_KINDS = (
-    ("DESIGNED", "Designed", "Designed from sources/arrows (paper §6.1)"),
+    ("DESIGNED", "Designed", "Designed from the sources (paper §6.1)"),
     ("EDIT", "Edit", "An edit of the previous keyframe in regions (paper §6.2)"),
     ("IMPORTED", "Imported", "Arrays imported from a file or set from Python"),
 )
@@ -38,7 +38,8 @@ REGION_OPERATIONS = (
 
 
 class CWFSource(bpy.types.PropertyGroup):
-    """One wrinkle source (an arrow): a surface point, a tangent direction and a wavelength."""
+    """One wrinkle source (drawn as an arrow): a surface point, a tangent direction and a
+    wavelength."""
     face: IntProperty(name="Face", default=-1, min=-1,
                       description="Base-mesh polygon index of the surface point (-1: unset)")
     barycentric: FloatVectorProperty(name="Barycentric", size=3, default=(1 / 3, 1 / 3, 1 / 3),
@@ -108,10 +109,11 @@ class CWFObjectSettings(bpy.types.PropertyGroup):
                               unit='LENGTH', description="Default wrinkle wavelength, scene units")
     amplitude: FloatProperty(name="Amplitude", default=0.005, min=0.0, subtype='DISTANCE',
                              unit='LENGTH', description="Default wrinkle amplitude, scene units")
-    amplitude_scale: FloatProperty(name="Displacement Scale", default=1.0, min=0.0,
-                                   soft_max=10.0, options=set(),
-                                   description="Factor on the displacement when baking "
-                                               "(the reference's wrinkle_amp_ratio)")
+    displacement_scale: FloatProperty(name="Displacement Scale", default=1.0, min=0.0,
+                                      soft_max=10.0, options=set(),
+                                      description="Factor on the displacement when baking "
+                                                  "and in the preview (the reference's "
+                                                  "wrinkle_amp_ratio)")
     use_frame_range: BoolProperty(name="Custom Range", default=False, options=set(),
                                   description="Bake Frame Start..End instead of the scene range")
     frame_start: IntProperty(name="Start", default=1, options=set())

@@ -10,10 +10,13 @@ amplitude (the reason for CWF interpolation in the first place).
 
 F-curves are made through layered Actions (Blender 4.4+: slot, layer, keyframe strip,
 channelbag; 5.x has no ``Action.fcurves``) or, on 4.2/4.3, through ``Action.fcurves``.
+They are read back with :mod:`cwf_addon.fcurves`.
 """
 from __future__ import annotations
 
 import numpy as np
+
+from . import _core
 
 
 def key_name(frame):
@@ -83,7 +86,9 @@ def write_shape_keys(obj, frames, positions, basis=None, layered=None):
     """
     frames = np.asarray(frames, dtype=np.int64)
     if frames.size and np.any(np.diff(frames) <= 0):
-        raise ValueError("frames: expected strictly increasing frames")
+        bad = int(np.flatnonzero(np.diff(frames) <= 0)[0]) + 1
+        raise _core.CWFError(f"frames: expected strictly increasing frames, got frame "
+                             f"{frames[bad]} after {frames[bad - 1]} at index {bad}")
     me = obj.data
     n = len(me.vertices)
     if basis is not None:
@@ -108,25 +113,3 @@ def write_shape_keys(obj, frames, positions, basis=None, layered=None):
         fc.extrapolation = 'CONSTANT'
         fc.update()
     return action
-
-
-def shape_key_action(key):
-    """The Action animating a Key datablock, or None."""
-    ad = key.animation_data if key is not None else None
-    return ad.action if ad is not None else None
-
-
-def action_fcurves(action, id_data=None):
-    """All F-curves of an action (layered: of the slot used by ``id_data``, else all)."""
-    if hasattr(action, "layers") and len(action.layers):
-        slot = None
-        if id_data is not None and id_data.animation_data is not None:
-            slot = getattr(id_data.animation_data, "action_slot", None)
-        out = []
-        for layer in action.layers:
-            for strip in layer.strips:
-                for bag in strip.channelbags:
-                    if slot is None or bag.slot == slot:
-                        out.extend(bag.fcurves)
-        return out
-    return list(getattr(action, "fcurves", ()))

@@ -21,16 +21,18 @@ from . import _core, bridge
 _KEYS = ("_omega", "_amp", "_z")
 
 
-def _settings(obj):
-    if obj is None or obj.type != 'MESH':
+def settings(obj):
+    """``obj.cwf``; CWFError unless ``obj`` is a mesh object."""
+    if obj is None or getattr(obj, "type", None) != 'MESH':
         raise _core.CWFError(f"object: expected a mesh object, got "
                              f"{'None' if obj is None else obj.type}")
     return obj.cwf
 
 
 def _resolve(obj, keyframe):
-    """A keyframe item from an item, an index, or ``frame=`` int via :func:`find_keyframe`."""
-    kfs = _settings(obj).keyframes
+    """A keyframe item from an item or an index (:func:`find_keyframe` gives the index of a
+    frame)."""
+    kfs = settings(obj).keyframes
     if isinstance(keyframe, (int, np.integer)):
         if not 0 <= int(keyframe) < len(kfs):
             raise _core.CWFError(f"keyframe: index {keyframe} out of range for "
@@ -84,7 +86,7 @@ def has_arrays(item):
 
 def sort_keyframes(obj):
     """Reorder ``obj.cwf.keyframes`` by frame (stable), keeping the active one active."""
-    s = _settings(obj)
+    s = settings(obj)
     kfs = s.keyframes
     active_uid = kfs[s.active_keyframe].uid if 0 <= s.active_keyframe < len(kfs) else None
     frames = [k.frame for k in kfs]
@@ -102,7 +104,7 @@ def sort_keyframes(obj):
 
 def find_keyframe(obj, frame):
     """Index of the keyframe at ``frame``, or -1."""
-    for i, k in enumerate(_settings(obj).keyframes):
+    for i, k in enumerate(settings(obj).keyframes):
         if k.frame == int(frame):
             return i
     return -1
@@ -119,7 +121,7 @@ def add_keyframe(obj, frame, cwf, kind='IMPORTED', mesh=None, replace=True):
 
     Returns the index of the keyframe after sorting by frame.
     """
-    s = _settings(obj)
+    s = settings(obj)
     mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
     i = find_keyframe(obj, frame)
     if i >= 0 and not replace:
@@ -161,7 +163,7 @@ def get_keyframes(obj, mesh=None, check=True):
     """All keyframes with arrays, sorted by frame: list of (frame, kind, CWF).
 
     Every keyframe is checked against the current topology first (all or nothing)."""
-    s = _settings(obj)
+    s = settings(obj)
     items = sorted(s.keyframes, key=lambda k: k.frame)
     if check and items:
         mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
@@ -172,7 +174,7 @@ def get_keyframes(obj, mesh=None, check=True):
 
 def remove_keyframe(obj, keyframe):
     """Remove a keyframe (item or index)."""
-    s = _settings(obj)
+    s = settings(obj)
     item = _resolve(obj, keyframe)
     idx = next(i for i, k in enumerate(s.keyframes) if k.uid == item.uid)
     s.keyframes.remove(idx)
@@ -184,7 +186,7 @@ def duplicate_keyframe(obj, keyframe, frame):
     item = _resolve(obj, keyframe)
     read_arrays(item)          # raises if the item has no arrays
     kind = item.kind
-    s = _settings(obj)
+    s = settings(obj)
     new = s.keyframes.add()
     new.uid = s.next_uid
     s.next_uid += 1

@@ -3,13 +3,13 @@
 Registering :class:`CWFUIState` (its ``register`` classmethod) also installs:
 
 * a ``depsgraph_update_post`` handler that keeps keyframes and timeline markers in sync
-  (:func:`cwf_addon.authoring.sync_all`) and, in the UI, re-designs the active designed
-  keyframe when an arrow was edited in the panel (:func:`cwf_addon.authoring.follow_arrows`)
+  (:func:`cwf_addon.markers.sync_all`) and, in the UI, re-designs the active designed
+  keyframe when a source was edited in the panel (:func:`cwf_addon.keyframes.follow_sources`)
   and schedules a preview refresh when an object with a shown preview changed;
-* undo/redo/load_post handlers that forget the remembered arrow signatures;
+* undo/redo/load_post handlers that forget the remembered source signatures;
 * in the UI only (timers never fire in the bpy module): a 0.5 s timer running the marker sync
   (moving a marker in the timeline does not always send a depsgraph update) and the viewport
-  overlay (:mod:`cwf_addon.overlay`).
+  overlay of the sources (:mod:`cwf_addon.overlay`).
 """
 from __future__ import annotations
 
@@ -26,12 +26,12 @@ class CWFUIState(bpy.types.PropertyGroup):
     """Window-manager state of the authoring UI."""
     new_keyframe_kind: EnumProperty(
         name="New Keyframe", default='DESIGNED',
-        items=(('DESIGNED', "Designed", "Design from the arrows"),
+        items=(('DESIGNED', "Designed", "Design from the sources"),
                ('EDIT', "Edit", "Edit the previous keyframe in the regions")))
-    show_overlay: BoolProperty(name="Show Arrows", default=True,
-                               description="Draw the wrinkle arrows in the viewport")
+    show_overlay: BoolProperty(name="Show Sources", default=True,
+                               description="Draw the wrinkle sources as arrows in the viewport")
     pick_radius: FloatProperty(name="Pick Radius", default=12.0, min=2.0, max=50.0,
-                               subtype='PIXEL', description="Arrow pick distance")
+                               subtype='PIXEL', description="Source pick distance")
 
     @classmethod
     def register(cls):
@@ -69,19 +69,19 @@ _RESET_HANDLERS = (lambda: bpy.app.handlers.undo_post, lambda: bpy.app.handlers.
 
 @bpy.app.handlers.persistent
 def on_data_replaced(*_args):
-    """Undo, redo and file loads replace the data: forget the remembered arrow signatures,
-    so restored arrows are not mistaken for edits (which would re-design a keyframe)."""
+    """Undo, redo and file loads replace the data: forget the remembered source signatures,
+    so restored sources are not mistaken for edits (which would re-design a keyframe)."""
     _busy["sigs"].clear()
     _busy["pending"].clear()
 
 
 def _sync(scene):
-    from . import authoring
+    from . import markers
     if _busy["sync"] or scene is None:
         return False
     _busy["sync"] = True
     try:
-        return authoring.sync_all(scene)
+        return markers.sync_all(scene)
     except _core.CWFError:
         return False
     finally:
@@ -102,17 +102,17 @@ def on_depsgraph_update(scene, depsgraph=None):
 
 
 def object_changed(ob):
-    """One object changed (UI depsgraph update): if its arrows differ from the last seen ones
+    """One object changed (UI depsgraph update): if its sources differ from the last seen ones
     (edited in the panel), re-design the active designed keyframe; queue a preview refresh.
     Returns True if a keyframe was re-designed."""
-    from . import authoring, preview
+    from . import arrows, keyframes, preview
     if ob is None or ob.type != 'MESH' or preview.is_preview(ob) or not hasattr(ob, "cwf"):
         return False
-    sig = authoring.sources_signature(ob)
+    sig = arrows.sources_signature(ob)
     redesigned = False
     if _busy["sigs"].get(ob.name, sig) != sig:
         try:
-            redesigned = authoring.follow_arrows(ob) is not None
+            redesigned = keyframes.follow_sources(ob) is not None
         except _core.CWFError:
             pass
     _busy["sigs"][ob.name] = sig

@@ -7,7 +7,7 @@ written after the job succeeded.
 """
 import bpy
 
-from ..cwf_addon import _core, bake, jobs
+from ..cwf_addon import _core, api, bake, jobs
 
 
 class CWF_OT_bake(bpy.types.Operator):
@@ -23,7 +23,7 @@ class CWF_OT_bake(bpy.types.Operator):
 
     def execute(self, context):
         try:
-            ob, _ = bake.bake_object(context.object, scene=context.scene)
+            ob, _ = api.bake_object(context.object, scene=context.scene)
         except _core.CWFError as err:
             self.report({'ERROR'}, str(err))
             return {'CANCELLED'}

@@ -2,21 +2,21 @@
 import bpy
 from bpy.props import BoolProperty
 
-from ..cwf_addon import preview
-from .keyframes import CWFObjectOperator
+from ..cwf_addon import api
+from ._base import CWFObjectOperator
 
 
-class CWF_OT_preview(CWFObjectOperator, bpy.types.Operator):
+class CWF_OT_preview_toggle(CWFObjectOperator, bpy.types.Operator):
     """Show or hide the live wrinkle preview of the active keyframe"""
-    bl_idname = "cwf.preview"
-    bl_label = "Wrinkle Preview"
+    bl_idname = "cwf.preview_toggle"
+    bl_label = "Toggle Wrinkle Preview"
     show: BoolProperty(name="Show", default=True)
     refresh_preview = False
 
     def run(self, context, ob):
-        preview.set_preview(ob, self.show)
+        api.show_preview(ob, self.show)
         if self.show:
-            t, _ = preview.last_update_seconds()
+            t, _ = api.preview_seconds()
             return f"Preview updated in {t:.3f} s"
 
 
@@ -31,7 +31,7 @@ class CWF_OT_preview_update(CWFObjectOperator, bpy.types.Operator):
         return super().poll(context) and context.object.cwf.show_preview
 
     def run(self, context, ob):
-        preview.update_preview(ob)
+        api.update_preview(ob)
 
 
-CLASSES = (CWF_OT_preview, CWF_OT_preview_update)
+CLASSES = (CWF_OT_preview_toggle, CWF_OT_preview_update)

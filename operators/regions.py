@@ -6,9 +6,9 @@ import bpy
 import numpy as np
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
 
-from ..cwf_addon import _core, authoring
+from ..cwf_addon import _core, api
 from ..cwf_addon.props import REGION_OPERATIONS
-from .keyframes import CWFObjectOperator, pick
+from ._base import CWFObjectOperator, pick
 
 
 def _selected_polygons(ob):
@@ -22,7 +22,7 @@ def _selected_polygons(ob):
 def _region_for(ob, vg, add):
     """Add a region (default edit) for vertex group ``vg`` unless one uses it already."""
     if add and not any(r.vertex_group == vg.name for r in ob.cwf.regions):
-        authoring.add_region(ob, vg.name)
+        api.add_region(ob, vg.name)
 
 
 def _with_object_mode(ob, fn):
@@ -47,7 +47,7 @@ class CWF_OT_region_group_from_selection(CWFObjectOperator, bpy.types.Operator):
 
     def run(self, context, ob):
         faces = _selected_polygons(ob)
-        vg = _with_object_mode(ob, lambda: authoring.create_region_group(ob, self.name, faces))
+        vg = _with_object_mode(ob, lambda: api.create_region_group(ob, self.name, faces))
         _region_for(ob, vg, self.add_region)
         return f"Vertex group '{vg.name}' from {len(faces)} faces"
 
@@ -63,7 +63,7 @@ class CWF_OT_region_group_from_seed(CWFObjectOperator, bpy.types.Operator):
                              description="Also add an edit region for the new group")
 
     def run(self, context, ob):
-        vg = _with_object_mode(ob, lambda: authoring.create_region_group(
+        vg = _with_object_mode(ob, lambda: api.create_region_group(
             ob, self.name, seed_face=self.seed_face, seed_rings=self.rings))
         _region_for(ob, vg, self.add_region)
         return f"Vertex group '{vg.name}'"
@@ -86,7 +86,7 @@ class CWF_OT_region_add(CWFObjectOperator, bpy.types.Operator):
                                    else "")
         if not vg:
             raise _core.CWFError("vertex_group: the object has no vertex group")
-        authoring.add_region(ob, vg, self.operation, self.rotate_angle, self.frequency_scale,
+        api.add_region(ob, vg, self.operation, self.rotate_angle, self.frequency_scale,
                              self.amplitude_scale, self.interface_width, self.threshold)
 
 
@@ -97,7 +97,7 @@ class CWF_OT_region_remove(CWFObjectOperator, bpy.types.Operator):
     index: IntProperty(name="Index", default=-1, description="Region (-1: the active one)")
 
     def run(self, context, ob):
-        authoring.remove_region(ob, pick(self.index, ob.cwf.active_region))
+        api.remove_region(ob, pick(self.index, ob.cwf.active_region))
 
 
 CLASSES = (CWF_OT_region_group_from_selection, CWF_OT_region_group_from_seed,

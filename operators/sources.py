@@ -1,20 +1,21 @@
-"""Source (arrow) operators: add/edit/remove by properties, and the interactive arrow tool.
+"""Source operators: add/edit/remove by properties, and the interactive source tool.
 
-The tool (``cwf.arrow_tool``) is modal: click on the surface to place a source and drag in
-the tangent plane to set direction and wavelength (the arrow's length is one wavelength);
-click an existing arrow to pick it and re-drag it; Enter/right-click/Esc ends the tool.
-The maths lives in ``core.arrows`` / ``cwf_addon.arrows``; only event handling is here.
+The tool (``cwf.source_tool``) is modal: click on the surface to place a source and drag in
+the tangent plane to set direction and wavelength (the drawn arrow's length is one
+wavelength); click an existing source to pick it and re-drag it; Enter/right-click/Esc ends
+the tool. The maths lives in ``core.arrows`` / ``cwf_addon.arrows`` (rays, picking, the
+drag); only event handling is here.
 """
 import bpy
 from bpy.props import FloatProperty, FloatVectorProperty, IntProperty
 
-from ..cwf_addon import _core, arrows, authoring, preview
-from .keyframes import CWFObjectOperator, pick
+from ..cwf_addon import _core, api, arrows
+from ._base import CWFObjectOperator, pick
 
 
 def _followed(ob):
-    """Re-design the active designed keyframe from the arrows; the report text."""
-    frame = authoring.follow_arrows(ob)
+    """Re-design the active designed keyframe from the sources; the report text."""
+    frame = api.follow_sources(ob)
     return None if frame is None else f"Keyframe at frame {frame} re-designed"
 
 
@@ -34,7 +35,7 @@ class CWF_OT_source_add(CWFObjectOperator, bpy.types.Operator):
                           description="Radius of influence (0: four wavelengths)")
 
     def run(self, context, ob):
-        arrows.add_source(ob, tuple(self.location), tuple(self.direction),
+        api.add_source(ob, tuple(self.location), tuple(self.direction),
                           self.wavelength or None, None if self.amplitude < 0 else self.amplitude,
                           self.radius or None)
         return _followed(ob)
@@ -47,7 +48,7 @@ class CWF_OT_source_remove(CWFObjectOperator, bpy.types.Operator):
     index: IntProperty(name="Index", default=-1, description="Source (-1: the active one)")
 
     def run(self, context, ob):
-        arrows.remove_source(ob, pick(self.index, ob.cwf.active_source))
+        api.remove_source(ob, pick(self.index, ob.cwf.active_source))
         return _followed(ob)
 
 
@@ -60,14 +61,14 @@ class CWF_OT_source_snap(CWFObjectOperator, bpy.types.Operator):
     def run(self, context, ob):
         i = pick(self.index, ob.cwf.active_source)
         src = ob.cwf.sources[i] if 0 <= i < len(ob.cwf.sources) else None
-        arrows.set_source(ob, i, location=None if src is None else tuple(src.location))
+        api.set_source(ob, i, location=None if src is None else tuple(src.location))
         return _followed(ob)
 
 
-class CWF_OT_arrow_tool(CWFObjectOperator, bpy.types.Operator):
+class CWF_OT_source_tool(CWFObjectOperator, bpy.types.Operator):
     """Place wrinkle sources by clicking on the surface and dragging their direction"""
-    bl_idname = "cwf.arrow_tool"
-    bl_label = "Wrinkle Arrow Tool"
+    bl_idname = "cwf.source_tool"
+    bl_label = "Wrinkle Source Tool"
 
     @classmethod
     def poll(cls, context):
@@ -75,12 +76,12 @@ class CWF_OT_arrow_tool(CWFObjectOperator, bpy.types.Operator):
             and context.area.type == 'VIEW_3D'
 
     def execute(self, context):    # the work happens in modal(); UNDO pushes one step at the end
-        self.report({'ERROR'}, "the arrow tool is interactive; scripts use cwf.source_add")
+        self.report({'ERROR'}, "the source tool is interactive; scripts use cwf.source_add")
         return {'CANCELLED'}
 
     def invoke(self, context, event):
         if bpy.app.background:
-            self.report({'ERROR'}, "the arrow tool needs an interactive 3D view")
+            self.report({'ERROR'}, "the source tool needs an interactive 3D view")
             return {'CANCELLED'}
         # started from the sidebar, the context region is 'UI': work in the view's WINDOW
         self._region = next(r for r in context.area.regions if r.type == 'WINDOW')
@@ -88,7 +89,7 @@ class CWF_OT_arrow_tool(CWFObjectOperator, bpy.types.Operator):
         self._drag = arrows.ArrowDrag(context.object,
                                       depsgraph=context.evaluated_depsgraph_get())
         context.window_manager.modal_handler_add(self)
-        context.workspace.status_text_set("Click: place/pick arrow, drag: direction and "
+        context.workspace.status_text_set("Click: place/pick a source, drag: direction and "
                                           "wavelength, Enter/Esc: done")
         return {'RUNNING_MODAL'}
 
@@ -112,7 +113,7 @@ class CWF_OT_arrow_tool(CWFObjectOperator, bpy.types.Operator):
             elif event.type == 'LEFTMOUSE' and event.value == 'RELEASE' and self._drag.active:
                 if self._drag.release() is not None:
                     _followed(ob)
-                    preview.refresh(ob)
+                    api.refresh_preview(ob)
             else:
                 return {'PASS_THROUGH'}
         except _core.CWFError as err:   # e.g. a zero-length drag: keep the tool running
@@ -120,4 +121,4 @@ class CWF_OT_arrow_tool(CWFObjectOperator, bpy.types.Operator):
         return {'RUNNING_MODAL'}
 
 
-CLASSES = (CWF_OT_source_add, CWF_OT_source_remove, CWF_OT_source_snap, CWF_OT_arrow_tool)
+CLASSES = (CWF_OT_source_add, CWF_OT_source_remove, CWF_OT_source_snap, CWF_OT_source_tool)

@@ -21,7 +21,7 @@ class CWF_PT_bake(bpy.types.Panel):
         s = context.object.cwf
         col = layout.column()
         col.prop(s, "levels")
-        col.prop(s, "amplitude_scale")
+        col.prop(s, "displacement_scale")
         col.prop(s, "deform")
         col.prop(s, "use_frame_range")
         sub = col.column(align=True)

@@ -1,4 +1,4 @@
-"""The "Wrinkles" sidebar tab: keyframes, sources (arrows), regions, preview. Drawing only."""
+"""The "Wrinkles" sidebar tab: keyframes, sources, regions, preview. Drawing only."""
 import bpy
 
 
@@ -60,7 +60,7 @@ class CWF_PT_keyframes(_WrinklesPanel, bpy.types.Panel):
         col.operator("cwf.keyframe_add", text="", icon='ADD').kind = ui.new_keyframe_kind
         col.operator("cwf.keyframe_remove", text="", icon='REMOVE')
         col.operator("cwf.keyframe_duplicate", text="", icon='DUPLICATE')
-        col.operator("cwf.keyframes_sync", text="", icon='SORTTIME')
+        col.operator("cwf.keyframe_sync", text="", icon='SORTTIME')
 
 
 class CWF_PT_sources(_WrinklesPanel, bpy.types.Panel):
@@ -70,7 +70,7 @@ class CWF_PT_sources(_WrinklesPanel, bpy.types.Panel):
 
     def draw(self, context):
         layout, s = self.layout, context.object.cwf
-        layout.operator("cwf.arrow_tool", icon='FORWARD')
+        layout.operator("cwf.source_tool", icon='FORWARD')
         row = layout.row()
         row.template_list("CWF_UL_sources", "", s, "sources", s, "active_source", rows=3)
         _list_buttons(row.column(align=True), "cwf.source_add", "cwf.source_remove")
@@ -118,7 +118,7 @@ class CWF_PT_preview(_WrinklesPanel, bpy.types.Panel):
     def draw(self, context):
         s = context.object.cwf
         row = self.layout.row(align=True)
-        row.operator("cwf.preview", text="Hide" if s.show_preview else "Show",
+        row.operator("cwf.preview_toggle", text="Hide" if s.show_preview else "Show",
                      icon='HIDE_OFF' if s.show_preview else 'HIDE_ON').show = not s.show_preview
         row.operator("cwf.preview_update", text="", icon='FILE_REFRESH')
         self.layout.prop(s, "levels")
@@ -128,11 +128,11 @@ class CWF_MT_wrinkles(bpy.types.Menu):
     """Object > Wrinkles: every authoring operator, so F3 menu search finds them all."""
     bl_label = "Wrinkles"
     bl_idname = "CWF_MT_wrinkles"
-    OPERATORS = ("cwf.arrow_tool", "cwf.source_add", "cwf.source_remove", "cwf.source_snap",
+    OPERATORS = ("cwf.source_tool", "cwf.source_add", "cwf.source_remove", "cwf.source_snap",
                  None, "cwf.keyframe_add", "cwf.keyframe_remove", "cwf.keyframe_duplicate",
-                 "cwf.keyframe_move", "cwf.keyframe_jump", "cwf.keyframes_sync", None,
+                 "cwf.keyframe_move", "cwf.keyframe_jump", "cwf.keyframe_sync", None,
                  "cwf.region_group_from_selection", "cwf.region_group_from_seed",
-                 "cwf.region_add", "cwf.region_remove", None, "cwf.preview",
+                 "cwf.region_add", "cwf.region_remove", None, "cwf.preview_toggle",
                  "cwf.preview_update", None, "cwf.bake")
 
     def draw(self, context):

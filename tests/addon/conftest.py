@@ -10,7 +10,8 @@
 
 Tests reach the add-on through the ``ext`` fixture (the extension's root module), so they
 use the extension's own ``core`` (``ext.core``): its exception classes are not those of the
-top-level ``core`` package.
+top-level ``core`` package. Fixtures live here; the helper functions (objects, fields,
+operator context) in :mod:`tests.addon.helpers`.
 """
 import os
 import sys
@@ -72,10 +73,3 @@ def empty_file(request):
 def tmp_blend(tmp_path):
     return tmp_path / "scene.blend"
 
-
-def new_object(ext, V, F, name="Base"):
-    """A mesh object linked to the scene collection (used by the authoring tests)."""
-    me = ext.cwf_addon.bridge.new_mesh(name, V, F)
-    ob = bpy.data.objects.new(name, me)
-    bpy.context.scene.collection.objects.link(ob)
-    return ob

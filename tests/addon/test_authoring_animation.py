@@ -5,7 +5,7 @@ import bpy
 import numpy as np
 import pytest
 
-from tests.addon._authoring import ctx, designed, grid_object
+from tests.addon.helpers import ctx, designed, grid_object
 
 
 def _setup(ext):
@@ -41,9 +41,8 @@ def test_fcurve_keys_are_wrinkle_keyframes(ext):
         assert r.keyframe_insert("rotate_angle", frame=frame)
     r.amplitude_scale = 0.5
     assert r.keyframe_insert("amplitude_scale", frame=70)
-    authoring = ext.cwf_addon.authoring
-    assert authoring.param_key_frames(ob) == [1, 40, 70]
-    got = authoring.collect_wrinkle_keyframes(ob)
+    assert ext.cwf_addon.regions.param_key_frames(ob) == [1, 40, 70]
+    got = ext.cwf_addon.api.collect_wrinkle_keyframes(ob)
     assert [f for f, _ in got] == [1, 40, 70]
     base = ext.cwf_addon.storage.get_keyframe_arrays(ob, 0)
     _same(got[0][1], base)                         # the base keyframe keeps its arrays
@@ -62,10 +61,10 @@ def test_stored_edit_keyframe_uses_the_animated_value_at_its_frame(ext):
     bpy.context.scene.frame_set(1)
     with ctx(ob):
         bpy.ops.cwf.keyframe_add(frame=30, kind='EDIT')
-    fc = ext.cwf_addon.authoring.edit_param_fcurves(ob)[(0, "rotate_angle")]
+    fc = ext.cwf_addon.regions.edit_param_fcurves(ob)[(0, "rotate_angle")]
     deg30 = math.degrees(fc.evaluate(30))
     assert 0.0 < deg30 < 80.0                       # Bézier in between
-    got = dict(ext.cwf_addon.authoring.collect_wrinkle_keyframes(ob))
+    got = dict(ext.cwf_addon.api.collect_wrinkle_keyframes(ob))
     assert sorted(got) == [1, 30, 60]
     base = ext.cwf_addon.storage.get_keyframe_arrays(ob, 0)
     _same(got[30], _core_edit(ext, ob, base, deg30))
@@ -75,16 +74,16 @@ def test_stored_edit_keyframe_uses_the_animated_value_at_its_frame(ext):
 def test_without_a_base_keyframe_the_keys_are_ignored_and_edits_refused(ext):
     ob = grid_object(ext)
     ob.vertex_groups.new(name="R")
-    ext.cwf_addon.authoring.add_region(ob, "R")
+    ext.cwf_addon.api.add_region(ob, "R")
     ob.cwf.regions[0].keyframe_insert("rotate_angle", frame=10)
-    assert ext.cwf_addon.authoring.collect_wrinkle_keyframes(ob) == []
+    assert ext.cwf_addon.api.collect_wrinkle_keyframes(ob) == []
     with ctx(ob), pytest.raises(RuntimeError, match="needs a designed or imported keyframe"):
         bpy.ops.cwf.keyframe_add(frame=10, kind='EDIT')
 
 
 def test_removing_a_region_keeps_its_neighbours_animation(ext):
     ob = _setup(ext)
-    auth = ext.cwf_addon.authoring
+    auth = ext.cwf_addon.regions
     ob.vertex_groups.new(name="S")
     auth.add_region(ob, "S")
     r0, r1 = ob.cwf.regions
@@ -118,11 +117,11 @@ def test_bake_uses_the_fcurve_keys(ext):
     blocks = res.data.shape_keys.key_blocks
     assert len(blocks) - 1 == 6
     # the last frame is the F-curve key's wrinkle keyframe: the edit at 90°
-    got = dict(ext.cwf_addon.authoring.collect_wrinkle_keyframes(ob))
+    got = dict(ext.cwf_addon.api.collect_wrinkle_keyframes(ob))
     assert sorted(got) == [1, 6]
     mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
     up = ext.core.subdivision.Upsampler(mesh, 1)
-    want = up(got[6].omega, got[6].amp, got[6].z).wrinkled(ob.cwf.amplitude_scale)
+    want = up(got[6].omega, got[6].amp, got[6].z).wrinkled(ob.cwf.displacement_scale)
     key6 = blocks[ext.cwf_addon.shapekeys.key_name(6)]
     co = np.empty(3 * len(key6.data), dtype=np.float32)
     key6.data.foreach_get("co", co)

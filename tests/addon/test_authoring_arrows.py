@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from mathutils import Matrix
 
-from tests.addon._authoring import ctx, grid_object, sphere_object
+from tests.addon.helpers import ctx, grid_object, sphere_object
 
 
 def test_source_add_on_plane_snaps_point_and_projects_direction(ext):
@@ -51,7 +51,7 @@ def test_click_and_drag_on_plane(ext):
 
 
 def test_click_and_drag_on_sphere(ext):
-    ob = sphere_object(ext, level=3)
+    ob, _ = sphere_object(ext, level=3)
     arrows = ext.cwf_addon.arrows
     hit = arrows.hit_from_ray(ob, (3.0, 0.01, 0.02), (-1.0, 0.0, 0.0))
     tri, bary, point, normal = hit
@@ -88,8 +88,8 @@ def test_arrow_segments_follow_the_object_transform(ext):
 
 def test_tool_and_snap_operators(ext):
     ob = grid_object(ext)
-    with ctx(ob), pytest.raises(RuntimeError, match="arrow tool is interactive"):
-        bpy.ops.cwf.arrow_tool('INVOKE_DEFAULT')      # no modal operators in the bpy module
+    with ctx(ob), pytest.raises(RuntimeError, match="source tool is interactive"):
+        bpy.ops.cwf.source_tool('INVOKE_DEFAULT')      # no modal operators in the bpy module
     with ctx(ob):
         bpy.ops.cwf.source_add(location=(0.25, 0.25, 0), direction=(0, 1, 0), wavelength=0.1)
     src = ob.cwf.sources[0]
@@ -139,11 +139,11 @@ class _Event:
         self.mouse_x, self.mouse_y = int(round(x)) + ox, int(round(y)) + oy   # window pixels
 
 
-def test_arrow_tool_modal_with_synthetic_events(ext):
+def test_source_tool_modal_with_synthetic_events(ext):
     """The modal handler with the startup file's 3D view (events are synthetic: the bpy
     module has no event loop). A 20-unit grid spans a few hundred pixels in that view."""
     ob = grid_object(ext, n=8, size=20.0)
-    tool = bpy.types.CWF_OT_arrow_tool
+    tool = bpy.types.CWF_OT_source_tool
     reports = []
 
     class Fake:                        # what modal() needs from the operator instance

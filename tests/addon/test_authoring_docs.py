@@ -3,22 +3,15 @@ import re
 from pathlib import Path
 
 import bpy
-import pytest
 
 DOC = Path(__file__).resolve().parents[2] / "docs" / "authoring.md"
 
 
 def test_worked_script_builds_and_bakes(ext, capsys):
     code = re.search(r"```python\n(.*?)```", DOC.read_text(), re.S).group(1)
-    if ext.cwf_addon._core.submodule("interpolate") is None:
-        code = code.replace("    bpy.ops.cwf.bake()", "    pass")
-        code = code[:code.index("result = ob.cwf.result")]
-        exec(compile(code, str(DOC), "exec"), {})
-        ob = bpy.context.active_object
-        assert [(k.frame, k.kind) for k in ob.cwf.keyframes] == [(1, 'DESIGNED'), (24, 'EDIT')]
-        pytest.skip("core.interpolate not in this build: the bake step was not run")
     exec(compile(code, str(DOC), "exec"), {})
     ob = bpy.context.active_object
+    assert [(k.frame, k.kind) for k in ob.cwf.keyframes] == [(1, 'DESIGNED'), (24, 'EDIT')]
     res = ob.cwf.result
     assert res is not None and len(res.data.shape_keys.key_blocks) - 1 == 24
     assert len(bpy.context.scene.timeline_markers) == 2

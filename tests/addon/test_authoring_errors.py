@@ -1,8 +1,9 @@
-"""The authoring API's error catalogue: each message, and nothing changed on error."""
+"""The authoring API's error catalogue (cwf_addon.api): each message, and nothing changed
+on error."""
 import bpy
 import pytest
 
-from tests.addon._authoring import designed, grid_object, keys, markers
+from tests.addon.helpers import designed, grid_object, keys, markers
 
 
 def _state(ob):
@@ -12,45 +13,45 @@ def _state(ob):
 
 
 CASES = [
-    ("arrows", lambda a, ob: a.add_source(ob, (0.5, 0.5, 0), (1, 0, 0), wavelength=-1.0),
+    (lambda a, ob: a.add_source(ob, (0.5, 0.5, 0), (1, 0, 0), wavelength=-1.0),
      "wavelength: expected a positive length, got -1.0"),
-    ("arrows", lambda a, ob: a.add_source(ob, (0.5, 0.5, 0), (1, 0, 0), radius=0.0),
+    (lambda a, ob: a.add_source(ob, (0.5, 0.5, 0), (1, 0, 0), radius=0.0),
      "radius: expected a positive length, got 0.0"),
-    ("arrows", lambda a, ob: a.add_source(ob, (0.5, 0.5, 0), (1, 0, 0), amplitude=-0.1),
+    (lambda a, ob: a.add_source(ob, (0.5, 0.5, 0), (1, 0, 0), amplitude=-0.1),
      r"amplitude: expected >= 0, got -0.1"),
-    ("arrows", lambda a, ob: a.set_source(ob, 3, wavelength=0.1),
+    (lambda a, ob: a.set_source(ob, 3, wavelength=0.1),
      "index: source 3 out of range for 1 sources"),
-    ("arrows", lambda a, ob: a.remove_source(ob, 5), "index: source 5 out of range"),
-    ("authoring", lambda a, ob: a.add_keyframe(ob, 9, kind='IMPORTED'),
-     "kind: expected 'DESIGNED' or 'EDIT', got 'IMPORTED'"),
-    ("authoring", lambda a, ob: a.add_keyframe(ob, 9, kind='EDIT'),
+    (lambda a, ob: a.remove_source(ob, 5), "index: source 5 out of range"),
+    (lambda a, ob: a.add_keyframe(ob, 9, kind='IMPORTED'),
+     "kind: expected 'DESIGNED' or 'EDIT' without arrays, got 'IMPORTED'"),
+    (lambda a, ob: a.add_keyframe(ob, 9, kind='EDIT'),
      "an edit keyframe needs at least one region"),
-    ("authoring", lambda a, ob: a.duplicate_keyframe(ob, 4), "index: keyframe 4 out of range"),
-    ("authoring", lambda a, ob: a.duplicate_keyframe(ob, 0, 1),
+    (lambda a, ob: a.duplicate_keyframe(ob, 4), "index: keyframe 4 out of range"),
+    (lambda a, ob: a.duplicate_keyframe(ob, 0, 1),
      "already has a keyframe at frame 1"),
-    ("authoring", lambda a, ob: a.set_keyframe_frame(ob, 7, 3), "keyframe 7 out of range"),
-    ("authoring", lambda a, ob: a.create_region_group(ob, "X", faces=[0, 999]),
+    (lambda a, ob: a.move_keyframe(ob, 7, 3), "keyframe 7 out of range"),
+    (lambda a, ob: a.create_region_group(ob, "X", faces=[0, 999]),
      "faces: polygon 999 out of range for 128 polygons"),
-    ("authoring", lambda a, ob: a.add_region(ob, "R", operation='SPIN'),
+    (lambda a, ob: a.add_region(ob, "R", operation='SPIN'),
      "operation: expected 'ROTATE', 'ENLARGE' or 'NONE', got 'SPIN'"),
 ]
 
 
-@pytest.mark.parametrize("module, call, match", CASES)
-def test_error_catalogue(ext, module, call, match):
+@pytest.mark.parametrize("call, match", CASES)
+def test_error_catalogue(ext, call, match):
     ob = grid_object(ext)
     designed(ext, ob, frame=1)
     ob.vertex_groups.new(name="R")
     before = _state(ob)
     with pytest.raises(ext.core.errors.CWFError, match=match):
-        call(getattr(ext.cwf_addon, module), ob)
+        call(ext.cwf_addon.api, ob)
     assert _state(ob) == before
 
 
 def test_region_errors_name_the_region(ext):
     ob = grid_object(ext)
     designed(ext, ob, frame=1)
-    auth = ext.cwf_addon.authoring
+    auth = ext.cwf_addon.regions
     mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
     ob.vertex_groups.new(name="Empty")                 # nothing painted
     auth.add_region(ob, "Empty")

@@ -2,7 +2,7 @@
 import bpy
 import pytest
 
-from tests.addon._authoring import ctx, designed, grid_object, keys, markers
+from tests.addon.helpers import ctx, designed, grid_object, keys, markers
 
 
 def test_add_at_current_frame_remove_and_markers(ext):
@@ -53,7 +53,7 @@ def test_moving_a_marker_moves_the_keyframe_and_back(ext):
     # editing the frame field directly (the UI list) is picked up by the sync operator too
     ob.cwf.keyframes[0].frame = 8
     with ctx(ob):
-        bpy.ops.cwf.keyframes_sync()
+        bpy.ops.cwf.keyframe_sync()
     assert dict(markers())[f"cwf:Grid:{uid10}"] == 8
     # typed in the list onto the other keyframe's frame: refused, and the list stays sorted.
     # (A UI edit sends a depsgraph update; a Python assignment does not, so call the handler.)
@@ -78,12 +78,12 @@ def test_marker_onto_another_keyframe_is_refused_and_stale_markers_removed(ext):
     scene.timeline_markers.new("user marker", frame=30)
     scene.timeline_markers.remove(scene.timeline_markers[f"cwf:Grid:{u1}"])
     scene.timeline_markers.new("cwf:Gone:1", frame=3)          # its object was deleted
-    ext.cwf_addon.authoring.sync_all(scene)
+    ext.cwf_addon.markers.sync_all(scene)
     assert keys(ob) == [(1, 'DESIGNED'), (10, 'DESIGNED')]
     assert markers() == sorted([(f"cwf:Grid:{u1}", 1), (f"cwf:Grid:{u10}", 10),
                                 ("user marker", 30)])
     ob.name = "Renamed"                                          # markers follow the name
-    ext.cwf_addon.authoring.sync_all(scene)
+    ext.cwf_addon.markers.sync_all(scene)
     assert markers() == sorted([(f"cwf:Renamed:{u1}", 1), (f"cwf:Renamed:{u10}", 10),
                                 ("user marker", 30)])
 

@@ -3,7 +3,7 @@ operator and list they name (a UILayout needs a window, which the bpy module can
 import bpy
 import pytest
 
-from tests.addon._authoring import designed, grid_object
+from tests.addon.helpers import designed, grid_object
 
 
 class _OpProps:
@@ -64,7 +64,7 @@ def test_wrinkles_panels_draw(ext, with_items):
     if with_items:
         designed(ext, ob, frame=1)
         ob.vertex_groups.new(name="R")
-        ext.cwf_addon.authoring.add_region(ob, "R")
+        ext.cwf_addon.api.add_region(ob, "R")
     log = []
     names = ["CWF_PT_keyframes", "CWF_PT_sources", "CWF_PT_regions", "CWF_PT_preview",
              "CWF_PT_bake"]
@@ -74,7 +74,7 @@ def test_wrinkles_panels_draw(ext, with_items):
         assert cls.poll(bpy.context)
         cls.draw(type("P", (), {"layout": Layout(log)})(), bpy.context)
     ops = {x for k, x in log if k == "operator"}
-    assert {"cwf.keyframe_add", "cwf.arrow_tool", "cwf.region_add", "cwf.preview",
+    assert {"cwf.keyframe_add", "cwf.source_tool", "cwf.region_add", "cwf.preview_toggle",
             "cwf.bake"} <= ops
     if with_items:
         props = {x for k, x in log if k in ("prop", "prop_search")}

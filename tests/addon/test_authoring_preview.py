@@ -2,7 +2,7 @@
 import bpy
 import numpy as np
 
-from tests.addon._authoring import ctx, designed, positions, sphere_object
+from tests.addon.helpers import ctx, designed, positions, sphere_object
 
 
 def _core_positions(ext, ob, cwf, levels, scale):
@@ -13,13 +13,13 @@ def _core_positions(ext, ob, cwf, levels, scale):
 
 
 def test_preview_equals_core_output_and_follows_changes(ext):
-    ob = sphere_object(ext, level=2)
+    ob, _ = sphere_object(ext, level=2)
     ob.cwf.levels = 2
-    ob.cwf.amplitude_scale = 3.0
+    ob.cwf.displacement_scale = 3.0
     designed(ext, ob, frame=1, wavelength=0.3, location=(0, 0, 1), direction=(1, 0, 0),
              radius=0.8)
     with ctx(ob):
-        assert bpy.ops.cwf.preview(show=True) == {'FINISHED'}
+        assert bpy.ops.cwf.preview_toggle(show=True) == {'FINISHED'}
     pv = ext.cwf_addon.preview.find_preview(ob)
     cwf = ext.cwf_addon.storage.get_keyframe_arrays(ob, 0)
     want, up = _core_positions(ext, ob, cwf, 2, 3.0)
@@ -35,31 +35,31 @@ def test_preview_equals_core_output_and_follows_changes(ext):
         bpy.ops.cwf.source_snap()
     mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
     redesigned = ext.cwf_addon.storage.get_keyframe_arrays(ob, 0)
-    live = ext.cwf_addon.authoring.design_keyframe(ob, mesh)
+    live = ext.cwf_addon.keyframes.design_keyframe(ob, mesh)
     np.testing.assert_array_equal(redesigned.omega, live.omega)     # what you see is baked
     want2, _ = _core_positions(ext, ob, redesigned, 2, 3.0)
     np.testing.assert_array_equal(positions(pv), want2.astype(np.float32))
     assert not np.allclose(want2, want)
     with ctx(ob):
-        bpy.ops.cwf.preview(show=False)
+        bpy.ops.cwf.preview_toggle(show=False)
     assert ext.cwf_addon.preview.find_preview(ob) is None and not ob.cwf.show_preview
 
 
 def test_preview_of_an_edit_keyframe_uses_the_current_region_values(ext):
-    ob = sphere_object(ext, level=2)
+    ob, _ = sphere_object(ext, level=2)
     ob.cwf.levels = 1
     designed(ext, ob, frame=1, wavelength=0.3, location=(0, 0, 1), radius=6.0)
     with ctx(ob):
         bpy.ops.cwf.region_group_from_seed(name="R", seed_face=0, rings=2)
         bpy.ops.cwf.region_add(vertex_group="R", rotate_angle=0.5, interface_width=1)
         bpy.ops.cwf.keyframe_add(frame=20, kind='EDIT')
-        bpy.ops.cwf.preview(show=True)
+        bpy.ops.cwf.preview_toggle(show=True)
         ob.cwf.regions[0].rotate_angle = 1.2           # slider moved
         bpy.ops.cwf.preview_update()
     mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
     base = ext.cwf_addon.storage.get_keyframe_arrays(ob, 0)
-    live = ext.cwf_addon.authoring.edit_keyframe(ob, mesh, base, 20)
-    want, _ = _core_positions(ext, ob, live, 1, ob.cwf.amplitude_scale)
+    live = ext.cwf_addon.keyframes.edit_keyframe(ob, mesh, base, 20)
+    want, _ = _core_positions(ext, ob, live, 1, ob.cwf.displacement_scale)
     np.testing.assert_array_equal(positions(ext.cwf_addon.preview.find_preview(ob)),
                                   want.astype(np.float32))
 
@@ -67,7 +67,7 @@ def test_preview_of_an_edit_keyframe_uses_the_current_region_values(ext):
 def test_arrow_edited_in_the_panel_redesigns_the_active_keyframe(ext):
     """What the UI's depsgraph handler does for an object update (called directly here:
     the handler's UI part is skipped in background mode)."""
-    ob = sphere_object(ext, level=2)
+    ob, _ = sphere_object(ext, level=2)
     designed(ext, ob, frame=1, wavelength=0.3, location=(0, 0, 1), radius=6.0)
     ui = ext.cwf_addon.ui_state
     ui.on_data_replaced()
@@ -78,7 +78,7 @@ def test_arrow_edited_in_the_panel_redesigns_the_active_keyframe(ext):
     assert ui.object_changed(ob)
     after = ext.cwf_addon.storage.get_keyframe_arrays(ob, 0).omega
     mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
-    np.testing.assert_array_equal(after, ext.cwf_addon.authoring.design_keyframe(ob, mesh).omega)
+    np.testing.assert_array_equal(after, ext.cwf_addon.keyframes.design_keyframe(ob, mesh).omega)
     assert np.abs(after).max() < np.abs(before).max()   # longer wavelength, smaller ω
     ui.on_data_replaced()                             # after undo: not an edit
     ob.cwf.sources[0].wavelength = 0.3

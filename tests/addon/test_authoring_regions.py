@@ -5,8 +5,8 @@ import bpy
 import numpy as np
 import pytest
 
-from tests.addon._authoring import ctx, designed, grid_object, keys
-from tests.addon.conftest import new_object
+from tests.addon.helpers import ctx, designed, grid_object, keys
+from tests.addon.helpers import new_object
 
 
 def _weights(ext, ob, name):
@@ -25,7 +25,7 @@ def test_painted_weights_reach_the_core_region(ext):
         bpy.ops.cwf.region_add(vertex_group="Paint", interface_width=2, threshold=0.6)
     r = ob.cwf.regions[0]
     assert (r.vertex_group, r.interface_width, r.threshold) == ("Paint", 2, pytest.approx(0.6))
-    got = ext.cwf_addon.authoring.region_of(ob, r, mesh)
+    got = ext.cwf_addon.regions.region_of(ob, r, mesh)
     w32 = _weights(ext, ob, "Paint")
     np.testing.assert_allclose(w32, w, atol=1e-7)                 # Blender stores float32
     want = ext.core.regions.region_from_weights(mesh, w32, r.threshold, 2)
@@ -132,7 +132,7 @@ def test_region_errors(ext):
 
 def test_edit_region_labels_for_the_interpolation(ext):
     ob = grid_object(ext, n=10)
-    auth = ext.cwf_addon.authoring
+    auth = ext.cwf_addon.regions
     assert auth.edit_region_labels(ob) is None
     mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
     auth.create_region_group(ob, "A", seed_face=20, seed_rings=1)

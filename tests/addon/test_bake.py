@@ -48,7 +48,7 @@ def _evaluated(ob):
 def test_shape_keys_switch_and_positions_equal_the_core(ext):
     api, sk = ext.cwf_addon.api, ext.cwf_addon.shapekeys
     ob, mesh = sphere_object(ext, level=1)
-    ob.cwf.amplitude_scale = 2.0
+    ob.cwf.displacement_scale = 2.0
     n, levels = 5, 2
     seq = _sequence(ext, mesh, n)
     api.add_keyframe(ob, 3, seq[0])
@@ -66,8 +66,8 @@ def test_shape_keys_switch_and_positions_equal_the_core(ext):
         assert np.array_equal(res.amp[i], r.amp.astype(np.float32))
     assert np.array_equal(_key_positions(res_ob, "Basis"), up.V.astype(np.float32))
     # Exactly one key at value 1 at every frame and half frame, including outside the range.
-    action = sk.shape_key_action(res_ob.data.shape_keys)
-    fcs = {fc.data_path: fc for fc in sk.action_fcurves(action, res_ob.data.shape_keys)}
+    action = ext.cwf_addon.fcurves.id_action(res_ob.data.shape_keys)
+    fcs = {fc.data_path: fc for fc in ext.cwf_addon.fcurves.action_fcurves(action, res_ob.data.shape_keys)}
     assert len(fcs) == n
     for t in np.arange(0.0, 3 + n + 2, 0.5):
         vals = np.array([fcs[f'key_blocks["frame_{f:04d}"].value'].evaluate(t)
@@ -119,7 +119,7 @@ def test_legacy_action_fcurves_path(ext):
     pos = np.stack([np.asarray(mesh.V) * (1 + 0.1 * i) for i in range(3)])
     sk.write_shape_keys(ob, [1, 2, 3], pos, layered=False)
     key = ob.data.shape_keys
-    fcs = sk.action_fcurves(key.animation_data.action, key)
+    fcs = ext.cwf_addon.fcurves.action_fcurves(key.animation_data.action, key)
     assert len(fcs) == 3
     for t in (0.5, 1, 1.5, 2, 2.5, 3, 9):
         vals = [fc.evaluate(t) for fc in fcs]
@@ -353,8 +353,6 @@ def _two_keyframes(ext):
 
 
 def test_interpolated_bake_holds_keyframes_and_range_ends(ext):
-    if not hasattr(getattr(ext.core, "interpolate", None), "interpolate_keyframes"):
-        pytest.skip("core.interpolate.interpolate_keyframes has not landed")
     api = ext.cwf_addon.api
     ob, mesh, a, b = _two_keyframes(ext)
     seen = []
@@ -373,8 +371,6 @@ def test_interpolated_bake_holds_keyframes_and_range_ends(ext):
 
 
 def test_cancel_during_interpolation_leaves_scene_unchanged(ext):
-    if not hasattr(getattr(ext.core, "interpolate", None), "interpolate_keyframes"):
-        pytest.skip("core.interpolate.interpolate_keyframes has not landed")
     api = ext.cwf_addon.api
     ob, _, _, _ = _two_keyframes(ext)
     before = data_snapshot()

@@ -162,8 +162,6 @@ def _tiny_data_set(folder, core, num_frame=5):
 
 
 def test_python_m_cwf_addon_bake_data(ext, tmp_path):
-    if not hasattr(getattr(ext.core, "interpolate", None), "interpolate_keyframes"):
-        pytest.skip("core.interpolate.interpolate_keyframes has not landed")
     data = _tiny_data_set(tmp_path / "tiny", ext.core)
     out = tmp_path / "tiny.blend"
     r = _run_module(["bake-data", str(data), "--out", str(out)])
@@ -179,8 +177,6 @@ def test_python_m_cwf_addon_bake_data(ext, tmp_path):
 def test_bake_data_bunny_frame_mapping(ext, tmp_path, capsys):
     """Scene frame 11 is data frame 10: its shape key equals the upsampled reference solution
     (optOmega/omega_10, optZvals/zvals_10) to float32 precision; frame 10 does not."""
-    if not hasattr(getattr(ext.core, "interpolate", None), "interpolate_keyframes"):
-        pytest.skip("core.interpolate.interpolate_keyframes has not landed")
     from tests.core.fixtures import BUNNY
     out = tmp_path / "bunny.blend"
     assert ext.cwf_addon.cli.main(["bake-data", str(BUNNY / "data.json"), "--out", str(out),

@@ -13,7 +13,7 @@ def test_import_bunny_reference(ext):
     scene = bpy.context.scene
     assert ob.name == "bunny_localRotation"
     assert (scene.frame_start, scene.frame_end, ob.cwf.levels) == (1, 51, 2)
-    assert ob.cwf.amplitude_scale == 1.0
+    assert ob.cwf.displacement_scale == 1.0
     kfs = api.get_keyframes(ob)
     assert [(f, k) for f, k, _ in kfs] == [(1, 'IMPORTED'), (51, 'IMPORTED')]
     mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)

@@ -26,12 +26,14 @@ def test_every_property_survives_save_and_reload(ext, tmp_blend):
         api.add_keyframe(ob, frame, c, kind='DESIGNED' if frame == 1 else 'EDIT')
         kfs[frame] = c
     ob.vertex_groups.new(name="patch")
-    api.add_source(ob, face=5, barycentric=(0.2, 0.3, 0.5), direction=(0, 1, 0),
-                   wavelength=0.125, amplitude=0.0075, radius=0.3)
-    api.add_region(ob, "patch", rotate_deg=45.0, frequency_scale=1.5, amplitude_scale=0.5,
-                   interface_width=2, coupled=True, threshold=0.25)
+    point = np.array([0.2, 0.3, 0.5]) @ mesh.V[mesh.F[5]]     # on triangle 5 (polygon 5)
+    api.add_source(ob, point, direction=(0, 1, 0), wavelength=0.125, amplitude=0.0075,
+                   radius=0.3)
+    api.add_region(ob, "patch", rotate_angle=math.radians(45.0), frequency_scale=1.5,
+                   amplitude_scale=0.5, interface_width=2, coupled=True, threshold=0.25)
     s = ob.cwf
-    s.levels, s.wavelength, s.amplitude, s.amplitude_scale = 3, 0.04, 0.002, 2.5
+    src_before = {p: tuple(getattr(s.sources[0], p)) for p in ("location", "direction")}
+    s.levels, s.wavelength, s.amplitude, s.displacement_scale = 3, 0.04, 0.002, 2.5
     s.use_frame_range, s.frame_start, s.frame_end = True, 5, 60
     s.deform, s.use_pc2, s.pc2_path, s.store_frame_attributes = 'OFF', True, "//c.pc2", True
     s.show_preview = True
@@ -40,7 +42,7 @@ def test_every_property_survives_save_and_reload(ext, tmp_blend):
     ob.keyframe_insert('cwf.regions[0].rotate_angle', frame=1)
     s.regions[0].rotate_angle = math.pi / 2
     ob.keyframe_insert('cwf.regions[0].rotate_angle', frame=40)
-    before = {p: getattr(s, p) for p in ("levels", "wavelength", "amplitude", "amplitude_scale",
+    before = {p: getattr(s, p) for p in ("levels", "wavelength", "amplitude", "displacement_scale",
                                          "use_frame_range", "frame_start", "frame_end",
                                          "deform", "use_pc2", "pc2_path",
                                          "store_frame_attributes", "show_preview")}
@@ -58,8 +60,9 @@ def test_every_property_survives_save_and_reload(ext, tmp_blend):
     src = s.sources[0]
     assert (src.face, src.wavelength, src.amplitude) == (5, pytest.approx(0.125),
                                                          pytest.approx(0.0075))
-    assert tuple(src.barycentric) == pytest.approx((0.2, 0.3, 0.5))
-    assert tuple(src.direction) == pytest.approx((0, 1, 0))
+    assert tuple(src.barycentric) == pytest.approx((0.2, 0.3, 0.5), abs=1e-6)
+    assert {p: tuple(getattr(src, p)) for p in src_before} == src_before
+    assert abs(np.dot(src.direction, np.cross(*np.diff(mesh.V[mesh.F[5]], axis=0)))) < 1e-6
     assert src.radius == pytest.approx(0.3)
     reg = s.regions[0]
     assert (reg.vertex_group, reg.operation, reg.interface_width, reg.amp_omega_coupling) == \
@@ -144,3 +147,26 @@ def test_quads_are_fan_triangulated_deterministically(ext):
     V2, F2 = bridge.mesh_to_arrays(ob)
     assert np.array_equal(F2, Fg)
     assert np.array_equal(V2, V.astype(np.float32).astype(np.float64))
+
+
+def test_displacement_scale_of_a_file_saved_before_the_rename_is_migrated(ext, tmp_blend):
+    """Older files hold the object's displacement scale as the ID property
+    ``amplitude_scale``; loading moves it to ``displacement_scale`` (a value already under
+    the new name wins) and leaves the regions' own ``amplitude_scale`` alone."""
+    api = ext.cwf_addon.api
+    ob, _ = sphere_object(ext)
+    ob.cwf["amplitude_scale"] = 2.5                 # what the old property stored
+    ob.vertex_groups.new(name="R")
+    api.add_region(ob, "R", amplitude_scale=0.5)
+    new, _ = sphere_object(ext, name="New")
+    new.cwf.displacement_scale = 3.0
+    new.cwf["amplitude_scale"] = 9.0
+    plain, _ = sphere_object(ext, name="Plain")
+    assert ob.cwf.displacement_scale == 1.0         # not migrated before a load
+    ob = _reload(tmp_blend)
+    assert ob.cwf.displacement_scale == 2.5 and "amplitude_scale" not in ob.cwf.keys()
+    assert ob.cwf.regions[0].amplitude_scale == 0.5
+    new = bpy.data.objects["New"]
+    assert new.cwf.displacement_scale == 3.0 and "amplitude_scale" not in new.cwf.keys()
+    assert bpy.data.objects["Plain"].cwf.displacement_scale == 1.0
+    assert ext.cwf_addon.migrate.migrate_objects(bpy.data.objects) == {}    # idempotent

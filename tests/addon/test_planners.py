@@ -1,11 +1,18 @@
-"""Authoring decisions as plain functions (no Blender types needed)."""
+"""The authoring decisions of cwf_addon.planners: plain functions, tested without bpy."""
 import math
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 
 from core.errors import CWFError
-from cwf_addon.authoring import (KeyState, MarkerState, PlannedKeyframe, marker_name,
-                                 plan_marker_sync, plan_wrinkle_keyframes, region_edit_args)
+from cwf_addon.planners import (EDIT_PARAMS, KeyState, MarkerState, PlannedKeyframe,
+                                marker_name, marker_owner, parse_region_param_path,
+                                plan_marker_sync, plan_wrinkle_keyframes, region_edit_args,
+                                region_param_path)
+
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _m(uid, frame, obj="Cube"):
@@ -83,3 +90,28 @@ def test_region_edit_args():
         rotate_deg=0.0, freq_scale=2.0, amp_scale=1.0, coupled=True)
     with pytest.raises(CWFError, match="operation: expected 'ROTATE'"):
         region_edit_args("SPIN", 0, 1, 1, False)
+
+
+def test_region_param_paths_round_trip():
+    for i in (0, 3, 12):
+        for p in EDIT_PARAMS:
+            assert parse_region_param_path(region_param_path(i, p)) == (i, p)
+    for path in ("cwf.regions[2].threshold", "cwf.regions[x].rotate_angle", "location",
+                 'key_blocks["frame_0001"].value', "cwf.regions[1]rotate_angle"):
+        assert parse_region_param_path(path) is None
+
+
+def test_marker_owner():
+    assert marker_owner(marker_name("Body:L", 7)) == "Body:L"      # ':' in an object name
+    assert marker_owner("F_01") is None
+
+
+def test_planners_import_without_bpy():
+    """With bpy made unimportable, the planners (and the F-curve reader) still import."""
+    code = ("import sys; sys.modules['bpy'] = None; "
+            "import cwf_addon.planners, cwf_addon.fcurves; "
+            "print(cwf_addon.planners.plan_wrinkle_keyframes([(1, 'DESIGNED')], [4]))")
+    r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip() == ("[PlannedKeyframe(frame=1, base=None), "
+                                "PlannedKeyframe(frame=4, base=1)]")

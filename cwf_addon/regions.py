@@ -1,0 +1,191 @@
+"""Edit regions (paper §6.2): vertex groups, region items and their animated parameters.
+
+A region item (``obj.cwf.regions[i]``, :class:`~cwf_addon.props.CWFRegion`) names a vertex
+group; vertices with weight ≥ ``threshold`` are in the region, ``interface_width`` face rings
+around it blend (``core.regions.region_from_weights``). Its edit parameters
+(:data:`~cwf_addon.planners.EDIT_PARAMS`: rotate angle in radians, frequency scale,
+amplitude scale) can be animated; :func:`region_values_at` evaluates them at a frame.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import _core, bridge, fcurves, storage
+from .planners import EDIT_PARAMS, parse_region_param_path, region_edit_args, \
+    region_param_path
+
+
+# ---------------------------------------------------------------- vertex groups
+def region_of(obj, region, mesh):
+    """The ``core.regions.Region`` of one region item: its vertex group's weights,
+    ``threshold`` and ``interface_width``."""
+    if not region.vertex_group:
+        raise _core.CWFError(f"region '{region.name}': no vertex group chosen")
+    w = np.clip(bridge.vertex_group_weights(obj, region.vertex_group), 0.0, 1.0)
+    try:
+        return _core.regions.region_from_weights(mesh, w, region.threshold,
+                                                 region.interface_width)
+    except _core.CWFError as err:
+        raise _core.CWFError(f"region '{region.vertex_group}': {err}") from None
+
+
+def create_region_group(obj, name, faces=None, seed_face=-1, seed_rings=7, mesh=None):
+    """Create (or replace) vertex group ``name`` with weight 1 on the vertices of
+
+    * ``faces``: polygon indices (the selection), or
+    * the reference's rule: polygon ``seed_face`` grown ``seed_rings`` face rings (A §3.1).
+
+    Returns the vertex group."""
+    mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
+    tri_poly = bridge.triangle_polygons(obj)
+    n_poly = len(obj.data.polygons)
+    if faces is not None:
+        faces = np.asarray(list(faces), dtype=np.int64)
+        bad = faces[(faces < 0) | (faces >= n_poly)]
+        if bad.size:
+            raise _core.CWFError(f"faces: polygon {bad[0]} out of range for {n_poly} polygons")
+        if faces.size == 0:
+            raise _core.CWFError("faces: no face selected")
+        sel = np.isin(tri_poly, faces)
+    else:
+        if not 0 <= seed_face < n_poly:
+            raise _core.CWFError(f"seed_face: polygon {seed_face} out of range for "
+                                 f"{n_poly} polygons")
+        sel = _core.regions.grow_faces(mesh, np.isin(tri_poly, [seed_face]), seed_rings)
+    w = np.zeros(mesh.n_vertices)
+    w[mesh.F[sel].ravel()] = 1.0
+    return bridge.set_vertex_group(obj, name, w)
+
+
+# ---------------------------------------------------------------- region items
+def add_region(obj, vertex_group, operation='ROTATE', rotate_angle=math.pi / 2,
+               frequency_scale=1.0, amplitude_scale=1.0, interface_width=3, threshold=0.5,
+               coupled=False):
+    """Append a region for an existing vertex group; returns its index.
+
+    Parameters
+    ----------
+    vertex_group : str          name of a vertex group of ``obj``
+    operation : 'ROTATE' | 'ENLARGE' | 'NONE'
+    rotate_angle : float        radians, counter-clockwise about the normal ('ROTATE')
+    frequency_scale : float     factor on the frequency ('ENLARGE')
+    amplitude_scale : float     factor on the amplitude (always applied)
+    interface_width : int       blend zone, face rings
+    threshold : float           weight from which a vertex is in the region
+    coupled : bool              divide the amplitude by the frequency scale
+    """
+    s = storage.settings(obj)
+    if obj.vertex_groups.get(vertex_group) is None:
+        raise _core.CWFError(f"vertex_group: object '{obj.name}' has no vertex group "
+                             f"'{vertex_group}'")
+    region_edit_args(operation, rotate_angle, frequency_scale, amplitude_scale, coupled)
+    r = s.regions.add()
+    r.name = vertex_group
+    r.vertex_group = vertex_group
+    r.operation = operation
+    r.rotate_angle = rotate_angle
+    r.frequency_scale = frequency_scale
+    r.amplitude_scale = amplitude_scale
+    r.interface_width = interface_width
+    r.threshold = threshold
+    r.amp_omega_coupling = bool(coupled)
+    s.active_region = len(s.regions) - 1
+    return s.active_region
+
+
+def remove_region(obj, index):
+    """Remove region ``index`` (its vertex group stays) and keep the F-curves of the edit
+    parameters pointing at the right regions: the removed region's curves are deleted, the
+    later regions' curves are renumbered."""
+    s = storage.settings(obj)
+    _check_index(s, index)
+    for curves, fc in fcurves.id_fcurve_owners(obj):
+        key = parse_region_param_path(fc.data_path)
+        if key is None:
+            continue
+        j, prop = key
+        if j == index:
+            curves.remove(fc)
+        elif j > index:
+            fc.data_path = region_param_path(j - 1, prop)
+    s.regions.remove(index)
+    s.active_region = min(s.active_region, max(len(s.regions) - 1, 0))
+
+
+def _check_index(s, index):
+    if not 0 <= index < len(s.regions):
+        raise _core.CWFError(f"index: region {index} out of range for {len(s.regions)} regions")
+
+
+# ---------------------------------------------------------------- animated edit parameters
+def edit_param_fcurves(obj):
+    """{(region index, parameter): F-curve} of the animated region edit parameters
+    (curves of removed regions are ignored)."""
+    n = len(storage.settings(obj).regions)
+    out = {}
+    for _, fc in fcurves.id_fcurve_owners(obj):
+        key = parse_region_param_path(fc.data_path)
+        if key is not None and key[0] < n:
+            out[key] = fc
+    return out
+
+
+def param_key_frames(obj):
+    """Sorted frames (int, rounded) of every key on a region edit parameter."""
+    frames = set()
+    for fc in edit_param_fcurves(obj).values():
+        frames.update(int(round(k.co[0])) for k in fc.keyframe_points)
+    return sorted(frames)
+
+
+def region_values_at(obj, frame=None, curves=None):
+    """[{param: float}] per region: the F-curve's value at ``frame`` where the parameter is
+    animated, else the property (always the property when ``frame`` is None).
+
+    ``curves`` is :func:`edit_param_fcurves` (read here when None)."""
+    s = storage.settings(obj)
+    if frame is None:
+        curves = {}
+    elif curves is None:
+        curves = edit_param_fcurves(obj)
+    out = []
+    for i, r in enumerate(s.regions):
+        vals = {}
+        for p in EDIT_PARAMS:
+            fc = curves.get((i, p))
+            vals[p] = float(fc.evaluate(float(frame))) if fc is not None else float(getattr(r, p))
+        out.append(vals)
+    return out
+
+
+def region_parameters(obj, index, frame=None):
+    """{rotate_angle (radians), frequency_scale, amplitude_scale} of region ``index`` at
+    ``frame`` (:func:`region_values_at`)."""
+    _check_index(storage.settings(obj), index)
+    return region_values_at(obj, frame)[index]
+
+
+def region_edits(obj, mesh, frame, curves=None):
+    """``core.edit.RegionEdit`` list of all regions with their parameters at ``frame``."""
+    s = storage.settings(obj)
+    if not len(s.regions):
+        raise _core.CWFError(f"object '{obj.name}': an edit keyframe needs at least one region")
+    out = []
+    for r, vals in zip(s.regions, region_values_at(obj, frame, curves)):
+        args = region_edit_args(r.operation, vals["rotate_angle"], vals["frequency_scale"],
+                                vals["amplitude_scale"], r.amp_omega_coupling)
+        out.append(_core.edit.RegionEdit(region=region_of(obj, r, mesh), **args))
+    return out
+
+
+def edit_region_labels(obj, mesh=None):
+    """``core.regions.RegionLabels`` of all the object's regions (selected / interface /
+    fixed faces), or None without regions: the ``region`` argument of the interpolation
+    (active set and kinetic weight, A §2.6–2.7)."""
+    s = storage.settings(obj)
+    if not len(s.regions):
+        return None
+    mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
+    return _core.regions.labels_from_regions(mesh, [region_of(obj, r, mesh) for r in s.regions])
