@@ -66,8 +66,8 @@ def test_shape_keys_switch_and_positions_equal_the_core(ext):
         assert np.array_equal(res.amp[i], r.amp.astype(np.float32))
     assert np.array_equal(_key_positions(res_ob, "Basis"), up.V.astype(np.float32))
     # Exactly one key at value 1 at every frame and half frame, including outside the range.
-    action = ext.cwf_addon.fcurves.id_action(res_ob.data.shape_keys)
-    fcs = {fc.data_path: fc for fc in ext.cwf_addon.fcurves.action_fcurves(action, res_ob.data.shape_keys)}
+    key = res_ob.data.shape_keys
+    fcs = {fc.data_path: fc for _, fc in ext.cwf_addon.fcurves.id_fcurve_owners(key)}
     assert len(fcs) == n
     for t in np.arange(0.0, 3 + n + 2, 0.5):
         vals = np.array([fcs[f'key_blocks["frame_{f:04d}"].value'].evaluate(t)
