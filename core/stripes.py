@@ -41,6 +41,9 @@ _NO_PATTERN = ("the wrinkle pattern could not be computed on this mesh: check it
 
 _PHASE_TOL = 1e-6
 _TOL = 1e-12
+_DENSE_MAX = 4000        # dense generalized eigh fallback up to this many unknowns
+_AMP_FLOOR = 1e-10       # relative amplitude below which a weight counts as 0
+_NEGLIGIBLE = 1e-20      # a component whose energy scale is below this × the matrix's: no phase
 """ARPACK relative tolerance (eigenvectors then agree with tol=0 to ~1e-13, twice as fast)."""
 
 
@@ -139,6 +142,11 @@ class StripeSolver:
             daa = dbb = w
             wab = w
         else:
+            # amplitudes below 1e-10 of the largest are round-off of a blend (1e-16 where an
+            # edit fades out): exact zeros, so such vertices decouple instead of forming
+            # near-null "weak links" that stall the eigen-solve
+            top = amp.max() if amp.size else 0.0
+            amp = np.where(amp > _AMP_FLOOR * top, amp, 0.0)
             daa = amp[b] ** 2 * w
             dbb = amp[a] ** 2 * w
             wab = amp[a] * amp[b] * w
@@ -276,16 +284,24 @@ def _smallest(A, B, v0):
     n = A.shape[0]
     if n == 1:
         return np.ones(1, dtype=np.complex128)
+    import scipy.linalg as sla
     try:
         if n <= 3:
-            import scipy.linalg as sla
             w, X = sla.eigh(A.toarray(), B.toarray())
             x = X[:, 0]
         else:
-            w, X = eigsh(A, k=1, M=B, sigma=SIGMA, which="LM", v0=v0, tol=_TOL,
-                         maxiter=max(1000, 10 * n))
+            try:
+                w, X = eigsh(A, k=1, M=B, sigma=SIGMA, which="LM", v0=v0, tol=_TOL,
+                             maxiter=max(1000, 10 * n))
+            except ArpackNoConvergence:
+                # a cluster of smallest eigenvalues (a patch of near-zero amplitude whose
+                # phase is barely determined): the dense solve is exact and, at this size,
+                # cheap; beyond it the failure is reported
+                if n > _DENSE_MAX:
+                    raise
+                w, X = sla.eigh(A.toarray(), B.toarray(), subset_by_index=[0, 0])
             x = X[:, 0]
-    except (ArpackNoConvergence, RuntimeError, np.linalg.LinAlgError) as err:
+    except (ArpackNoConvergence, RuntimeError, np.linalg.LinAlgError, ValueError) as err:
         raise SolverError(_NO_PATTERN) from err
     if not np.all(np.isfinite(x)):
         raise SolverError(_NO_PATTERN)
@@ -338,10 +354,14 @@ def smallest_per_component(A, B, v0, anchor=None):
     live = np.real(A.diagonal()[one]) > 0
     y[one] = np.where(live, 1.0 / np.sqrt(total), 0.0)
     s = None
+    scale = np.abs(A.diagonal()).max() if N else 0.0
     for k in np.flatnonzero(sizes > 1):
         idx = np.sort(order[starts[k]:starts[k + 1]])
         Ac = A[idx][:, idx]
         Bc = B[idx][:, idx]
+        if np.abs(Ac.diagonal()).max() <= _NEGLIGIBLE * scale and \
+                (anchor is None or lab[idx[0]] != lab[anchor]):
+            continue            # numerically no energy (amplitudes ~1e-16 after a blend): no phase
         yc = _smallest(Ac, Bc, v0[idx])
         share = bdiag[idx].sum() / total
         yc = yc * np.sqrt(share / np.real(np.vdot(yc, Bc @ yc)))
