@@ -262,22 +262,39 @@ class StripeSolver:
         Br = (QH @ self.mass @ Q).tocsr()
         v0 = np.r_[self._v0[free], self._v0[n:]][:Q.shape[1]]
         y, s = smallest_per_component(Ar, Br, v0, nf if has_c else None)
+        u = Q[:, :nf] @ y[:nf]
         if s is not None:
             cnorm = np.sqrt(np.real(np.vdot(c, self.mass @ c)))
             if abs(s) * cnorm < 1e-8:
-                # unreachable for a connected anchor component unless the fixed wrinkles
-                # fight the target frequencies everywhere along the border
-                raise SolverError(
-                    "the edited region's wrinkles cannot be joined to the wrinkles around "
-                    "it (the frequencies disagree all along the border): widen the "
-                    "interface or soften the edit")
-        u = Q[:, :nf] @ y[:nf]
+                # The smallest eigenvector ignores the fixed values: it sits on free vertices
+                # of (near-)zero amplitude, whose energy is ~0 against the mass B (a fading
+                # blend leaves amplitudes of 1e-9 and below). Then the fixed values are
+                # extended by the Dirichlet minimiser of zᴴAz instead, with a tiny mass shift
+                # for the null rows (**[ours≠ref]**: the reference fails here).
+                ud = _dirichlet(A, self.mass, free, fixed, c)
+                u[free] = np.where(np.abs(ud) > 0, ud, u[free])
         u[fixed] = c[fixed]
         if raw or amp is None:
             return u
         z = u.copy()
         z[free] = amp[free] * _unit(u[free])
         return z
+
+
+def _dirichlet(A, M, free, fixed, c):
+    """(len(free),) complex: argmin zᴴAz over the free entries with z = c on ``fixed``,
+    i.e. (A_ff + εM_ff) u = −A_fc c_fixed, ε = 1e-12 · max diag(A) / max diag(M)."""
+    from .linalg import factorize
+    A = A.tocsr()
+    Aff = A[free][:, free]
+    rhs = -(A[free][:, np.flatnonzero(fixed)] @ c[fixed])
+    Md = np.real(M.diagonal())
+    eps = 1e-12 * np.abs(A.diagonal()).max() / Md.max()
+    H = (Aff + sp.diags((eps * Md[free]).astype(np.complex128))).tocsr()
+    b = np.empty(2 * free.size)
+    b[0::2], b[1::2] = rhs.real, rhs.imag
+    y = factorize(_realify(H), spd=True).solve(b)
+    return y[0::2] + 1j * y[1::2]
 
 
 def _smallest(A, B, v0):

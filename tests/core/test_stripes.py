@@ -209,3 +209,29 @@ def test_failed_eigen_solve_message_names_no_solver_terms(monkeypatch):
                                           r"or try a longer wavelength$") as e:
         stripes(mesh, omega)
     assert "ARPACK" in str(e.value.__cause__)               # details kept for developers
+
+
+@pytest.mark.parametrize("tiny", [1e-9, 1e-6])
+def test_fixed_region_next_to_fading_amplitude_extends_the_fixed_values(tiny):
+    # issue 12/13 (the sleeve's edit keyframes): free vertices whose amplitude fades to ~1e-9
+    # carry ~0 energy against the mass, so when the fixed values disagree with ω (an edit)
+    # the smallest eigenvector lives there and ignores them (s ≈ 0; refused before). The
+    # fixed values are then extended by the Dirichlet minimiser of zᴴAz.
+    mesh, omega, zt = plane_wave_mesh(20)
+    x = mesh.V[:, 0]
+    amp = np.where(x < 0.6, 1.0, tiny)
+    fixed = x < 0.3
+    c = np.where(fixed, np.exp(1j * mesh.V @ (K * [1.0, -1.0, 0])), 0)   # another direction
+    solver = StripeSolver(mesh)
+    z = solver.solve_fixed(omega, fixed, c, amp)
+    assert np.array_equal(z[fixed], c[fixed])
+    assert np.all(np.isfinite(z))
+    np.testing.assert_allclose(np.abs(z[~fixed]), amp[~fixed], rtol=1e-12)
+    # the minimiser: no perturbation of the free phases lowers the energy
+    u = solver.solve_fixed(omega, fixed, c, amp, raw=True)
+    A = solver.matrix(omega, amp)
+    e0 = np.real(np.vdot(u, A @ u))
+    rng = np.random.default_rng(0)
+    for _ in range(3):
+        d = np.where(fixed, 0, rng.normal(size=u.size) + 1j * rng.normal(size=u.size)) * 1e-3
+        assert np.real(np.vdot(u + d, A @ (u + d))) >= e0 * (1 - 1e-9)
