@@ -164,7 +164,7 @@ def test_plane_wave_reproduced(name, fix, capsys):
     zc, wc = z, om[up.mc_of_sec]
     errs = []
     for lev, (plan, geo, S1) in enumerate(zip(up._plans, up._geo, up.S1), 1):
-        from core.subdivision import _zstep
+        from core.zstep import zstep as _zstep
         zc, wc = _zstep(plan, geo, wc, zc), S1 @ wc
         X, E = up.level_V[lev], up.level_E[lev]
         ez = np.abs(zc - a * np.exp(1j * (X @ k))).max()
