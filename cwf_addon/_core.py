@@ -17,7 +17,6 @@ else:                                   # top-level cwf_addon
         _sys.path.insert(0, _root)
     core = _import_module("core")
 
-arrows = _import_module(".arrows", core.__name__)
 cwf = _import_module(".cwf", core.__name__)
 design = _import_module(".design", core.__name__)
 edit = _import_module(".edit", core.__name__)

@@ -1,4 +1,4 @@
-"""Sources (frequency arrows) on an object: Blender side of ``core.arrows``.
+"""Sources (frequency arrows) on an object: Blender side of ``cwf_addon.picking``.
 
 A source item (``obj.cwf.sources[i]``, :class:`~cwf_addon.props.CWFSource`) stores the
 surface point as ``triangle`` (fan triangle of :func:`cwf_addon.bridge.mesh_to_arrays`),
@@ -10,7 +10,7 @@ Scripts call :func:`add_source` / :func:`set_source` with an object-space locati
 onto the surface) and a direction (projected onto the tangent plane); the modal tool calls
 :func:`hit_from_ray` and :func:`drag_from_ray` with mouse rays. View helpers
 (:func:`view_ray`, :func:`project_segments`) apply the view's perspective matrix
-(``core.arrows.unproject_ray`` / ``project_points``).
+(``cwf_addon.picking.unproject_ray`` / ``project_points``).
 """
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ import numpy as np
 
 from . import _core
 
-_arrows = _core.arrows
+from . import picking as _arrows
 
 
 def _geometry(obj, mesh=None, depsgraph=None):

@@ -13,14 +13,15 @@ Pipeline of the interactive tool (each step a plain function here, tested withou
 4. :func:`drag_to_arrow` → unit tangent direction and wavelength (= drag length);
 5. :func:`frequency_vector` → v; :func:`pick_arrow` picks an existing arrow in screen space.
 
-This module lives in ``core`` because it is array maths only (no bpy): ``cwf_addon.arrows``
-feeds it Blender's evaluated mesh and mouse rays.
+Viewport picking, not CWF mathematics, so it lives beside the add-on; it is array maths
+only (no bpy, tested without Blender): ``cwf_addon.arrows`` feeds it Blender's evaluated
+mesh and mouse rays.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from .errors import CWFError
+from ._core import CWFError
 
 __all__ = ["ray_cast", "surface_point", "barycentric", "face_normals_of", "tangent_direction",
            "frequency_vector", "wavelength_of", "ray_plane", "drag_to_arrow", "arrow_tip",

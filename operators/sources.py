@@ -3,7 +3,7 @@
 The tool (``cwf.source_tool``) is modal: click on the surface to place a source and drag in
 the tangent plane to set direction and wavelength (the drawn arrow's length is one
 wavelength); click an existing source to pick it and re-drag it; Enter/right-click/Esc ends
-the tool. The maths lives in ``core.arrows`` / ``cwf_addon.arrows`` (rays, picking, the
+the tool. The maths lives in ``cwf_addon.picking`` / ``cwf_addon.arrows`` (rays, picking, the
 drag); only event handling is here.
 """
 import bpy

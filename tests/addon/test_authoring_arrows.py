@@ -20,7 +20,7 @@ def test_source_add_on_plane_snaps_point_and_projects_direction(ext):
     np.testing.assert_allclose(src.direction, (0.6, 0.8, 0.0), atol=1e-6)
     assert (src.wavelength, src.amplitude, src.radius) == pytest.approx((0.25, 0.02, 1.0))
     mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
-    p = ext.core.arrows.surface_point(mesh.V, mesh.F, src.triangle, src.barycentric)
+    p = ext.cwf_addon.picking.surface_point(mesh.V, mesh.F, src.triangle, src.barycentric)
     np.testing.assert_allclose(p, (0.7, 1.3, 0.0), atol=1e-6)
     v = ext.cwf_addon.arrows.frequency_vector(src)
     np.testing.assert_allclose(v, 8 * np.pi * np.array([0.6, 0.8, 0.0]), rtol=1e-6)
@@ -159,7 +159,7 @@ def test_source_tool_modal_with_synthetic_events(ext):
         P = np.array(rv3d.perspective_matrix)
 
         def px(x, y):
-            return ext.core.arrows.project_points(P, region.width, region.height,
+            return ext.cwf_addon.picking.project_points(P, region.width, region.height,
                                                   [[x, y, 0.0]])[0]
 
         def send(type, value, x, y):
