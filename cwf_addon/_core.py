@@ -23,6 +23,7 @@ design = _import_module(".design", core.__name__)
 edit = _import_module(".edit", core.__name__)
 errors = _import_module(".errors", core.__name__)
 interpolation = _import_module(".interpolation", core.__name__)
+polygons = _import_module(".polygons", core.__name__)
 io = _import_module(".io", core.__name__)
 regions = _import_module(".regions", core.__name__)
 stripes = _import_module(".stripes", core.__name__)
@@ -30,5 +31,6 @@ subdivision = _import_module(".subdivision", core.__name__)
 
 CWFError = errors.CWFError
 TopologyMismatchError = errors.TopologyMismatchError
+MeshError = errors.MeshError
 Cancelled = errors.Cancelled
 TriMesh = core.TriMesh

@@ -1,9 +1,11 @@
 """Sources (frequency arrows) on an object: Blender side of ``core.arrows``.
 
 A source item (``obj.cwf.sources[i]``, :class:`~cwf_addon.props.CWFSource`) stores the
-surface point as ``triangle`` (fan triangle of :func:`cwf_addon.bridge.mesh_to_arrays`),
-``face`` (its polygon), ``barycentric`` and the cached object-space ``location``; a unit
-object-space tangent ``direction``; ``wavelength``, ``amplitude`` and ``radius`` in scene units.
+surface point as ``triangle`` (a triangle of the wrinkle mesh,
+:func:`cwf_addon.bridge.wrinkle_mesh`), ``face`` (its polygon), ``barycentric`` and the
+cached object-space ``location``; a unit object-space tangent ``direction``; ``wavelength``,
+``amplitude`` and ``radius`` in scene units, all > 0. The radius is the geodesic distance the
+source reaches (``core.design.Source.distance``).
 The arrow is drawn from the point to ``point + wavelength·direction``.
 
 Scripts call :func:`add_source` / :func:`set_source` with an object-space location (snapped
@@ -28,12 +30,13 @@ def _geometry(obj, mesh=None, depsgraph=None):
     the topology matches), fan triangles and their polygons."""
     from . import bridge
     if mesh is None:
-        mesh = bridge.mesh_to_trimesh(obj)
-    tri_poly = bridge.triangle_polygons(obj)
+            mesh = bridge.mesh_to_trimesh(obj)
+    tri_poly = bridge.triangle_polygons(obj, mesh)
     V = mesh.V
     if depsgraph is not None:
         try:
-            V = bridge.evaluated_positions(obj, depsgraph)
+            V = bridge.evaluated_positions(obj, depsgraph,
+                                           bridge.wrinkle_info(obj, mesh).corner_vertex)
         except _core.CWFError:
             V = mesh.V
     return np.asarray(V), np.asarray(mesh.F), tri_poly
@@ -62,9 +65,19 @@ def _write(src, triangle, face, bary, location, direction, wavelength=None, ampl
         src.radius = float(radius)
 
 
-def _check_positive(value, name):
-    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-        raise _core.CWFError(f"{name}: expected a positive length, got {value!r}")
+def _check_positive(value, name, what="length"):
+    """Refuse a value that is not a finite number > 0 (no silent default, no clamping)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.number)) \
+            or not math.isfinite(value) or value <= 0:
+        raise _core.CWFError(f"{name}: expected a {what} > 0 (scene units), got {value!r}")
+
+
+def check_source_values(wavelength=None, amplitude=None, radius=None):
+    """Refuse wavelength, amplitude or radius <= 0 (those given)."""
+    for name, value in (("wavelength", wavelength), ("amplitude", amplitude),
+                        ("radius", radius)):
+        if value is not None:
+            _check_positive(value, name)
 
 
 def add_source(obj, location, direction, wavelength=None, amplitude=None, radius=None,
@@ -85,13 +98,10 @@ def add_source(obj, location, direction, wavelength=None, amplitude=None, radius
     wavelength = s.wavelength if wavelength is None else float(wavelength)
     amplitude = s.amplitude if amplitude is None else float(amplitude)
     radius = 4.0 * wavelength if radius is None else float(radius)
-    _check_positive(wavelength, "wavelength")
-    _check_positive(radius, "radius")
-    if amplitude < 0:
-        raise _core.CWFError(f"amplitude: expected >= 0, got {amplitude}")
+    check_source_values(wavelength, amplitude, radius)
     tri, bary, _ = _arrows.closest_point(mesh.V, mesh.F, location)
     p, d = _place(obj, tri, bary, direction, mesh)
-    tri_poly = bridge.triangle_polygons(obj)
+    tri_poly = bridge.triangle_polygons(obj, mesh)
     src = s.sources.add()
     _write(src, tri, tri_poly[tri], bary, p, d, wavelength, amplitude, radius)
     src.name = f"Source {len(s.sources)}"
@@ -108,12 +118,7 @@ def set_source(obj, index, location=None, direction=None, wavelength=None, ampli
         raise _core.CWFError(f"index: source {index} out of range for {len(s.sources)} sources")
     src = s.sources[index]
     mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
-    if wavelength is not None:
-        _check_positive(float(wavelength), "wavelength")
-    if radius is not None:
-        _check_positive(float(radius), "radius")
-    if amplitude is not None and amplitude < 0:
-        raise _core.CWFError(f"amplitude: expected >= 0, got {amplitude}")
+    check_source_values(wavelength, amplitude, radius)
     if location is None:
         tri, bary = src.triangle, np.array(src.barycentric)
         if not 0 <= tri < mesh.n_faces:
@@ -121,16 +126,32 @@ def set_source(obj, index, location=None, direction=None, wavelength=None, ampli
     else:
         tri, bary, _ = _arrows.closest_point(mesh.V, mesh.F, location)
     p, d = _place(obj, tri, bary, src.direction if direction is None else direction, mesh)
-    _write(src, tri, bridge.triangle_polygons(obj)[tri], bary, p, d, wavelength, amplitude,
-           radius)
+    _write(src, tri, bridge.triangle_polygons(obj, mesh)[tri], bary, p, d, wavelength,
+           amplitude, radius)
 
 
-def remove_source(obj, index):
+def remove_source(obj, index, follow=True, mesh=None):
+    """Remove source ``index``; with ``follow`` the active keyframe, if a designed one, is
+    re-designed from the remaining sources. All or nothing: the new design is computed and
+    stored before the source goes, so an error leaves sources and keyframe as they were.
+
+    Returns the re-designed keyframe's frame, or None (nothing re-designed: no active
+    designed keyframe, or no source left, in which case the keyframe keeps its design)."""
+    from . import bridge, storage
     s = obj.cwf
     if not 0 <= index < len(s.sources):
         raise _core.CWFError(f"index: source {index} out of range for {len(s.sources)} sources")
+    item = None
+    if follow and len(s.sources) > 1 and 0 <= s.active_keyframe < len(s.keyframes) \
+            and s.keyframes[s.active_keyframe].kind == 'DESIGNED':
+        item = s.keyframes[s.active_keyframe]
+        mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
+        rest = [d for j, d in enumerate(core_sources(obj, mesh)) if j != index]
+        cwf = design_from_sources(_core.design, mesh, rest)
+        storage.set_keyframe_arrays(obj, item, cwf, mesh=mesh)
     s.sources.remove(index)
     s.active_source = min(s.active_source, max(len(s.sources) - 1, 0))
+    return None if item is None else item.frame
 
 
 def sources_signature(obj):
@@ -177,7 +198,7 @@ def place_from_hit(obj, hit, drag_direction, wavelength, index=None, mesh=None):
         index = len(s.sources) - 1
     src = s.sources[index]
     p, d = _place(obj, tri, bary, drag_direction, mesh)
-    _write(src, tri, bridge.triangle_polygons(obj)[tri], bary, p, d, wavelength)
+    _write(src, tri, bridge.triangle_polygons(obj, mesh)[tri], bary, p, d, wavelength)
     s.active_source = index
     return index
 
@@ -277,9 +298,10 @@ def core_sources(obj, mesh):
         if not 0 <= tri < mesh.n_faces:
             tri, bary, _ = _arrows.closest_point(mesh.V, mesh.F, tuple(src.location))
         try:
+            check_source_values(src.wavelength, src.amplitude, src.radius)
             v = frequency_vector(src)
         except _core.CWFError as err:
-            raise _core.CWFError(f"source {i}: {err}") from None
+            raise _core.CWFError(f"source '{src.name}' ({i}): {err}") from None
         out.append(dict(triangle=int(tri), bary=bary,
                         vertex=_arrows.nearest_vertex(mesh.F, tri, bary),
                         point=_arrows.surface_point(mesh.V, mesh.F, tri, bary),
@@ -287,19 +309,17 @@ def core_sources(obj, mesh):
     return out
 
 
-def radius_rings(mesh, radius):
-    """Rings of influence (int ≥ 1) of a radius in scene units: ⌈radius / mean edge length⌉
-    (the design grows regions by face rings, ALGORITHMS.md B.9)."""
-    return max(1, int(math.ceil(float(radius) / float(mesh.mean_edge_length) - 1e-9)))
-
-
 def design_from_sources(design, mesh, sources):
     """``core.cwf.CWF`` from ``core.design`` for the dicts of :func:`core_sources`.
+
+    A source's radius is its geodesic ``distance`` (scene units): inside 0.8 × radius the
+    amplitude is at least half the requested one, in the core of the region within a few
+    per cent of it (``core.design.Source``).
 
     The ``core.design.Designer`` (vector heat + stripe solvers) is cached per mesh."""
     from . import cache
     src = [design.Source(wavelength=_arrows.wavelength_of(d["vector"]),
-                         amplitude=d["amplitude"], radius=radius_rings(mesh, d["radius"]),
+                         amplitude=d["amplitude"], distance=float(d["radius"]),
                          face=d["triangle"], bary=tuple(float(b) for b in d["bary"]),
                          direction=tuple(float(x) for x in d["vector"]))
            for d in sources]

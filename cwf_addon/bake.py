@@ -3,8 +3,9 @@
 Three steps, so that a cancel or an error leaves the scene exactly as it was:
 
 1. :func:`gather` (main thread) reads everything from Blender into a :class:`BakeInput`
-   (rest mesh, keyframes with the topology check, the evaluated base positions per frame
-   when the base deforms; the current frame is restored afterwards).
+   (the wrinkle mesh: the base after its topology-changing modifiers; keyframes with the
+   topology check; the evaluated positions of the whole stack per frame when the base
+   deforms; the current frame is restored afterwards).
 2. :func:`compute` (any thread; numpy only, no ``bpy``) is the job: one space-time
    interpolation over all keyframes (core.interpolation), then per frame the CWF upsampling
    (core.subdivision.Upsampler, cached) and the displacement ``x + s·Re(z')·n`` along the
@@ -38,7 +39,8 @@ AMP_ATTR, PHASE_ATTR = "cwf_amplitude", "cwf_phase"
 class BakeInput:
     """Everything the job needs, as plain arrays (no bpy).
 
-    V : (n, 3) float64 rest positions, F : (m, 3) int64 fan triangles
+    V : (n, 3) float64 rest positions, F : (m, 3) int64 triangles of the wrinkle mesh
+    (:func:`cwf_addon.bridge.wrinkle_mesh`: the base after its topology modifiers)
     keyframes : list of (frame, core.cwf.CWF), sorted by frame
     frames : (k,) int64 scene frames to bake, increasing
     deformed : (k, n, 3) float64 evaluated base positions per frame, or None (rest)
@@ -229,7 +231,8 @@ def gather(obj, scene=None, frames=None, levels=None, pc2_path=None, use_pc2=Non
     if obj is None or obj.type != 'MESH':
         raise _core.CWFError("object: expected a mesh object")
     s = obj.cwf
-    mesh = bridge.mesh_to_trimesh(obj)
+    wm = bridge.wrinkle_mesh(obj)       # the mesh the artist sees (topology modifiers applied)
+    mesh = wm.mesh
     keyframes = wrinkle_keyframes(obj, mesh) if sequence is None else []
     if sequence is None and not keyframes:
         raise _core.CWFError(f"object '{obj.name}': has no wrinkle keyframes (add one first)")
@@ -256,7 +259,7 @@ def gather(obj, scene=None, frames=None, levels=None, pc2_path=None, use_pc2=Non
     deform = s.deform if deform is None else deform
     deformed = None
     if deform == 'ON' or (deform == 'AUTO' and bridge.is_deforming(obj)):
-        deformed = _evaluated_frames(obj, scene, fr, mesh)
+        deformed = _evaluated_frames(obj, scene, fr, wm)
     options = dict(interp_options or {})
     if sequence is None and len(keyframes) > 1 and "region" not in options:
         options["region"] = region_labels(obj, mesh)
@@ -280,23 +283,10 @@ def wrinkle_keyframes(obj, mesh):
     return collect_wrinkle_keyframes(obj, mesh=mesh)
 
 
-def _evaluated_frames(obj, scene, frames, mesh):
-    """(k, n, 3) evaluated positions at each frame; the current frame is restored."""
-    import bpy
-    _, _, cv_rest = bridge.mesh_corners(obj.data)
-    cur, sub = scene.frame_current, scene.frame_subframe
-    out = np.empty((len(frames),) + mesh.V.shape)
-    with bridge.deform_only(obj):
-        try:
-            for i, f in enumerate(frames):
-                scene.frame_set(int(f))
-                dg = bpy.context.evaluated_depsgraph_get()
-                out[i] = bridge.evaluated_positions(obj, dg, cv_rest.astype(np.int32))
-        finally:
-            scene.frame_set(cur, subframe=sub)
-    if np.all(out == out[:1]) and np.array_equal(out[0], mesh.V):
-        return None  # modifiers present but nothing moves: rest path (bit-identical)
-    return out
+def _evaluated_frames(obj, scene, frames, wm):
+    """(k, n, 3) evaluated positions of the wrinkle mesh ``wm`` at each frame, or None when
+    nothing moves (:func:`cwf_addon.bridge.deformed_frames`; the current frame is restored)."""
+    return bridge.deformed_frames(obj, scene, frames, wm)
 
 
 def _collections_of(obj, scene):

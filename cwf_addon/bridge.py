@@ -1,13 +1,25 @@
 """Blender mesh data <-> numpy arrays (STYLE.md 2.8). The only module that reads geometry.
 
 Conversions use ``foreach_get``/``foreach_set`` on preallocated arrays: float32 for
-Blender's buffers, float64/int64 for the core. Polygons are triangulated by a fan from
-their first corner (deterministic from the topology alone, so the fingerprint does not
-change when the mesh deforms); polygon p's triangles are consecutive and ``tri_poly[t] = p``.
+Blender's buffers, float64/int64 for the core.
+
+The wrinkle mesh (:func:`wrinkle_mesh`) is the mesh the artist sees: the base as its
+modifier stack makes it, without the deforming modifiers (armature, lattice, shape keys …,
+sampled per frame by :func:`deformed_frames`). Topology-changing modifiers that do not vary
+over time (Mirror, Subdivision Surface at its viewport level, Array, Solidify …) are part of
+it, with the vertex groups Blender carries through them (:func:`vertex_group_weights` reads
+the evaluated mesh). Polygons are triangulated by :func:`core.polygons.triangulate` (quads
+along 0–2 unless that makes a triangle without area, n-gons by ear clipping: never a zero-area
+triangle out of a valid polygon, and the same triangles in every Blender version); polygon
+p's triangles are consecutive and ``tri_poly[t] = p``. A :class:`core.errors.MeshError` names
+Blender's polygon / edge / vertex indices and is remembered for the Select Problem Elements
+operator (:func:`last_problem`).
 """
 from __future__ import annotations
 
 import contextlib
+import weakref
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -44,79 +56,273 @@ def mesh_corners(mesh):
     return start.astype(np.int64), total.astype(np.int64), cv.astype(np.int64)
 
 
-def fan_triangles(start, total, cv):
-    """Fan triangulation of polygons: (F (m, 3) int64, tri_poly (m,) int64)."""
-    ntri = np.maximum(total - 2, 0)
-    tri_poly = np.repeat(np.arange(start.size, dtype=np.int64), ntri)
-    first = np.repeat(np.cumsum(ntri) - ntri, ntri)
-    k = np.arange(tri_poly.size, dtype=np.int64) - first
-    s = start[tri_poly]
-    F = np.stack([cv[s], cv[s + k + 1], cv[s + k + 2]], axis=1)
-    return F, tri_poly
-
-
-def mesh_to_arrays(obj_or_mesh):
-    """Rest geometry of a mesh object (or a ``bpy.types.Mesh``).
-
-    Returns
-    -------
-    V : (n, 3) float64   vertex positions, object space
-    F : (m, 3) int64     fan-triangulated faces
-    """
-    mesh = _mesh_of(obj_or_mesh)
-    F, _ = fan_triangles(*mesh_corners(mesh))
-    return mesh_positions(mesh), F
-
-
-def triangle_polygons(obj_or_mesh):
-    """(m,) int64: the polygon of each fan triangle of :func:`mesh_to_arrays`."""
-    return fan_triangles(*mesh_corners(_mesh_of(obj_or_mesh)))[1]
-
-
-def mesh_to_trimesh(obj_or_mesh):
-    """A validated ``core.TriMesh`` of the rest mesh; the error names the object."""
-    mesh = _mesh_of(obj_or_mesh)
-    V, F = mesh_to_arrays(mesh)
-    if F.shape[0] == 0:
-        raise _core.CWFError(f"mesh '{mesh.name}': has no faces")
-    try:
-        return _core.TriMesh(V, F)
-    except _core.CWFError as err:
-        raise type(err)(f"mesh '{mesh.name}': {err}") from None
-
-
-def evaluated_positions(obj, depsgraph, corner_vertex=None):
-    """(n, 3) float64 positions of the evaluated (deformed) mesh at the depsgraph's frame.
-
-    Raises TopologyMismatchError when modifiers change the vertex count or the corners
-    (compared with ``corner_vertex`` of the rest mesh when given)."""
-    ob_eval = obj.evaluated_get(depsgraph)
-    me = ob_eval.to_mesh()
-    try:
-        n_rest = len(obj.data.vertices)
-        if len(me.vertices) != n_rest:
-            raise _core.TopologyMismatchError(
-                f"object '{obj.name}': its modifiers change the vertex count "
-                f"({n_rest} -> {len(me.vertices)}); only deforming modifiers "
-                "(armature, shape keys, ...) can be baked on")
-        if corner_vertex is not None:
-            cv = np.empty(len(me.loops), dtype=np.int32)
-            me.loops.foreach_get("vertex_index", cv)
-            if cv.size != corner_vertex.size or not np.array_equal(cv, corner_vertex):
-                raise _core.TopologyMismatchError(
-                    f"object '{obj.name}': its modifiers change the faces; only deforming "
-                    "modifiers can be baked on")
-        return mesh_positions(me)
-    finally:
-        ob_eval.to_mesh_clear()
-
-
-# Modifiers that only move vertices (keep the topology).
+# Modifiers that only move vertices (keep the topology): sampled per frame, not part of the
+# wrinkle mesh.
 DEFORM_MODIFIERS = frozenset((
     'ARMATURE', 'CAST', 'CLOTH', 'CORRECTIVE_SMOOTH', 'CURVE', 'DISPLACE', 'HOOK',
     'LAPLACIANDEFORM', 'LAPLACIANSMOOTH', 'LATTICE', 'MESH_CACHE', 'MESH_DEFORM',
     'MESH_SEQUENCE_CACHE', 'SHRINKWRAP', 'SIMPLE_DEFORM', 'SMOOTH', 'SOFT_BODY',
     'SURFACE_DEFORM', 'WARP', 'WAVE', 'VOLUME_DISPLACE', 'GREASE_PENCIL_NOISE'))
+# Modifiers whose topology changes from frame to frame by design.
+TIME_VARYING_MODIFIERS = frozenset((
+    'BUILD', 'EXPLODE', 'PARTICLE_INSTANCE', 'PARTICLE_SYSTEM', 'FLUID', 'DYNAMIC_PAINT',
+    'OCEAN'))
+
+
+@dataclass(frozen=True)
+class WrinkleMesh:
+    """The mesh the wrinkles go on (:func:`wrinkle_mesh`).
+
+    mesh : core.TriMesh        validated triangles, object space, scene units
+    tri_poly : (m,) int64      polygon of each triangle (in ``polygons`` of the mesh used)
+    corner_vertex : (L,) int64 Blender's corner vertices of that mesh (topology check)
+    n_polygons : int
+    modifiers : tuple of str   names of the topology-changing modifiers applied ('' none)
+    """
+    mesh: object
+    tri_poly: np.ndarray
+    corner_vertex: np.ndarray
+    n_polygons: int
+    modifiers: tuple
+
+    def describe(self):
+        """'153 vertices, 128 faces, after modifiers: Mirror, Subdivision' (panel text)."""
+        text = f"{self.mesh.n_vertices} vertices, {self.n_polygons} faces"
+        return text + (f", after modifiers: {', '.join(self.modifiers)}" if self.modifiers
+                       else "")
+
+
+_INFO = weakref.WeakKeyDictionary()     # TriMesh -> WrinkleMesh (tri_poly without re-reading)
+_PROBLEMS = {}                          # object name -> Problem of the last MeshError
+
+
+@dataclass(frozen=True)
+class Problem:
+    """The last mesh problem of an object: MeshError ``kind`` ('vertex' | 'edge' |
+    'polygon'), ``indices`` (Blender's vertex / polygon indices, or (k, 2) vertex pairs for
+    edges), the message, and whether the indices are those of the base mesh (selectable in
+    Edit Mode) or of the mesh the modifiers make."""
+    kind: str
+    indices: np.ndarray
+    message: str
+    on_base: bool
+
+
+def last_problem(obj):
+    """The :class:`Problem` of the last refused mesh of ``obj``, or None."""
+    return _PROBLEMS.get(obj.name)
+
+
+def topology_modifiers(obj):
+    """Enabled (viewport) modifiers of ``obj`` that are not deforming, in stack order."""
+    return [m for m in obj.modifiers if m.show_viewport and m.type not in DEFORM_MODIFIERS]
+
+
+def _animated_modifiers(obj):
+    """Names of modifiers with an F-curve or a driver on one of their settings."""
+    from . import fcurves
+    paths = [fc.data_path for _, fc in fcurves.id_fcurve_owners(obj)]
+    ad = obj.animation_data
+    if ad is not None:
+        paths += [d.data_path for d in ad.drivers]
+    out = set()
+    for p in paths:
+        if p.startswith('modifiers["'):
+            out.add(p[len('modifiers["'):].split('"]', 1)[0])
+    return out
+
+
+def check_time_invariant(obj, mods=None):
+    """Refuse a stack whose topology can change over time, naming the modifier."""
+    mods = topology_modifiers(obj) if mods is None else mods
+    animated = _animated_modifiers(obj)
+    for m in mods:
+        if m.type in TIME_VARYING_MODIFIERS:
+            raise _core.TopologyMismatchError(
+                f"object '{obj.name}': modifier '{m.name}' ({m.type}) changes the mesh over "
+                "time; wrinkles need a fixed mesh: apply it or disable it in the viewport")
+        if m.name in animated:
+            raise _core.TopologyMismatchError(
+                f"object '{obj.name}': modifier '{m.name}' ({m.type}) has animated settings, "
+                "so its mesh may change over time; remove the animation, or apply or disable "
+                "the modifier")
+
+
+@contextlib.contextmanager
+def rest_evaluation(obj):
+    """Temporarily disable the deforming modifiers and show only the basis shape key, so the
+    evaluated mesh is the rest wrinkle mesh; everything is restored on exit."""
+    off = [m for m in obj.modifiers if m.show_viewport and m.type in DEFORM_MODIFIERS]
+    keys = obj.data.shape_keys
+    only = (obj.show_only_shape_key, obj.active_shape_key_index) if keys is not None else None
+    for m in off:
+        m.show_viewport = False
+    if only is not None:
+        obj.show_only_shape_key, obj.active_shape_key_index = True, 0
+    try:
+        yield
+    finally:
+        for m in off:
+            m.show_viewport = True
+        if only is not None:
+            obj.show_only_shape_key, obj.active_shape_key_index = only
+
+
+@contextlib.contextmanager
+def evaluated_mesh(obj, depsgraph=None):
+    """The evaluated ``bpy.types.Mesh`` of ``obj`` (freed on exit)."""
+    import bpy
+    dg = bpy.context.evaluated_depsgraph_get() if depsgraph is None else depsgraph
+    ob_eval = obj.evaluated_get(dg)
+    me = ob_eval.to_mesh()
+    try:
+        yield me
+    finally:
+        ob_eval.to_mesh_clear()
+
+
+def _build(obj, me, mods):
+    V = mesh_positions(me)
+    start, total, cv = mesh_corners(me)
+    where = f"object '{obj.name}'" + (f" after modifiers {', '.join(mods)}" if mods else "")
+    if start.size == 0:
+        raise _core.MeshError(f"{where}: has no faces")
+    F, tri_poly = _core.polygons.triangulate(V, cv, start, total)
+    mesh = _core.TriMesh(V, F, face_polygons=tri_poly)
+    return WrinkleMesh(mesh, tri_poly, cv, int(start.size), tuple(mods))
+
+
+def wrinkle_mesh(obj):
+    """The :class:`WrinkleMesh` of a mesh object (see the module docstring).
+
+    Raises MeshError naming Blender's elements (remembered for :func:`last_problem`), or
+    TopologyMismatchError for a stack whose topology varies over time."""
+    if obj.type != 'MESH':
+        raise _core.CWFError(f"object '{obj.name}': expected a mesh object, got {obj.type}")
+    if obj.mode == 'EDIT':
+        obj.update_from_editmode()
+    mods = topology_modifiers(obj)
+    check_time_invariant(obj, mods)
+    names = [m.name for m in mods]
+    try:
+        if not mods:
+            wm = _build(obj, obj.data, names)
+        else:
+            with rest_evaluation(obj), evaluated_mesh(obj) as me:
+                wm = _build(obj, me, names)
+    except _core.MeshError as err:
+        raise _refused(obj, err, names) from None
+    _PROBLEMS.pop(obj.name, None)
+    _INFO[wm.mesh] = wm
+    return wm
+
+
+def _refused(obj, err, mods):
+    """Remember the problem and return the error to raise (one line, Blender's indices)."""
+    on_base = not mods
+    if mods:    # is the base itself at fault? then its elements are what the artist fixes
+        try:
+            _build(obj, obj.data, [])
+        except _core.MeshError as base_err:
+            err, on_base = base_err, True
+    kind = getattr(err, "kind", None)
+    idx = getattr(err, "indices", None)
+    msg = str(err)
+    if not msg.startswith("object '"):
+        msg = f"object '{obj.name}'" + ("" if on_base else f" after modifiers "
+                                        f"{', '.join(mods)}") + f": {msg}"
+    if kind in ("vertex", "edge", "polygon") and idx is not None and len(idx):
+        _PROBLEMS[obj.name] = Problem(kind, np.asarray(idx, dtype=np.int64), msg, on_base)
+        msg += (" (Select Problem Elements shows them" if on_base else
+                " (in the mesh the modifiers make; apply them to see it")
+        if kind == "vertex" and "in no face" in msg:
+            msg += "; Clean Mesh removes loose and duplicate vertices"
+        msg += ")"
+    else:
+        _PROBLEMS.pop(obj.name, None)
+    return _core.MeshError(msg, kind=kind, indices=tuple(idx) if idx is not None else ())
+
+
+def mesh_to_arrays(obj_or_mesh):
+    """Geometry of the wrinkle mesh of an object (or of a ``bpy.types.Mesh`` as it is).
+
+    Returns
+    -------
+    V : (n, 3) float64   vertex positions, object space
+    F : (m, 3) int64     triangles (core.polygons.triangulate)
+    """
+    import bpy
+    if isinstance(obj_or_mesh, bpy.types.Object):
+        m = wrinkle_mesh(obj_or_mesh).mesh
+        return np.array(m.V), np.array(m.F)
+    me = obj_or_mesh
+    start, total, cv = mesh_corners(me)
+    V = mesh_positions(me)
+    return V, _core.polygons.triangulate(V, cv, start, total)[0]
+
+
+def triangle_polygons(obj, mesh=None):
+    """(m,) int64: the polygon of each triangle of the wrinkle mesh (``mesh``: the TriMesh
+    :func:`mesh_to_trimesh` returned, to skip reading the object again)."""
+    wm = _INFO.get(mesh) if mesh is not None else None
+    return (wrinkle_mesh(obj) if wm is None else wm).tri_poly
+
+
+def wrinkle_info(obj, mesh=None):
+    """The :class:`WrinkleMesh` of ``mesh`` (a TriMesh from :func:`mesh_to_trimesh`) or of
+    the object now."""
+    wm = _INFO.get(mesh) if mesh is not None else None
+    return wrinkle_mesh(obj) if wm is None else wm
+
+
+def mesh_to_trimesh(obj_or_mesh):
+    """The validated ``core.TriMesh`` of the wrinkle mesh of an object (or of a
+    ``bpy.types.Mesh`` as it is); errors name the object and Blender's elements."""
+    import bpy
+    if isinstance(obj_or_mesh, bpy.types.Object):
+        return wrinkle_mesh(obj_or_mesh).mesh
+    me = obj_or_mesh
+    start, total, cv = mesh_corners(me)
+    if start.size == 0:
+        raise _core.CWFError(f"mesh '{me.name}': has no faces")
+    V = mesh_positions(me)
+    try:
+        F, tri_poly = _core.polygons.triangulate(V, cv, start, total)
+        return _core.TriMesh(V, F, face_polygons=tri_poly)
+    except _core.CWFError as err:
+        raise type(err)(f"mesh '{me.name}': {err}") from None
+
+
+def base_trimesh(obj):
+    """(TriMesh, tri_poly) of the base mesh ``obj.data`` as it is (no modifiers): for
+    work in the polygons the artist edits (region groups from a seed face)."""
+    me = obj.data
+    start, total, cv = mesh_corners(me)
+    V = mesh_positions(me)
+    try:
+        if start.size == 0:
+            raise _core.MeshError("has no faces")
+        F, tri_poly = _core.polygons.triangulate(V, cv, start, total)
+        return _core.TriMesh(V, F, face_polygons=tri_poly), tri_poly
+    except _core.MeshError as err:
+        raise _refused(obj, err, []) from None
+
+
+def evaluated_positions(obj, depsgraph, corner_vertex=None):
+    """(n, 3) float64 positions of the evaluated (deformed) mesh at the depsgraph's frame.
+
+    Raises TopologyMismatchError when the evaluated corners differ from ``corner_vertex``
+    (the wrinkle mesh's, default: the base mesh's)."""
+    if corner_vertex is None:
+        corner_vertex = mesh_corners(obj.data)[2]
+    with evaluated_mesh(obj, depsgraph) as me:
+        cv = np.empty(len(me.loops), dtype=np.int32)
+        me.loops.foreach_get("vertex_index", cv)
+        if cv.size != corner_vertex.size or not np.array_equal(cv, corner_vertex):
+            raise _core.TopologyMismatchError(
+                f"object '{obj.name}': its modifiers change the mesh "
+                f"({corner_vertex.size} -> {cv.size} corners)")
+        return mesh_positions(me)
 
 
 def is_deforming(obj):
@@ -127,30 +333,81 @@ def is_deforming(obj):
     return any(m.show_viewport and m.type in DEFORM_MODIFIERS for m in obj.modifiers)
 
 
-@contextlib.contextmanager
-def deform_only(obj):
-    """Temporarily disable (viewport) the modifiers that change the topology (subdivision,
-    …), so the evaluated mesh is the deformed base mesh; restored on exit."""
-    off = [m for m in obj.modifiers if m.show_viewport and m.type not in DEFORM_MODIFIERS]
-    for m in off:
-        m.show_viewport = False
+def deformed_frames(obj, scene, frames, wm):
+    """(k, n, 3) float64 evaluated positions of the wrinkle mesh ``wm`` at each frame (the
+    whole stack: deforming and topology modifiers), or None when nothing moves; the current
+    frame is restored. A frame whose mesh differs from ``wm`` is refused naming the modifier
+    that changes it."""
+    import bpy
+    cur, sub = scene.frame_current, scene.frame_subframe
+    out = np.empty((len(frames),) + wm.mesh.V.shape)
     try:
-        yield off
+        for i, f in enumerate(frames):
+            scene.frame_set(int(f))
+            dg = bpy.context.evaluated_depsgraph_get()
+            try:
+                out[i] = evaluated_positions(obj, dg, wm.corner_vertex)
+            except _core.TopologyMismatchError:
+                raise _core.TopologyMismatchError(
+                    f"object '{obj.name}': at frame {int(f)} {_blame(obj, wm)}; wrinkles need "
+                    "a mesh that keeps its topology: apply or disable it") from None
     finally:
-        for m in off:
-            m.show_viewport = True
+        scene.frame_set(cur, subframe=sub)
+    if np.all(out == out[:1]) and np.array_equal(out[0], wm.mesh.V):
+        return None  # modifiers present but nothing moves: rest path (bit-identical)
+    return out
 
 
-def vertex_group_weights(obj, name):
-    """(n,) float64 weights of vertex group ``name`` (0 for unassigned vertices)."""
+def _blame(obj, wm):
+    """'modifier 'X' (TYPE) changes the mesh': the first modifier of the stack after which
+    the evaluated corners differ from the wrinkle mesh's (error path only)."""
+    mods = topology_modifiers(obj)
+    n_rest = len(obj.data.loops)
+    state = [m.show_viewport for m in mods]
+    try:
+        for k, m in enumerate(mods):
+            for j, other in enumerate(mods):
+                other.show_viewport = j <= k
+            with rest_evaluation(obj), evaluated_mesh(obj) as rest_me:
+                n_ok = len(rest_me.loops)
+            with evaluated_mesh(obj) as me:
+                n_now = len(me.loops)
+            if n_now != n_ok:
+                return f"modifier '{m.name}' ({m.type}) changes the mesh"
+        with evaluated_mesh(obj) as me:
+            if len(me.loops) != n_rest and not mods:
+                return "a deforming modifier changes the mesh"
+    finally:
+        for m, on in zip(mods, state):
+            m.show_viewport = on
+    names = ", ".join(f"'{m.name}'" for m in mods) or "the deforming modifiers"
+    return f"the modifiers ({names}) change the mesh"
+
+
+def vertex_group_weights(obj, name, mesh=None):
+    """(n,) float64 weights of vertex group ``name`` on the wrinkle mesh (0 for unassigned
+    vertices): read from the evaluated mesh when modifiers make it, so the weights are
+    carried through them as Blender carries them. ``mesh``: the wrinkle TriMesh (checks n)."""
     vg = obj.vertex_groups.get(name)
     if vg is None:
         raise _core.CWFError(f"object '{obj.name}': no vertex group named '{name}'")
-    n = len(obj.data.vertices)
-    w = np.zeros(n, dtype=np.float64)
-    idx = vg.index
+    mods = topology_modifiers(obj)
+    if not mods:
+        w = _group_weights(obj.data, vg.index)
+    else:
+        with rest_evaluation(obj), evaluated_mesh(obj) as me:
+            w = _group_weights(me, vg.index)
+    if mesh is not None and w.size != mesh.n_vertices:
+        raise _core.TopologyMismatchError(
+            f"object '{obj.name}': vertex group '{name}' has {w.size} vertices, the wrinkle "
+            f"mesh {mesh.n_vertices}")
+    return w
+
+
+def _group_weights(me, idx):
     # Vertex groups have no foreach API; one pass over the deform layer via vertices.groups.
-    for v in obj.data.vertices:
+    w = np.zeros(len(me.vertices), dtype=np.float64)
+    for v in me.vertices:
         for g in v.groups:
             if g.group == idx:
                 w[v.index] = g.weight

@@ -46,7 +46,7 @@ class CWFSource(bpy.types.PropertyGroup):
                                      description="Barycentric coordinates of the point in the "
                                                  "face's triangle (fan triangulation)")
     triangle: IntProperty(name="Triangle", default=-1, min=-1, options={'HIDDEN'},
-                          description="Fan triangle (bridge.mesh_to_arrays order) holding the "
+                          description="Triangle of the wrinkle mesh (bridge.wrinkle_mesh) with the "
                                       "point; barycentric refers to it (-1: unset)")
     location: FloatVectorProperty(name="Location", size=3, subtype='XYZ',
                                   description="Object-space surface point (cached from face and "
@@ -54,12 +54,13 @@ class CWFSource(bpy.types.PropertyGroup):
     direction: FloatVectorProperty(name="Direction", size=3, subtype='XYZ',
                                    default=(1.0, 0.0, 0.0),
                                    description="Object-space tangent direction of the wave vector")
-    wavelength: FloatProperty(name="Wavelength", default=0.05, min=1e-6, subtype='DISTANCE',
+    wavelength: FloatProperty(name="Wavelength", default=0.05, subtype='DISTANCE',
                               unit='LENGTH', description="Wrinkle wavelength, scene units")
-    amplitude: FloatProperty(name="Amplitude", default=0.005, min=0.0, subtype='DISTANCE',
+    amplitude: FloatProperty(name="Amplitude", default=0.005, subtype='DISTANCE',
                              unit='LENGTH', description="Wrinkle amplitude, scene units")
-    radius: FloatProperty(name="Radius", default=0.2, min=0.0, subtype='DISTANCE', unit='LENGTH',
-                          description="Radius of influence around the point, scene units")
+    radius: FloatProperty(name="Radius", default=0.2, subtype='DISTANCE', unit='LENGTH',
+                          description="Distance over the surface the source reaches, "
+                                      "scene units (> 0)")
 
 
 class CWFRegion(bpy.types.PropertyGroup):
@@ -105,9 +106,9 @@ class CWFObjectSettings(bpy.types.PropertyGroup):
     """The add-on's data on one base-mesh object (``Object.cwf``)."""
     levels: IntProperty(name="Levels", default=2, min=0, max=6, soft_max=4, options=set(),
                         description="Loop subdivision levels of the baked wrinkle mesh")
-    wavelength: FloatProperty(name="Wavelength", default=0.05, min=1e-6, subtype='DISTANCE',
+    wavelength: FloatProperty(name="Wavelength", default=0.05, subtype='DISTANCE',
                               unit='LENGTH', description="Default wrinkle wavelength, scene units")
-    amplitude: FloatProperty(name="Amplitude", default=0.005, min=0.0, subtype='DISTANCE',
+    amplitude: FloatProperty(name="Amplitude", default=0.005, subtype='DISTANCE',
                              unit='LENGTH', description="Default wrinkle amplitude, scene units")
     displacement_scale: FloatProperty(name="Displacement Scale", default=1.0, min=0.0,
                                       soft_max=10.0, options=set(),

@@ -1,8 +1,10 @@
 """Edit regions (paper §6.2): vertex groups, region items and their animated parameters.
 
 A region item (``obj.cwf.regions[i]``, :class:`~cwf_addon.props.CWFRegion`) names a vertex
-group; vertices with weight ≥ ``threshold`` are in the region, ``interface_width`` face rings
-around it blend (``core.regions.region_from_weights``). Its edit parameters
+group; vertices with weight ≥ ``threshold`` are in the region and get their weight's share of
+the edit (weights are strengths), ``interface_width`` face rings around it blend
+(``core.regions.region_from_weights``). Weights are read on the wrinkle mesh (through the
+modifiers); the group itself lives on the base mesh. Its edit parameters
 (:data:`~cwf_addon.planners.EDIT_PARAMS`: rotate angle in radians, frequency scale,
 amplitude scale) can be animated; :func:`region_values_at` evaluates them at a frame.
 """
@@ -19,28 +21,35 @@ from .planners import EDIT_PARAMS, parse_region_param_path, region_edit_args, \
 
 # ---------------------------------------------------------------- vertex groups
 def region_of(obj, region, mesh):
-    """The ``core.regions.Region`` of one region item: its vertex group's weights,
-    ``threshold`` and ``interface_width``."""
+    """The ``core.regions.Region`` of one region item on the wrinkle mesh ``mesh``: its
+    vertex group's weights (carried through the modifiers) as strengths, ``threshold`` and
+    ``interface_width``."""
     if not region.vertex_group:
         raise _core.CWFError(f"region '{region.name}': no vertex group chosen")
-    w = np.clip(bridge.vertex_group_weights(obj, region.vertex_group), 0.0, 1.0)
+    return _group_region(obj, region.vertex_group, region.threshold, region.interface_width,
+                         mesh)
+
+
+def _group_region(obj, vertex_group, threshold, interface_width, mesh):
+    w = np.clip(bridge.vertex_group_weights(obj, vertex_group, mesh), 0.0, 1.0)
     try:
-        return _core.regions.region_from_weights(mesh, w, region.threshold,
-                                                 region.interface_width)
+        return _core.regions.region_from_weights(mesh, w, threshold, interface_width)
     except _core.CWFError as err:
-        raise _core.CWFError(f"region '{region.vertex_group}': {err}") from None
+        text = str(err)
+        text = text[len("weights: "):] if text.startswith("weights: ") else text
+        raise _core.CWFError(f"region '{vertex_group}': {text}") from None
 
 
 def create_region_group(obj, name, faces=None, seed_face=-1, seed_rings=7, mesh=None):
     """Create (or replace) vertex group ``name`` with weight 1 on the vertices of
 
-    * ``faces``: polygon indices (the selection), or
-    * the reference's rule: polygon ``seed_face`` grown ``seed_rings`` face rings (A §3.1).
+    * ``faces``: polygon indices of the base mesh (the Edit Mode selection), or
+    * polygon ``seed_face`` of the base mesh grown ``seed_rings`` face rings (A §3.1).
 
-    Returns the vertex group."""
-    mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
-    tri_poly = bridge.triangle_polygons(obj)
-    n_poly = len(obj.data.polygons)
+    The group is on the base mesh's vertices (modifiers carry it to the wrinkle mesh).
+    ``mesh`` is unused (kept for callers). Returns the vertex group."""
+    start, total, cv = bridge.mesh_corners(obj.data)
+    n_poly = start.size
     if faces is not None:
         faces = np.asarray(list(faces), dtype=np.int64)
         bad = faces[(faces < 0) | (faces >= n_poly)]
@@ -48,22 +57,30 @@ def create_region_group(obj, name, faces=None, seed_face=-1, seed_rings=7, mesh=
             raise _core.CWFError(f"faces: polygon {bad[0]} out of range for {n_poly} polygons")
         if faces.size == 0:
             raise _core.CWFError("faces: no face selected")
-        sel = np.isin(tri_poly, faces)
+        verts = cv[np.repeat(start[faces], total[faces])
+                   + np.arange(int(total[faces].sum()))
+                   - np.repeat(np.cumsum(total[faces]) - total[faces], total[faces])]
     else:
         if not 0 <= seed_face < n_poly:
             raise _core.CWFError(f"seed_face: polygon {seed_face} out of range for "
                                  f"{n_poly} polygons")
-        sel = _core.regions.grow_faces(mesh, np.isin(tri_poly, [seed_face]), seed_rings)
-    w = np.zeros(mesh.n_vertices)
-    w[mesh.F[sel].ravel()] = 1.0
+        base, tri_poly = bridge.base_trimesh(obj)
+        sel = _core.regions.grow_faces(base, np.isin(tri_poly, [seed_face]), seed_rings)
+        verts = base.F[sel].ravel()
+    w = np.zeros(len(obj.data.vertices))
+    w[verts] = 1.0
     return bridge.set_vertex_group(obj, name, w)
 
 
 # ---------------------------------------------------------------- region items
 def add_region(obj, vertex_group, operation='ROTATE', rotate_angle=math.pi / 2,
                frequency_scale=1.0, amplitude_scale=1.0, interface_width=3, threshold=0.5,
-               coupled=False):
+               coupled=False, mesh=None):
     """Append a region for an existing vertex group; returns its index.
+
+    Refused (nothing added) when the group has no face whose corners all have a weight
+    >= ``threshold`` on the wrinkle mesh (an empty region). The weights are strengths: a
+    vertex of weight w gets w of the edit (``core.regions.region_from_weights``).
 
     Parameters
     ----------
@@ -81,6 +98,8 @@ def add_region(obj, vertex_group, operation='ROTATE', rotate_angle=math.pi / 2,
         raise _core.CWFError(f"vertex_group: object '{obj.name}' has no vertex group "
                              f"'{vertex_group}'")
     region_edit_args(operation, rotate_angle, frequency_scale, amplitude_scale, coupled)
+    mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
+    _group_region(obj, vertex_group, threshold, interface_width, mesh)
     r = s.regions.add()
     r.name = vertex_group
     r.vertex_group = vertex_group

@@ -27,17 +27,20 @@ class CWF_OT_source_add(CWFObjectOperator, bpy.types.Operator):
                                   description="Object-space point (snapped onto the surface)")
     direction: FloatVectorProperty(name="Direction", size=3, default=(1, 0, 0),
                                    description="Wave direction (projected onto the surface)")
-    wavelength: FloatProperty(name="Wavelength", default=0.0, min=0.0, subtype='DISTANCE',
-                              description="Scene units (0: the object's default)")
-    amplitude: FloatProperty(name="Amplitude", default=-1.0, subtype='DISTANCE',
-                             description="Scene units (negative: the object's default)")
-    radius: FloatProperty(name="Radius", default=0.0, min=0.0, subtype='DISTANCE',
-                          description="Radius of influence (0: four wavelengths)")
+    wavelength: FloatProperty(name="Wavelength", default=0.05, subtype='DISTANCE',
+                              description="Distance between two wrinkle crests, scene units "
+                                          "(not set: the object's default wavelength)")
+    amplitude: FloatProperty(name="Amplitude", default=0.005, subtype='DISTANCE',
+                             description="Height of the wrinkles, scene units (not set: the "
+                                         "object's default amplitude)")
+    radius: FloatProperty(name="Radius", default=0.2, subtype='DISTANCE',
+                          description="Distance over the surface the source reaches, scene "
+                                      "units (not set: four wavelengths)")
 
     def run(self, context, ob):
-        api.add_source(ob, tuple(self.location), tuple(self.direction),
-                          self.wavelength or None, None if self.amplitude < 0 else self.amplitude,
-                          self.radius or None)
+        given = {k: getattr(self, k) if self.properties.is_property_set(k) else None
+                 for k in ("wavelength", "amplitude", "radius")}
+        api.add_source(ob, tuple(self.location), tuple(self.direction), **given)
         return _followed(ob)
 
 
@@ -48,8 +51,8 @@ class CWF_OT_source_remove(CWFObjectOperator, bpy.types.Operator):
     index: IntProperty(name="Index", default=-1, description="Source (-1: the active one)")
 
     def run(self, context, ob):
-        api.remove_source(ob, pick(self.index, ob.cwf.active_source))
-        return _followed(ob)
+        frame = api.remove_source(ob, pick(self.index, ob.cwf.active_source))
+        return None if frame is None else f"Keyframe at frame {frame} re-designed"
 
 
 class CWF_OT_source_snap(CWFObjectOperator, bpy.types.Operator):

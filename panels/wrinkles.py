@@ -133,7 +133,8 @@ class CWF_MT_wrinkles(bpy.types.Menu):
                  "cwf.keyframe_move", "cwf.keyframe_jump", "cwf.keyframe_sync", None,
                  "cwf.region_group_from_selection", "cwf.region_group_from_seed",
                  "cwf.region_add", "cwf.region_remove", None, "cwf.preview_toggle",
-                 "cwf.preview_update", None, "cwf.bake")
+                 "cwf.preview_update", None, "cwf.bake", None, "cwf.select_problems",
+                 "cwf.mesh_clean")
 
     def draw(self, context):
         for op in self.OPERATORS:

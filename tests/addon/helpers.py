@@ -47,6 +47,16 @@ def positions(ob):
     return buf.reshape(n, 3)
 
 
+def painted_group(ob, name, weight=1.0):
+    """Vertex group ``name`` with ``weight`` on the base vertices of x below the middle of
+    the object's x range (half of the mesh: a region that is not empty)."""
+    P = positions(ob)
+    mid = 0.5 * (P[:, 0].min() + P[:, 0].max())
+    vg = ob.vertex_groups.new(name=name)
+    vg.add(np.flatnonzero(P[:, 0] <= mid).tolist(), float(weight), 'REPLACE')
+    return vg
+
+
 # ---------------------------------------------------------------- operators
 @contextlib.contextmanager
 def ctx(ob):

@@ -5,7 +5,7 @@ import bpy
 import numpy as np
 import pytest
 
-from tests.addon.helpers import ctx, designed, grid_object
+from tests.addon.helpers import ctx, designed, grid_object, painted_group
 
 
 def _setup(ext):
@@ -73,7 +73,7 @@ def test_stored_edit_keyframe_uses_the_animated_value_at_its_frame(ext):
 
 def test_without_a_base_keyframe_the_keys_are_ignored_and_edits_refused(ext):
     ob = grid_object(ext)
-    ob.vertex_groups.new(name="R")
+    painted_group(ob, "R")
     ext.cwf_addon.api.add_region(ob, "R")
     ob.cwf.regions[0].keyframe_insert("rotate_angle", frame=10)
     assert ext.cwf_addon.api.collect_wrinkle_keyframes(ob) == []
@@ -84,7 +84,7 @@ def test_without_a_base_keyframe_the_keys_are_ignored_and_edits_refused(ext):
 def test_removing_a_region_keeps_its_neighbours_animation(ext):
     ob = _setup(ext)
     auth = ext.cwf_addon.regions
-    ob.vertex_groups.new(name="S")
+    painted_group(ob, "S")
     auth.add_region(ob, "S")
     r0, r1 = ob.cwf.regions
     r0.keyframe_insert("rotate_angle", frame=10)

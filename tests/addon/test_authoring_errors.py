@@ -3,7 +3,7 @@ on error."""
 import bpy
 import pytest
 
-from tests.addon.helpers import designed, grid_object, keys, markers
+from tests.addon.helpers import designed, grid_object, keys, markers, painted_group
 
 
 def _state(ob):
@@ -14,11 +14,17 @@ def _state(ob):
 
 CASES = [
     (lambda a, ob: a.add_source(ob, (0.5, 0.5, 0), (1, 0, 0), wavelength=-1.0),
-     "wavelength: expected a positive length, got -1.0"),
+     r"wavelength: expected a length > 0 \(scene units\), got -1.0"),
+    (lambda a, ob: a.add_source(ob, (0.5, 0.5, 0), (1, 0, 0), wavelength=0.0),
+     r"wavelength: expected a length > 0 \(scene units\), got 0.0"),
     (lambda a, ob: a.add_source(ob, (0.5, 0.5, 0), (1, 0, 0), radius=0.0),
-     "radius: expected a positive length, got 0.0"),
+     r"radius: expected a length > 0 \(scene units\), got 0.0"),
     (lambda a, ob: a.add_source(ob, (0.5, 0.5, 0), (1, 0, 0), amplitude=-0.1),
-     r"amplitude: expected >= 0, got -0.1"),
+     r"amplitude: expected a length > 0 \(scene units\), got -0.1"),
+    (lambda a, ob: a.add_source(ob, (0.5, 0.5, 0), (1, 0, 0), amplitude=0.0),
+     r"amplitude: expected a length > 0 \(scene units\), got 0.0"),
+    (lambda a, ob: a.set_source(ob, 0, radius=-2.0),
+     r"radius: expected a length > 0 \(scene units\), got -2.0"),
     (lambda a, ob: a.set_source(ob, 3, wavelength=0.1),
      "index: source 3 out of range for 1 sources"),
     (lambda a, ob: a.remove_source(ob, 5), "index: source 5 out of range"),
@@ -34,6 +40,9 @@ CASES = [
      "faces: polygon 999 out of range for 128 polygons"),
     (lambda a, ob: a.add_region(ob, "R", operation='SPIN'),
      "operation: expected 'ROTATE', 'ENLARGE' or 'NONE', got 'SPIN'"),
+    (lambda a, ob: a.add_region(ob, "R"),
+     r"region 'R': empty region: no vertex has a weight >= 0.5 \(the largest is 0\); paint "
+     "the region or lower its threshold"),
 ]
 
 
@@ -53,10 +62,13 @@ def test_region_errors_name_the_region(ext):
     designed(ext, ob, frame=1)
     auth = ext.cwf_addon.regions
     mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
-    ob.vertex_groups.new(name="Empty")                 # nothing painted
-    auth.add_region(ob, "Empty")
-    with pytest.raises(ext.core.errors.CWFError, match="region 'Empty': .*empty region"):
-        auth.region_of(ob, ob.cwf.regions[0], mesh)
+    ob.vertex_groups.new(name="Empty")                 # nothing painted: refused when made
+    before = _state(ob)
+    with pytest.raises(ext.core.errors.CWFError, match="region 'Empty': empty region"):
+        auth.add_region(ob, "Empty")
+    assert _state(ob) == before
+    painted_group(ob, "Painted")
+    auth.add_region(ob, "Painted")
     ob.cwf.regions[0].vertex_group = ""
     with pytest.raises(ext.core.errors.CWFError, match="no vertex group chosen"):
         auth.region_of(ob, ob.cwf.regions[0], mesh)

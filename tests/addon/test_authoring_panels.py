@@ -3,7 +3,7 @@ operator and list they name (a UILayout needs a window, which the bpy module can
 import bpy
 import pytest
 
-from tests.addon.helpers import designed, grid_object
+from tests.addon.helpers import designed, grid_object, painted_group
 
 
 class _OpProps:
@@ -63,7 +63,7 @@ def test_wrinkles_panels_draw(ext, with_items):
     bpy.context.view_layer.objects.active = ob
     if with_items:
         designed(ext, ob, frame=1)
-        ob.vertex_groups.new(name="R")
+        painted_group(ob, "R")
         ext.cwf_addon.api.add_region(ob, "R")
     log = []
     names = ["CWF_PT_keyframes", "CWF_PT_sources", "CWF_PT_regions", "CWF_PT_preview",

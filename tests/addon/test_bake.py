@@ -394,10 +394,15 @@ def test_user_object_with_the_result_name_is_kept(ext):
 
 
 def test_armature_deformed_base(ext):
-    """A one-bone rig turning the whole mesh by 90° about z at frame 5: the bake there is the
-    rest bake turned the same way."""
+    """A one-bone rig turning the whole mesh by 90° about z at frame 5, before a Subdivision
+    Surface modifier: the wrinkle mesh is the subdivided base, and the bake there is the
+    rest bake turned the same way (the whole stack is sampled per frame)."""
     api = ext.cwf_addon.api
-    ob, mesh = sphere_object(ext, level=1)
+    ob, base = sphere_object(ext, level=1)
+    sub = ob.modifiers.new("Subdivision", 'SUBSURF')    # part of the wrinkle mesh
+    sub.levels = 1
+    mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
+    assert mesh.n_vertices > base.n_vertices
     api.add_keyframe(ob, 1, plane_wave(ext, mesh, (7, 1, 2)))
     _, rest = api.bake_object(ob, frames=(1, 5), levels=1, deform='OFF')
     arm_data = bpy.data.armatures.new("Rig")
@@ -409,16 +414,16 @@ def test_armature_deformed_base(ext):
     bone.head, bone.tail = (0, 0, 0), (0, 0, 1)
     bpy.ops.object.mode_set(mode='OBJECT')
     vg = ob.vertex_groups.new(name="root")
-    vg.add(list(range(mesh.n_vertices)), 1.0, 'REPLACE')
+    vg.add(list(range(base.n_vertices)), 1.0, 'REPLACE')
     mod = ob.modifiers.new("Armature", 'ARMATURE')
     mod.object = rig
+    ob.modifiers.move(1, 0)                             # armature first, then subdivision
     pb = rig.pose.bones["root"]
     pb.rotation_mode = 'XYZ'
     pb.rotation_euler = (0, 0, 0)
     pb.keyframe_insert("rotation_euler", frame=1)
     pb.rotation_euler = (0, math.pi / 2, 0)          # bone y axis = world z here
     pb.keyframe_insert("rotation_euler", frame=5)
-    sub = ob.modifiers.new("Subdivision", 'SUBSURF')   # changes topology: skipped, restored
     bpy.context.scene.frame_set(3)
     _, res = api.bake_object(ob, frames=(1, 5), levels=1)
     assert sub.show_viewport and ob.modifiers[:] == [mod, sub]

@@ -6,7 +6,8 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
-from tests.addon.helpers import icosphere, new_object, plane_wave, sphere_object  # noqa: E402
+from tests.addon.helpers import (icosphere, new_object, painted_group, plane_wave,  # noqa: E402
+                                 sphere_object)
 
 
 def _reload(path):
@@ -25,7 +26,7 @@ def test_every_property_survives_save_and_reload(ext, tmp_blend):
                              np.exp(1j * rng.normal(size=mesh.n_vertices)))
         api.add_keyframe(ob, frame, c, kind='DESIGNED' if frame == 1 else 'EDIT')
         kfs[frame] = c
-    ob.vertex_groups.new(name="patch")
+    painted_group(ob, "patch")
     point = np.array([0.2, 0.3, 0.5]) @ mesh.V[mesh.F[5]]     # on triangle 5 (polygon 5)
     api.add_source(ob, point, direction=(0, 1, 0), wavelength=0.125, amplitude=0.0075,
                    radius=0.3)
@@ -134,19 +135,39 @@ def test_changed_topology_gives_the_clear_error(ext, tmp_blend):
         api.get_keyframes(ob)
 
 
-def test_quads_are_fan_triangulated_deterministically(ext):
+def test_polygons_are_triangulated_as_the_core_does_with_the_polygon_map(ext):
+    """Triangles stay, quads split along 0-2 (the triangles of files made before), n-gons are
+    ear-clipped; the triangle -> polygon map is ascending and names Blender's polygons."""
     bridge = ext.cwf_addon.bridge
-    start = np.array([0, 4, 7])
-    total = np.array([4, 3, 5])
-    cv = np.array([0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11])
-    F, tri_poly = bridge.fan_triangles(start, total, cv)
-    assert F.tolist() == [[0, 1, 2], [0, 2, 3], [4, 5, 6], [7, 8, 9], [7, 9, 10], [7, 10, 11]]
-    assert tri_poly.tolist() == [0, 0, 1, 2, 2, 2]
     V, Fg = icosphere(1)
     ob = new_object(ext, V, Fg)
     V2, F2 = bridge.mesh_to_arrays(ob)
     assert np.array_equal(F2, Fg)
     assert np.array_equal(V2, V.astype(np.float32).astype(np.float64))
+    import bpy
+    quad = bpy.data.objects.new("Quads", _quad_grid(3))
+    bpy.context.scene.collection.objects.link(quad)
+    mesh = bridge.mesh_to_trimesh(quad)
+    start, total, cv = bridge.mesh_corners(quad.data)
+    tri_poly = bridge.triangle_polygons(quad, mesh)
+    assert np.array_equal(tri_poly, np.repeat(np.arange(start.size), 2))
+    c = cv[start[:, None] + np.arange(4)]
+    want = np.stack([c[:, [0, 1, 2]], c[:, [0, 2, 3]]], 1).reshape(-1, 3)
+    assert np.array_equal(mesh.F, want)
+
+
+def _quad_grid(n):
+    """A ``bpy.types.Mesh``: an n x n grid of unit quads (from polygon lists)."""
+    import bpy
+    xs = np.arange(n + 1, dtype=np.float64)
+    V = np.stack(np.meshgrid(xs, xs, indexing="xy"), -1).reshape(-1, 2)
+    V = np.c_[V, np.zeros(len(V))]
+    i = np.arange(n)
+    a = (i[None, :] + (n + 1) * i[:, None]).ravel()
+    quads = np.stack([a, a + 1, a + n + 2, a + n + 1], 1)
+    me = bpy.data.meshes.new("quads")
+    me.from_pydata(V.tolist(), [], quads.tolist())
+    return me
 
 
 def test_displacement_scale_of_a_file_saved_before_the_rename_is_migrated(ext, tmp_blend):
@@ -156,7 +177,7 @@ def test_displacement_scale_of_a_file_saved_before_the_rename_is_migrated(ext, t
     api = ext.cwf_addon.api
     ob, _ = sphere_object(ext)
     ob.cwf["amplitude_scale"] = 2.5                 # what the old property stored
-    ob.vertex_groups.new(name="R")
+    painted_group(ob, "R")
     api.add_region(ob, "R", amplitude_scale=0.5)
     new, _ = sphere_object(ext, name="New")
     new.cwf.displacement_scale = 3.0

@@ -1,0 +1,39 @@
+"""The Wrinkle Mesh panel: which mesh the wrinkles go on (vertex and face counts, the
+modifiers it is made with), the last mesh problem, Select Problem Elements and Clean Mesh."""
+import bpy
+
+from ..cwf_addon import bridge
+from .wrinkles import _WrinklesPanel
+
+
+def mesh_summary(context, ob):
+    """'153 vertices, 128 faces, after modifiers: Mirror, Subdivision' from the evaluated
+    object (cheap: no triangulation, no validation; fit for drawing)."""
+    mods = [m.name for m in bridge.topology_modifiers(ob)]
+    me = ob.data if not mods else ob.evaluated_get(context.evaluated_depsgraph_get()).data
+    text = f"{len(me.vertices)} vertices, {len(me.polygons)} faces"
+    return text + (f", after modifiers: {', '.join(mods)}" if mods else ", no modifiers")
+
+
+class CWF_PT_wrinkle_mesh(_WrinklesPanel, bpy.types.Panel):
+    bl_label = "Wrinkle Mesh"
+    bl_idname = "CWF_PT_wrinkle_mesh"
+    bl_order = 5
+    bl_options = {'DEFAULT_CLOSED'}
+
+    def draw(self, context):
+        layout, ob = self.layout, context.object
+        col = layout.column(align=True)
+        col.label(text=mesh_summary(context, ob), icon='MESH_DATA')
+        problem = bridge.last_problem(ob)
+        if problem is not None:
+            box = layout.box()
+            box.label(text=problem.message[:120], icon='ERROR')
+            row = box.row(align=True)
+            row.operator("cwf.select_problems", icon='RESTRICT_SELECT_OFF')
+            row.operator("cwf.mesh_clean", icon='BRUSH_DATA')
+        else:
+            layout.operator("cwf.mesh_clean", icon='BRUSH_DATA')
+
+
+CLASSES = (CWF_PT_wrinkle_mesh,)
