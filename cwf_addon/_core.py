@@ -19,6 +19,7 @@ else:                                   # top-level cwf_addon
 
 arrows = _import_module(".arrows", core.__name__)
 cwf = _import_module(".cwf", core.__name__)
+deformation = _import_module(".deformation", core.__name__)
 design = _import_module(".design", core.__name__)
 edit = _import_module(".edit", core.__name__)
 errors = _import_module(".errors", core.__name__)

@@ -9,6 +9,8 @@ Keyframes
     add_keyframe, get_keyframes, get_keyframe, set_keyframe_arrays, remove_keyframe,
     duplicate_keyframe, move_keyframe, jump_to_keyframe, find_keyframe, sync_keyframes,
     collect_wrinkle_keyframes, follow_sources
+Keyframes from the deformation (issue 15)
+    keyframes_from_deformation, regenerate_deformation_keyframes
 Sources
     add_source, set_source, remove_source
 Regions
@@ -27,6 +29,8 @@ import numpy as np
 from . import _core, bridge, keyframes, storage
 from .arrows import add_source, remove_source, set_source  # noqa: F401  (re-exports)
 from .bake import bake_object  # noqa: F401
+from .deformation import keyframes_from_deformation  # noqa: F401
+from .deformation import regenerate as regenerate_deformation_keyframes  # noqa: F401
 from .keyframes import (collect_wrinkle_keyframes, duplicate_keyframe,  # noqa: F401
                         follow_sources, jump_to_keyframe, move_keyframe, remove_keyframe)
 from .preview import is_preview, update_preview  # noqa: F401

@@ -28,6 +28,8 @@ KEYFRAME_KINDS = (
     ("DESIGNED", "Designed", "Designed from the sources (paper §6.1)"),
     ("EDIT", "Edit", "An edit of the previous keyframe in regions (paper §6.2)"),
     ("IMPORTED", "Imported", "Arrays imported from a file or set from Python"),
+    ("DEFORMATION", "Deformation", "Generated from the deformation of the base "
+                                   "(cwf.keyframes_from_deformation)"),
 )
 
 REGION_OPERATIONS = (

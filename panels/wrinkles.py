@@ -130,7 +130,8 @@ class CWF_MT_wrinkles(bpy.types.Menu):
     bl_idname = "CWF_MT_wrinkles"
     OPERATORS = ("cwf.source_tool", "cwf.source_add", "cwf.source_remove", "cwf.source_snap",
                  None, "cwf.keyframe_add", "cwf.keyframe_remove", "cwf.keyframe_duplicate",
-                 "cwf.keyframe_move", "cwf.keyframe_jump", "cwf.keyframe_sync", None,
+                 "cwf.keyframe_move", "cwf.keyframe_jump", "cwf.keyframe_sync",
+                 "cwf.keyframes_from_deformation", "cwf.keyframes_regenerate", None,
                  "cwf.region_group_from_selection", "cwf.region_group_from_seed",
                  "cwf.region_add", "cwf.region_remove", None, "cwf.preview_toggle",
                  "cwf.preview_update", None, "cwf.bake")

@@ -1,0 +1,164 @@
+"""``cwf.keyframes_from_deformation`` and ``cwf.keyframes_regenerate``: wrinkle keyframes
+generated from the animation of the base (issue 15, :mod:`cwf_addon.deformation`).
+
+Interactive (a window, not background): the settings dialog, then the job in a worker
+thread (:mod:`cwf_addon.jobs`) behind a modal timer, progress in the status bar, Esc
+cancels. Scripts (``execute``) and the bpy module run synchronously. Either way the
+keyframes are written only after the whole job succeeded.
+"""
+import bpy
+from bpy.props import EnumProperty, FloatProperty, IntProperty, StringProperty
+
+from ..cwf_addon import _core, deformation, jobs
+from ._base import CWFObjectOperator
+
+AMPLITUDE_MODES = (
+    ('LENGTH', "Keep Length", "Amplitude that keeps the compressed material's length "
+                              "(exact arc length of a sinusoid)"),
+    ('CONSTANT', "Constant", "The given amplitude wherever the surface is compressed"))
+VERTEX_GROUP_MODES = (
+    ('AMPLITUDE', "Amplitude", "The weights multiply the amplitude (a mask)"),
+    ('WAVELENGTH', "Wavelength", "Weight 1 multiplies the wavelength by Wavelength Factor"),
+    ('BOTH', "Both", "The weights mask the amplitude and scale the wavelength"))
+
+
+def _report(applied):
+    msg = f"{len(applied.written)} deformation keyframes"
+    if applied.removed:
+        msg += f", {len(applied.removed)} old ones removed"
+    if applied.skipped:
+        msg += f"; frames {', '.join(map(str, applied.skipped))} kept their own keyframes"
+    return msg
+
+
+class _DeformationJob(CWFObjectOperator):
+    """Mixin: ``runs(context, ob)`` gives the DeformationSettings; sync or modal job."""
+    _modal = False
+
+    def run(self, context, ob):
+        return _report(deformation.run(ob, self.runs(context, ob), scene=context.scene))
+
+    def start(self, context):
+        ob = context.object
+        try:
+            self._inputs = [deformation.gather(ob, st, context.scene)
+                            for st in self.runs(context, ob)]
+        except _core.CWFError as err:
+            self.report({'ERROR'}, str(err))
+            return {'CANCELLED'}
+        inputs = self._inputs
+        self._object_name = ob.name
+        self._runner = jobs.JobRunner(lambda p, c: deformation.compute(inputs, p, c)).start()
+        wm = context.window_manager
+        self._timer = wm.event_timer_add(0.1, window=context.window)
+        wm.progress_begin(0.0, 1.0)
+        wm.modal_handler_add(self)
+        return {'RUNNING_MODAL'}
+
+    def modal(self, context, event):
+        r = self._runner
+        if event.type == 'ESC':
+            r.cancel()
+            return {'RUNNING_MODAL'}
+        if event.type != 'TIMER' and not r.done:
+            return {'PASS_THROUGH'}
+        wm = context.window_manager
+        wm.progress_update(r.fraction)
+        context.workspace.status_text_set(f"Wrinkles: {r.message}  (Esc to cancel)")
+        if not r.done:
+            return {'PASS_THROUGH'}
+        wm.event_timer_remove(self._timer)
+        wm.progress_end()
+        context.workspace.status_text_set(None)
+        if r.state == jobs.DONE:
+            ob = bpy.data.objects.get(self._object_name)
+            try:
+                if ob is None:
+                    raise _core.CWFError(f"object '{self._object_name}' was deleted during "
+                                         "the job")
+                self.report({'INFO'}, _report(deformation.apply(ob, self._inputs, r.result,
+                                                                context.scene)))
+            except _core.CWFError as err:
+                self.report({'ERROR'}, str(err))
+                return {'CANCELLED'}
+            return {'FINISHED'}
+        if r.state == jobs.ERROR:
+            self.report({'ERROR'}, str(r.error))
+            if not isinstance(r.error, _core.CWFError):
+                raise r.error
+        else:
+            self.report({'WARNING'}, "Keyframes from the deformation cancelled")
+        return {'CANCELLED'}
+
+
+class CWF_OT_keyframes_from_deformation(_DeformationJob, bpy.types.Operator):
+    """Generate wrinkle keyframes every Step frames from where and how the animated base
+    compresses (replaces only earlier deformation keyframes in the range)"""
+    bl_idname = "cwf.keyframes_from_deformation"
+    bl_label = "Keyframes from Deformation"
+    frame_start: IntProperty(name="Start", default=-1, description="First frame (-1: scene start)")
+    frame_end: IntProperty(name="End", default=-1, description="Last frame (-1: scene end)")
+    step: IntProperty(name="Step", default=5, min=1, description="Frames between keyframes")
+    wavelength: FloatProperty(name="Wavelength", default=0.0, min=0.0, subtype='DISTANCE',
+                              description="On the deformed surface, scene units (0: the "
+                                          "object's default)")
+    vertex_group: StringProperty(name="Vertex Group", description="Optional weights")
+    vertex_group_mode: EnumProperty(name="Weights", items=VERTEX_GROUP_MODES,
+                                    default='AMPLITUDE')
+    wavelength_factor: FloatProperty(name="Wavelength Factor", default=2.0, min=1e-3,
+                                     description="Wavelength factor at weight 1")
+    amplitude_mode: EnumProperty(name="Amplitude", items=AMPLITUDE_MODES, default='LENGTH')
+    amplitude: FloatProperty(name="Amplitude Value", default=0.0, min=0.0, subtype='DISTANCE',
+                             description="Constant: the amplitude (0: the object's default); "
+                                         "Keep Length: the cap (0: none)")
+
+    def runs(self, context, ob):
+        sc = context.scene
+        return [deformation.resolve_settings(
+            ob, sc, None if self.frame_start < 0 else self.frame_start,
+            None if self.frame_end < 0 else self.frame_end, self.step, self.wavelength or None,
+            self.vertex_group, self.vertex_group_mode, self.wavelength_factor,
+            self.amplitude_mode, self.amplitude or None)]
+
+    def draw(self, context):
+        col = self.layout.column()
+        col.use_property_split = True
+        for name in ("frame_start", "frame_end", "step", "wavelength", "amplitude_mode",
+                     "amplitude"):
+            col.prop(self, name)
+        col.prop_search(self, "vertex_group", context.object, "vertex_groups")
+        col.prop(self, "vertex_group_mode")
+        col.prop(self, "wavelength_factor")
+
+    def invoke(self, context, event):
+        if bpy.app.background or context.window is None:
+            return self.execute(context)
+        self._modal = True
+        return context.window_manager.invoke_props_dialog(self)
+
+    def execute(self, context):
+        if self._modal and not bpy.app.background:
+            return self.start(context)
+        return super().execute(context)
+
+
+class CWF_OT_keyframes_regenerate(_DeformationJob, bpy.types.Operator):
+    """Re-generate the deformation keyframes with their settings (after the animation
+    changed); keyframes of other kinds are kept"""
+    bl_idname = "cwf.keyframes_regenerate"
+    bl_label = "Regenerate Deformation Keyframes"
+
+    def runs(self, context, ob):
+        runs = deformation.stored_runs(ob)
+        if not runs:
+            raise _core.CWFError(f"object '{ob.name}': has no keyframes generated from the "
+                                 "deformation")
+        return runs
+
+    def invoke(self, context, event):
+        if bpy.app.background or context.window is None:
+            return self.execute(context)
+        return self.start(context)
+
+
+CLASSES = (CWF_OT_keyframes_from_deformation, CWF_OT_keyframes_regenerate)
