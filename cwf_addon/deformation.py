@@ -271,11 +271,14 @@ def apply(obj, inputs, results, scene=None):
         others = {k.frame for k in s.keyframes if k.kind != KIND}
         new = {f: c for f, c in kfs if f not in others}
         done.skipped += [f for f, _ in kfs if f in others]
-        stale = [k for k in s.keyframes if k.kind == KIND
+        # by uid: an item reference points at a position of the collection, which shifts
+        # when an item before it is removed
+        stale = [(k.uid, k.frame) for k in s.keyframes if k.kind == KIND
                  and st.frame_start <= k.frame <= st.frame_end and k.frame not in new]
-        for item in stale:
-            done.removed.append(item.frame)
-            storage.remove_keyframe(obj, item)
+        for uid, frame in stale:
+            storage.remove_keyframe(obj, next(i for i, k in enumerate(s.keyframes)
+                                              if k.uid == uid))
+            done.removed.append(frame)
         for f, c in new.items():
             i = storage.add_keyframe(obj, f, c, kind=KIND, mesh=mesh)
             s.keyframes[i][SETTINGS_KEY] = st.as_dict()
