@@ -97,7 +97,10 @@ def length_preserving_amplitude(stretch, wavelength, critical_strain=0.0):
             g, dg = _slope(x)
             step = (g - t) / dg
             x = np.maximum(x - step, 0.5 * x)
-            if np.all((np.abs(step) <= 1e-12 * x) | (np.abs(g - t) <= 4e-16 * t)):
+            # converged, or the step is at the round-off floor of g (≈ 1e-15·t / g'):
+            # near s = 1 − ε_c, g' ≈ q/2 is small and 1e-12·q is below that floor
+            floor = np.maximum(1e-12 * x, 1e-14 * t / dg)
+            if np.all((np.abs(step) <= floor) | (np.abs(g - t) <= 4e-16 * t)):
                 break
         else:
             raise SolverError(f"length_preserving_amplitude: Newton did not converge in "

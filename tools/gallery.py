@@ -11,7 +11,10 @@ OpenImageDenoise when the bpy module has it:
   columns t = 0, ¼, ½, ¾, 1; ``fig8_plot.png`` — per-frame mean amplitude (top) and
   frame-to-frame change ⟨|z̃_{t+1} − z̃_t|²⟩ (bottom) of the three (red, blue, green);
 * ``profiles.png`` — Sine, Fold, Crease, Ridge (sharpness 1) and a Custom curve on the
-  same patch, a plane wave of three wavelengths (core/profiles.py).
+  same patch, a plane wave of three wavelengths (core/profiles.py);
+* ``deformation.png`` — wrinkles generated from the deformation (core/deformation.py,
+  issue 15): a sleeve bending at the elbow (keyframes every 5 frames, CWF interpolation,
+  frames 0–20 by 5) and a twisted sleeve.
 
 Everything is computed with the core directly and the geometry made with bpy directly (no
 add-on operators). ``--tiny`` is a seconds-long configuration for the test
@@ -53,10 +56,11 @@ class Config:
     plane_levels: int
     fig8_frames: int
     still_width: int     # width of fig8_methods.png and profiles.png
+    sleeve: tuple = (40, 28, 2)   # deformation.png: vertices around, rows, Loop levels
 
 
 FULL = Config((400, 300), 12, 3, 26, None, 4, 24, 2, 25, 1600)
-TINY = Config((96, 72), 1, 1, 3, 4, 3, 8, 1, 5, 240)
+TINY = Config((96, 72), 1, 1, 3, 4, 3, 8, 1, 5, 240, (12, 8, 1))
 
 
 # ------------------------------------------------------------------ bpy scene helpers
@@ -330,11 +334,88 @@ def profiles(cfg, out, work, log):
     log(f"profiles: rendered {w}x{h} ({time.perf_counter() - t0:.1f} s)")
 
 
+def _sleeve(n_around, n_up, height=2.0, radius=0.5):
+    """Open cylinder along z: (n_around (n_up + 1), 3) positions and outward triangles."""
+    t = np.arange(n_around) * 2 * np.pi / n_around
+    h = np.linspace(0.0, height, n_up + 1)
+    V = np.stack([np.tile(radius * np.cos(t), h.size), np.tile(radius * np.sin(t), h.size),
+                  np.repeat(h, n_around)], 1)
+    i, j = np.meshgrid(np.arange(n_up), np.arange(n_around), indexing="ij")
+    a = (i * n_around + j).ravel()
+    b = (i * n_around + (j + 1) % n_around).ravel()
+    F = np.concatenate([np.stack([a, b, b + n_around], 1), np.stack([a, b + n_around, a + n_around], 1)])
+    return V, F.astype(np.int64)
+
+
+def _elbow(V, angle, width=0.3):
+    """Two-bone linear blend skin: the upper half turns by ``angle`` about the x axis
+    through (0, 0, 1), weights blended smoothly over |z − 1| < width."""
+    w = np.clip((V[:, 2] - (1 - width)) / (2 * width), 0, 1)
+    w = w * w * (3 - 2 * w)
+    c, s = np.cos(angle), np.sin(angle)
+    R = np.array([[1, 0, 0], [0, c, s], [0, -s, c]])
+    return (1 - w)[:, None] * V + w[:, None] * ((V - [0, 0, 1]) @ R.T + [0, 0, 1])
+
+
+def _twisted(V, turn, height=2.0):
+    t = turn * V[:, 2] / height
+    c, s = np.cos(t), np.sin(t)
+    return np.stack([c * V[:, 0] - s * V[:, 1], s * V[:, 0] + c * V[:, 1], V[:, 2]], 1)
+
+
+def deformation(cfg, out, work, log):
+    """deformation.png: wrinkles generated from the deformation (issue 15): a sleeve bent
+    at the elbow, keyframes every 5 frames (core.deformation) interpolated by the CWF
+    solve, frames 0, 5, 10, 15, 20; then a twisted sleeve (one keyframe)."""
+    from core.deformation import keyframe_from_deformation, keyframes_from_deformation
+    from core.mesh import TriMesh
+    from core.subdivision import Upsampler
+    Keyframe, interpolate_keyframes, _ = _interp()
+    t0 = time.perf_counter()
+    n_around, n_up, levels = cfg.sleeve
+    V0, F = _sleeve(n_around, n_up)
+    lam = 0.16
+    frames = np.arange(0, 21, 5)
+    pos = {int(f): _elbow(V0, -1.1 * f / 20) for f in range(21)}      # bends towards −y
+    kfs = keyframes_from_deformation(V0, F, frames, [pos[int(f)] for f in frames], lam)
+    mesh = TriMesh(V0, F)
+    seq = interpolate_keyframes(mesh, kfs)
+    twist = _twisted(V0, 0.5)
+    tk = keyframe_from_deformation(V0, F, twist, lam)
+    log(f"deformation: {len(kfs)} keyframes + interpolation + twist "
+        f"({time.perf_counter() - t0:.1f} s)")
+    up = Upsampler(mesh, levels)
+    shapes = []
+    for f in frames:
+        i = int(f - frames[0])
+        r = up(seq.omega[i], None, seq.amp[i] * seq.z[i])
+        X = up.fine_positions(pos[int(f)])
+        shapes.append(X + r.z.real[:, None] * up.fine_normals(X))
+    r = up(tk.omega, None, tk.amp * tk.z)
+    X = up.fine_positions(twist)
+    shapes.append(X + r.z.real[:, None] * up.fine_normals(X))
+    scene = _reset()
+    w = min(cfg.still_width, 800)                    # a small strip
+    h = int(round(w * 0.3))
+    _render_settings(scene, (w, h), cfg.samples)
+    _world_and_sun(scene, (math.radians(60), 0, math.radians(-60)), 4.0)
+    mat = _material("cloth", (0.35, 0.45, 0.7))
+    gap = 2.2
+    for c, Y in enumerate(shapes):
+        _mesh_object(scene, f"sleeve_{c}", Y, up.F, mat, (0, (c - 2.5) * gap, 0))
+    # looking along −x at the y–z plane of the bend, the inner side (−y) faces left
+    _camera(scene, (10, 0, 1.0), (math.radians(90), 0, math.radians(90)),
+            ortho_scale=len(shapes) * gap)
+    _atomic_copy(_render(scene, work / "deformation.png"), out / "deformation.png")
+    log(f"deformation: rendered {w}x{h} ({time.perf_counter() - t0:.1f} s)")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description="Render the README gallery into docs/img.")
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "img")
     ap.add_argument("--tiny", action="store_true", help="seconds-long configuration (tests)")
-    ap.add_argument("--only", choices=("bunny", "fig8", "profiles"), action="append")
+    ap.add_argument("--only", choices=("bunny", "fig8", "profiles", "deformation"),
+                    action="append")
     args = ap.parse_args(argv)
     os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="cwf-gallery-"))
     cfg = TINY if args.tiny else FULL
@@ -345,7 +426,7 @@ def main(argv=None):
         print(f"[{time.perf_counter() - t0:6.1f} s] {msg}", flush=True)
 
     with tempfile.TemporaryDirectory(prefix="cwf-gallery-") as work:
-        for name in args.only or ("bunny", "fig8", "profiles"):
+        for name in args.only or ("bunny", "fig8", "profiles", "deformation"):
             globals()[name](cfg, args.out, Path(work), log)
     log(f"gallery written to {args.out}")
     return 0

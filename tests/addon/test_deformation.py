@@ -358,3 +358,18 @@ def test_operators_panel_and_modal_job_pieces(ext):
     r = jobs.JobRunner(lambda p, c: d.compute(inputs, p, c)).start()
     assert r.wait(120) == jobs.DONE and r.fraction == 1.0
     assert d.apply(ob, inputs, r.result).written == [1, 6, 11]
+
+
+def test_authoring_doc_sleeve_script_runs(ext, capsys):
+    import re
+    from pathlib import Path
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "authoring.md").read_text()
+    code = next(b for b in re.findall(r"```python\n(.*?)```", doc, re.S)
+                if "keyframes_from_deformation" in b)
+    ob, V0, F = _tube(ext, 24, 16, name="Sleeve")
+    _elbow(ext, ob, V0, {1: 0.15, 21: 0.6})
+    exec(compile(code.replace("bl_ext.user_default.complex_wrinkle_fields", ext.__name__),
+                 "authoring.md", "exec"), {})
+    out = capsys.readouterr().out.strip().splitlines()
+    assert out[-2:] == ["[1, 6, 11, 16, 21]"] * 2
+    assert ob.cwf.result is not None and len(markers()) == 5

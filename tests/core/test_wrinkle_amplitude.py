@@ -66,3 +66,13 @@ def test_wrinkle_amplitude_modes():
         wrinkle_amplitude(s, 0.3, "x")
     with pytest.raises(CWFError, match="amplitude: expected a number >= 0, got -1"):
         wrinkle_amplitude(s, 0.3, "constant", -1)
+
+
+def test_newton_converges_just_past_the_critical_strain():
+    """Just past s = 1 − ε_c, g' ≈ q/2 is small and the Newton step stalls at the round-off
+    floor of g (s = 0.998862201036907 with ε_c = 1e-3 once raised SolverError)."""
+    s = np.r_[0.998862201036907, np.random.default_rng(3).uniform(0.99, 0.999, 20000)]
+    a = length_preserving_amplitude(s, 0.2, 1e-3)
+    q = 2 * np.pi * a / 0.2
+    target = (1 - 1e-3) / s
+    np.testing.assert_allclose(sinusoid_length_ratio(q), target, rtol=1e-14)
