@@ -18,6 +18,7 @@ else:                                   # top-level cwf_addon
     core = _import_module("core")
 
 cwf = _import_module(".cwf", core.__name__)
+deformation = _import_module(".deformation", core.__name__)
 design = _import_module(".design", core.__name__)
 edit = _import_module(".edit", core.__name__)
 errors = _import_module(".errors", core.__name__)
