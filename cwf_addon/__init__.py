@@ -29,8 +29,8 @@ def is_registered():
 
 def register(cli=True):
     import bpy
-    from . import api, cache, migrate, props  # noqa: F401  (api imports the rest)
-    class_registrar(props.CLASSES)[0]()
+    from . import api, cache, migrate, preferences, props  # noqa: F401  (api imports the rest)
+    class_registrar(props.CLASSES + preferences.CLASSES)[0]()
     bpy.types.Object.cwf = bpy.props.PointerProperty(type=props.CWFObjectSettings)
     bpy.types.Scene.cwf = bpy.props.PointerProperty(type=props.CWFSceneSettings)
     bpy.app.handlers.load_post.append(_on_load_post)
@@ -43,7 +43,7 @@ def register(cli=True):
 
 def unregister():
     import bpy
-    from . import cache, props
+    from . import cache, preferences, props
     if _state["cli"] is not None:
         bpy.utils.unregister_cli_command(_state["cli"])
         _state["cli"] = None
@@ -51,7 +51,7 @@ def unregister():
         bpy.app.handlers.load_post.remove(_on_load_post)
     del bpy.types.Scene.cwf
     del bpy.types.Object.cwf
-    class_registrar(props.CLASSES)[1]()
+    class_registrar(props.CLASSES + preferences.CLASSES)[1]()
     cache.clear()
 
 

@@ -18,7 +18,10 @@ Preview
 Objects and data sets
     make_cwf, cwf_from_full_z, object_from_arrays, import_reference, reference_interp_options
 Bake
-    bake_object (headless), plus :mod:`cwf_addon.bake` for the job pieces
+    bake_object (headless), plus :mod:`cwf_addon.bake` for the job pieces; estimate_bake
+    (memory and time before the work), clear_bake, is_our_result
+Edit keyframes
+    record_edit_values, keyframe_edit_values
 """
 from __future__ import annotations
 
@@ -27,6 +30,9 @@ import numpy as np
 from . import _core, bridge, keyframes, storage
 from .arrows import add_source, remove_source, set_source  # noqa: F401  (re-exports)
 from .bake import bake_object  # noqa: F401
+from .cost import estimate_object as estimate_bake  # noqa: F401
+from .keyframes import keyframe_edit_values, record_edit_values  # noqa: F401
+from .result import clear_bake, is_our_result  # noqa: F401
 from .keyframes import (collect_wrinkle_keyframes, duplicate_keyframe,  # noqa: F401
                         follow_sources, jump_to_keyframe, move_keyframe, remove_keyframe)
 from .preview import is_preview, update_preview  # noqa: F401

@@ -26,7 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import _core, bridge, cache, fcurves, pc2, regions, shapekeys
+from . import _core, bridge, cache, cost, fcurves, pc2, profile, regions, result as \
+    result_object, shapekeys
 from .keyframes import collect_wrinkle_keyframes
 
 RESULT_SUFFIX = "_wrinkles"
@@ -58,6 +59,7 @@ class BakeInput:
     attr_frame: int | None = None
     interp_options: dict = field(default_factory=dict)
     precision: str = "double"
+    profiles: list | None = None     # k core.profiles.Profile (per frame), None = Sine
 
 
 @dataclass
@@ -76,6 +78,7 @@ class BakeResult:
     phase: np.ndarray
     core_seconds: float = 0.0
     timings: dict = field(default_factory=dict)
+    profile_warning: str | None = None
 
 
 # ---------------------------------------------------------------- plain logic
@@ -174,32 +177,42 @@ def compute(inp: BakeInput, progress, should_cancel):
     amp = np.empty((k, nf), dtype=np.float32)
     phase = np.empty((k, nf), dtype=np.float32)
     s = float(inp.scale)
+    profiles = inp.profiles if inp.profiles is not None else [None] * k
+    if len(profiles) != k:
+        raise _core.CWFError(f"profiles: expected {k} frames, got {len(profiles)}")
+    warning = None
     t2 = time.perf_counter()
-    prev = None
+    prev = prev_profile = None
     for i in range(k):
         if should_cancel():
             raise _core.Cancelled()
-        c = seq[i]
-        if prev is not None and c is prev:
-            positions[i], amp[i], phase[i] = positions[i - 1], amp[i - 1], phase[i - 1]
+        c, prof = seq[i], profiles[i]
+        same = prev is not None and c is prev
+        if same:
+            amp[i], phase[i] = amp[i - 1], phase[i - 1]
         else:
             # Full z = a·z̃ with amp=None: z̃ of interpolated frames is not unit (the CWF
             # model), and the reference upsamples exactly a·z̃ (ALGORITHMS.md B.1).
             r = up(c.omega, None, np.asarray(c.amp) * np.asarray(c.z), precision=inp.precision)
-            zr = r.z.real
             amp[i] = r.amp
             phase[i] = np.angle(r.z)
         if inp.deformed is not None:
             X = up.fine_positions(inp.deformed[i])
-            positions[i] = X + (s * zr)[:, None] * up.fine_normals(X)
-        elif prev is None or c is not prev:
-            positions[i] = Vf + (s * zr)[:, None] * np.asarray(up.N)
-        prev = c
+            h = r.z.real if prof is None else prof.height(r.z)   # a·P(φ); Sine: Re z'
+            positions[i] = X + (s * h)[:, None] * up.fine_normals(X)
+        elif same and prof is prev_profile:
+            positions[i] = positions[i - 1]
+        else:
+            positions[i] = r.wrinkled(s, prof)   # V + s·a·P(φ)·N (Sine: bit for bit)
+        if warning is None and prof is not None and not prof.is_sine:
+            warning = profile.resolution_message(prof, r) or ""
+        prev, prev_profile = c, prof
         progress(0.6 + 0.4 * (i + 1) / k, f"frame {frames[i]} ({i + 1}/{k})")
     timings["upsample"] = time.perf_counter() - t2
     return BakeResult(frames=frames, Vf=Vf.astype(np.float32), Ff=Ff.astype(np.int32),
                       positions=positions, amp=amp, phase=phase,
-                      core_seconds=time.perf_counter() - t0, timings=timings)
+                      core_seconds=time.perf_counter() - t0, timings=timings,
+                      profile_warning=warning or None)
 
 
 # ---------------------------------------------------------------- Blender side
@@ -208,7 +221,7 @@ def result_name(obj):
 
 
 def gather(obj, scene=None, frames=None, levels=None, pc2_path=None, use_pc2=None,
-           sequence=None, deform=None, interp_options=None, precision=None):
+           sequence=None, deform=None, interp_options=None, precision=None, max_memory=None):
     """Read a :class:`BakeInput` from ``obj`` (main thread; the scene is left unchanged).
 
     Parameters
@@ -223,21 +236,24 @@ def gather(obj, scene=None, frames=None, levels=None, pc2_path=None, use_pc2=Non
         :func:`region_labels`; ``ratios``, ``guide_frames``, ``solver``, …)
     precision : 'double' | 'single' or None (object setting ``use_single_precision``):
         arithmetic of the per-frame upsampling (core.subdivision.Upsampler)
+    max_memory : bytes or None (the add-on preference): the bake is refused before any
+        heavy work if its estimate (:mod:`cwf_addon.cost`) is larger
     """
     import bpy
     scene = bpy.context.scene if scene is None else scene
     if obj is None or obj.type != 'MESH':
         raise _core.CWFError("object: expected a mesh object")
     s = obj.cwf
+    settings_range = (s.frame_start, s.frame_end) if s.use_frame_range else None
+    fr = frames_to_bake((scene.frame_start, scene.frame_end), settings_range, frames)
+    # cost control first: nothing heavy (edit solves, frame evaluation) before the budget check
+    levels = cost.check_levels(s.levels if levels is None else int(levels))
+    cost.check(cost.estimate_object(obj, fr, levels, deform),
+               cost.max_memory() if max_memory is None else max_memory, f"object '{obj.name}'")
     mesh = bridge.mesh_to_trimesh(obj)
     keyframes = wrinkle_keyframes(obj, mesh) if sequence is None else []
     if sequence is None and not keyframes:
         raise _core.CWFError(f"object '{obj.name}': has no wrinkle keyframes (add one first)")
-    settings_range = (s.frame_start, s.frame_end) if s.use_frame_range else None
-    fr = frames_to_bake((scene.frame_start, scene.frame_end), settings_range, frames)
-    levels = s.levels if levels is None else int(levels)
-    if levels < 0:
-        raise _core.CWFError(f"levels: expected an integer >= 0, got {levels}")
     use_pc2 = s.use_pc2 if use_pc2 is None else bool(use_pc2)
     if pc2_path is not None:
         use_pc2 = True
@@ -260,12 +276,16 @@ def gather(obj, scene=None, frames=None, levels=None, pc2_path=None, use_pc2=Non
     options = dict(interp_options or {})
     if sequence is None and len(keyframes) > 1 and "region" not in options:
         options["region"] = region_labels(obj, mesh)
+    if sequence is None and "guide_frames" not in options:
+        g = cost.guide_frames([f for f, _ in keyframes], s.solve_every)
+        if g is not None:
+            options["guide_frames"] = g
     return BakeInput(name=obj.name, V=np.array(mesh.V), F=np.array(mesh.F),
                      keyframes=keyframes, frames=fr, levels=levels,
                      scale=float(s.displacement_scale), deformed=deformed, sequence=sequence,
                      pc2_path=path, frame_attributes=bool(s.store_frame_attributes),
                      attr_frame=int(scene.frame_current), interp_options=options,
-                     precision=precision)
+                     precision=precision, profiles=profile.profiles_at(obj, fr))
 
 
 def region_labels(obj, mesh):
@@ -393,13 +413,15 @@ def write(obj, inp: BakeInput, result: BakeResult, scene=None):
     if created["action"] is not None:
         created["action"].name = f"{name}_frames"
     obj.cwf.result = ob
+    result_object.hide_base(obj)
+    profile.remember_warning(obj.name, result.profile_warning)
     result.timings["write"] = time.perf_counter() - t0
     return ob
 
 
 def bake_object(obj, frames=None, levels=None, pc2_path=None, use_pc2=None, sequence=None,
                 progress=None, should_cancel=None, scene=None, deform=None,
-                interp_options=None, precision=None):
+                interp_options=None, precision=None, max_memory=None):
     """Gather, compute and write in this thread; returns (result object, BakeResult).
 
     ``progress(fraction, message)`` and ``should_cancel()`` as in :mod:`cwf_addon.jobs`."""
@@ -407,7 +429,7 @@ def bake_object(obj, frames=None, levels=None, pc2_path=None, use_pc2=None, sequ
     should_cancel = (lambda: False) if should_cancel is None else should_cancel
     inp = gather(obj, scene=scene, frames=frames, levels=levels, pc2_path=pc2_path,
                  use_pc2=use_pc2, sequence=sequence, deform=deform,
-                 interp_options=interp_options, precision=precision)
+                 interp_options=interp_options, precision=precision, max_memory=max_memory)
     result = compute(inp, progress, should_cancel)
     ob = write(obj, inp, result, scene=scene)
     return ob, result

@@ -6,7 +6,7 @@ One handler, :func:`main` (``argv -> int``), serves both: Blender calls
 
 Commands
 --------
-``bake --object NAME [--blend FILE] [--frames A:B] [--levels N] [--pc2 PATH] [--single] [--out OUT.blend]``
+``bake --object NAME [--blend FILE] [--frames A:B] [--levels N] [--pc2 PATH] [--single] [--max-memory SIZE] [--out OUT.blend]``
     Bake the object's wrinkle keyframes. Without ``--out`` the open file is saved in place.
 ``bake-data DATA.json --out OUT.blend [--frames A:B] [--levels N] [--pc2 PATH] [--single] [--name NAME]``
     Import a reference-format data set into an empty file (mesh, keyframe 0, data.json's
@@ -65,6 +65,9 @@ def _common(p):
     p.add_argument("--single", action="store_true",
                    help="upsample in single precision (faster; default: the object's setting, "
                         "double for bake-data)")
+    p.add_argument("--max-memory", metavar="SIZE",
+                   help="refuse a bake estimated to need more memory, e.g. 4G or 512M "
+                        "(default: the add-on preference, else half the physical memory)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
 
 
@@ -97,6 +100,10 @@ def _check_out(out):
     return out
 
 
+def _max_memory(args):
+    return _core.core.budget.parse_size(args.max_memory) if args.max_memory else None
+
+
 def _frames(args):
     from .bake import parse_frames
     return parse_frames(args.frames) if args.frames else None
@@ -107,6 +114,7 @@ def _run_bake(args):
     from . import bake, jobs
     out = _check_out(args.out)
     frames = _frames(args)
+    max_memory = _max_memory(args)
     if args.blend:
         blend = Path(args.blend)
         if not blend.is_file():
@@ -122,7 +130,8 @@ def _run_bake(args):
     progress = (lambda f, m="": None) if args.quiet else jobs.print_progress()
     t0 = time.perf_counter()
     ob, res = bake.bake_object(obj, frames=frames, levels=args.levels, pc2_path=args.pc2,
-                               progress=progress, precision="single" if args.single else None)
+                               progress=progress, precision="single" if args.single else None,
+                               max_memory=max_memory)
     target = _save_blend(out if out is not None else bpy.data.filepath)
     k = res.frames.size
     print(f"baked {ob.name}: {k} frames {res.frames[0]}..{res.frames[-1]}, "
@@ -136,6 +145,7 @@ def _run_bake_data(args):
     from . import api, bake, jobs
     out = _check_out(args.out)
     frames = _frames(args)
+    max_memory = _max_memory(args)
     data = Path(args.data_json)
     if not data.is_file():
         raise _core.CWFError(f"DATA.json: no such file {data}")
@@ -147,7 +157,8 @@ def _run_bake_data(args):
     options = api.reference_interp_options(data, obj)
     ob, res = bake.bake_object(obj, frames=frames, levels=args.levels, pc2_path=args.pc2,
                                progress=progress, interp_options=options,
-                               precision="single" if args.single else None)
+                               precision="single" if args.single else None,
+                               max_memory=max_memory)
     target = _save_blend(out)
     print(f"baked {ob.name}: {res.frames.size} frames {res.frames[0]}..{res.frames[-1]}, "
           f"{res.Vf.shape[0]} vertices; saved {target} ({time.perf_counter() - t0:.1f} s)",
@@ -177,6 +188,10 @@ def main(argv=None, standalone=False):
         return 2
     except _core.CWFError as err:
         print(f"error: {err}", file=sys.stderr)
+        return 2
+    except MemoryError:
+        print("error: the bake ran out of memory: use fewer --levels, fewer --frames or a "
+              "lower --max-memory to refuse such jobs early", file=sys.stderr)
         return 2
     except (KeyboardInterrupt, _core.Cancelled):
         print("error: cancelled", file=sys.stderr)

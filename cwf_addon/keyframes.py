@@ -5,7 +5,16 @@ The arrays are stored by :mod:`cwf_addon.storage`; what a keyframe is made of fo
 :mod:`cwf_addon.planners` (a ``DESIGNED``/``IMPORTED`` keyframe is a base, an ``EDIT``
 keyframe the edit of the base before it with the regions' parameters at its frame). The
 sources belong to the object: editing them re-designs the *active* keyframe if it is a
-designed one (:func:`follow_sources`). Every function reads and computes first and writes
+designed one (:func:`follow_sources`).
+
+An ``EDIT`` keyframe keeps what the artist set: when it is added, each region's edit values
+in force (rotate angle, frequency scale, amplitude scale) are recorded on the keyframe
+(``item.edit_values``), so moving a region slider later changes only keyframes added later.
+The recorded values are used unless the parameter is keyed (animated): a keyed parameter
+takes the F-curve's value at the keyframe's frame, as before (docs/authoring.md). Edit the
+active keyframe's values in the Keyframes panel, or re-record the current sliders with
+:func:`record_edit_values`. Keyframes saved before this version have no recorded values and
+use the regions' current values. Every function reads and computes first and writes
 after success, so an error leaves the scene untouched.
 """
 from __future__ import annotations
@@ -14,7 +23,7 @@ import numpy as np
 
 from . import _core, arrows, bridge, regions, storage
 from .markers import scene_or_context, sync_markers
-from .planners import plan_wrinkle_keyframes
+from .planners import EDIT_PARAMS, plan_wrinkle_keyframes
 
 
 # ---------------------------------------------------------------- the keyframe list
@@ -36,19 +45,77 @@ def add_keyframe(obj, frame, cwf=None, kind=None, scene=None, mesh=None, replace
     int   the keyframe's index (the list stays sorted by frame)
     """
     mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
+    values = None
     if cwf is None:
         kind = 'DESIGNED' if kind is None else kind
         if kind == 'DESIGNED':
             cwf = design_keyframe(obj, mesh)
         elif kind == 'EDIT':
-            cwf = edit_keyframe(obj, mesh, base_before(obj, frame, mesh), frame)
+            values = regions.region_values_at(obj, frame)
+            cwf = edit_keyframe(obj, mesh, base_before(obj, frame, mesh), frame, values=values)
         else:
             raise _core.CWFError(f"kind: expected 'DESIGNED' or 'EDIT' without arrays, "
                                  f"got {kind!r}")
     kind = 'IMPORTED' if kind is None else kind
     i = storage.add_keyframe(obj, frame, cwf, kind=kind, mesh=mesh, replace=replace)
+    _store_edit_values(obj, storage.settings(obj).keyframes[i],
+                       values if kind == 'EDIT' and values is not None else None)
     sync_markers(obj, scene)
     return i
+
+
+# ---------------------------------------------------------------- recorded edit values
+def _store_edit_values(obj, item, values):
+    """Record ``values`` ([{param: float}] per region, :func:`regions.region_values_at`) on
+    ``item``; None clears them."""
+    item.edit_values.clear()
+    item.has_edit_values = values is not None
+    for r, vals in zip(storage.settings(obj).regions, values or ()):
+        e = item.edit_values.add()
+        e.name = r.name
+        for p in EDIT_PARAMS:
+            setattr(e, p, vals[p])
+
+
+def record_edit_values(obj, index, frame=None):
+    """Record the regions' current values (keyed ones at the keyframe's frame) on the EDIT
+    keyframe ``index``: what the artist sees on the sliders becomes this keyframe's edit."""
+    s = storage.settings(obj)
+    _check_index(s, index)
+    item = s.keyframes[index]
+    if item.kind != 'EDIT':
+        raise _core.CWFError(f"keyframe at frame {item.frame}: only an Edit keyframe has edit "
+                             f"values (this one is {item.kind.title()})")
+    mesh = bridge.mesh_to_trimesh(obj)
+    values = regions.region_values_at(obj, item.frame)
+    cwf = edit_keyframe(obj, mesh, base_before(obj, item.frame, mesh), item.frame,
+                        values=values)
+    storage.set_keyframe_arrays(obj, item, cwf, mesh=mesh)
+    _store_edit_values(obj, item, values)
+
+
+def keyframe_edit_values(obj, item, curves=None):
+    """[{param: float}] per region for the EDIT keyframe ``item``: keyed parameters at its
+    frame, else the value recorded on the keyframe (matched by region name, in order), else
+    the region's current value (keyframes without recorded values)."""
+    curves = regions.edit_param_fcurves(obj) if curves is None else curves
+    values = regions.region_values_at(obj, item.frame, curves)
+    if not item.has_edit_values:
+        return values
+    recorded = {}
+    for e in item.edit_values:
+        recorded.setdefault(e.name, []).append(e)
+    seen = {}
+    for i, (r, vals) in enumerate(zip(storage.settings(obj).regions, values)):
+        j = seen.get(r.name, 0)
+        seen[r.name] = j + 1
+        entries = recorded.get(r.name, ())
+        if j >= len(entries):
+            continue
+        for p in EDIT_PARAMS:
+            if (i, p) not in curves:
+                vals[p] = float(getattr(entries[j], p))
+    return values
 
 
 def remove_keyframe(obj, index, scene=None):
@@ -69,7 +136,18 @@ def duplicate_keyframe(obj, index, frame=None, scene=None):
             frame += 1
     elif int(frame) in used:
         raise _core.CWFError(f"frame: object '{obj.name}' already has a keyframe at frame {frame}")
+    src = s.keyframes[index]
+    values = ([{p: float(getattr(e, p)) for p in EDIT_PARAMS} for e in src.edit_values]
+              if src.has_edit_values else None)
+    names = [e.name for e in src.edit_values]
     i = storage.duplicate_keyframe(obj, index, int(frame))
+    new = storage.settings(obj).keyframes[i]
+    new.has_edit_values = values is not None
+    for name, vals in zip(names, values or ()):
+        e = new.edit_values.add()
+        e.name = name
+        for p, v in vals.items():
+            setattr(e, p, v)
     sync_markers(obj, scene)
     return i
 
@@ -119,10 +197,12 @@ def design_keyframe(obj, mesh):
     return arrows.design_from_sources(_core.design, mesh, sources)
 
 
-def edit_keyframe(obj, mesh, base, frame, curves=None, solver=None):
-    """``core.cwf.CWF``: the §6.2 edit of ``base`` (a CWF) by the regions at ``frame``."""
+def edit_keyframe(obj, mesh, base, frame, curves=None, solver=None, values=None):
+    """``core.cwf.CWF``: the §6.2 edit of ``base`` (a CWF) by the regions at ``frame``
+    (``values``: [{param: float}] per region, default their values at ``frame``)."""
     k = _core.edit.edit_keyframe(mesh, base.omega, base.amp, base.z,
-                                 regions.region_edits(obj, mesh, frame, curves), solver=solver)
+                                 regions.region_edits(obj, mesh, frame, curves, values),
+                                 solver=solver)
     return _core.cwf.CWF(np.asarray(k.omega), np.asarray(k.amp), np.asarray(k.z))
 
 
@@ -156,9 +236,10 @@ def follow_sources(obj, mesh=None):
 def collect_wrinkle_keyframes(obj, mesh=None):
     """All wrinkle keyframes of ``obj`` for a bake: list of (frame, core.cwf.CWF), by frame.
 
-    Base keyframes give their stored arrays; EDIT keyframes and every F-curve key on a
-    region edit parameter give the edit of the preceding base keyframe with the parameters
-    at that frame (:func:`cwf_addon.planners.plan_wrinkle_keyframes`). Reads only. Raises
+    Base keyframes give their stored arrays; EDIT keyframes give the edit of the preceding
+    base keyframe with their recorded values (:func:`keyframe_edit_values`), and every
+    F-curve key on a region edit parameter the edit with the parameters at that frame
+    (:func:`cwf_addon.planners.plan_wrinkle_keyframes`). Reads only. Raises
     TopologyMismatchError if a keyframe was made on another topology.
     """
     mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
@@ -166,6 +247,7 @@ def collect_wrinkle_keyframes(obj, mesh=None):
     curves = regions.edit_param_fcurves(obj)
     plan = plan_wrinkle_keyframes([(f, k) for f, k, _ in stored], regions.param_key_frames(obj))
     by_frame = {f: c for f, _, c in stored}
+    edit_items = {k.frame: k for k in storage.settings(obj).keyframes if k.kind == 'EDIT'}
     solver = None
     out = []
     for p in plan:
@@ -174,7 +256,9 @@ def collect_wrinkle_keyframes(obj, mesh=None):
             continue
         if solver is None:
             solver = _core.stripes.StripeSolver(mesh)
+        item = edit_items.get(p.frame)
+        values = None if item is None else keyframe_edit_values(obj, item, curves)
         out.append((p.frame, edit_keyframe(obj, mesh, by_frame[p.base], p.frame, curves,
-                                           solver)))
+                                           solver, values)))
     return out
 

@@ -6,8 +6,9 @@ first build is expensive); an update writes its positions ``V_f + s·Re(z_f)·N_
 ``foreach_set`` — the same formula as the bake (s = ``displacement_scale``).
 
 Which keyframe is shown (:func:`preview_cwf`): the active keyframe of the list, exactly as the
-bake will use it: an ``EDIT`` keyframe is recomputed from its base with the regions' *current*
-parameters (so dragging a slider shows the edit), a designed or imported one shows its stored
+bake will use it: an ``EDIT`` keyframe is recomputed from its base with its recorded edit
+values (keyed region values at its frame; :func:`cwf_addon.keyframes.keyframe_edit_values`),
+so editing them in the Keyframes panel shows the edit; a designed or imported one shows its stored
 arrays (source edits re-design the active designed keyframe first,
 :func:`cwf_addon.keyframes.follow_sources`). With no keyframe, the sources' design is shown.
 Updates are driven by the operators that change sources, regions or keyframes and, in the
@@ -51,14 +52,19 @@ def preview_cwf(obj, mesh, live=True):
     item = kfs[min(max(s.active_keyframe, 0), len(kfs) - 1)]
     if live and item.kind == 'EDIT' and len(s.regions):
         base = keyframes.base_before(obj, item.frame, mesh)
-        return keyframes.edit_keyframe(obj, mesh, base, item.frame)
+        return keyframes.edit_keyframe(obj, mesh, base, item.frame,
+                                       values=keyframes.keyframe_edit_values(obj, item))
     return storage.get_keyframe_arrays(obj, item, mesh=mesh)
 
 
-def preview_positions(up, cwf, scale):
-    """(n_f, 3) float64 displaced fine positions ``V_f + scale·Re(z_f)·N_f``."""
-    r = up(cwf.omega, cwf.amp, cwf.z)
-    return np.asarray(up.V) + (float(scale) * r.z.real)[:, None] * np.asarray(up.N)
+def preview_positions(up, cwf, scale, profile=None):
+    """(n_f, 3) float64 displaced fine positions ``V_f + scale·a_f·P(φ_f)·N_f``
+    (``UpsampleResult.wrinkled``; the Sine profile, or None, is ``Re z_f``, as the bake)."""
+    return _upsampled(up, cwf).wrinkled(scale, profile)
+
+
+def _upsampled(up, cwf):
+    return up(cwf.omega, cwf.amp, cwf.z)
 
 
 def _ensure_object(obj, up):
@@ -90,11 +96,18 @@ def update_preview(obj, cwf=None, mesh=None):
     from . import bridge, cache
     t0 = time.perf_counter()
     mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
+    from . import cost, profile
+    levels = cost.check_levels(obj.cwf.levels)
+    cost.check(cost.estimate_preview(mesh.n_vertices, levels), cost.max_memory(),
+               f"preview of '{obj.name}'")
     cwf = preview_cwf(obj, mesh) if cwf is None else cwf
+    prof = profile.profile_at(obj)
     tb = time.perf_counter()
-    up = cache.upsampler(mesh, obj.cwf.levels)
+    up = cache.upsampler(mesh, levels)
     tb = time.perf_counter() - tb
-    X = preview_positions(up, cwf, obj.cwf.displacement_scale).astype(np.float32)
+    r = _upsampled(up, cwf)
+    X = r.wrinkled(obj.cwf.displacement_scale, prof).astype(np.float32)
+    profile.remember_warning(obj.name, profile.resolution_message(prof, r))
     ob = _ensure_object(obj, up)
     ob.data.vertices.foreach_set("co", X.ravel())
     ob.data.update()

@@ -25,16 +25,32 @@ from bpy.props import (BoolProperty, CollectionProperty, EnumProperty, FloatProp
 _PATH_OPTIONS = {'PATH_SUPPORTS_BLEND_RELATIVE'} if bpy.app.version >= (4, 5, 0) else set()
 
 KEYFRAME_KINDS = (
-    ("DESIGNED", "Designed", "Designed from the sources (paper §6.1)"),
-    ("EDIT", "Edit", "An edit of the previous keyframe in regions (paper §6.2)"),
-    ("IMPORTED", "Imported", "Arrays imported from a file or set from Python"),
+    ("DESIGNED", "Designed", "Wrinkles made from the object's sources"),
+    ("EDIT", "Edit", "The wrinkles of the keyframe before it, changed inside the regions"),
+    ("IMPORTED", "Imported", "Wrinkles imported from a file or set from a script"),
 )
 
 REGION_OPERATIONS = (
     ("ROTATE", "Rotate", "Rotate the wrinkle direction by an angle"),
     ("ENLARGE", "Scale Frequency", "Scale the frequency (the wavelength divides by the factor)"),
-    ("NONE", "None", "Amplitude change only"),
+    ("NONE", "None", "Change only the wrinkle height (Amplitude Scale)"),
 )
+
+PROFILES = (
+    ("SINE", "Sine", "Smooth, symmetric waves (the classic wrinkle shape)"),
+    ("FOLD", "Fold", "Sharp crests and wide, soft valleys, like cloth folds"),
+    ("CREASE", "Crease", "Narrow, sharp valleys and flat crests, like skin lines or paper "
+                         "creases"),
+    ("RIDGE", "Ridge", "Narrow, sharp crests and flat valleys"),
+    ("CUSTOM", "Custom", "One wave drawn as a curve (Profile Curve)"),
+)
+
+
+def _profile_changed(settings, context):
+    """Profile set to Custom: make sure the object has its Profile Curve."""
+    if settings.profile == 'CUSTOM' and settings.profile_curve is None:
+        from . import profile
+        profile.ensure_curve(settings)
 
 
 class CWFSource(bpy.types.PropertyGroup):
@@ -55,79 +71,123 @@ class CWFSource(bpy.types.PropertyGroup):
                                    default=(1.0, 0.0, 0.0),
                                    description="Object-space tangent direction of the wave vector")
     wavelength: FloatProperty(name="Wavelength", default=0.05, min=1e-6, subtype='DISTANCE',
-                              unit='LENGTH', description="Wrinkle wavelength, scene units")
+                              unit='LENGTH', description="Distance from one wrinkle crest to "
+                                                         "the next")
     amplitude: FloatProperty(name="Amplitude", default=0.005, min=0.0, subtype='DISTANCE',
-                             unit='LENGTH', description="Wrinkle amplitude, scene units")
+                             unit='LENGTH', description="Height of the wrinkles near the source")
     radius: FloatProperty(name="Radius", default=0.2, min=0.0, subtype='DISTANCE', unit='LENGTH',
-                          description="Radius of influence around the point, scene units")
+                          description="How far over the surface the source's wrinkles reach")
 
 
 class CWFRegion(bpy.types.PropertyGroup):
     """One edit region: a vertex group and the edit applied inside it (paper §6.2)."""
     vertex_group: StringProperty(name="Vertex Group",
                                  description="Vertex group whose weights define the region")
-    operation: EnumProperty(name="Operation", items=REGION_OPERATIONS, default='ROTATE')
+    operation: EnumProperty(name="Operation", items=REGION_OPERATIONS, default='ROTATE',
+                            description="What an Edit keyframe changes inside the region")
     rotate_angle: FloatProperty(name="Rotate", default=math.radians(90.0), subtype='ANGLE',
-                                description="Rotation of the wrinkle direction about the normal "
-                                            "(counter-clockwise)")
+                                description="Turn the wrinkles inside the region by this angle "
+                                            "(counter-clockwise seen from outside)")
     frequency_scale: FloatProperty(name="Frequency Scale", default=1.0, min=1e-3, soft_max=10.0,
-                                   description="Factor on the frequency (1/wavelength)")
+                                   description="Multiply the number of wrinkles per length "
+                                               "(2: twice as many, half the wavelength)")
     amplitude_scale: FloatProperty(name="Amplitude Scale", default=1.0, min=0.0, soft_max=10.0,
-                                   description="Factor on the wrinkle amplitude")
+                                   description="Multiply the wrinkle height inside the region")
     amp_omega_coupling: BoolProperty(name="Couple Amplitude", default=False,
-                                     description="Divide the amplitude by the frequency scale")
+                                     description="Make denser wrinkles shallower: divide the "
+                                                 "height by the Frequency Scale")
     interface_width: IntProperty(name="Interface Width", default=3, min=0, soft_max=10,
-                                 description="Blend zone around the region, in face rings")
+                                 description="Width of the soft transition around the region, "
+                                             "in rings of faces")
     threshold: FloatProperty(name="Threshold", default=0.5, min=0.0, max=1.0,
-                             description="Vertices with at least this weight are in the region")
+                             description="Vertices painted with at least this weight are "
+                                         "inside the region")
     seed_face: IntProperty(name="Seed Face", default=-1, min=-1,
-                           description="Reference rule: seed face grown by Seed Rings "
-                                       "(used to create the vertex group; -1: unset)")
+                           description="Face the region was grown from (-1: painted or "
+                                       "made from a selection)")
     seed_rings: IntProperty(name="Seed Rings", default=7, min=0,
-                            description="Reference rule: face rings grown around the seed face")
+                            description="Rings of faces the region was grown by around its "
+                                        "seed face")
+
+
+class CWFEditValue(bpy.types.PropertyGroup):
+    """The edit values of one region recorded on an Edit keyframe when it was added
+    (``name`` is the region's name). Keyed (animated) region values take precedence."""
+    rotate_angle: FloatProperty(name="Rotate", subtype='ANGLE', options=set(),
+                                description="Turn of the wrinkles inside the region at this "
+                                            "keyframe")
+    frequency_scale: FloatProperty(name="Frequency Scale", default=1.0, min=1e-3, soft_max=10.0,
+                                   options=set(),
+                                   description="Wrinkles per length inside the region at this "
+                                               "keyframe, as a factor")
+    amplitude_scale: FloatProperty(name="Amplitude Scale", default=1.0, min=0.0, soft_max=10.0,
+                                   options=set(),
+                                   description="Wrinkle height inside the region at this "
+                                               "keyframe, as a factor")
 
 
 class CWFKeyframe(bpy.types.PropertyGroup):
     """One wrinkle keyframe. Its arrays live in storage (ID-property arrays on this item)."""
     frame: IntProperty(name="Frame", default=1, description="Scene frame of the keyframe",
                        options=set())
-    kind: EnumProperty(name="Kind", items=KEYFRAME_KINDS, default='IMPORTED', options=set())
+    kind: EnumProperty(name="Kind", items=KEYFRAME_KINDS, default='IMPORTED', options=set(),
+                       description="How the keyframe's wrinkles were made")
+    edit_values: CollectionProperty(type=CWFEditValue, name="Edit Values",
+                                    description="Edit keyframes: each region's values when the "
+                                                "keyframe was added")
+    has_edit_values: BoolProperty(name="Has Edit Values", default=False, options={'HIDDEN'},
+                                  description="The edit values were recorded (files made before "
+                                              "this version use the regions' current values)")
     fingerprint: StringProperty(name="Fingerprint", options={'HIDDEN'},
                                 description="Topology fingerprint of the mesh the arrays were "
                                             "made on")
-    n_vertices: IntProperty(name="Vertices", options={'HIDDEN'})
-    n_edges: IntProperty(name="Edges", options={'HIDDEN'})
+    n_vertices: IntProperty(name="Vertices", options={'HIDDEN'},
+                            description="Vertex count of the mesh the keyframe was made on")
+    n_edges: IntProperty(name="Edges", options={'HIDDEN'},
+                         description="Edge count of the mesh the keyframe was made on")
     uid: IntProperty(name="UID", options={'HIDDEN'},
                      description="Stable id of the keyframe (for markers and undo)")
 
 
 class CWFObjectSettings(bpy.types.PropertyGroup):
     """The add-on's data on one base-mesh object (``Object.cwf``)."""
-    levels: IntProperty(name="Levels", default=2, min=0, max=6, soft_max=4, options=set(),
-                        description="Loop subdivision levels of the baked wrinkle mesh")
+    # No hard max: a value above the maximum is refused with a message by the bake and the
+    # preview (cwf_addon.cost.check_levels), never clamped silently.
+    levels: IntProperty(name="Levels", default=2, min=0, soft_max=4, options=set(),
+                        description="Subdivision levels of the wrinkled mesh: each level has "
+                                    "about 4 times the vertices (more detail, more memory)")
     wavelength: FloatProperty(name="Wavelength", default=0.05, min=1e-6, subtype='DISTANCE',
                               unit='LENGTH', description="Default wrinkle wavelength, scene units")
     amplitude: FloatProperty(name="Amplitude", default=0.005, min=0.0, subtype='DISTANCE',
                              unit='LENGTH', description="Default wrinkle amplitude, scene units")
     displacement_scale: FloatProperty(name="Displacement Scale", default=1.0, min=0.0,
                                       soft_max=10.0, options=set(),
-                                      description="Factor on the displacement when baking "
-                                                  "and in the preview (the reference's "
-                                                  "wrinkle_amp_ratio)")
+                                      description="Multiply the height of every wrinkle "
+                                                  "in the bake and the preview")
     use_frame_range: BoolProperty(name="Custom Range", default=False, options=set(),
                                   description="Bake Frame Start..End instead of the scene range")
-    frame_start: IntProperty(name="Start", default=1, options=set())
-    frame_end: IntProperty(name="End", default=250, options=set())
-    deform: EnumProperty(name="Deforming Base", default='AUTO', options=set(), items=(
-        ('AUTO', "Auto", "Use the evaluated mesh per frame when the object has modifiers or "
-                         "shape keys"),
-        ('ON', "Evaluated", "Always use the evaluated (deformed) mesh per frame"),
-        ('OFF', "Rest", "Always use the rest mesh")))
+    frame_start: IntProperty(name="Start", default=1, options=set(),
+                             description="First frame to bake (with Custom Range)")
+    frame_end: IntProperty(name="End", default=250, options=set(),
+                           description="Last frame to bake (with Custom Range)")
+    solve_every: IntProperty(name="Solve Every N Frames", default=1, min=1, soft_max=8,
+                             options=set(),
+                             description="Work out the wrinkles' motion on every N-th frame "
+                                         "only and fill in between: faster and lighter, "
+                                         "slightly less smooth")
+    deform: EnumProperty(name="Deforming Base", default='AUTO', options=set(),
+                         description="Whether the wrinkles follow the object's animation "
+                                     "(armature, shape keys, deforming modifiers)", items=(
+        ('AUTO', "Auto", "Follow the object's animation when it has modifiers or shape keys"),
+        ('ON', "Evaluated", "Always follow the object's animation, frame by frame"),
+        ('OFF', "Rest", "Use the object at rest: the wrinkles do not follow its animation")))
     use_pc2: BoolProperty(name="PC2 Cache", default=False, options=set(),
                           description="Write a PC2 file and a Mesh Cache modifier instead of "
                                       "shape keys (for long bakes)")
     pc2_path: StringProperty(name="PC2 File", subtype='FILE_PATH', default="//wrinkles.pc2",
-                             options=_PATH_OPTIONS)
+                             options=_PATH_OPTIONS,
+                             description="Cache file the bake writes with PC2 Cache "
+                                         "(// is the folder of the .blend)")
     store_frame_attributes: BoolProperty(
         name="Per-Frame Attributes", default=False, options=set(),
         description="Also store amplitude and phase of every frame as attributes "
@@ -139,21 +199,54 @@ class CWFObjectSettings(bpy.types.PropertyGroup):
                     "bake (Blender stores float32 positions)")
     show_preview: BoolProperty(name="Preview", default=False, options=set(),
                                description="Show the live wrinkle preview")
-    sources: CollectionProperty(type=CWFSource)
-    active_source: IntProperty(options={'HIDDEN'})
-    regions: CollectionProperty(type=CWFRegion)
-    active_region: IntProperty(options={'HIDDEN'})
-    keyframes: CollectionProperty(type=CWFKeyframe)
-    active_keyframe: IntProperty(options={'HIDDEN'})
-    next_uid: IntProperty(default=1, options={'HIDDEN'})
+    keep_base_visible: BoolProperty(name="Keep Base Visible", default=False, options=set(),
+                                    description="Leave the object visible after a bake (by "
+                                                "default it is hidden in the viewport and in "
+                                                "renders, so it does not show through the "
+                                                "wrinkles)")
+    base_hidden_viewport: BoolProperty(options={'HIDDEN'}, name="Hidden by Bake",
+                                       description="The last bake hid the object in the "
+                                                   "viewport (Clear Bake shows it again)")
+    base_hidden_render: BoolProperty(options={'HIDDEN'}, name="Hidden in Renders by Bake",
+                                     description="The last bake hid the object in renders "
+                                                 "(Clear Bake shows it again)")
+    profile: EnumProperty(name="Profile", items=PROFILES, default='SINE', options=set(),
+                          update=_profile_changed,
+                          description="Shape of one wrinkle wave, from crest to crest")
+    profile_sharpness: FloatProperty(name="Sharpness", default=1.0, min=0.0, max=1.0,
+                                     subtype='FACTOR',
+                                     description="From the smooth sine (0) to the full shape "
+                                                 "of the profile (1); can be animated")
+    profile_curve: PointerProperty(type=bpy.types.NodeTree, name="Profile Curve",
+                                   options=set(),
+                                   description="Node group holding the Custom profile's curve "
+                                               "(one wave: crest at the left, values -1 to 1)")
+    sources: CollectionProperty(type=CWFSource, name="Sources",
+                                description="Wrinkle sources of Designed keyframes")
+    active_source: IntProperty(options={'HIDDEN'}, name="Active Source",
+                               description="Index of the source shown in the panel")
+    regions: CollectionProperty(type=CWFRegion, name="Regions",
+                                description="Regions that Edit keyframes change")
+    active_region: IntProperty(options={'HIDDEN'}, name="Active Region",
+                               description="Index of the region shown in the panel")
+    keyframes: CollectionProperty(type=CWFKeyframe, name="Keyframes",
+                                  description="Wrinkle keyframes, sorted by frame")
+    active_keyframe: IntProperty(options={'HIDDEN'}, name="Active Keyframe",
+                                 description="Index of the keyframe shown in the panel and the "
+                                             "preview")
+    next_uid: IntProperty(default=1, options={'HIDDEN'}, name="Next ID",
+                          description="Id given to the next new keyframe")
     result: PointerProperty(type=bpy.types.Object, name="Result", options=set(),
                             description="The object written by the last bake")
 
 
 class CWFSceneSettings(bpy.types.PropertyGroup):
     """Scene-wide state (``Scene.cwf``)."""
-    progress: FloatProperty(options={'HIDDEN', 'SKIP_SAVE'}, min=0.0, max=1.0)
-    status: StringProperty(options={'HIDDEN', 'SKIP_SAVE'})
+    progress: FloatProperty(options={'HIDDEN', 'SKIP_SAVE'}, min=0.0, max=1.0, name="Progress",
+                            description="Progress of the running bake")
+    status: StringProperty(options={'HIDDEN', 'SKIP_SAVE'}, name="Status",
+                           description="What the running bake is doing")
 
 
-CLASSES = (CWFSource, CWFRegion, CWFKeyframe, CWFObjectSettings, CWFSceneSettings)
+CLASSES = (CWFSource, CWFRegion, CWFEditValue, CWFKeyframe, CWFObjectSettings,
+           CWFSceneSettings)

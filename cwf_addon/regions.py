@@ -167,13 +167,15 @@ def region_parameters(obj, index, frame=None):
     return region_values_at(obj, frame)[index]
 
 
-def region_edits(obj, mesh, frame, curves=None):
-    """``core.edit.RegionEdit`` list of all regions with their parameters at ``frame``."""
+def region_edits(obj, mesh, frame, curves=None, values=None):
+    """``core.edit.RegionEdit`` list of all regions with their parameters at ``frame``
+    (or ``values``, [{param: float}] per region, e.g. those recorded on an Edit keyframe)."""
     s = storage.settings(obj)
     if not len(s.regions):
         raise _core.CWFError(f"object '{obj.name}': an edit keyframe needs at least one region")
+    values = region_values_at(obj, frame, curves) if values is None else values
     out = []
-    for r, vals in zip(s.regions, region_values_at(obj, frame, curves)):
+    for r, vals in zip(s.regions, values):
         args = region_edit_args(r.operation, vals["rotate_angle"], vals["frequency_scale"],
                                 vals["amplitude_scale"], r.amp_omega_coupling)
         out.append(_core.edit.RegionEdit(region=region_of(obj, r, mesh), **args))

@@ -26,12 +26,15 @@ class CWFUIState(bpy.types.PropertyGroup):
     """Window-manager state of the authoring UI."""
     new_keyframe_kind: EnumProperty(
         name="New Keyframe", default='DESIGNED',
-        items=(('DESIGNED', "Designed", "Design from the sources"),
-               ('EDIT', "Edit", "Edit the previous keyframe in the regions")))
+        description="Kind of keyframe the + button adds",
+        items=(('DESIGNED', "Designed", "Wrinkles made from the object's sources"),
+               ('EDIT', "Edit", "The wrinkles of the keyframe before, changed inside the "
+                                "regions")))
     show_overlay: BoolProperty(name="Show Sources", default=True,
                                description="Draw the wrinkle sources as arrows in the viewport")
     pick_radius: FloatProperty(name="Pick Radius", default=12.0, min=2.0, max=50.0,
-                               subtype='PIXEL', description="Source pick distance")
+                               subtype='PIXEL',
+                               description="How close to a source a click picks it, in pixels")
 
     @classmethod
     def register(cls):

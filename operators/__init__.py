@@ -1,8 +1,8 @@
 """Operators (``bpy.ops.cwf.*``): thin wrappers over :mod:`cwf_addon.api` (STYLE.md 2.7)."""
 from ..cwf_addon import class_registrar
-from . import bake, keyframes, preview, regions, sources
+from . import bake, keyframes, preview, profile, regions, result, sources
 
 CLASSES = (*bake.CLASSES, *keyframes.CLASSES, *sources.CLASSES, *regions.CLASSES,
-           *preview.CLASSES)
+           *preview.CLASSES, *result.CLASSES, *profile.CLASSES)
 
 register, unregister = class_registrar(CLASSES)

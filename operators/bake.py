@@ -7,7 +7,9 @@ written after the job succeeded.
 """
 import bpy
 
-from ..cwf_addon import _core, api, bake, jobs
+from ..cwf_addon import _core, api, bake, cost, jobs
+
+OUT_OF_MEMORY = f"the bake ran out of memory: use {cost.ADVICE}"
 
 
 class CWF_OT_bake(bpy.types.Operator):
@@ -26,6 +28,9 @@ class CWF_OT_bake(bpy.types.Operator):
             ob, _ = api.bake_object(context.object, scene=context.scene)
         except _core.CWFError as err:
             self.report({'ERROR'}, str(err))
+            return {'CANCELLED'}
+        except MemoryError:
+            self.report({'ERROR'}, OUT_OF_MEMORY)
             return {'CANCELLED'}
         self.report({'INFO'}, f"Baked {ob.name}")
         return {'FINISHED'}
@@ -72,6 +77,9 @@ class CWF_OT_bake(bpy.types.Operator):
             self.report({'INFO'}, f"Baked {ob.name}")
             return {'FINISHED'}
         if r.state == jobs.ERROR:
+            if isinstance(r.error, MemoryError):
+                self.report({'ERROR'}, OUT_OF_MEMORY)
+                return {'CANCELLED'}
             self.report({'ERROR'}, str(r.error))
             if not isinstance(r.error, _core.CWFError):
                 raise r.error

@@ -8,8 +8,9 @@ from bpy.props import EnumProperty, IntProperty
 from ..cwf_addon import api
 from ._base import CWFObjectOperator, pick
 
-KINDS = (('DESIGNED', "Designed", "Design from the object's sources"),
-         ('EDIT', "Edit", "Edit the previous keyframe in the regions"))
+KINDS = (('DESIGNED', "Designed", "Wrinkles made from the object's sources"),
+         ('EDIT', "Edit", "The wrinkles of the keyframe before, changed inside the regions "
+                          "with the regions' current values"))
 
 
 def _index(ob, index):
@@ -21,7 +22,8 @@ class CWF_OT_keyframe_add(CWFObjectOperator, bpy.types.Operator):
     bl_idname = "cwf.keyframe_add"
     bl_label = "Add Wrinkle Keyframe"
     frame: IntProperty(name="Frame", default=-1, description="Frame (-1: the current frame)")
-    kind: EnumProperty(name="Kind", items=KINDS, default='DESIGNED')
+    kind: EnumProperty(name="Kind", items=KINDS, default='DESIGNED',
+                       description="How the new keyframe's wrinkles are made")
 
     def run(self, context, ob):
         frame = context.scene.frame_current if self.frame < 0 else self.frame
@@ -56,7 +58,7 @@ class CWF_OT_keyframe_move(CWFObjectOperator, bpy.types.Operator):
     bl_idname = "cwf.keyframe_move"
     bl_label = "Move Wrinkle Keyframe"
     index: IntProperty(name="Index", default=-1, description="Keyframe (-1: the active one)")
-    frame: IntProperty(name="Frame", default=1)
+    frame: IntProperty(name="Frame", default=1, description="Frame to move the keyframe to")
 
     def run(self, context, ob):
         api.move_keyframe(ob, _index(ob, self.index), self.frame, scene=context.scene)
@@ -81,5 +83,16 @@ class CWF_OT_keyframe_sync(CWFObjectOperator, bpy.types.Operator):
         api.sync_keyframes(ob, context.scene)
 
 
-CLASSES = (CWF_OT_keyframe_add, CWF_OT_keyframe_remove, CWF_OT_keyframe_duplicate,
+class CWF_OT_keyframe_record(CWFObjectOperator, bpy.types.Operator):
+    """Store the regions' current values in an Edit keyframe (it then bakes with them)"""
+    bl_idname = "cwf.keyframe_record"
+    bl_label = "Update Edit Keyframe from Regions"
+    index: IntProperty(name="Index", default=-1, description="Keyframe (-1: the active one)")
+
+    def run(self, context, ob):
+        api.record_edit_values(ob, _index(ob, self.index))
+        return "Edit keyframe updated from the regions' values"
+
+
+CLASSES = (CWF_OT_keyframe_record, CWF_OT_keyframe_add, CWF_OT_keyframe_remove, CWF_OT_keyframe_duplicate,
            CWF_OT_keyframe_move, CWF_OT_keyframe_jump, CWF_OT_keyframe_sync)

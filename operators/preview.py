@@ -10,7 +10,8 @@ class CWF_OT_preview_toggle(CWFObjectOperator, bpy.types.Operator):
     """Show or hide the live wrinkle preview of the active keyframe"""
     bl_idname = "cwf.preview_toggle"
     bl_label = "Toggle Wrinkle Preview"
-    show: BoolProperty(name="Show", default=True)
+    show: BoolProperty(name="Show", default=True,
+                       description="Show the preview (off: hide it)")
     refresh_preview = False
 
     def run(self, context, ob):

@@ -1,5 +1,5 @@
-"""Region operators: vertex groups for edit regions (from the face selection or the
-reference's seed-face-and-rings rule), and adding/removing regions with their edit."""
+"""Region operators: vertex groups for edit regions (from the face selection, or grown from
+one face by rings of faces), and adding/removing regions with their edit."""
 import math
 
 import bpy
@@ -41,7 +41,8 @@ class CWF_OT_region_group_from_selection(CWFObjectOperator, bpy.types.Operator):
     """Create a vertex group (weight 1) on the vertices of the selected faces"""
     bl_idname = "cwf.region_group_from_selection"
     bl_label = "Region Group from Selection"
-    name: StringProperty(name="Name", default="Region")
+    name: StringProperty(name="Name", default="Region",
+                         description="Name of the new vertex group")
     add_region: BoolProperty(name="Add Region", default=False,
                              description="Also add an edit region for the new group")
 
@@ -53,12 +54,16 @@ class CWF_OT_region_group_from_selection(CWFObjectOperator, bpy.types.Operator):
 
 
 class CWF_OT_region_group_from_seed(CWFObjectOperator, bpy.types.Operator):
-    """Create a vertex group: a seed face grown by face rings (the reference's rule)"""
+    """Create a vertex group around one face, grown by rings of neighbouring faces"""
     bl_idname = "cwf.region_group_from_seed"
     bl_label = "Region Group from Seed Face"
-    name: StringProperty(name="Name", default="Region")
-    seed_face: IntProperty(name="Seed Face", default=0, min=0)
-    rings: IntProperty(name="Rings", default=7, min=0)
+    name: StringProperty(name="Name", default="Region",
+                         description="Name of the new vertex group")
+    seed_face: IntProperty(name="Seed Face", default=0, min=0,
+                           description="Index of the face the region grows from (shown with "
+                                       "the viewport's Indices overlay)")
+    rings: IntProperty(name="Rings", default=7, min=0,
+                       description="Rings of neighbouring faces added around the seed face")
     add_region: BoolProperty(name="Add Region", default=False,
                              description="Also add an edit region for the new group")
 
@@ -73,13 +78,23 @@ class CWF_OT_region_add(CWFObjectOperator, bpy.types.Operator):
     """Add an edit region for a vertex group (rotate / scale frequency / scale amplitude)"""
     bl_idname = "cwf.region_add"
     bl_label = "Add Wrinkle Region"
-    vertex_group: StringProperty(name="Vertex Group", description="Empty: the active group")
-    operation: EnumProperty(name="Operation", items=REGION_OPERATIONS, default='ROTATE')
-    rotate_angle: FloatProperty(name="Rotate", default=math.radians(90), subtype='ANGLE')
-    frequency_scale: FloatProperty(name="Frequency Scale", default=1.0, min=1e-3)
-    amplitude_scale: FloatProperty(name="Amplitude Scale", default=1.0, min=0.0)
-    interface_width: IntProperty(name="Interface Width", default=3, min=0)
-    threshold: FloatProperty(name="Threshold", default=0.5, min=0.001, max=1.0)
+    vertex_group: StringProperty(name="Vertex Group",
+                                 description="Vertex group of the region (empty: the active "
+                                             "group)")
+    operation: EnumProperty(name="Operation", items=REGION_OPERATIONS, default='ROTATE',
+                            description="What Edit keyframes change inside the region")
+    rotate_angle: FloatProperty(name="Rotate", default=math.radians(90), subtype='ANGLE',
+                                description="Turn the wrinkles inside the region by this angle")
+    frequency_scale: FloatProperty(name="Frequency Scale", default=1.0, min=1e-3,
+                                   description="Multiply the number of wrinkles per length")
+    amplitude_scale: FloatProperty(name="Amplitude Scale", default=1.0, min=0.0,
+                                   description="Multiply the wrinkle height inside the region")
+    interface_width: IntProperty(name="Interface Width", default=3, min=0,
+                                 description="Width of the soft transition around the region, "
+                                             "in rings of faces")
+    threshold: FloatProperty(name="Threshold", default=0.5, min=0.001, max=1.0,
+                             description="Vertices painted with at least this weight are "
+                                         "inside the region")
 
     def run(self, context, ob):
         vg = self.vertex_group or (ob.vertex_groups.active.name if ob.vertex_groups.active

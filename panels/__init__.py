@@ -1,8 +1,8 @@
 """Panels: drawing only (STYLE.md 2.7). The sidebar tab is "Wrinkles"."""
 from ..cwf_addon import class_registrar, ui_state
-from . import bake, wrinkles
+from . import bake, profile, wrinkles
 
 # ui_state first: the panels read WindowManager.cwf_ui
-CLASSES = (*ui_state.CLASSES, *wrinkles.CLASSES, *bake.CLASSES)
+CLASSES = (*ui_state.CLASSES, *wrinkles.CLASSES, *profile.CLASSES, *bake.CLASSES)
 
 register, unregister = class_registrar(CLASSES)

@@ -1,6 +1,23 @@
 """The bake panel in the 3D viewport sidebar, tab "Wrinkles"."""
 import bpy
 
+from ..cwf_addon import _core, bake, cost
+
+
+def estimate_text(ob, scene):
+    """'Estimate: about 1.2 GB, 40 s (budget 8.0 GB)' for the Bake panel, or the reason
+    there is none (a bad frame range or levels value)."""
+    s = ob.cwf
+    try:
+        rng = (s.frame_start, s.frame_end) if s.use_frame_range else None
+        frames = bake.frames_to_bake((scene.frame_start, scene.frame_end), rng)
+        est = cost.estimate_object(ob, frames, cost.check_levels(s.levels))
+    except _core.CWFError as err:
+        return str(err), False
+    limit = cost.max_memory()
+    fits = est.bytes <= limit
+    return (f"Estimate: {est.text()} (budget {_core.core.budget.format_size(limit)})", fits)
+
 
 class CWF_PT_bake(bpy.types.Panel):
     bl_label = "Bake"
@@ -28,14 +45,20 @@ class CWF_PT_bake(bpy.types.Panel):
         sub.active = s.use_frame_range
         sub.prop(s, "frame_start")
         sub.prop(s, "frame_end")
+        col.prop(s, "solve_every")
         col.prop(s, "store_frame_attributes")
         col.prop(s, "use_single_precision")
         col.prop(s, "use_pc2")
         row = col.row()
         row.active = s.use_pc2
         row.prop(s, "pc2_path")
+        col.prop(s, "keep_base_visible")
         col.label(text=f"{len(s.keyframes)} keyframe(s)", icon='KEYFRAME')
-        layout.operator("cwf.bake", icon='RENDER_ANIMATION')
+        text, fits = estimate_text(context.object, context.scene)
+        col.label(text=text, icon='MEMORY' if fits else 'ERROR')
+        row = layout.row(align=True)
+        row.operator("cwf.bake", icon='RENDER_ANIMATION')
+        row.operator("cwf.bake_clear", text="", icon='TRASH')
         if s.result is not None:
             layout.label(text=f"Result: {s.result.name}", icon='OUTLINER_OB_MESH')
 

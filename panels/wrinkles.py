@@ -61,6 +61,19 @@ class CWF_PT_keyframes(_WrinklesPanel, bpy.types.Panel):
         col.operator("cwf.keyframe_remove", text="", icon='REMOVE')
         col.operator("cwf.keyframe_duplicate", text="", icon='DUPLICATE')
         col.operator("cwf.keyframe_sync", text="", icon='SORTTIME')
+        if 0 <= s.active_keyframe < len(s.keyframes):
+            item = s.keyframes[s.active_keyframe]
+            if item.kind == 'EDIT' and item.has_edit_values:
+                box = self.layout.column(align=True)
+                box.label(text=f"Edit at frame {item.frame}:")
+                for e in item.edit_values:
+                    row = box.row(align=True)
+                    row.label(text=e.name)
+                    row.prop(e, "rotate_angle", text="")
+                    row.prop(e, "frequency_scale", text="")
+                    row.prop(e, "amplitude_scale", text="")
+            if item.kind == 'EDIT':
+                self.layout.operator("cwf.keyframe_record", icon='IMPORT')
 
 
 class CWF_PT_sources(_WrinklesPanel, bpy.types.Panel):
@@ -92,7 +105,7 @@ class CWF_PT_regions(_WrinklesPanel, bpy.types.Panel):
         layout, s = self.layout, context.object.cwf
         row = layout.row(align=True)
         row.operator("cwf.region_group_from_selection", text="From Selection").add_region = True
-        row.operator("cwf.region_group_from_seed", text="From Seed Face").add_region = True
+        row.operator("cwf.region_group_from_seed", text="Grow from Face").add_region = True
         row = layout.row()
         row.template_list("CWF_UL_regions", "", s, "regions", s, "active_region", rows=3)
         _list_buttons(row.column(align=True), "cwf.region_add", "cwf.region_remove")
@@ -130,10 +143,12 @@ class CWF_MT_wrinkles(bpy.types.Menu):
     bl_idname = "CWF_MT_wrinkles"
     OPERATORS = ("cwf.source_tool", "cwf.source_add", "cwf.source_remove", "cwf.source_snap",
                  None, "cwf.keyframe_add", "cwf.keyframe_remove", "cwf.keyframe_duplicate",
-                 "cwf.keyframe_move", "cwf.keyframe_jump", "cwf.keyframe_sync", None,
+                 "cwf.keyframe_move", "cwf.keyframe_jump", "cwf.keyframe_sync",
+                 "cwf.keyframe_record", None,
                  "cwf.region_group_from_selection", "cwf.region_group_from_seed",
                  "cwf.region_add", "cwf.region_remove", None, "cwf.preview_toggle",
-                 "cwf.preview_update", None, "cwf.bake")
+                 "cwf.preview_update", "cwf.profile_curve_reset", None, "cwf.bake",
+                 "cwf.bake_clear")
 
     def draw(self, context):
         for op in self.OPERATORS:

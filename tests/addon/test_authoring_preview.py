@@ -45,7 +45,9 @@ def test_preview_equals_core_output_and_follows_changes(ext):
     assert ext.cwf_addon.preview.find_preview(ob) is None and not ob.cwf.show_preview
 
 
-def test_preview_of_an_edit_keyframe_uses_the_current_region_values(ext):
+def test_preview_of_an_edit_keyframe_uses_its_recorded_values(ext):
+    """The preview shows an Edit keyframe as the bake uses it: with the values recorded
+    when it was added (a later region slider does not change it), edited on the keyframe."""
     ob, _ = sphere_object(ext, level=2)
     ob.cwf.levels = 1
     designed(ext, ob, frame=1, wavelength=0.3, location=(0, 0, 1), radius=6.0)
@@ -54,14 +56,27 @@ def test_preview_of_an_edit_keyframe_uses_the_current_region_values(ext):
         bpy.ops.cwf.region_add(vertex_group="R", rotate_angle=0.5, interface_width=1)
         bpy.ops.cwf.keyframe_add(frame=20, kind='EDIT')
         bpy.ops.cwf.preview_toggle(show=True)
-        ob.cwf.regions[0].rotate_angle = 1.2           # slider moved
-        bpy.ops.cwf.preview_update()
     mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
     base = ext.cwf_addon.storage.get_keyframe_arrays(ob, 0)
-    live = ext.cwf_addon.keyframes.edit_keyframe(ob, mesh, base, 20)
-    want, _ = _core_positions(ext, ob, live, 1, ob.cwf.displacement_scale)
-    np.testing.assert_array_equal(positions(ext.cwf_addon.preview.find_preview(ob)),
-                                  want.astype(np.float32))
+    kf = ext.cwf_addon.keyframes
+
+    def expected(angle):
+        vals = [{"rotate_angle": float(angle), "frequency_scale": 1.0, "amplitude_scale": 1.0}]
+        live = kf.edit_keyframe(ob, mesh, base, 20, values=vals)
+        return _core_positions(ext, ob, live, 1, ob.cwf.displacement_scale)[0]
+
+    pv = ext.cwf_addon.preview.find_preview(ob)
+    np.testing.assert_array_equal(positions(pv), expected(0.5).astype(np.float32))
+    ob.cwf.regions[0].rotate_angle = 1.2           # slider moved: for keyframes added later
+    with ctx(ob):
+        bpy.ops.cwf.preview_update()
+    np.testing.assert_array_equal(positions(pv), expected(0.5).astype(np.float32))
+    rec = ob.cwf.keyframes[1].edit_values[0]
+    rec.rotate_angle = 1.2                           # the keyframe's own value
+    with ctx(ob):
+        bpy.ops.cwf.preview_update()
+    np.testing.assert_array_equal(positions(pv), expected(rec.rotate_angle).astype(np.float32))
+    assert not np.allclose(expected(rec.rotate_angle), expected(0.5))
 
 
 def test_arrow_edited_in_the_panel_redesigns_the_active_keyframe(ext):

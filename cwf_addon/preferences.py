@@ -1,0 +1,48 @@
+"""The add-on's preferences (Edit > Preferences > Add-ons > Complex Wrinkle Fields).
+
+``max_memory`` (GB) is the memory budget of bakes and previews (:mod:`cwf_addon.cost`); its
+default is ``core.budget.default_max_memory()`` (half the physical memory) of the machine
+the add-on was first enabled on. The class is registered only when the add-on runs as an
+extension (its ``bl_idname`` must be the extension's module name); with the bpy module's
+``python -m cwf_addon`` the budget is the default or ``--max-memory``.
+"""
+from __future__ import annotations
+
+import bpy
+from bpy.props import FloatProperty
+
+from . import _core
+
+GIB = float(1 << 30)
+ROOT = (__package__ or "").rpartition(".")[0]      # the extension's module name, or ""
+
+
+def _default_gb():
+    return round(_core.core.budget.default_max_memory() / GIB, 1)
+
+
+class CWFPreferences(bpy.types.AddonPreferences):
+    """Memory budget of bakes and previews."""
+    bl_idname = ROOT or "cwf_addon"
+    max_memory: FloatProperty(
+        name="Max Memory", default=_default_gb(), min=0.1, soft_max=256.0, unit='NONE',
+        description="Largest amount of memory (GB) a bake or preview may need: bigger jobs "
+                    "are refused before they start, with what to lower")
+
+    def draw(self, context):
+        self.layout.prop(self, "max_memory", text="Max Memory (GB)")
+
+
+def max_memory_bytes(context=None):
+    """The budget in bytes from the preferences, else the default."""
+    addon = None
+    if ROOT:
+        prefs = (context or bpy.context).preferences
+        addon = prefs.addons.get(ROOT) if prefs is not None else None
+    p = getattr(addon, "preferences", None)
+    if p is None or not hasattr(p, "max_memory"):
+        return _core.core.budget.default_max_memory()
+    return int(float(p.max_memory) * GIB)
+
+
+CLASSES = (CWFPreferences,) if ROOT else ()
