@@ -298,3 +298,21 @@ def test_under_resolved_sharp_profile_warns_in_the_panel(ext):
     ob.cwf.profile = 'SINE'
     ext.cwf_addon.api.bake_object(ob, frames=(1, 1), levels=0)
     assert ext.cwf_addon.profile.last_warning(ob) is None
+
+
+def test_rebake_of_a_hidden_deforming_base_follows_its_animation(ext):
+    """The base hidden by the first bake is still evaluated per frame by the second."""
+    ob, mesh = sphere_object(ext, level=1)
+    ext.cwf_addon.api.add_keyframe(ob, 1, plane_wave(ext, mesh, (6, 0, 0)))
+    ob.shape_key_add(name="Basis")
+    sk = ob.shape_key_add(name="Squash", from_mix=False)
+    co = np.asarray(mesh.V) * np.array([1.0, 1.0, 0.5])
+    sk.data.foreach_set("co", co.astype(np.float32).ravel())
+    for frame, v in ((1, 0.0), (3, 1.0)):
+        sk.value = v
+        sk.keyframe_insert("value", frame=frame)
+    _, first = ext.cwf_addon.api.bake_object(ob, frames=(1, 3), levels=1)
+    assert ob.hide_get()
+    _, second = ext.cwf_addon.api.bake_object(ob, frames=(1, 3), levels=1)
+    assert np.array_equal(first.positions, second.positions)
+    assert np.max(np.abs(first.positions[2] - first.positions[0])) > 0.1
