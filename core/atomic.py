@@ -29,7 +29,7 @@ from pathlib import Path
 
 from .errors import CWFError
 
-__all__ = ["atomic_write", "atomic_folder", "check_output_folder", "clean_leftovers",
+__all__ = ["atomic_write", "atomic_path", "atomic_folder", "check_output_folder", "clean_leftovers",
            "MARKER", "TMP_TAG", "OLD_TAG"]
 
 MARKER = ".cwf-output"
@@ -126,6 +126,38 @@ def atomic_write(path, mode="w"):
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
+        raise
+
+
+@contextlib.contextmanager
+def atomic_path(path, suffix=""):
+    """A unique temporary path beside ``path`` for a writer that opens files itself
+    (Blender's ``save_as_mainfile``); renamed over ``path`` on success only.
+
+    Parameters
+    ----------
+    path : str or Path   target file (its folder must exist)
+    suffix : str         appended to the temporary name (".blend" for Blender)
+
+    Yields the temporary Path (not created). If the body returns without creating it,
+    CWFError. On any exception the temporary file and what a writer leaves beside it
+    (``<tmp>@``, ``<tmp>1``) are removed and ``path`` is untouched.
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise CWFError(f"{path}: is a folder, expected a file name")
+    clean_leftovers(path)
+    tmp = _temp_name(path, TMP_TAG)
+    tmp = tmp.with_name(tmp.name + suffix)
+    try:
+        yield tmp
+        if not tmp.is_file():
+            raise CWFError(f"{path}: the writer did not create it")
+        os.replace(tmp, path)
+    except BaseException:
+        for p in (tmp, Path(f"{tmp}@"), Path(f"{tmp}1")):
+            with contextlib.suppress(OSError):
+                p.unlink()
         raise
 
 

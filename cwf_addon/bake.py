@@ -9,9 +9,11 @@ Three steps, so that a cancel or an error leaves the scene exactly as it was:
    interpolation over all keyframes (core.interpolation), then per frame the CWF upsampling
    (core.subdivision.Upsampler, cached) and the displacement ``x + s·Re(z')·n`` along the
    normals of the (deformed) fine surface. Returns a :class:`BakeResult` of float32 arrays.
-3. :func:`write` (main thread) creates the result object (shape keys with CONSTANT
-   F-curves, or a PC2 file + Mesh Cache modifier) and only then removes the previous result.
-   On failure everything it created is removed again and the PC2 temporary file deleted.
+3. :func:`write` (main thread) checks the result (finite, float32 range), creates the
+   result object (shape keys with CONSTANT F-curves, or a PC2 file + Mesh Cache modifier)
+   and only then removes the previous result — only one carrying the base's mark
+   (:mod:`cwf_addon.result`). On failure everything it created is removed again and the
+   PC2 temporary file deleted.
 
 :func:`bake_object` runs the three in a row (headless); the modal operator runs step 2 in a
 worker thread (:mod:`cwf_addon.jobs`).
@@ -27,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from . import _core, bridge, cache, fcurves, pc2, regions, shapekeys
+from . import result as result_mark
 from .keyframes import collect_wrinkle_keyframes
 
 RESULT_SUFFIX = "_wrinkles"
@@ -76,6 +79,7 @@ class BakeResult:
     phase: np.ndarray
     core_seconds: float = 0.0
     timings: dict = field(default_factory=dict)
+    notes: list = field(default_factory=list)   # one-line remarks of write() for the user
 
 
 # ---------------------------------------------------------------- plain logic
@@ -317,63 +321,82 @@ def _remove_result(obj_res):
 
 
 def find_result(obj):
-    """The previous bake result of ``obj`` (pointer first, then by name), or None."""
-    import bpy
-    res = obj.cwf.result
-    if res is not None and res.name in bpy.data.objects:
-        return res
-    # By name only if it is a bake result (its mesh carries our marker): never delete a
-    # user's object that happens to be called "<name>_wrinkles".
-    res = bpy.data.objects.get(result_name(obj))
-    if res is not None and res.type == 'MESH' and "cwf_levels" in res.data.keys():
-        return res
-    return None
+    """The previous bake result of ``obj`` that the bake may replace, or None: the object
+    ``obj.cwf.result`` points at, or the one called ``<name>_wrinkles``, only if it carries
+    ``obj``'s result mark (:func:`cwf_addon.result.is_our_result`)."""
+    return result_mark.find_our_result(obj, result_name(obj))[0]
+
+
+def check_result(name, result: BakeResult):
+    """CWFError unless every array about to be written is finite and within float32 range
+    (the vertex buffers of Blender and PC2 files); names the result, frame and vertex."""
+    fmax = float(np.finfo(np.float32).max)
+    for what, arr in (("rest positions", result.Vf), ("positions", result.positions),
+                      ("amplitude", result.amp), ("phase", result.phase)):
+        a = np.asarray(arr)
+        with np.errstate(invalid="ignore", over="ignore"):
+            bad = ~np.isfinite(a) | (np.abs(a) > fmax)
+        if bad.any():
+            idx = np.unravel_index(int(np.flatnonzero(bad)[0]), a.shape)
+            where = (f"frame {int(result.frames[idx[0]])}, vertex {idx[1]}"
+                     if a.ndim >= 2 and what != "rest positions" else f"vertex {idx[0]}")
+            raise _core.CWFError(f"object '{name}': the bake's {what} are not finite or "
+                                 f"exceed the float32 range at {where} (displacement scale "
+                                 "or keyframe values too large); nothing was written")
 
 
 def write(obj, inp: BakeInput, result: BakeResult, scene=None):
-    """Create ``<name>_wrinkles`` from ``result`` and replace the previous one (main thread)."""
+    """Create ``<name>_wrinkles`` from ``result`` and replace the previous one (main thread).
+
+    Only a previous result carrying ``obj``'s mark (:mod:`cwf_addon.result`) is replaced;
+    if ``obj.cwf.result`` or the name points at an object the bake did not make, that
+    object is left alone, the new result is made beside it and ``result.notes`` says so.
+    The PC2 cache is written atomically (core.atomic.atomic_write) and installed last;
+    on any failure everything created here is removed and no file is changed."""
     import bpy
     scene = bpy.context.scene if scene is None else scene
+    check_result(obj.name, result)
     t0 = time.perf_counter()
     name = result_name(obj)
     created = {"obj": None, "mesh": None, "action": None}
-    tmp_pc2 = None
+    stack = contextlib.ExitStack()
     try:
-        me = bridge.new_mesh(name + ".cwf_tmp", result.Vf, result.Ff)
-        created["mesh"] = me
-        if hasattr(me, "shade_smooth"):   # 4.1+
-            me.shade_smooth()
-        k = result.frames.size
-        j = 0
-        if inp.attr_frame is not None:
-            j = shapekeys.active_key_index(result.frames, inp.attr_frame)
-        bridge.set_point_attribute(me, AMP_ATTR, result.amp[j])
-        bridge.set_point_attribute(me, PHASE_ATTR, result.phase[j])
-        if inp.frame_attributes:
-            for i, f in enumerate(result.frames):
-                bridge.set_point_attribute(me, f"{AMP_ATTR}_{int(f):04d}", result.amp[i])
-                bridge.set_point_attribute(me, f"{PHASE_ATTR}_{int(f):04d}", result.phase[i])
-        me["cwf_frames"] = [int(result.frames[0]), int(result.frames[-1])]
-        me["cwf_levels"] = int(inp.levels)
-        ob = bpy.data.objects.new(name + ".cwf_tmp", me)
-        created["obj"] = ob
-        if inp.pc2_path:
-            final = Path(inp.pc2_path)
-            tmp_pc2 = final.with_name(f".{final.name}.cwf_tmp")
-            pc2.write_pc2(tmp_pc2, result.positions, start_frame=float(result.frames[0]))
-            pc2.add_mesh_cache(ob, final, result.frames[0])
-        else:
-            created["action"] = shapekeys.write_shape_keys(ob, result.frames, result.positions)
-            ob.active_shape_key_index = 0
-        for col in _collections_of(obj, scene):
-            col.objects.link(ob)
-        ob.parent = obj
-        ob.matrix_parent_inverse.identity()
-        ob.matrix_basis.identity()
-        old = find_result(obj)
-        if tmp_pc2 is not None:
-            os.replace(tmp_pc2, inp.pc2_path)
-            tmp_pc2 = None
+        with stack:
+            me = bridge.new_mesh(name + ".cwf_tmp", result.Vf, result.Ff)
+            created["mesh"] = me
+            if hasattr(me, "shade_smooth"):   # 4.1+
+                me.shade_smooth()
+            j = 0
+            if inp.attr_frame is not None:
+                j = shapekeys.active_key_index(result.frames, inp.attr_frame)
+            bridge.set_point_attribute(me, AMP_ATTR, result.amp[j])
+            bridge.set_point_attribute(me, PHASE_ATTR, result.phase[j])
+            if inp.frame_attributes:
+                for i, f in enumerate(result.frames):
+                    bridge.set_point_attribute(me, f"{AMP_ATTR}_{int(f):04d}", result.amp[i])
+                    bridge.set_point_attribute(me, f"{PHASE_ATTR}_{int(f):04d}",
+                                               result.phase[i])
+            me["cwf_frames"] = [int(result.frames[0]), int(result.frames[-1])]
+            me["cwf_levels"] = int(inp.levels)
+            ob = bpy.data.objects.new(name + ".cwf_tmp", me)
+            created["obj"] = ob
+            if inp.pc2_path:
+                final = Path(inp.pc2_path)
+                fh = stack.enter_context(_core.atomic.atomic_write(final, "wb"))
+                pc2.write_pc2_to(fh, result.positions, start_frame=float(result.frames[0]))
+                pc2.add_mesh_cache(ob, pc2.blend_relative(final), result.frames[0])
+            else:
+                created["action"] = shapekeys.write_shape_keys(ob, result.frames,
+                                                               result.positions)
+                ob.active_shape_key_index = 0
+            for col in _collections_of(obj, scene):
+                col.objects.link(ob)
+            ob.parent = obj
+            ob.matrix_parent_inverse.identity()
+            ob.matrix_basis.identity()
+            old, foreign = result_mark.find_our_result(obj, name)
+            result_mark.mark(ob, obj)
+            # leaving the stack installs the PC2 file (rename over the old one)
     except BaseException:
         if created["obj"] is not None:
             bpy.data.objects.remove(created["obj"], do_unlink=True)
@@ -381,9 +404,6 @@ def write(obj, inp: BakeInput, result: BakeResult, scene=None):
             bpy.data.meshes.remove(created["mesh"])
         if created["action"] is not None:
             bpy.data.actions.remove(created["action"])
-        if tmp_pc2 is not None:
-            with contextlib.suppress(OSError):
-                os.unlink(tmp_pc2)
         raise
     # Success: nothing below can fail on valid data.
     if old is not None:
@@ -393,6 +413,9 @@ def write(obj, inp: BakeInput, result: BakeResult, scene=None):
     if created["action"] is not None:
         created["action"].name = f"{name}_frames"
     obj.cwf.result = ob
+    if foreign is not None:
+        result.notes.append(f"object '{obj.name}': '{foreign}' was not made by the bake and "
+                            f"was left alone; the result is '{ob.name}'")
     result.timings["write"] = time.perf_counter() - t0
     return ob
 

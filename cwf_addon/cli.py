@@ -13,19 +13,35 @@ Commands
     edit as the target keyframe; scene frames 1..num_frame = data frames 0..num_frame−1),
     bake it and save.
 
-Exit codes: 0 success; 2 bad input or failure (one line ``error: …`` on stderr, no file
-written); 130 interrupted. Progress lines ``[ 42%] …`` go to stdout.
+Both also take ``--max-memory SIZE`` (bakes estimated above it are refused before
+anything is allocated; default half the physical memory) and ``--allow-outside``.
+
+Exit codes: 0 success; 2 bad input or failure (one line ``error: …`` on stderr naming the
+file or object, no file written); 130 interrupted. Progress lines ``[ 42%] …`` and
+``note: …`` lines go to stdout.
+
+The promise (issue 11): an output never replaces an input or another output (``--out``
+equal to ``--blend`` is refused: omit ``--out`` to save in place); the .blend is saved
+atomically under a unique temporary name (core.atomic); a PC2 path the .blend names is
+resolved against it and must lie inside the folders of the command line's files or the
+.blend's own folder unless ``--allow-outside``; every stored array and number is
+validated and every result checked finite before it is written.
 """
 from __future__ import annotations
 
 import argparse
-import contextlib
 import os
 import sys
 import time
+import warnings
 from pathlib import Path
 
-from . import _core
+import numpy as np
+
+from . import _core, pc2
+from . import bake_checks as checks
+
+common = _core.cli_common
 
 
 class _ArgError(Exception):
@@ -66,35 +82,57 @@ def _common(p):
                    help="upsample in single precision (faster; default: the object's setting, "
                         "double for bake-data)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.add_argument("--max-memory", metavar="SIZE", default=None,
+                   help="refuse bakes estimated to need more memory than this, e.g. 4G "
+                        "(default: half the physical memory)")
+    p.add_argument("--allow-outside", action="store_true",
+                   help="let the .blend / data.json name files outside the folders on the "
+                        "command line (PC2 cache, data files); refused by default")
 
 
 def _save_blend(path):
-    """Save a copy of the open file to ``path`` atomically (temporary file + rename)."""
+    """Save a copy of the open file over ``path`` atomically (core.atomic.atomic_path: a
+    unique ``.<name>.cwf-tmp.<pid>.<random>`` beside it, renamed on success; leftovers of
+    killed runs are removed by the next save of the same target)."""
     import bpy
-    path = Path(path).resolve()
-    if not path.parent.is_dir():
-        raise _core.CWFError(f"--out: folder {path.parent} does not exist")
-    tmp = path.with_name(f".{path.stem}.cwf_tmp.blend")
-    try:
-        bpy.ops.wm.save_as_mainfile(filepath=str(tmp), copy=True, check_existing=False)
-        if not tmp.exists():
-            raise _core.CWFError(f"--out: Blender did not write {path}")
-        os.replace(tmp, path)
-    finally:
-        with contextlib.suppress(OSError):
-            tmp.unlink()
+    path = Path(path).absolute()
+    with _core.atomic.atomic_path(path) as tmp:
+        try:
+            bpy.ops.wm.save_as_mainfile(filepath=str(tmp), copy=True, check_existing=False)
+        except RuntimeError as err:
+            raise _core.CWFError(f"{path}: Blender could not save the file "
+                                 f"({_bpy_message(err)})") from None
     return path
 
 
-def _check_out(out):
+def _bpy_message(err):
+    """The first line of a bpy RuntimeError, without its 'Error: ' prefix."""
+    text = (str(err).strip().splitlines() or [""])[0]
+    return text[7:] if text.startswith("Error: ") else text
+
+
+def _check_out(out, what="--out"):
     if out is None:
         return None
     out = Path(out)
+    if out.is_dir():
+        raise _core.CWFError(f"{out}: {what} is a folder, expected a .blend file name")
     if out.suffix.lower() != ".blend":
-        raise _core.CWFError(f"--out: expected a .blend path, got {out}")
+        raise _core.CWFError(f"{what}: expected a .blend path, got {out}")
     if not out.resolve().parent.is_dir():
-        raise _core.CWFError(f"--out: folder {out.resolve().parent} does not exist")
+        raise _core.CWFError(f"{what}: folder {out.resolve().parent} does not exist")
     return out
+
+
+def _check_pc2(path):
+    if path is None:
+        return None
+    p = Path(path)
+    if not str(path) or str(path).endswith(("/", os.sep)) or p.is_dir():
+        raise _core.CWFError(f"{path}: --pc2 is a folder, expected a file name")
+    if not p.resolve().parent.is_dir():
+        raise _core.CWFError(f"{path}: --pc2: folder {p.resolve().parent} does not exist")
+    return p
 
 
 def _frames(args):
@@ -102,61 +140,177 @@ def _frames(args):
     return parse_frames(args.frames) if args.frames else None
 
 
+def _limit(args):
+    return (_core.budget.default_max_memory() if args.max_memory is None
+            else _core.budget.parse_size(args.max_memory))
+
+
+def _open_blend(blend):
+    import bpy
+    checks.check_blend_header(blend)
+    try:
+        bpy.ops.wm.open_mainfile(filepath=str(blend), load_ui=False)
+    except RuntimeError as err:
+        raise _core.CWFError(f"{blend}: --blend: Blender could not open it "
+                             f"({_bpy_message(err)})") from None
+
+
+def _preflight(obj, args, frames, limit, levels=None):
+    """Numbers and budget of the bake of ``obj`` before anything is allocated."""
+    import bpy
+    from . import bridge
+    from .bake import frames_to_bake
+    scene = bpy.context.scene
+    s = obj.cwf
+    levels = (args.levels if args.levels is not None else s.levels) if levels is None \
+        else levels
+    rng = frames or ((s.frame_start, s.frame_end) if s.use_frame_range else None) \
+        or (scene.frame_start, scene.frame_end)
+    kf = [int(k.frame) for k in s.keyframes]
+    checks.check_settings(f"object '{obj.name}'", levels, float(s.displacement_scale), rng, kf)
+    frames_to_bake(rng[:2], None, None)          # A <= B
+    deforming = s.deform == 'ON' or (s.deform == 'AUTO' and bridge.is_deforming(obj))
+    checks.check_bake_budget(f"object '{obj.name}'", len(obj.data.vertices), levels, rng, kf, limit,
+                             deforming)
+    return levels
+
+
+def _pc2_target(obj, args):
+    """The PC2 path the bake will write (None for shape keys), resolved like gather()."""
+    import bpy
+    if args.pc2 is not None:
+        return Path(args.pc2).absolute()
+    if not obj.cwf.use_pc2:
+        return None
+    raw = obj.cwf.pc2_path
+    path = bpy.path.abspath(raw) if raw else ""
+    if not path or path.endswith(("/", os.sep)) or os.path.isdir(path):
+        raise _core.CWFError(f"object '{obj.name}': pc2_path: expected a file path, got "
+                             f"{_core.reading.excerpt(raw, 40)}")
+    return Path(path)
+
+
+def _report(ob, res, target, pc2_path, t0):
+    for note in res.notes:
+        print(f"note: {note}", flush=True)
+    print(f"baked {ob.name}: {res.frames.size} frames {res.frames[0]}..{res.frames[-1]}, "
+          f"{res.Vf.shape[0]} vertices, {'PC2 ' + str(pc2_path) if pc2_path else 'shape keys'}"
+          f"; saved {target} ({time.perf_counter() - t0:.1f} s)", flush=True)
+
+
 def _run_bake(args):
     import bpy
     from . import bake, jobs
     out = _check_out(args.out)
+    pc2_arg = _check_pc2(args.pc2)
     frames = _frames(args)
-    if args.blend:
-        blend = Path(args.blend)
-        if not blend.is_file():
+    limit = _limit(args)
+    blend = Path(args.blend) if args.blend else None
+    if blend is not None:
+        if not blend.exists():
             raise _core.CWFError(f"--blend: no such file {blend}")
-        bpy.ops.wm.open_mainfile(filepath=str(blend))
-    if out is None and not bpy.data.filepath:
+        checks.check_blend_header(blend)
+    source = blend if blend is not None else (Path(bpy.data.filepath)
+                                              if bpy.data.filepath else None)
+    if out is None and source is None:
         raise _core.CWFError("--out: no file is open to save in place; give --out OUT.blend")
+    # An output never replaces an input or another output; in place (no --out) is the one
+    # way to write over the .blend.
+    common.check_paths([source], files=[("--out", out), ("--pc2", pc2_arg)])
+    if blend is not None:
+        _open_blend(blend)
     obj = bpy.data.objects.get(args.object)
-    if obj is None:
+    if obj is None or obj.type != 'MESH':
         names = ", ".join(o.name for o in bpy.data.objects if o.type == 'MESH') or "none"
-        raise _core.CWFError(f"--object: no object named '{args.object}' "
-                             f"(mesh objects: {names})")
-    progress = (lambda f, m="": None) if args.quiet else jobs.print_progress()
-    t0 = time.perf_counter()
-    ob, res = bake.bake_object(obj, frames=frames, levels=args.levels, pc2_path=args.pc2,
-                               progress=progress, precision="single" if args.single else None)
-    target = _save_blend(out if out is not None else bpy.data.filepath)
-    k = res.frames.size
-    print(f"baked {ob.name}: {k} frames {res.frames[0]}..{res.frames[-1]}, "
-          f"{res.Vf.shape[0]} vertices, {'PC2 ' + args.pc2 if args.pc2 else 'shape keys'}; "
-          f"saved {target} ({time.perf_counter() - t0:.1f} s)", flush=True)
+        what = "no object" if obj is None else f"not a mesh object ({obj.type}):"
+        raise _core.CWFError(f"--object: {what} named '{args.object}' (mesh objects: {names})")
+    where = source if source is not None else "the open file"
+    with common.naming(where):
+        levels = _preflight(obj, args, frames, limit)
+        target = out if out is not None else Path(bpy.data.filepath)
+        pc2_path = _pc2_target(obj, args)
+        if pc2_path is not None and args.pc2 is None:
+            # The path comes from the .blend: resolved against it, checked like an output.
+            if not args.allow_outside:
+                allowed = [Path(p).absolute().parent for p in (blend, out) if p is not None]
+                allowed.append(Path(bpy.data.filepath).parent)
+                checks.check_inside(pc2_path, allowed, "the PC2 path the .blend names")
+            common.check_paths([source, target], files=[("pc2_path", pc2_path)])
+            if not pc2_path.parent.is_dir():
+                raise _core.CWFError(f"{pc2_path}: pc2_path: folder does not exist")
+        progress = (lambda f, m="": None) if args.quiet else jobs.print_progress()
+        t0 = time.perf_counter()
+        ob, res = bake.bake_object(obj, frames=frames, levels=levels,
+                                   pc2_path=str(pc2_path) if pc2_path else None,
+                                   progress=progress,
+                                   precision="single" if args.single else None)
+    target = _save_blend(target)
+    _report(ob, res, target, pc2_path, t0)
     return 0
+
+
+def _data_inputs(data, allow_outside):
+    """data.json validated and every file it names (for the collision checks)."""
+    core = _core.core
+    cfg = core.io.read_data_json(data)
+    keys = ("mesh_name", "init_omega", "init_amp", "init_zvals", "tar_omega", "tar_amp",
+            "tar_zvals")
+    files = [data] + [_core.reading.resolve_inside(data.parent, cfg[k], data, k, allow_outside)
+                      for k in keys]
+    return cfg, files
 
 
 def _run_bake_data(args):
     import bpy
     from . import api, bake, jobs
     out = _check_out(args.out)
+    pc2_arg = _check_pc2(args.pc2)
     frames = _frames(args)
+    limit = _limit(args)
     data = Path(args.data_json)
     if not data.is_file():
         raise _core.CWFError(f"DATA.json: no such file {data}")
+    cfg, inputs = _data_inputs(data, args.allow_outside)
+    common.check_paths(inputs, files=[("--out", out), ("--pc2", pc2_arg)])
+    levels = int(cfg["upsampled_times"]) if args.levels is None else args.levels
+    # Budget before reading the arrays: the mesh's vertex count is the only size needed.
+    n = _count_vertices(inputs[1])
+    rng = frames or (1, int(cfg["num_frame"]))
+    checks.check_settings(str(data), levels, float(cfg["wrinkle_amp_ratio"]), rng,
+                          [1, int(cfg["num_frame"])])
+    checks.check_bake_budget(str(data), n, levels, rng, [1, int(cfg["num_frame"])],
+                             limit)
     bpy.ops.wm.read_homefile(use_empty=True)
     progress = (lambda f, m="": None) if args.quiet else jobs.print_progress()
     progress(0.0, f"importing {data}")
     t0 = time.perf_counter()
-    obj = api.import_reference(data, name=args.name)
-    options = api.reference_interp_options(data, obj)
-    ob, res = bake.bake_object(obj, frames=frames, levels=args.levels, pc2_path=args.pc2,
-                               progress=progress, interp_options=options,
-                               precision="single" if args.single else None)
+    with common.naming(data, out, pc2_arg):
+        obj = api.import_reference(data, name=args.name, allow_outside=args.allow_outside)
+        options = api.reference_interp_options(data, obj)
+        ob, res = bake.bake_object(obj, frames=frames, levels=levels,
+                                   pc2_path=str(pc2_arg.absolute()) if pc2_arg else None,
+                                   progress=progress, interp_options=options,
+                                   precision="single" if args.single else None)
+    if pc2_arg is not None:   # no file was open: store the cache path relative to OUT
+        for mod in ob.modifiers:
+            if mod.type == 'MESH_CACHE':
+                mod.filepath = pc2.blend_relative(pc2_arg, out.absolute())
     target = _save_blend(out)
-    print(f"baked {ob.name}: {res.frames.size} frames {res.frames[0]}..{res.frames[-1]}, "
-          f"{res.Vf.shape[0]} vertices; saved {target} ({time.perf_counter() - t0:.1f} s)",
-          flush=True)
+    _report(ob, res, target, pc2_arg, t0)
     return 0
 
 
+def _count_vertices(obj_path):
+    """Vertex lines of an OBJ (bounded, strict read) — sizes the budget before parsing."""
+    text = _core.reading.read_text(obj_path, "mesh")
+    return sum(1 for line in text.splitlines() if line.startswith("v "))
+
+
 def main(argv=None, standalone=False):
-    """Parse ``argv`` (without the program name) and run; returns the exit code."""
+    """Parse ``argv`` (without the program name) and run; returns the exit code.
+
+    Every failure is one line ``error: …`` on stderr and exit code 2 (130 when
+    interrupted); RuntimeWarnings are silenced (every result is checked instead)."""
     argv = list(sys.argv[1:] if argv is None else argv)
     prog = "python -m cwf_addon" if standalone else "blender -c cwf"
     try:
@@ -171,16 +325,30 @@ def main(argv=None, standalone=False):
         if standalone:
             _ensure_registered()
         run = {"bake": _run_bake, "bake-data": _run_bake_data}[args.command]
-        return int(run(args) or 0)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            with np.errstate(all="ignore"):
+                return int(run(args) or 0)
     except _ArgError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
     except _core.CWFError as err:
-        print(f"error: {err}", file=sys.stderr)
+        print(f"error: {_one_line(err)}", file=sys.stderr)
         return 2
     except (KeyboardInterrupt, _core.Cancelled):
         print("error: cancelled", file=sys.stderr)
         return 130
+    except MemoryError:
+        print("error: out of memory: lower --frames / --levels or --max-memory",
+              file=sys.stderr)
+        return 2
+    except OSError as err:
+        print(f"error: {err.filename or 'file'}: {err.strerror or err}", file=sys.stderr)
+        return 2
+
+
+def _one_line(err):
+    return " ".join(str(err).split())
 
 
 def _ensure_registered():

@@ -2,8 +2,9 @@
 
 File layout (little endian): ``char[12] "POINTCACHE2\\0"``, ``int32 version = 1``,
 ``int32 n_points``, ``float32 start_frame``, ``float32 sample_rate``, ``int32 n_samples``,
-then ``n_samples × n_points × 3`` float32 positions. Writes are atomic (temporary file in the
-target folder, renamed on success), so an interrupted bake leaves no partial cache.
+then ``n_samples × n_points × 3`` float32 positions. Writes are atomic (core.atomic: a
+unique temporary file in the target folder, renamed on success), so an interrupted bake
+leaves no partial cache; the modifier stores the path ``//``-relative to the .blend.
 """
 from __future__ import annotations
 
@@ -19,17 +20,47 @@ _MAGIC = b"POINTCACHE2\0"
 _HEADER = struct.Struct("<12siiffi")
 
 
-def write_pc2(path, positions, start_frame=1.0, sample_rate=1.0):
-    """Write (k, n, 3) positions as a PC2 file atomically; returns the path."""
-    pos = np.ascontiguousarray(positions, dtype="<f4")
+def write_pc2_to(fh, positions, start_frame=1.0, sample_rate=1.0):
+    """Write (k, n, 3) positions in PC2 layout to the open binary file ``fh``.
+
+    CWFError unless the positions are finite and within float32 range (checked before
+    anything is written)."""
+    pos = np.asarray(positions)
     if pos.ndim != 3 or pos.shape[2] != 3:
         raise _core.CWFError(f"positions: expected shape (k, n, 3), got {pos.shape}")
+    fmax = float(np.finfo(np.float32).max)
+    with np.errstate(invalid="ignore", over="ignore"):
+        bad = ~np.isfinite(pos) | (np.abs(pos) > fmax)
+    if bad.any():
+        k, i, _ = np.unravel_index(int(np.flatnonzero(bad)[0]), pos.shape)
+        raise _core.CWFError(f"positions: sample {k}, point {i} is not finite or exceeds "
+                             "the float32 range")
+    fh.write(_HEADER.pack(_MAGIC, 1, pos.shape[1], float(start_frame), float(sample_rate),
+                          pos.shape[0]))
+    fh.write(np.ascontiguousarray(pos, dtype="<f4").tobytes())
+
+
+def write_pc2(path, positions, start_frame=1.0, sample_rate=1.0):
+    """Write (k, n, 3) positions as a PC2 file atomically (core.atomic); returns the path."""
     path = Path(path)
-    with _core.core.io.atomic_write(path, "wb") as fh:
-        fh.write(_HEADER.pack(_MAGIC, 1, pos.shape[1], float(start_frame), float(sample_rate),
-                              pos.shape[0]))
-        fh.write(pos.tobytes())
+    with _core.atomic.atomic_write(path, "wb") as fh:
+        write_pc2_to(fh, positions, start_frame, sample_rate)
     return path
+
+
+def blend_relative(path, blend=None):
+    """``path`` as Blender stores it: ``//``-relative to the folder of ``blend`` (default:
+    the open file), absolute when no file is given/open or on another drive."""
+    import bpy
+    blend = bpy.data.filepath if blend is None else os.fspath(blend)
+    path = os.path.abspath(os.fspath(path))
+    if not blend:
+        return path
+    try:
+        rel = os.path.relpath(path, os.path.dirname(os.path.abspath(blend)))
+    except ValueError:            # Windows: another drive
+        return path
+    return "//" + rel.replace(os.sep, "/")
 
 
 def read_pc2(path):
@@ -42,8 +73,13 @@ def read_pc2(path):
                 raise _core.CWFError(f"{path}: not a PC2 file (header too short)")
             magic, version, n, start, rate, k = _HEADER.unpack(head)
             if magic != _MAGIC:
-                raise _core.CWFError(f"{path}: not a PC2 file (signature {magic!r})")
-            data = np.frombuffer(fh.read(), dtype="<f4")
+                raise _core.CWFError(f"{path}: not a PC2 file (signature "
+                                     f"{_core.reading.excerpt(repr(magic))})")
+            size = os.fstat(fh.fileno()).st_size - _HEADER.size
+            if n < 0 or k < 0 or size != 12 * k * n:
+                raise _core.CWFError(f"{path}: expected {k} samples of {n} points "
+                                     f"({max(k * n * 3, 0)} floats), found {size // 4} floats")
+            data = np.frombuffer(fh.read(size), dtype="<f4")
     except OSError as err:
         raise _core.CWFError(f"{path}: cannot read ({err.strerror})") from None
     if data.size != k * n * 3:

@@ -24,7 +24,7 @@ def object_from_arrays(name, V, F, collection=None):
     return ob
 
 
-def import_reference(data_json, name=None, scene=None):
+def import_reference(data_json, name=None, scene=None, allow_outside=False):
     """Import a reference-format data set (ALGORITHMS.md A §4) as a keyframed object.
 
     The mesh becomes object ``name`` (default: the data folder's name). Keyframe 0 (omega.txt
@@ -33,21 +33,24 @@ def import_reference(data_json, name=None, scene=None):
     (scene frames 1..K = data frames 0..K−1). The edit's regions become vertex groups
     ``cwf_region_<i>`` and region items. Sets the scene range, levels = upsampled_times and
     the displacement scale = wrinkle_amp_ratio. Returns the object.
+
+    Every file and field is read and validated by ``core.io.load_reference`` (bounded,
+    strict UTF-8, numbers checked, files inside data.json's folder unless
+    ``allow_outside``); a missing zvals.txt is completed there (A §1.3). Nothing is
+    added to the scene before everything is computed.
     """
     import bpy
     core = _core.core
     scene = bpy.context.scene if scene is None else scene
     data_json = Path(data_json)
-    ref = core.io.load_reference(data_json)
+    ref = core.io.load_reference(data_json, allow_outside=allow_outside)
     cfg = ref.config
     name = name or data_json.resolve().parent.name
     # The keyframes are computed on the positions Blender stores (float32), so that what
     # is baked is exactly what the object holds.
     V32 = np.asarray(ref.V, dtype=np.float32).astype(np.float64)
     mesh = core.TriMesh(V32, ref.F)
-    z0 = ref.z0
-    if z0 is None:               # A §1.3: zvals.txt missing → the stripe solve's phase
-        z0 = ref.amp0 * np.exp(1j * np.angle(core.stripes.stripes(mesh, ref.omega0, ref.amp0)))
+    z0 = ref.z0                  # zvals.txt, or core's stripe fallback (solve_missing_z)
     kf0 = core.cwf.CWF.from_full_z(mesh, ref.omega0, z0)
     regions = []
     # Both keyframes are stored as IMPORTED: a computed edit too, because the reference's

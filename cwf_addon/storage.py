@@ -11,6 +11,11 @@ the item when the list is reordered and are saved, undone and copied with the ob
 ``item.fingerprint`` is the ``TriMesh.fingerprint`` of the mesh the arrays were made on
 (vertex count + fan-triangulated faces). Reading a keyframe on a mesh whose topology
 changed raises ``TopologyMismatchError`` naming the keyframe and both topologies.
+
+Every stored array is validated on read (:func:`read_arrays`; a .blend is user input):
+it must be present, an ID-property array of floats of the expected length, finite and
+within the core readers' bounds (``core.io.MAX_OMEGA``, ``MAX_AMPLITUDE``; amplitudes
+>= 0). The message names the object, the keyframe, the array and the first bad index.
 """
 from __future__ import annotations
 
@@ -69,14 +74,44 @@ def write_arrays(item, mesh, cwf):
     item.n_edges = mesh.n_edges
 
 
-def read_arrays(item):
-    """The stored ``core.cwf.CWF`` of ``item`` without any topology check."""
-    missing = [k for k in _KEYS if k not in item.keys()]
-    if missing:
-        raise _core.CWFError(f"{_describe(item)}: no stored arrays ({', '.join(missing)})")
-    omega = np.array(item["_omega"], dtype=np.float64)
-    amp = np.array(item["_amp"], dtype=np.float64)
-    zz = np.array(item["_z"], dtype=np.float64)
+def _owner(item):
+    ob = getattr(item, "id_data", None)
+    return f"object '{getattr(ob, 'name', '?')}'"
+
+
+def _stored(item, key, length, lo, hi):
+    """One stored array of ``item``, validated: (length,) float64 in [lo, hi]."""
+    where = f"{_owner(item)}: {_describe(item)}: array {key}"
+    if key not in item.keys():
+        raise _core.CWFError(f"{where} is missing (re-create the keyframe)")
+    raw = item[key]
+    if getattr(raw, "typecode", None) not in ("d", "f"):
+        raise _core.CWFError(f"{where}: expected an array of floats, got "
+                             f"{type(raw).__name__}")
+    x = np.array(raw, dtype=np.float64).reshape(-1)
+    if x.size != length:
+        raise _core.CWFError(f"{where}: expected {length} values, got {x.size}")
+    with np.errstate(invalid="ignore"):
+        bad = ~np.isfinite(x) | (x < lo) | (x > hi)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise _core.CWFError(f"{where}: value {x[i]:.6g} at index {i} is out of range "
+                             f"(expected {lo:g} .. {hi:g})")
+    return x
+
+
+def read_arrays(item, mesh=None):
+    """The stored ``core.cwf.CWF`` of ``item``, validated, without the topology check.
+
+    Lengths are those of ``mesh`` (core.TriMesh) if given, else the item's stored counts.
+    CWFError if an array is missing, not floats, of the wrong length, non-finite or out
+    of range."""
+    io = _core.io
+    nv = mesh.n_vertices if mesh is not None else int(item.n_vertices)
+    ne = mesh.n_edges if mesh is not None else int(item.n_edges)
+    omega = _stored(item, "_omega", ne, -io.MAX_OMEGA, io.MAX_OMEGA)
+    amp = _stored(item, "_amp", nv, 0.0, io.MAX_AMPLITUDE)
+    zz = _stored(item, "_z", 2 * nv, -io.MAX_AMPLITUDE, io.MAX_AMPLITUDE)
     return _core.core.cwf.CWF(omega, amp, zz[0::2] + 1j * zz[1::2])
 
 
@@ -156,20 +191,21 @@ def get_keyframe_arrays(obj, keyframe, mesh=None, check=True):
     if check:
         mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
         check_topology(obj, item, mesh)
-    return read_arrays(item)
+    return read_arrays(item, mesh if check else None)
 
 
 def get_keyframes(obj, mesh=None, check=True):
-    """All keyframes with arrays, sorted by frame: list of (frame, kind, CWF).
+    """All keyframes, sorted by frame: list of (frame, kind, CWF).
 
-    Every keyframe is checked against the current topology first (all or nothing)."""
+    Every keyframe is checked against the current topology first (all or nothing); a
+    keyframe with a missing or bad array is refused (CWFError), never skipped."""
     s = settings(obj)
     items = sorted(s.keyframes, key=lambda k: k.frame)
     if check and items:
         mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
         for it in items:
             check_topology(obj, it, mesh)
-    return [(it.frame, it.kind, read_arrays(it)) for it in items if has_arrays(it)]
+    return [(it.frame, it.kind, read_arrays(it, mesh if check else None)) for it in items]
 
 
 def remove_keyframe(obj, keyframe):

@@ -41,8 +41,9 @@ def _one_line_error(capsys, pattern):
     (["bake", "--object", "Base", "--frames", "x", "--out", "OUT"], "--frames: expected A:B"),
     (["bake", "--object", "Base", "--out", "out.txt"], "--out: expected a .blend path"),
     (["bake", "--object", "Base", "--out", "no/such/dir/o.blend"], "--out: folder .* does not"),
-    (["bake", "--object", "Base", "--levels", "-1", "--out", "OUT"], "levels: expected an "
-                                                                     "integer >= 0, got -1"),
+    (["bake", "--object", "Base", "--levels", "-1", "--out", "OUT"], "object 'Base': levels: "
+                                                                     "expected an integer "
+                                                                     "0 .. 7, got -1"),
     (["bake", "--object", "Base"], "no file is open to save in place"),
     (["bake", "--object", "Base", "--blend", "missing.blend"], "--blend: no such file"),
     (["bake-data", "missing.json", "--out", "OUT"], "DATA.json: no such file"),

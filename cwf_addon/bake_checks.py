@@ -1,0 +1,124 @@
+"""What a bake is checked against before anything is allocated or written (bpy-free).
+
+* :func:`check_blend_header` — a file is a .blend (plain, zstd or gzip) before Blender
+  opens it: an empty, truncated-to-nothing or foreign file is refused with one line.
+* :func:`check_settings` — the numbers a .blend or data.json hands the bake (levels,
+  displacement scale, frames) are finite and in range; nothing is clamped silently.
+* :func:`bake_bytes` / :func:`check_bake_budget` — the bake's peak memory from its sizes
+  (core.budget's measured constants plus the float32 result arrays Blender copies),
+  refused above ``--max-memory`` with the estimate and how to lower it.
+* :func:`check_inside` — a path a .blend names lies inside the folders a command line
+  named (issue 11 §7).
+"""
+from __future__ import annotations
+
+import math
+import os
+import re
+import stat
+from pathlib import Path
+
+from . import _core
+
+MAX_FRAME = 1_048_574               # Blender's MAXFRAME: scene frames and F-curve keys
+MAX_DISPLACEMENT_SCALE = 1e6        # as core.io_reference (wrinkle_amp_ratio)
+_BLEND = re.compile(rb"BLENDER(?:[_-][vV]\d{3}|\d\d[_-]\d\d[vV]\d{4})")
+_COMPRESSED = (b"\x28\xb5\x2f\xfd", b"\x1f\x8b")     # zstd (3.0+), gzip (older)
+
+
+def check_blend_header(path, what="--blend"):
+    """CWFError unless ``path`` is a regular file starting like a .blend."""
+    path = Path(path)
+    try:
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    except OSError as err:
+        raise _core.CWFError(f"{path}: {what}: cannot read ({err.strerror})") from None
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            kind = "a folder" if stat.S_ISDIR(st.st_mode) else "not a regular file"
+            raise _core.CWFError(f"{path}: {what}: is {kind}, expected a .blend file")
+        head = os.read(fd, 24)
+    except OSError as err:
+        raise _core.CWFError(f"{path}: {what}: cannot read ({err.strerror})") from None
+    finally:
+        os.close(fd)
+    if not head:
+        raise _core.CWFError(f"{path}: {what}: the file is empty, expected a .blend file")
+    if _BLEND.match(head) or head.startswith(_COMPRESSED):
+        return path
+    raise _core.CWFError(f"{path}: {what}: not a .blend file (header "
+                         f"{_core.reading.excerpt(head[:12].decode('latin-1'))})")
+
+
+def check_settings(where, levels, scale, frames, kf_frames):
+    """Refuse non-finite or out-of-range numbers before a bake.
+
+    Parameters
+    ----------
+    where : str           what the message names ("object 'Base'", a data.json path)
+    levels : int          Loop levels, 0 .. core.budget.MAX_LEVELS
+    scale : float         displacement scale, finite, 0 .. MAX_DISPLACEMENT_SCALE
+    frames : (A, B)       scene frames to bake, within ±MAX_FRAME
+    kf_frames : list of int   the keyframes' frames, within ±MAX_FRAME
+    """
+    hi = _core.budget.MAX_LEVELS
+    if isinstance(levels, bool) or not isinstance(levels, int) or not 0 <= levels <= hi:
+        raise _core.CWFError(f"{where}: levels: expected an integer 0 .. {hi}, got "
+                             f"{_core.reading.excerpt(levels)}")
+    if not (isinstance(scale, (int, float)) and math.isfinite(scale)
+            and 0 <= scale <= MAX_DISPLACEMENT_SCALE):
+        raise _core.CWFError(f"{where}: displacement scale: expected a number 0 .. "
+                             f"{MAX_DISPLACEMENT_SCALE:g}, got {_core.reading.excerpt(scale)}")
+    for what, values in (("frames", frames), ("keyframe frame", kf_frames)):
+        for f in values:
+            if not -MAX_FRAME <= int(f) <= MAX_FRAME:
+                raise _core.CWFError(f"{where}: {what} {int(f)} is outside "
+                                     f"Blender's frame range ±{MAX_FRAME}")
+
+
+def bake_bytes(n_vertices, levels, n_frames, span, deforming=False):
+    """Estimated peak bytes of a bake.
+
+    n_vertices : int   coarse vertices; levels : int   Loop levels
+    n_frames : int     baked frames (k)
+    span : int         solved frames of the interpolation (last − first keyframe + 1; 0 or
+                       1 for a constant bake)
+    deforming : bool   the evaluated base positions per frame are kept (k × n × 3 float64)
+
+    The interpolation and upsampler come from ``core.budget.interpolate_bytes``; the result
+    holds k × nf × 5 float32 (positions, amplitude, phase), which Blender copies once more
+    into shape keys or the PC2 buffer (× 2).
+    """
+    b = _core.budget
+    nf = float(n_vertices) * 4.0 ** int(levels)
+    est = b.interpolate_bytes(n_vertices, max(int(span), 0) if span > 1 else 0, levels)
+    est += 2 * 20.0 * nf * float(n_frames)
+    if deforming:
+        est += 24.0 * float(n_vertices) * float(n_frames)
+    return est
+
+
+def check_bake_budget(where, n_vertices, levels, frames, kf_frames, limit, deforming=False):
+    """BudgetError (core.budget) if the bake of ``frames`` (A, B) would exceed ``limit``."""
+    a, b = int(frames[0]), int(frames[1])
+    k = b - a + 1
+    span = (max(kf_frames) - min(kf_frames) + 1) if len(kf_frames) > 1 else 0
+    est = bake_bytes(n_vertices, levels, k, span, deforming)
+    what = (f"{where}: bake of {k} frames × {int(n_vertices * 4 ** levels)} fine "
+            f"vertices (levels {levels})" + (f", keyframes spanning {span} frames"
+                                             if span else ""))
+    _core.budget.check_budget(est, limit, what, "fewer frames (--frames), fewer --levels "
+                                                "or keyframes closer together")
+    return est
+
+
+def check_inside(path, folders, what):
+    """CWFError unless ``path`` lies in (or below) one of ``folders``."""
+    real = os.path.realpath(os.fspath(path))
+    for folder in folders:
+        base = os.path.realpath(os.fspath(folder))
+        if os.path.commonpath([base, real]) == base:
+            return
+    raise _core.CWFError(f"{path}: {what} is outside the folders named on the command line "
+                         f"and the .blend's folder (pass --allow-outside to write it)")

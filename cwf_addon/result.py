@@ -1,0 +1,103 @@
+"""Which object is a bake result of which base: the mark the bake deletes or replaces by.
+
+The bake deletes or replaces only an object it made itself (issue 11 §1). When it creates
+``<name>_wrinkles`` it stores a random token on both objects:
+
+    base["cwf_result_token"]  : str     32 hex digits, made once per base
+    result["cwf_result_of"]   : str     "<token>"
+    result["cwf_result_base"] : str     the base's name when the result was made (messages)
+
+:func:`is_our_result` is true only if ``result`` carries the token of ``base``: a
+``cwf.result`` pointer (or an object called ``<name>_wrinkles``) naming a user's object,
+or the result of another base, is not ours and is left alone. A duplicated base gets a new
+token on its next bake (two bases never share one: :func:`token_of` checks uniqueness;
+while they do, only a result parented to the base counts as its own). A result made before
+marks existed (no mark, parented to the base, its mesh carrying ``cwf_levels`` and
+``cwf_frames``) is still recognised, so old files re-bake in place.
+"""
+from __future__ import annotations
+
+import secrets
+
+TOKEN_KEY = "cwf_result_token"
+MARK_KEY = "cwf_result_of"
+BASE_KEY = "cwf_result_base"
+
+
+def _get(idb, key):
+    try:
+        v = idb.get(key)
+    except (AttributeError, TypeError):
+        return None
+    return v if isinstance(v, str) and v else None
+
+
+def token_of(base, create=False):
+    """The base's token (str), or None; ``create`` makes one if missing or shared with
+    another object (a duplicated base)."""
+    import bpy
+    tok = _get(base, TOKEN_KEY)
+    if tok is not None and create:
+        if any(o is not base and _get(o, TOKEN_KEY) == tok for o in bpy.data.objects):
+            tok = None
+    if tok is None and create:
+        tok = secrets.token_hex(16)
+        base[TOKEN_KEY] = tok
+    return tok
+
+
+def mark(result, base):
+    """Mark ``result`` as the bake result of ``base`` (the token is made if needed)."""
+    result[MARK_KEY] = token_of(base, create=True)
+    result[BASE_KEY] = base.name
+
+
+def is_our_result(obj, base=None):
+    """True if ``obj`` is a bake result: of ``base`` if given, else of some object of the
+    open file (its mark matches a base's token).
+
+    Parameters
+    ----------
+    obj : bpy.types.Object or None
+    base : bpy.types.Object or None
+    """
+    if obj is None or obj is base:
+        return False
+    import bpy
+    mark_tok = _get(obj, MARK_KEY)
+    if mark_tok is None:
+        return _legacy(obj, base)
+    owners = [o for o in bpy.data.objects if o is not obj and _get(o, TOKEN_KEY) == mark_tok]
+    if base is None:
+        return bool(owners)
+    if _get(base, TOKEN_KEY) != mark_tok:
+        return False
+    return len(owners) == 1 or obj.parent is base
+
+
+def _legacy(obj, base):
+    """A result of a version without marks: parented to a base, our keys on its mesh."""
+    me = getattr(obj, "data", None)
+    if obj.type != 'MESH' or me is None or obj.parent is None:
+        return False
+    if not all(k in me.keys() for k in ("cwf_levels", "cwf_frames")):
+        return False
+    return obj.parent is base if base is not None else True
+
+
+def find_our_result(base, name):
+    """The previous result of ``base`` to replace: ``base.cwf.result`` or the object
+    called ``name``, whichever carries the base's mark; None otherwise.
+
+    Returns (result or None, foreign) where ``foreign`` names an object the pointer or the
+    name designates that is NOT ours (left alone; the new result is made beside it)."""
+    import bpy
+    foreign = None
+    ptr = getattr(base.cwf, "result", None)
+    for cand in (ptr, bpy.data.objects.get(name)):
+        if cand is None or cand.name not in bpy.data.objects:
+            continue
+        if is_our_result(cand, base):
+            return cand, None
+        foreign = foreign or cand.name
+    return None, foreign
