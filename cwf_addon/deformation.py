@@ -163,23 +163,14 @@ class DeformationInput:
 
 
 def sample_positions(obj, scene, frames, mesh):
-    """(k, n, 3) float64 evaluated positions of ``obj`` at ``frames`` (object space), the
-    topology-changing modifiers disabled as in the bake (:func:`cwf_addon.bridge.deform_only`)
-    and the current frame restored. Raises TopologyMismatchError if the evaluated mesh has
-    other vertices or corners than the rest mesh."""
-    import bpy
-    _, _, cv_rest = bridge.mesh_corners(obj.data)
-    cv_rest = cv_rest.astype(np.int32)
-    cur, sub = scene.frame_current, scene.frame_subframe
-    out = np.empty((len(frames),) + mesh.V.shape)
-    with bridge.deform_only(obj):
-        try:
-            for i, f in enumerate(frames):
-                scene.frame_set(int(f))
-                dg = bpy.context.evaluated_depsgraph_get()
-                out[i] = bridge.evaluated_positions(obj, dg, cv_rest)
-        finally:
-            scene.frame_set(cur, subframe=sub)
+    """(k, n, 3) float64 evaluated positions of the wrinkle mesh of ``obj`` (the base after its
+    topology modifiers, :func:`cwf_addon.bridge.wrinkle_mesh`, whose rest shape is ``mesh``)
+    at ``frames``, sampled as the bake samples them (:func:`cwf_addon.bridge.deformed_frames`),
+    the current frame restored. Raises TopologyMismatchError naming the modifier if a frame's
+    mesh has other vertices or corners."""
+    out = bridge.deformed_frames(obj, scene, frames, bridge.wrinkle_mesh(obj))
+    if out is None:                      # nothing moves: every frame is the rest shape
+        out = np.broadcast_to(mesh.V, (len(frames),) + mesh.V.shape).copy()
     return out
 
 

@@ -104,10 +104,15 @@ class CWF_OT_keyframes_from_deformation(_DeformationJob, bpy.types.Operator):
                                           "object's default)")
     vertex_group: StringProperty(name="Vertex Group", description="Optional weights")
     vertex_group_mode: EnumProperty(name="Weights", items=VERTEX_GROUP_MODES,
-                                    default='AMPLITUDE')
+                                    default='AMPLITUDE',
+                                    description="What the vertex group's weights change: the "
+                                                "wrinkle height, the wavelength, or both")
     wavelength_factor: FloatProperty(name="Wavelength Factor", default=2.0, min=1e-3,
                                      description="Wavelength factor at weight 1")
-    amplitude_mode: EnumProperty(name="Amplitude", items=AMPLITUDE_MODES, default='LENGTH')
+    amplitude_mode: EnumProperty(name="Amplitude", items=AMPLITUDE_MODES, default='LENGTH',
+                                 description="How high the wrinkles are: enough to keep the "
+                                             "surface's length where it is squeezed, or one "
+                                             "constant height wherever it is squeezed")
     amplitude: FloatProperty(name="Amplitude Value", default=0.0, min=0.0, subtype='DISTANCE',
                              description="Constant: the amplitude (0: the object's default); "
                                          "Keep Length: the cap (0: none)")
