@@ -1,7 +1,6 @@
 """An artist's first hour (issue 12 §4–7) and profiles in the add-on (issue 14 §1): recorded
 edit keyframes, cost control before the work, the base after a bake, tooltips, profiles."""
 import math
-import time
 
 import numpy as np
 import pytest
@@ -102,7 +101,13 @@ def _prefs(ext):
     return bpy.context.preferences.addons[ext.__name__].preferences
 
 
-def test_big_bake_is_refused_within_a_second_with_the_estimate(ext):
+def test_big_bake_is_refused_within_a_second_with_the_estimate(ext, monkeypatch):
+    # "within a second" as a structural check, not a clock: nothing heavy may run before the
+    # refusal (no upsampler is built, no interpolation starts)
+    def heavy(*a, **k):
+        raise AssertionError("heavy work ran before the budget check")
+    monkeypatch.setattr(ext.core.subdivision.Upsampler, "__init__", heavy)
+    monkeypatch.setattr(ext.core.interpolation, "interpolate_keyframes", heavy)
     ob = _big_grid(ext)
     assert len(ob.data.vertices) == 10201
     prefs = _prefs(ext)
@@ -110,10 +115,8 @@ def test_big_bake_is_refused_within_a_second_with_the_estimate(ext):
     prefs.max_memory = 8.0
     try:
         before = data_snapshot()
-        t0 = time.perf_counter()
         with ctx(ob), pytest.raises(RuntimeError) as err:
             bpy.ops.cwf.bake()
-        assert time.perf_counter() - t0 < 1.0
         msg = str(err.value)
         assert "10201 vertices × 120 frames at 4 levels" in msg
         assert "needs about" in msg and "GB" in msg and "8.0 GB" in msg
