@@ -50,10 +50,10 @@ from .cwf import CWF, Keyframe, validate_cwf
 from .errors import Cancelled, CWFError
 from .fields import omega_from_vectors
 from .line_field import VertexConnection
-from .linalg import factorize
 from .mesh import TriMesh
 from .strain import FaceStrain, face_strain, rest_frames, validate_positions
-from .stripes import StripeSolver, _realify
+from .hermitian import solve_hermitian
+from .stripes import StripeSolver
 from .wrinkle_amplitude import AMPLITUDE_MODES, wrinkle_amplitude
 
 __all__ = ["DeformationKeyframer", "DeformationKeyframe", "CompressionField",
@@ -331,14 +331,9 @@ class DeformationKeyframer:
         if self.seed_weight == 0:
             x = self.stripes.eigenvector(omega)
         else:
-            n = mesh.n_vertices
             Mw = self.seed_weight * wv
-            H = (self.stripes.matrix(omega) + sp.diags(Mw.astype(np.complex128))).tocsr()
-            b = Mw * zp
-            rhs = np.empty(2 * n)
-            rhs[0::2], rhs[1::2] = b.real, b.imag
-            y = factorize(_realify(H), spd=True).solve(rhs)
-            x = y[0::2] + 1j * y[1::2]
+            x = solve_hermitian(self.stripes.matrix(omega) + sp.diags(Mw.astype(np.complex128)),
+                                Mw * zp)
         x = np.exp(1j * np.angle(x))
         rot = np.vdot(x, wv * zp)
         return x * np.exp(1j * np.angle(rot)) if rot != 0 else x

@@ -23,8 +23,7 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import ArpackNoConvergence, eigsh
 
 from .errors import CWFError, SolverError
-from .linalg import factorize
-from .stripes import SIGMA, _realify
+from .hermitian import SIGMA, solve_hermitian
 
 __all__ = ["VertexConnection", "REGULARISATION"]
 
@@ -115,17 +114,13 @@ class VertexConnection:
         c = np.asarray(weight, dtype=np.float64)
         H = (float(smoothing) * self.line_laplacian()
              + sp.diags((self.mass * (c + REGULARISATION)).astype(np.complex128))).tocsr()
-        b = self.mass * c * np.asarray(q, dtype=np.complex128)
-        rhs = np.empty(2 * n)
-        rhs[0::2], rhs[1::2] = b.real, b.imag
-        x = factorize(_realify(H), spd=True).solve(rhs)
-        return x[0::2] + 1j * x[1::2]
+        return solve_hermitian(H, self.mass * c * np.asarray(q, dtype=np.complex128))
 
     def smoothest_lines(self):
         """The globally smoothest line field: u (n,) complex, the smallest eigenvector of
         :meth:`line_laplacian` (mass m_v), scaled to mass-weighted rms 1 and phase-normalised
         (:func:`core.stripes.normalise_phase`); used where no data gives a direction."""
-        from .stripes import normalise_phase
+        from .hermitian import normalise_phase
         n = self.mesh.n_vertices
         L = self.line_laplacian()
         M = sp.diags(self.mass.astype(np.complex128)).tocsr()

@@ -198,7 +198,7 @@ def test_bad_input_messages():
 
 
 def test_failed_eigen_solve_message_names_no_solver_terms(monkeypatch):
-    import core.stripes as st
+    import core.hermitian as st
 
     def fail(*a, **k):
         raise RuntimeError("ARPACK error -9999: Could not build an Arnoldi factorization")
