@@ -101,6 +101,36 @@ def frames_to_bake(scene_range, settings_range=None, override=None):
     return np.arange(int(a), int(b) + 1, dtype=np.int64)
 
 
+# Keyword arguments of interpolate_keyframes that do not change a segment's result.
+_RUN_OPTIONS = ("cache", "parallel", "workers", "progress", "should_cancel")
+
+
+def segment_tasks_of(inp):
+    """The segment solves of ``inp``'s interpolation, exactly as :func:`compute` runs them.
+
+    Built on ``core.interpolation.segment_tasks`` with the keyframes and ``interp_options``
+    that :func:`interpolate_sequence` hands to ``interpolate_keyframes`` (which derives its
+    own tasks the same way), so a farm's per-segment solves and the bake agree on every
+    segment key.
+
+    Returns
+    -------
+    (mesh, tasks, keys) : TriMesh, list of S keyword dicts for
+        ``core.interpolation.solve_segment``, list of S hex keys
+        (``core.interpolation.segment_key``); S = 0 with fewer than two keyframes
+    """
+    mesh = _core.TriMesh(inp.V, inp.F)
+    if inp.sequence is not None or len(inp.keyframes) < 2:
+        return mesh, [], []
+    options = {k: v for k, v in inp.interp_options.items() if k not in _RUN_OPTIONS}
+    kfs = [_core.cwf.Keyframe(int(f), c) for f, c in inp.keyframes]
+    interp = _core.interpolation
+    _, tasks = interp.segment_tasks(mesh, kfs, **options)
+    keys = [interp.segment_key(mesh, **{k: v for k, v in t.items() if k != "weights"})
+            for t in tasks]
+    return mesh, tasks, keys
+
+
 def interpolate_sequence(mesh, keyframes, frames, progress, should_cancel, **options):
     """Per-frame CWFs for ``frames`` from ``keyframes`` [(frame, CWF)] (one space-time solve).
 

@@ -53,6 +53,8 @@ def build_parser(prog="cwf"):
     d.add_argument("--out", required=True, metavar="OUT.blend")
     d.add_argument("--name", help="object name (default: the data folder's name)")
     _common(d)
+    from . import farm_cli      # farm-job and the farm task commands (render farms)
+    farm_cli.add_commands(sub)
     return p
 
 
@@ -170,7 +172,8 @@ def main(argv=None, standalone=False):
             return int(done.code or 0)
         if standalone:
             _ensure_registered()
-        run = {"bake": _run_bake, "bake-data": _run_bake_data}[args.command]
+        from .farm_cli import HANDLERS as farm_handlers
+        run = {"bake": _run_bake, "bake-data": _run_bake_data, **farm_handlers}[args.command]
         return int(run(args) or 0)
     except _ArgError as err:
         print(f"error: {err}", file=sys.stderr)
