@@ -13,6 +13,9 @@ Commands
     edit as the target keyframe; scene frames 1..num_frame = data frames 0..num_frame−1),
     bake it and save.
 
+``farm-job …``, ``farm-solve …``, ``farm-bake …``, ``farm-render …``
+    Render-farm job bundles and their tasks (:mod:`cwf_addon.farm_cli`).
+
 Exit codes: 0 success; 2 bad input or failure (one line ``error: …`` on stderr, no file
 written); 130 interrupted. Progress lines ``[ 42%] …`` go to stdout.
 """

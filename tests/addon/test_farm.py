@@ -212,6 +212,7 @@ def test_killed_run_completes_and_bad_object_fails_alone(ext, tmp_path):
     import bmesh
     bm = bmesh.new()
     bm.from_mesh(me)
+    bm.faces.ensure_lookup_table()
     bmesh.ops.delete(bm, geom=[bm.faces[0]], context='FACES_ONLY')
     bm.to_mesh(me)
     bm.free()
