@@ -29,7 +29,6 @@ split into words (Linux and macOS workers; see the README for Windows).
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 
 from . import _core
