@@ -13,6 +13,9 @@ Commands
     edit as the target keyframe; scene frames 1..num_frame = data frames 0..num_frame−1),
     bake it and save.
 
+``farm-job …``, ``farm-solve …``, ``farm-bake …``, ``farm-render …``
+    Render-farm job bundles and their tasks (:mod:`cwf_addon.farm_cli`).
+
 Both also take ``--max-memory SIZE`` (bakes estimated above it are refused before
 anything is allocated; default half the physical memory) and ``--allow-outside``.
 
@@ -69,6 +72,8 @@ def build_parser(prog="cwf"):
     d.add_argument("--out", required=True, metavar="OUT.blend")
     d.add_argument("--name", help="object name (default: the data folder's name)")
     _common(d)
+    from . import farm_cli      # farm-job and the farm task commands (render farms)
+    farm_cli.add_commands(sub)
     return p
 
 
@@ -326,7 +331,8 @@ def main(argv=None, standalone=False):
             return int(done.code or 0)
         if standalone:
             _ensure_registered()
-        run = {"bake": _run_bake, "bake-data": _run_bake_data}[args.command]
+        from .farm_cli import HANDLERS as farm_handlers
+        run = {"bake": _run_bake, "bake-data": _run_bake_data, **farm_handlers}[args.command]
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
             with np.errstate(all="ignore"):
