@@ -16,7 +16,7 @@ Commands
 ``farm-job …``, ``farm-solve …``, ``farm-bake …``, ``farm-render …``
     Render-farm job bundles and their tasks (:mod:`cwf_addon.farm_cli`).
 
-Both also take ``--max-memory SIZE`` (bakes estimated above it are refused before
+``bake`` and ``bake-data`` also take ``--max-memory SIZE`` (bakes estimated above it are refused before
 anything is allocated; default half the physical memory) and ``--allow-outside``.
 
 Exit codes: 0 success; 2 bad input or failure (one line ``error: …`` on stderr naming the
