@@ -118,7 +118,12 @@ def segment_tasks(mesh, keyframes, *, region=None, ratios=(1000.0, 1000.0), meth
     S = len(kfs) - 1
     regions = _segment_regions(mesh, region, S)
     guides = [None] * S
-    if guide_frames is not None and int(guide_frames) < frames[-1] - frames[0] + 1:
+    if isinstance(guide_frames, (list, tuple)):
+        if len(guide_frames) != S:
+            raise CWFError(f"guide_frames: expected one entry per segment ({S}), got "
+                           f"{len(guide_frames)}")
+        guides = [None if g is None else int(g) for g in guide_frames]
+    elif guide_frames is not None and int(guide_frames) < frames[-1] - frames[0] + 1:
         g = _guide_positions(frames, int(guide_frames))
         guides = [int(g[s + 1] - g[s] + 1) for s in range(S)]
     weights = {}
@@ -162,9 +167,11 @@ def interpolate_keyframes(mesh, keyframes, *, region=None, ratios=(1000.0, 1000.
     method : 'cwf' (space-time solve), 'linear' (z̃ blended linearly, not renormalised:
         wrinkles fade and pop) or 'knoppel' (independent per-frame stripe solve on ω(t)
         with a(t): no temporal coherence)
-    guide_frames : int or None   solve only this many frames (keyframes mapped to the
-        nearest guide frame) and blend z̃ linearly in between (§4.1 "linear substepping");
-        ω(t) and a(t) are still evaluated exactly at every frame
+    guide_frames : int, None, or a list of int/None with one entry per segment   solve only
+        this many frames (keyframes mapped to the nearest guide frame) and blend z̃ linearly
+        in between (§4.1 "linear substepping"); ω(t) and a(t) are still evaluated exactly at
+        every frame. A list gives each segment its own count (2 .. K_s, its keyframes
+        included; None or ≥ K_s: exact), as the add-on's Solve Every N Frames does
     progress : callable(fraction, message) or None   called per Newton iteration / segment
     should_cancel : callable() -> bool or None   polled per Newton and CG iteration;
         True raises :class:`core.errors.Cancelled`
@@ -222,7 +229,8 @@ def interpolate_keyframes(mesh, keyframes, *, region=None, ratios=(1000.0, 1000.
     stats = {"method": method, "frames": int(track.n_frames), "keyframes": frames.tolist()}
     stats.update(_sum_stats([r.stats for r in sols]))
     if guide_frames is not None and method == "cwf":
-        stats["guide_frames"] = int(guide_frames)
+        stats["guide_frames"] = (list(guide_frames) if isinstance(guide_frames, (list, tuple))
+                                 else int(guide_frames))
     stats["seconds"] = time.perf_counter() - t0
     if progress is not None:
         progress(1.0, f"interpolated {track.n_frames} frames")

@@ -91,6 +91,19 @@ def test_guide_frames_per_segment_equal_the_joint_guides(flat):
     assert [s["guide_frames"] for s in seq.stats["segments"]] == [3, 4]
 
 
+def test_guide_frames_list_gives_each_segment_its_own_count(flat):
+    kfs = _keyframes(flat)
+    seq = interpolate_keyframes(flat, kfs, guide_frames=[None, 4], solver_options=OPTS)
+    assert [s.get("guide_frames") for s in seq.stats["segments"]] == [None, 4]
+    exact = solve_segment(flat, kfs[0], kfs[1], solver_options=OPTS)
+    guided = solve_segment(flat, kfs[1], kfs[2], guide_frames=4, solver_options=OPTS)
+    assert np.array_equal(seq.z[:5], exact.z)
+    assert np.array_equal(seq.z[4:], guided.z)
+    with pytest.raises(CWFError, match=r"guide_frames: expected one entry per segment \(2\), "
+                                       r"got 1"):
+        interpolate_keyframes(flat, kfs, guide_frames=[3])
+
+
 def test_segment_key_is_canonical_and_sensitive(flat):
     kfs = _keyframes(flat)
     base = segment_key(flat, kfs[0], kfs[1])
