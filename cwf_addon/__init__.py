@@ -34,6 +34,9 @@ def register(cli=True):
     bpy.types.Object.cwf = bpy.props.PointerProperty(type=props.CWFObjectSettings)
     bpy.types.Scene.cwf = bpy.props.PointerProperty(type=props.CWFSceneSettings)
     bpy.app.handlers.load_post.append(_on_load_post)
+    from . import scrub, segments
+    segments.register()
+    scrub.register()
     cache.clear()
     migrate.migrate_objects(bpy.data.objects)     # a file opened before the add-on was enabled
     if cli and hasattr(bpy.utils, "register_cli_command"):
@@ -49,6 +52,10 @@ def unregister():
         _state["cli"] = None
     if _on_load_post in bpy.app.handlers.load_post:
         bpy.app.handlers.load_post.remove(_on_load_post)
+    from . import scrub, segments
+    scrub.unregister()
+    segments.unregister()
+    segments.forget()
     del bpy.types.Scene.cwf
     del bpy.types.Object.cwf
     class_registrar(props.CLASSES)[1]()
@@ -63,8 +70,9 @@ def _make_load_post():
         # bpy is imported here, not taken from the enclosing scope: a handler whose closure
         # holds the bpy module keeps bpy 4.5's Python alive at exit (the process hangs).
         import bpy as _bpy
-        from . import cache, migrate
+        from . import cache, migrate, segments
         cache.clear()
+        segments.forget()            # scrub data of the previous file
         migrate.migrate_objects(_bpy.data.objects)
     return cwf_load_post
 

@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import _core, bridge, cache, fcurves, pc2, regions, shapekeys
+from . import _core, bridge, cache, fcurves, pc2, regions, segments, shapekeys
 from .keyframes import collect_wrinkle_keyframes
 
 RESULT_SUFFIX = "_wrinkles"
@@ -116,12 +116,10 @@ def interpolate_sequence(mesh, keyframes, frames, progress, should_cancel, **opt
     if len(keyframes) == 1:
         progress(1.0, "one keyframe: constant")
         return [keyframes[0][1]] * frames.size
-    kfs = [_core.cwf.Keyframe(int(f), c) for f, c in keyframes]
-    solved = _core.interpolation.interpolate_keyframes(
-        mesh, kfs, progress=progress, should_cancel=should_cancel, **options)
-    by_frame = _sequence_by_frame(solved, kf_frames)
-    first, last = int(kf_frames[0]), int(kf_frames[-1])
-    return [by_frame[min(max(int(f), first), last)] for f in frames]
+    # Segment by segment, only those ``frames`` overlap, through the object's cache
+    # (cwf_addon.segments: per-segment regions, Solve Every N Frames).
+    return segments.interpolate_range(mesh, keyframes, frames, progress, should_cancel,
+                                      **options)
 
 
 def _sequence_by_frame(solved, kf_frames):
@@ -219,8 +217,10 @@ def gather(obj, scene=None, frames=None, levels=None, pc2_path=None, use_pc2=Non
     sequence : optional list of per-frame CWFs replacing the interpolation
     deform : 'AUTO' | 'ON' | 'OFF' or None (object setting)
     interp_options : dict of keyword arguments for core.interpolation.interpolate_keyframes
-        (``region`` defaults to the labels of the object's regions, see
-        :func:`region_labels`; ``ratios``, ``guide_frames``, ``solver``, …)
+        (``ratios``, ``solver``, ``resolution``, ``region`` for one region on every
+        segment, …) and of :func:`cwf_addon.segments.interpolate_range` (``every``,
+        ``cache``, ``regions``); the object's defaults from
+        :func:`cwf_addon.segments.bake_options` (per-segment regions, its cache folder)
     precision : 'double' | 'single' or None (object setting ``use_single_precision``):
         arithmetic of the per-frame upsampling (core.subdivision.Upsampler)
     """
@@ -258,8 +258,8 @@ def gather(obj, scene=None, frames=None, levels=None, pc2_path=None, use_pc2=Non
     if deform == 'ON' or (deform == 'AUTO' and bridge.is_deforming(obj)):
         deformed = _evaluated_frames(obj, scene, fr, mesh)
     options = dict(interp_options or {})
-    if sequence is None and len(keyframes) > 1 and "region" not in options:
-        options["region"] = region_labels(obj, mesh)
+    if sequence is None and len(keyframes) > 1:
+        options = segments.bake_options(obj, mesh, options)
     return BakeInput(name=obj.name, V=np.array(mesh.V), F=np.array(mesh.F),
                      keyframes=keyframes, frames=fr, levels=levels,
                      scale=float(s.displacement_scale), deformed=deformed, sequence=sequence,

@@ -139,6 +139,18 @@ class CWFObjectSettings(bpy.types.PropertyGroup):
                     "bake (Blender stores float32 positions)")
     show_preview: BoolProperty(name="Preview", default=False, options=set(),
                                description="Show the live wrinkle preview")
+    solve_every: IntProperty(
+        name="Solve Every N Frames", default=1, min=1, soft_max=8, options=set(),
+        description="Solve the interpolation on every N-th frame of each segment and blend "
+                    "in between (paper §4.1): faster, less exact; 1 = every frame (exact)")
+    use_resolution_ratios: BoolProperty(
+        name="Resolution Independent", default=True, options=set(),
+        description="Scale the spatial balance by the mesh's edge density, so refining or "
+                    "scaling the mesh keeps the motion (off: the paper's literal objective)")
+    preview_animation: BoolProperty(
+        name="Animated Preview", default=False, options=set(),
+        description="While the preview is shown, scrubbing the timeline shows the "
+                    "interpolated wrinkles of the last solve (Solve Preview or Bake)")
     sources: CollectionProperty(type=CWFSource)
     active_source: IntProperty(options={'HIDDEN'})
     regions: CollectionProperty(type=CWFRegion)

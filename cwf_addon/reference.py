@@ -65,6 +65,7 @@ def import_reference(data_json, name=None, scene=None):
     s = ob.cwf
     s.levels = int(cfg["upsampled_times"])
     s.displacement_scale = float(cfg["wrinkle_amp_ratio"])
+    s.use_resolution_ratios = False       # the authors' literal objective (reproduce them)
     storage.add_keyframe(ob, 1, kf0, kind='IMPORTED', mesh=mesh)
     storage.add_keyframe(ob, K, kf1, kind='IMPORTED', mesh=mesh)
     for i, (ent, reg) in enumerate(zip(cfg.get("region_local_details") or [], regions)):
@@ -94,7 +95,9 @@ def reference_interp_options(data_json, obj):
     cfg = core.io.read_data_json(data_json)
     mesh = bridge.mesh_to_trimesh(obj)
     sr = cfg["spatial_ratio"]
-    options = {"ratios": (sr["amp_ratio"], sr["knoppel_ratio"])}
+    # The authors' literal objective (no resolution-independent ratios): bake-data keeps
+    # reproducing their optZvals.
+    options = {"ratios": (sr["amp_ratio"], sr["knoppel_ratio"]), "resolution": False}
     if cfg.get("region_local_details") or (cfg.get("region_global_details") or {}).get(
             "select_all"):
         labels, _ = core.regions.labels_from_reference(mesh, cfg)

@@ -1,8 +1,8 @@
 """Preview operators: show/hide and refresh the live wrinkle preview."""
 import bpy
-from bpy.props import BoolProperty
+from bpy.props import BoolProperty, IntProperty
 
-from ..cwf_addon import api
+from ..cwf_addon import _core, api, jobs, scrub
 from ._base import CWFObjectOperator
 
 
@@ -34,4 +34,66 @@ class CWF_OT_preview_update(CWFObjectOperator, bpy.types.Operator):
         api.update_preview(ob)
 
 
-CLASSES = (CWF_OT_preview_toggle, CWF_OT_preview_update)
+class CWF_OT_preview_solve(CWFObjectOperator, bpy.types.Operator):
+    """Solve the interpolation (cached segments) and show it on the preview while scrubbing"""
+    bl_idname = "cwf.preview_solve"
+    bl_label = "Solve Preview"
+    solve_every: IntProperty(name="Solve Every N Frames", default=0, min=0,
+                             description="0: the object's setting; N > 1 for a fast draft")
+    refresh_preview = False
+
+    def _gather(self, context):
+        return scrub.gather_solve(context.object, context.scene,
+                                  every=self.solve_every or None)
+
+    def run(self, context, ob):                # synchronous (background, execute)
+        stats = jobs.run_sync(scrub.solve_job(self._gather(context)), progress=lambda *a: None)
+        scrub.finish_solve(ob, context.scene)
+        return f"Preview solved: {stats['solved']} segment(s) solved"
+
+    def invoke(self, context, event):
+        if bpy.app.background:
+            return self.execute(context)
+        try:
+            job = scrub.solve_job(self._gather(context))
+        except _core.CWFError as err:
+            self.report({'ERROR'}, str(err))
+            return {'CANCELLED'}
+        self._object_name = context.object.name
+        self._runner = jobs.JobRunner(job).start()
+        wm = context.window_manager
+        self._timer = wm.event_timer_add(0.1, window=context.window)
+        wm.progress_begin(0.0, 1.0)
+        wm.modal_handler_add(self)
+        return {'RUNNING_MODAL'}
+
+    def modal(self, context, event):
+        r = self._runner
+        if event.type == 'ESC':
+            r.cancel()
+            return {'RUNNING_MODAL'}
+        if event.type != 'TIMER' and not r.done:
+            return {'PASS_THROUGH'}
+        context.window_manager.progress_update(r.fraction)
+        context.workspace.status_text_set(f"Wrinkle preview: {r.message}  (Esc to cancel)")
+        if not r.done:
+            return {'PASS_THROUGH'}
+        wm = context.window_manager
+        wm.event_timer_remove(self._timer)
+        wm.progress_end()
+        context.workspace.status_text_set(None)
+        ob = bpy.data.objects.get(self._object_name)
+        if r.state == jobs.DONE and ob is not None:
+            scrub.finish_solve(ob, context.scene)
+            self.report({'INFO'}, f"Preview solved: {r.result['solved']} segment(s) solved")
+            return {'FINISHED'}
+        if r.state == jobs.ERROR:
+            self.report({'ERROR'}, str(r.error))
+            if not isinstance(r.error, _core.CWFError):
+                raise r.error
+        else:
+            self.report({'WARNING'}, "Preview solve cancelled")
+        return {'CANCELLED'}
+
+
+CLASSES = (CWF_OT_preview_toggle, CWF_OT_preview_update, CWF_OT_preview_solve)

@@ -23,6 +23,8 @@ class CWF_PT_bake(bpy.types.Panel):
         col.prop(s, "levels")
         col.prop(s, "displacement_scale")
         col.prop(s, "deform")
+        col.prop(s, "solve_every")
+        col.prop(s, "use_resolution_ratios")
         col.prop(s, "use_frame_range")
         sub = col.column(align=True)
         sub.active = s.use_frame_range

@@ -122,6 +122,9 @@ class CWF_PT_preview(_WrinklesPanel, bpy.types.Panel):
                      icon='HIDE_OFF' if s.show_preview else 'HIDE_ON').show = not s.show_preview
         row.operator("cwf.preview_update", text="", icon='FILE_REFRESH')
         self.layout.prop(s, "levels")
+        row = self.layout.row(align=True)
+        row.operator("cwf.preview_solve", icon='PLAY')
+        row.prop(s, "preview_animation", text="", icon='TIME')
 
 
 class CWF_MT_wrinkles(bpy.types.Menu):
@@ -133,7 +136,7 @@ class CWF_MT_wrinkles(bpy.types.Menu):
                  "cwf.keyframe_move", "cwf.keyframe_jump", "cwf.keyframe_sync", None,
                  "cwf.region_group_from_selection", "cwf.region_group_from_seed",
                  "cwf.region_add", "cwf.region_remove", None, "cwf.preview_toggle",
-                 "cwf.preview_update", None, "cwf.bake")
+                 "cwf.preview_update", "cwf.preview_solve", None, "cwf.bake")
 
     def draw(self, context):
         for op in self.OPERATORS:

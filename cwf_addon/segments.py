@@ -1,0 +1,312 @@
+"""Segments in the add-on (issue 13): the bake's interpolation one segment at a time, cached.
+
+Between two consecutive wrinkle keyframes the space-time problem is one independent
+segment (core.interpolation.segments). :func:`interpolate_range` (numpy only, any thread)
+solves only the segments a frame range overlaps, each with its own edit region (the
+object's regions where its two keyframes differ, ``changed_region_labels``; before, every
+segment got the union of all regions) and its own guide-frame count (Solve Every N
+Frames), through the object's on-disk :class:`core.interpolation.SegmentCache`:
+
+* a saved file keeps its cache beside it in ``//cwf_cache/<object>/``; an unsaved file
+  uses a temporary folder of this session, and the first save **moves** its entries into
+  ``//cwf_cache/`` (a later "Save As" elsewhere copies them): nothing is re-solved;
+* after each interpolation the folder is pruned to the keys of the object's current
+  segments (a changed keyframe's old entries go, the others stay);
+* reopening the file and re-baking unchanged keyframes reads every segment from the cache.
+
+The interpolated frames of the last solve are also kept in memory per object
+(:func:`remember` / :func:`scrub_data`) for the timeline scrub (:mod:`cwf_addon.scrub`).
+"""
+from __future__ import annotations
+
+import atexit
+import hashlib
+import math
+import os
+import shutil
+import tempfile
+import threading
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import _core
+
+CACHE_DIR = "cwf_cache"
+PARALLEL = "serial"
+"""Default segment concurrency (core.interpolation.solve_segments mode): measured in
+bench/sleeve.py and docs/solver_notes.md; 'auto' uses worker processes."""
+
+_state = {"session_root": None, "blend_root": None}
+_LOCK = threading.Lock()
+_SCRUB: dict = {}
+_STATS: dict = {}
+
+
+# ------------------------------------------------------------------ cache placement
+def session_root():
+    """This session's temporary cache root (for unsaved files), created on first use."""
+    if _state["session_root"] is None:
+        root = Path(tempfile.mkdtemp(prefix="cwf-cache-"))
+        atexit.register(shutil.rmtree, root, True)     # an unsaved file's cache ends with it
+        _state["session_root"] = root
+    return _state["session_root"]
+
+
+def cache_root(blend_path=None):
+    """``<folder of the .blend>/cwf_cache`` for a saved file, else :func:`session_root`."""
+    if blend_path is None:
+        import bpy
+        blend_path = bpy.data.filepath
+    if not blend_path:
+        return session_root()
+    return Path(os.path.dirname(os.path.abspath(blend_path))) / CACHE_DIR
+
+
+def folder_name(name):
+    """A file-system-safe folder name for an object name (a hash suffix keeps it unique)."""
+    safe = "".join(c if c.isalnum() or c in "-_." else "_" for c in name).strip(".") or "_"
+    if safe != name:
+        safe += "-" + hashlib.sha1(name.encode("utf-8")).hexdigest()[:8]
+    return safe
+
+
+def cache_folder(obj, blend_path=None):
+    """The segment-cache folder of ``obj`` (str; created on the first stored segment)."""
+    return str(cache_root(blend_path) / folder_name(obj.name))
+
+
+def carry_over(old_root, new_root, names, move):
+    """Put the cache entries of the objects ``names`` from ``old_root`` into ``new_root``
+    (entries already there are kept): moved when ``move`` (the session folder), else
+    copied. Each entry is written atomically; returns how many were carried."""
+    if old_root is None or Path(old_root) == Path(new_root):
+        return 0
+    count = 0
+    for name in names:
+        src = Path(old_root) / folder_name(name)
+        if not src.is_dir():
+            continue
+        dst = Path(new_root) / folder_name(name)
+        for key in _core.interpolation.SegmentCache(src).keys():
+            a, b = src / f"{key}.npz", dst / f"{key}.npz"
+            try:
+                if not b.exists():
+                    dst.mkdir(parents=True, exist_ok=True)
+                    with open(a, "rb") as fh, \
+                            _core.core.atomic.atomic_write(b, "wb") as out:
+                        shutil.copyfileobj(fh, out)
+                    count += 1
+                if move:
+                    os.unlink(a)
+            except OSError:
+                continue
+    return count
+
+
+def on_save_pre(*_args):
+    import bpy
+    _state["blend_root"] = cache_root(bpy.data.filepath) if bpy.data.filepath else None
+
+
+def on_save_post(*_args):
+    """After a save: the unsaved session's (or the previous location's) entries follow the
+    file to ``//cwf_cache/``."""
+    import bpy
+    names = [o.name for o in bpy.data.objects if hasattr(o, "cwf") and len(o.cwf.keyframes)]
+    new = cache_root(bpy.data.filepath)
+    old = _state["blend_root"]
+    if old is None:
+        carry_over(session_root(), new, names, move=True)
+    else:
+        carry_over(old, new, names, move=False)
+
+
+def register():
+    import bpy
+    for lst, fn in ((bpy.app.handlers.save_pre, on_save_pre),
+                    (bpy.app.handlers.save_post, on_save_post)):
+        fn = bpy.app.handlers.persistent(fn)
+        if fn not in lst:
+            lst.append(fn)
+
+
+def unregister():
+    import bpy
+    for lst, fn in ((bpy.app.handlers.save_pre, on_save_pre),
+                    (bpy.app.handlers.save_post, on_save_post)):
+        if fn in lst:
+            lst.remove(fn)
+
+
+# ------------------------------------------------------------------ the plan of a range
+def guide_count(span, every):
+    """Guide frames of a segment of ``span`` + 1 frames solved every ``every`` frames:
+    None (exact) for every = 1 or when it would not save a frame, else ⌈span/every⌉ + 1."""
+    every = int(every)
+    if every < 1:
+        raise _core.CWFError(f"solve_every: expected an integer >= 1, got {every}")
+    if every == 1:
+        return None
+    g = int(math.ceil(span / every)) + 1
+    return None if g >= span + 1 else max(g, 2)
+
+
+def overlapping(kf_frames, first, last):
+    """Indices s of the segments [f_s, f_s+1] that share more than a frame with
+    [first, last] (frames outside the keyframes clamp to the end keyframes)."""
+    a = max(int(first), int(kf_frames[0]))
+    b = min(int(last), int(kf_frames[-1]))
+    return [s for s in range(len(kf_frames) - 1)
+            if kf_frames[s] < b and kf_frames[s + 1] > a]
+
+
+def segment_regions(mesh, kfs, regions):
+    """One RegionLabels (or None: a global edit) per segment: the ``regions`` (list of
+    core.regions.Region) where the segment's two keyframes differ."""
+    if not regions:
+        return [None] * (len(kfs) - 1)
+    return [_core.interpolation.changed_region_labels(mesh, kfs[s], kfs[s + 1], regions)
+            for s in range(len(kfs) - 1)]
+
+
+def interpolate_range(mesh, keyframes, frames, progress, should_cancel, *, regions=None,
+                      every=1, cache=None, prune=True, name=None, **options):
+    """Per-frame CWFs of ``frames`` from ``keyframes`` [(frame, CWF)], solving only the
+    segments the frames overlap (cached).
+
+    Parameters
+    ----------
+    mesh : TriMesh;  keyframes : list of (int, core.cwf.CWF) sorted, distinct frames
+    frames : (k,) int frames to return (outside the keyframes: the end keyframes)
+    regions : list of core.regions.Region or None   per-segment regions are derived from
+        them (ignored when ``options`` has an explicit ``region``, e.g. the reference data)
+    every : int >= 1   Solve Every N Frames (core ``guide_frames``, one count per segment)
+    cache : folder path or None;  prune : bool   keep only the current segments' entries
+    name : object name or None   the result is remembered for the scrub and the stats
+    options : keyword arguments of core.interpolation.interpolate_keyframes
+
+    Returns
+    -------
+    list of k core.cwf.CWF
+    """
+    interp = _core.interpolation
+    kf_frames = np.array([f for f, _ in keyframes], dtype=np.int64)
+    frames = np.asarray(frames, dtype=np.int64)
+    kfs = [_core.cwf.Keyframe(int(f), c) for f, c in keyframes]
+    first, last = int(kf_frames[0]), int(kf_frames[-1])
+    by_frame = {int(f): c for f, c in keyframes}
+    stats = {"segments": [], "solved": 0}
+    if len(kfs) > 1:
+        explicit = "region" in options
+        labels = ([options.pop("region")] * (len(kfs) - 1) if explicit
+                  else segment_regions(mesh, kfs, regions))
+        guides = [guide_count(int(kf_frames[s + 1] - kf_frames[s]), every)
+                  for s in range(len(kfs) - 1)]
+        options.setdefault("parallel", PARALLEL)
+        need = overlapping(kf_frames, frames.min(), frames.max())
+        if need:
+            i0, i1 = need[0], need[-1] + 1
+            seq = interp.interpolate_keyframes(
+                mesh, kfs[i0:i1 + 1], region=labels[i0:i1], guide_frames=guides[i0:i1],
+                cache=cache, progress=progress, should_cancel=should_cancel, **options)
+            CWF = _core.cwf.CWF
+            for i, f in enumerate(seq.frames):
+                if int(f) not in by_frame:      # keyframes: their own arrays, exactly
+                    by_frame[int(f)] = CWF(seq.omega[i], seq.amp[i], seq.z[i])
+            stats["segments"] = seq.stats["segments"]
+            stats["solved"] = sum(not s.get("cached", False) for s in seq.stats["segments"])
+            if name is not None:
+                remember(name, mesh, seq)
+        if cache is not None and prune:
+            _prune(mesh, kfs, labels, guides, cache, options)
+    if progress is not None:
+        progress(1.0, f"{stats['solved']} segment(s) solved")
+    if name is not None:
+        with _LOCK:
+            _STATS[name] = stats
+    return [by_frame[min(max(int(f), first), last)] for f in frames]
+
+
+def _prune(mesh, kfs, labels, guides, cache, options):
+    keep = set()
+    for s in range(len(kfs) - 1):
+        keep.add(_core.interpolation.segment_key(
+            mesh, kfs[s], kfs[s + 1], region=labels[s], guide_frames=guides[s],
+            **{k: options[k] for k in ("ratios", "method", "solver", "solver_options",
+                                       "resolution") if k in options}))
+    _core.interpolation.SegmentCache(cache).prune(keep)
+
+
+def last_stats(name):
+    """Stats of the object's last interpolation: ``segments`` (one dict per solved range
+    segment, ``cached`` True when read from the cache) and ``solved`` (count)."""
+    with _LOCK:
+        return _STATS.get(name)
+
+
+# ------------------------------------------------------------------ the scrub's data
+@dataclass
+class ScrubData:
+    """Interpolated frames of one object for the timeline scrub (coarse mesh).
+
+    frames : (K,) int64;  omega : (K, e) float64;  zfull : (K, n) complex128 (a·z̃)
+    mesh : the TriMesh they live on
+    """
+    frames: np.ndarray
+    omega: np.ndarray
+    zfull: np.ndarray
+    mesh: object
+
+    def at(self, frame):
+        """(omega (e,), a·z̃ (n,)) at ``frame`` (clamped to the solved frames)."""
+        i = int(np.clip(int(frame) - int(self.frames[0]), 0, self.frames.size - 1))
+        return self.omega[i], self.zfull[i]
+
+
+def remember(name, mesh, seq):
+    """Keep ``seq`` (core.interpolation.Sequence) as the scrub data of object ``name``."""
+    data = ScrubData(np.asarray(seq.frames, dtype=np.int64), np.asarray(seq.omega),
+                     np.asarray(seq.amp) * np.asarray(seq.z), mesh)
+    with _LOCK:
+        _SCRUB[name] = data
+
+
+def scrub_names():
+    """Names of the objects that have scrub data."""
+    with _LOCK:
+        return list(_SCRUB)
+
+
+def scrub_data(name):
+    with _LOCK:
+        return _SCRUB.get(name)
+
+
+def forget(name=None):
+    """Drop the scrub data and stats of one object (or of all, after a file load)."""
+    with _LOCK:
+        if name is None:
+            _SCRUB.clear()
+            _STATS.clear()
+        else:
+            _SCRUB.pop(name, None)
+            _STATS.pop(name, None)
+
+
+# ------------------------------------------------------------------ Blender side
+def bake_options(obj, mesh, options):
+    """The add-on's interpolation options for ``obj`` (main thread): the object's regions,
+    Solve Every N Frames, resolution-independent ratios (object setting, unless ``options``
+    says), its cache folder; ``options`` (explicit keyword arguments) win."""
+    from . import regions as _regions
+    s = obj.cwf
+    out = dict(options)
+    if "region" not in out:
+        out.setdefault("regions", [_regions.region_of(obj, r, mesh) for r in s.regions])
+    out.setdefault("every", int(getattr(s, "solve_every", 1)))
+    out.setdefault("resolution", bool(getattr(s, "use_resolution_ratios", True)))
+    out.setdefault("cache", cache_folder(obj))
+    out.setdefault("name", obj.name)
+    return out
