@@ -13,7 +13,12 @@ frame 50, then times (best of --repeat, in this process):
   cached solvers) and stored, then upsample + write;
 * baseline: one bare ``Upsampler.__call__`` (the core's share), and the ratios to it.
 
-Target (issue 6): an update under 0.2 s after the first build.
+* scrub (issue 13): after one interpolation (cached segments), one frame of the timeline
+  scrub (``scrub.show_frame``: upsample the interpolated frame + write) and a whole
+  ``frame_set`` (the frame_change_post handler plus Blender's own frame change).
+
+Targets: an update under 0.2 s after the first build (issue 6); a scrubbed frame <= 30 ms
+at 8,000 fine vertices (issue 13).
 
     .venv/bin/python bench/preview.py [--levels 2] [--repeat 5]
 """
@@ -81,6 +86,20 @@ def main(argv=None):
         addon.preview.update_preview(ob)
     t_live = best(live, args.repeat)
     t_edit = best(lambda: addon.keyframes.edit_keyframe(ob, mesh, base, 50), args.repeat)
+    # the timeline scrub (issue 13): interpolate once (cached segments), then per frame
+    # the CWF upsampling of the interpolated frame onto the preview (cwf_addon.scrub)
+    scrub = addon.scrub
+    t0 = time.perf_counter()
+    stats = scrub.solve_job(scrub.gather_solve(ob))(lambda *a: None, lambda: False)
+    t_solve = time.perf_counter() - t0
+    ob.cwf.show_preview = ob.cwf.preview_animation = True
+    scrub_frames = iter(list(range(2, 50)) * (args.repeat + 1))
+    t_scrub = best(lambda: scrub.show_frame(ob, next(scrub_frames)), max(args.repeat, 10))
+    scrub.PRECISION = "double"
+    t_scrub_d = best(lambda: scrub.show_frame(ob, next(scrub_frames)), max(args.repeat, 10))
+    scrub.PRECISION = "single"
+    t_set = best(lambda: bpy.context.scene.frame_set(next(scrub_frames)), max(args.repeat, 10))
+    ob.cwf.preview_animation = False
     # a designed keyframe follows its sources: one source on the bunny, keyframe 0 active
     api.add_source(ob, tuple(mesh.V[100]), (1.0, 0.0, 0.0), wavelength=0.02,
                    amplitude=0.002, radius=0.1, mesh=mesh)
@@ -104,6 +123,14 @@ def main(argv=None):
           f"({t_live / t_core:5.2f} x baseline; of which edit solve {t_edit:.4f} s)")
     print(f"  update, live design (source moved): {t_design:8.4f} s   "
           f"({t_design / t_core:5.2f} x baseline)")
+    print(f"  scrub: solve once ({stats['solved']} segment(s)) : {t_solve:8.4f} s")
+    print(f"  scrub: one frame (show_frame)     : {t_scrub:8.4f} s   "
+          f"({t_scrub / t_core:5.2f} x baseline)")
+    print(f"  scrub: one frame, double precision: {t_scrub_d:8.4f} s   "
+          f"({t_scrub_d / t_core:5.2f} x baseline)")
+    print(f"  scrub: frame_set (handler + depsgraph): {t_set:8.4f} s   "
+          f"({t_set / t_core:5.2f} x baseline)")
+    print(f"  scrub target <= 0.030 s per frame: {'met' if t_scrub <= 0.030 else 'NOT met'}")
     print(f"  target < 0.2 s after the first build: "
           f"{'met' if max(t_stored, t_live, t_design) < 0.2 else 'NOT met'}")
     return 0

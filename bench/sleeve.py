@@ -9,6 +9,10 @@ Each case runs in its own process (peak memory is its own):
 Ratios are against ``full`` of the same run.
 
     .venv/bin/python bench/sleeve.py [--nu 48 --nv 33] [--cases full,range,tweak,reopen]
+        [--parallel serial|auto|process|thread] [--every N]
+
+Each row also gives the segments solved and read from the cache (cwf_addon.segments) and
+the Newton iterations of the solved ones.
 """
 from __future__ import annotations
 
@@ -34,14 +38,16 @@ def _bake(bpy, ob, **kw):
     return time.perf_counter() - t0
 
 
-def run_case(case, nu, nv, workdir):
+def run_case(case, nu, nv, workdir, parallel="serial", every=1):
     from bench import scenes
 
     bpy, _ext = scenes.enable_extension(workdir)
+    _ext.cwf_addon.segments.PARALLEL = parallel
     bpy.ops.wm.read_homefile(use_empty=True)
     t0 = time.perf_counter()
     ob = scenes.sleeve(bpy, nu, nv)
     t_build = time.perf_counter() - t0
+    ob.cwf.solve_every = every
     out = {"case": case, "vertices": len(ob.data.vertices), "build_s": t_build}
     if case == "range":
         ob.cwf.use_frame_range, ob.cwf.frame_start, ob.cwf.frame_end = True, 1, 40
@@ -59,6 +65,11 @@ def run_case(case, nu, nv, workdir):
         out["first_s"] = t
         t = _bake(bpy, bpy.data.objects["Sleeve"])
     out["bake_s"] = t
+    st = _ext.cwf_addon.segments.last_stats("Sleeve") or {"segments": [], "solved": 0}
+    out["solved"] = st["solved"]
+    out["cached"] = sum(bool(x.get("cached")) for x in st["segments"])
+    out["newton"] = sum(int(x.get("iterations", 0)) for x in st["segments"]
+                        if not x.get("cached"))
     out["peak_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**10
     return out
 
@@ -68,17 +79,22 @@ def main(argv=None):
     ap.add_argument("--nu", type=int, default=48)
     ap.add_argument("--nv", type=int, default=33)
     ap.add_argument("--cases", default="full,range,tweak,reopen")
+    ap.add_argument("--parallel", default="serial", help="segment solves: serial | auto | "
+                    "thread | process (core.interpolation.solve_segments)")
+    ap.add_argument("--every", type=int, default=1, help="Solve Every N Frames")
     ap.add_argument("--one", help=argparse.SUPPRESS)
     ap.add_argument("--workdir", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.one:
-        print("RESULT " + json.dumps(run_case(args.one, args.nu, args.nv, args.workdir)))
+        print("RESULT " + json.dumps(run_case(args.one, args.nu, args.nv, args.workdir,
+                                              args.parallel, args.every)))
         return 0
     rows = []
     for case in args.cases.split(","):
         with tempfile.TemporaryDirectory(prefix="cwf-sleeve-") as wd:
             p = subprocess.run([sys.executable, __file__, "--one", case, "--nu", str(args.nu),
-                                "--nv", str(args.nv), "--workdir", wd],
+                                "--nv", str(args.nv), "--workdir", wd, "--parallel",
+                                args.parallel, "--every", str(args.every)],
                                capture_output=True, text=True, cwd=ROOT)
             line = [ln for ln in p.stdout.splitlines() if ln.startswith("RESULT ")]
             if p.returncode or not line:
@@ -86,12 +102,14 @@ def main(argv=None):
                 continue
             rows.append(json.loads(line[-1][7:]))
     base = next((r["bake_s"] for r in rows if r["case"] == "full"), None)
-    print(f"sleeve {args.nu} x {args.nv}")
-    print(f"{'case':8s} {'bake s':>8s} {'/ full':>7s} {'first s':>8s} {'peak MiB':>9s}")
+    print(f"sleeve {args.nu} x {args.nv}, parallel {args.parallel}, every {args.every}")
+    print(f"{'case':8s} {'bake s':>8s} {'/ full':>7s} {'first s':>8s} {'solved':>6s} "
+          f"{'cached':>6s} {'Newton':>6s} {'peak MiB':>9s}")
     for r in rows:
         ratio = f"{r['bake_s'] / base:7.3f}" if base else "      -"
         first = f"{r['first_s']:8.2f}" if "first_s" in r else "       -"
-        print(f"{r['case']:8s} {r['bake_s']:8.2f} {ratio} {first} {r['peak_mib']:9.0f}")
+        print(f"{r['case']:8s} {r['bake_s']:8.2f} {ratio} {first} {r['solved']:6d} "
+              f"{r['cached']:6d} {r['newton']:6d} {r['peak_mib']:9.0f}")
     return 0
 
 

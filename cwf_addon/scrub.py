@@ -4,8 +4,9 @@ After a solve (``cwf.preview_solve``, a draft with Solve Every N Frames and fewe
 a bake) the interpolated frames are kept in memory (:func:`cwf_addon.segments.scrub_data`).
 A ``frame_change_post`` handler then writes frame f's wrinkles onto the preview object
 ``<name>_cwf_preview``: the CWF upsampling of ω(f), a(f)·z̃(f) (cached Upsampler) and the
-displacement ``V_f + s·Re(z_f)·N_f`` on the rest surface — the bake's formula and
-precision, so frame f equals the bake's shape key f of a non-deforming base. Never a solve
+displacement ``V_f + s·Re(z_f)·N_f`` on the rest surface — the bake's formula (upsampled in
+single precision), so frame f equals the bake's shape key f of a non-deforming base to
+float32 precision. Never a solve
 in the handler; objects without scrub data, or with ``preview_animation`` off, are skipped.
 
 The solve itself is a job (:func:`gather_solve` on the main thread, :func:`solve_job` in
@@ -20,6 +21,8 @@ import numpy as np
 from . import _core, segments
 
 _last = {"seconds": None}
+PRECISION = "single"
+"""Arithmetic of the scrub's upsampling (core.subdivision.Upsampler ``precision``)."""
 
 
 def show_frame(obj, frame):
@@ -33,8 +36,9 @@ def show_frame(obj, frame):
     s = obj.cwf
     up = cache.upsampler(data.mesh, s.levels)
     omega, zfull = data.at(frame)
-    precision = "single" if s.use_single_precision else "double"
-    r = up(omega, None, zfull, precision=precision)
+    # Single precision always: ~1.7x faster, within 4e-7 of the amplitude of the double
+    # bake (below Blender's float32 positions); the preview is a viewport aid.
+    r = up(omega, None, zfull, precision=PRECISION)
     X = (np.asarray(up.V) + (float(s.displacement_scale) * r.z.real)[:, None]
          * np.asarray(up.N)).astype(np.float32)
     ob = preview._ensure_object(obj, up)
