@@ -5,7 +5,9 @@ Each case runs in its own process (peak memory is its own):
 * ``range``: ``frames 1:40`` only;
 * ``tweak``: a full bake, then a change of the last keyframe's region values, then a re-bake
   (the second time is reported);
-* ``reopen``: a full bake, save, reopen, re-bake without changes (the second time reported).
+* ``reopen``: a full bake, save, reopen, re-bake without changes (the second time reported);
+* ``legacy``: the full bake as before issue 13 (the union of all regions on every segment,
+  literal ratios, no cache), through ``api.bake_object``.
 Ratios are against ``full`` of the same run.
 
     .venv/bin/python bench/sleeve.py [--nu 48 --nv 33] [--cases full,range,tweak,reopen]
@@ -38,7 +40,7 @@ def _bake(bpy, ob, **kw):
     return time.perf_counter() - t0
 
 
-def run_case(case, nu, nv, workdir, parallel="serial", every=1):
+def run_case(case, nu, nv, workdir, parallel="serial", every=1, literal=False):
     from bench import scenes
 
     bpy, _ext = scenes.enable_extension(workdir)
@@ -48,10 +50,22 @@ def run_case(case, nu, nv, workdir, parallel="serial", every=1):
     ob = scenes.sleeve(bpy, nu, nv)
     t_build = time.perf_counter() - t0
     ob.cwf.solve_every = every
+    ob.cwf.use_resolution_ratios = not literal
     out = {"case": case, "vertices": len(ob.data.vertices), "build_s": t_build}
     if case == "range":
         ob.cwf.use_frame_range, ob.cwf.frame_start, ob.cwf.frame_end = True, 1, 40
-    t = _bake(bpy, ob)
+    if case == "legacy":
+        # the bake before issue 13: the union of all regions on every segment, the literal
+        # ratios, no cache (every segment solved)
+        core, addon = _ext.core, _ext.cwf_addon
+        mesh = addon.bridge.mesh_to_trimesh(ob)
+        union = addon.regions.edit_region_labels(ob, mesh)
+        t0 = time.perf_counter()
+        addon.api.bake_object(ob, interp_options={"region": union, "resolution": False,
+                                                  "cache": None})
+        t = time.perf_counter() - t0
+    else:
+        t = _bake(bpy, ob)
     if case == "tweak":
         r = ob.cwf.regions[0]
         r.rotate_angle = math.radians(120)
@@ -70,6 +84,8 @@ def run_case(case, nu, nv, workdir, parallel="serial", every=1):
     out["cached"] = sum(bool(x.get("cached")) for x in st["segments"])
     out["newton"] = sum(int(x.get("iterations", 0)) for x in st["segments"]
                         if not x.get("cached"))
+    out["solve_s"] = sum(float(x.get("seconds", 0.0)) for x in st["segments"]
+                         if not x.get("cached"))
     out["peak_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**10
     return out
 
@@ -82,19 +98,22 @@ def main(argv=None):
     ap.add_argument("--parallel", default="serial", help="segment solves: serial | auto | "
                     "thread | process (core.interpolation.solve_segments)")
     ap.add_argument("--every", type=int, default=1, help="Solve Every N Frames")
+    ap.add_argument("--literal", action="store_true",
+                    help="resolution-independent ratios off (the paper's literal objective)")
     ap.add_argument("--one", help=argparse.SUPPRESS)
     ap.add_argument("--workdir", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.one:
         print("RESULT " + json.dumps(run_case(args.one, args.nu, args.nv, args.workdir,
-                                              args.parallel, args.every)))
+                                              args.parallel, args.every, args.literal)))
         return 0
     rows = []
     for case in args.cases.split(","):
         with tempfile.TemporaryDirectory(prefix="cwf-sleeve-") as wd:
             p = subprocess.run([sys.executable, __file__, "--one", case, "--nu", str(args.nu),
                                 "--nv", str(args.nv), "--workdir", wd, "--parallel",
-                                args.parallel, "--every", str(args.every)],
+                                args.parallel, "--every", str(args.every)]
+                               + (["--literal"] if args.literal else []),
                                capture_output=True, text=True, cwd=ROOT)
             line = [ln for ln in p.stdout.splitlines() if ln.startswith("RESULT ")]
             if p.returncode or not line:
@@ -102,14 +121,15 @@ def main(argv=None):
                 continue
             rows.append(json.loads(line[-1][7:]))
     base = next((r["bake_s"] for r in rows if r["case"] == "full"), None)
-    print(f"sleeve {args.nu} x {args.nv}, parallel {args.parallel}, every {args.every}")
+    print(f"sleeve {args.nu} x {args.nv}, parallel {args.parallel}, every {args.every}, "
+          f"{'literal' if args.literal else 'resolution-independent'} ratios")
     print(f"{'case':8s} {'bake s':>8s} {'/ full':>7s} {'first s':>8s} {'solved':>6s} "
-          f"{'cached':>6s} {'Newton':>6s} {'peak MiB':>9s}")
+          f"{'cached':>6s} {'Newton':>6s} {'solve s':>8s} {'peak MiB':>9s}")
     for r in rows:
         ratio = f"{r['bake_s'] / base:7.3f}" if base else "      -"
         first = f"{r['first_s']:8.2f}" if "first_s" in r else "       -"
         print(f"{r['case']:8s} {r['bake_s']:8.2f} {ratio} {first} {r['solved']:6d} "
-              f"{r['cached']:6d} {r['newton']:6d} {r['peak_mib']:9.0f}")
+              f"{r['cached']:6d} {r['newton']:6d} {r['solve_s']:8.2f} {r['peak_mib']:9.0f}")
     return 0
 
 
