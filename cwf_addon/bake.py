@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import _core, bridge, cache, fcurves, pc2, regions, segments, shapekeys
+from . import _core, bridge, cache, fcurves, pc2, regions, scrub, segments, shapekeys
 from .keyframes import collect_wrinkle_keyframes
 
 RESULT_SUFFIX = "_wrinkles"
@@ -286,7 +286,7 @@ def _evaluated_frames(obj, scene, frames, mesh):
     _, _, cv_rest = bridge.mesh_corners(obj.data)
     cur, sub = scene.frame_current, scene.frame_subframe
     out = np.empty((len(frames),) + mesh.V.shape)
-    with bridge.deform_only(obj):
+    with bridge.deform_only(obj), scrub.suspended():
         try:
             for i, f in enumerate(frames):
                 scene.frame_set(int(f))

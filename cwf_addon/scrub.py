@@ -14,13 +14,14 @@ any thread) that the modal operator runs like the bake (progress, Esc).
 """
 from __future__ import annotations
 
+import contextlib
 import time
 
 import numpy as np
 
 from . import _core, segments
 
-_last = {"seconds": None}
+_last = {"seconds": None, "suspended": 0}
 PRECISION = "single"
 """Arithmetic of the scrub's upsampling (core.subdivision.Upsampler ``precision``)."""
 
@@ -53,9 +54,21 @@ def last_seconds():
     return _last["seconds"]
 
 
+@contextlib.contextmanager
+def suspended():
+    """No scrub updates inside (the bake samples the deforming base frame by frame)."""
+    _last["suspended"] += 1
+    try:
+        yield
+    finally:
+        _last["suspended"] -= 1
+
+
 def on_frame_change(scene, *_args):
     """frame_change_post: the animated previews follow the current frame."""
     import bpy
+    if _last["suspended"]:
+        return
     for name in segments.scrub_names():
         ob = bpy.data.objects.get(name)
         s = getattr(ob, "cwf", None) if ob is not None else None

@@ -185,6 +185,9 @@ def test_scrubbing_shows_the_bakes_frames(ext):
             1.0, float(np.abs(got).max())), f
     scene.frame_set(3)
     a = positions(prev).copy()
+    with ext.cwf_addon.scrub.suspended():        # the bake's sampling of a deforming base
+        scene.frame_set(11)
+    assert np.array_equal(positions(prev), a)
     ob.cwf.preview_animation = False             # off: scrubbing leaves the preview alone
     scene.frame_set(11)
     assert np.array_equal(positions(prev), a)
