@@ -29,7 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import _core, bridge, cache, cost, fcurves, pc2, profile, regions, shapekeys
+from . import _core, bridge, cache, cost, fcurves, pc2, profile, regions, scrub, segments, \
+    shapekeys
 from . import result as result_mark
 from .keyframes import collect_wrinkle_keyframes
 
@@ -154,12 +155,10 @@ def interpolate_sequence(mesh, keyframes, frames, progress, should_cancel, **opt
     if len(keyframes) == 1:
         progress(1.0, "one keyframe: constant")
         return [keyframes[0][1]] * frames.size
-    kfs = [_core.cwf.Keyframe(int(f), c) for f, c in keyframes]
-    solved = _core.interpolation.interpolate_keyframes(
-        mesh, kfs, progress=progress, should_cancel=should_cancel, **options)
-    by_frame = _sequence_by_frame(solved, kf_frames)
-    first, last = int(kf_frames[0]), int(kf_frames[-1])
-    return [by_frame[min(max(int(f), first), last)] for f in frames]
+    # Segment by segment, only those ``frames`` overlap, through the object's cache
+    # (cwf_addon.segments: per-segment regions, Solve Every N Frames).
+    return segments.interpolate_range(mesh, keyframes, frames, progress, should_cancel,
+                                      **options)
 
 
 def _sequence_by_frame(solved, kf_frames):
@@ -267,8 +266,10 @@ def gather(obj, scene=None, frames=None, levels=None, pc2_path=None, use_pc2=Non
     sequence : optional list of per-frame CWFs replacing the interpolation
     deform : 'AUTO' | 'ON' | 'OFF' or None (object setting)
     interp_options : dict of keyword arguments for core.interpolation.interpolate_keyframes
-        (``region`` defaults to the labels of the object's regions, see
-        :func:`region_labels`; ``ratios``, ``guide_frames``, ``solver``, …)
+        (``ratios``, ``solver``, ``resolution``, ``region`` for one region on every
+        segment, …) and of :func:`cwf_addon.segments.interpolate_range` (``every``,
+        ``cache``, ``regions``); the object's defaults from
+        :func:`cwf_addon.segments.bake_options` (per-segment regions, its cache folder)
     precision : 'double' | 'single' or None (object setting ``use_single_precision``):
         arithmetic of the per-frame upsampling (core.subdivision.Upsampler)
     max_memory : bytes or None (the add-on preference): the bake is refused before any
@@ -310,12 +311,8 @@ def gather(obj, scene=None, frames=None, levels=None, pc2_path=None, use_pc2=Non
     if deform == 'ON' or (deform == 'AUTO' and bridge.is_deforming(obj)):
         deformed = _evaluated_frames(obj, scene, fr, wm)
     options = dict(interp_options or {})
-    if sequence is None and len(keyframes) > 1 and "region" not in options:
-        options["region"] = region_labels(obj, mesh)
-    if sequence is None and "guide_frames" not in options:
-        g = cost.guide_frames([f for f, _ in keyframes], s.solve_every)
-        if g is not None:
-            options["guide_frames"] = g
+    if sequence is None and len(keyframes) > 1:
+        options = segments.bake_options(obj, mesh, options)
     return BakeInput(name=obj.name, V=np.array(mesh.V), F=np.array(mesh.F),
                      keyframes=keyframes, frames=fr, levels=levels,
                      scale=float(s.displacement_scale), deformed=deformed, sequence=sequence,
@@ -338,8 +335,10 @@ def wrinkle_keyframes(obj, mesh):
 
 def _evaluated_frames(obj, scene, frames, wm):
     """(k, n, 3) evaluated positions of the wrinkle mesh ``wm`` at each frame, or None when
-    nothing moves (:func:`cwf_addon.bridge.deformed_frames`; the current frame is restored)."""
-    return bridge.deformed_frames(obj, scene, frames, wm)
+    nothing moves (:func:`cwf_addon.bridge.deformed_frames`; the current frame is restored;
+    the timeline scrub is suspended meanwhile)."""
+    with scrub.suspended():
+        return bridge.deformed_frames(obj, scene, frames, wm)
 
 
 def _collections_of(obj, scene):

@@ -203,6 +203,14 @@ class CWFObjectSettings(bpy.types.PropertyGroup):
                     "bake (Blender stores float32 positions)")
     show_preview: BoolProperty(name="Preview", default=False, options=set(),
                                description="Show the live wrinkle preview")
+    use_resolution_ratios: BoolProperty(
+        name="Resolution Independent", default=True, options=set(),
+        description="Scale the spatial balance by the mesh's edge density, so refining or "
+                    "scaling the mesh keeps the motion (off: the paper's literal objective)")
+    preview_animation: BoolProperty(
+        name="Animated Preview", default=False, options=set(),
+        description="While the preview is shown, scrubbing the timeline shows the "
+                    "interpolated wrinkles of the last solve (Solve Preview or Bake)")
     keep_base_visible: BoolProperty(name="Keep Base Visible", default=False, options=set(),
                                     description="Leave the object visible after a bake (by "
                                                 "default it is hidden in the viewport and in "

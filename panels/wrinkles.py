@@ -135,6 +135,9 @@ class CWF_PT_preview(_WrinklesPanel, bpy.types.Panel):
                      icon='HIDE_OFF' if s.show_preview else 'HIDE_ON').show = not s.show_preview
         row.operator("cwf.preview_update", text="", icon='FILE_REFRESH')
         self.layout.prop(s, "levels")
+        row = self.layout.row(align=True)
+        row.operator("cwf.preview_solve", icon='PLAY')
+        row.prop(s, "preview_animation", text="", icon='TIME')
 
 
 class CWF_MT_wrinkles(bpy.types.Menu):
@@ -148,8 +151,8 @@ class CWF_MT_wrinkles(bpy.types.Menu):
                  "cwf.keyframes_regenerate", None,
                  "cwf.region_group_from_selection", "cwf.region_group_from_seed",
                  "cwf.region_add", "cwf.region_remove", None, "cwf.preview_toggle",
-                 "cwf.preview_update", "cwf.profile_curve_reset", None, "cwf.bake",
-                 "cwf.bake_clear", None, "cwf.select_problems", "cwf.mesh_clean")
+                 "cwf.preview_update", "cwf.preview_solve", "cwf.profile_curve_reset", None,
+                 "cwf.bake", "cwf.bake_clear", None, "cwf.select_problems", "cwf.mesh_clean")
 
     def draw(self, context):
         for op in self.OPERATORS:
