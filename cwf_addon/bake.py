@@ -111,7 +111,7 @@ def frames_to_bake(scene_range, settings_range=None, override=None):
 
 
 # Keyword arguments of interpolate_keyframes that do not change a segment's result.
-_RUN_OPTIONS = ("cache", "parallel", "workers", "progress", "should_cancel")
+_RUN_OPTIONS = ("cache", "parallel", "workers", "progress", "should_cancel", "prune", "name")
 
 
 def segment_tasks_of(inp):
@@ -132,9 +132,9 @@ def segment_tasks_of(inp):
     if inp.sequence is not None or len(inp.keyframes) < 2:
         return mesh, [], []
     options = {k: v for k, v in inp.interp_options.items() if k not in _RUN_OPTIONS}
-    kfs = [_core.cwf.Keyframe(int(f), c) for f, c in inp.keyframes]
+    kfs, labels, guides, options = segments.segment_plan(mesh, inp.keyframes, **options)
     interp = _core.interpolation
-    _, tasks = interp.segment_tasks(mesh, kfs, **options)
+    _, tasks = interp.segment_tasks(mesh, kfs, region=labels, guide_frames=guides, **options)
     keys = [interp.segment_key(mesh, **{k: v for k, v in t.items() if k != "weights"})
             for t in tasks]
     return mesh, tasks, keys

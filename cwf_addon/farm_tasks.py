@@ -127,7 +127,8 @@ def bake_task(blend, cache, out, name, frames=None, levels=None, pc2=False, log=
     mesh, tasks, keys = bake.segment_tasks_of(inp)
     require_cached(name, mesh, tasks, keys, cache)
     if tasks:
-        inp.interp_options["cache"] = str(cache)
+        # the farm's cache folder is shared by every object of the job: never prune it
+        inp.interp_options.update(cache=str(cache), prune=False)
     t0 = time.perf_counter()
     progress = (lambda f, m="": None) if progress is None else progress
     result = bake.compute(inp, progress, lambda: False)

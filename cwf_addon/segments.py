@@ -171,6 +171,26 @@ def segment_regions(mesh, kfs, regions):
             for s in range(len(kfs) - 1)]
 
 
+def segment_plan(mesh, keyframes, *, regions=None, every=1, **options):
+    """How the bake splits ``keyframes`` [(frame, CWF)] into segment solves (one place, so
+    the bake, the scrub and the farm's tasks agree on every segment key).
+
+    Returns (kfs, labels, guides, options): the core.cwf.Keyframe list, each segment's region
+    labels (its own edit's, or ``options['region']`` for every segment when given, e.g. the
+    reference data), each segment's guide-frame count (Solve Every N Frames) and the rest of
+    ``options`` for core.interpolation.interpolate_keyframes / segment_tasks.
+    """
+    options = dict(options)
+    kfs = [_core.cwf.Keyframe(int(f), c) for f, c in keyframes]
+    if len(kfs) < 2:
+        return kfs, [], [], options
+    labels = ([options.pop("region")] * (len(kfs) - 1) if "region" in options
+              else segment_regions(mesh, kfs, regions))
+    guides = [guide_count(int(kfs[s + 1].frame - kfs[s].frame), every)
+              for s in range(len(kfs) - 1)]
+    return kfs, labels, guides, options
+
+
 def interpolate_range(mesh, keyframes, frames, progress, should_cancel, *, regions=None,
                       every=1, cache=None, prune=True, name=None, **options):
     """Per-frame CWFs of ``frames`` from ``keyframes`` [(frame, CWF)], solving only the
@@ -194,16 +214,12 @@ def interpolate_range(mesh, keyframes, frames, progress, should_cancel, *, regio
     interp = _core.interpolation
     kf_frames = np.array([f for f, _ in keyframes], dtype=np.int64)
     frames = np.asarray(frames, dtype=np.int64)
-    kfs = [_core.cwf.Keyframe(int(f), c) for f, c in keyframes]
     first, last = int(kf_frames[0]), int(kf_frames[-1])
     by_frame = {int(f): c for f, c in keyframes}
     stats = {"segments": [], "solved": 0}
+    kfs, labels, guides, options = segment_plan(mesh, keyframes, regions=regions, every=every,
+                                                **options)
     if len(kfs) > 1:
-        explicit = "region" in options
-        labels = ([options.pop("region")] * (len(kfs) - 1) if explicit
-                  else segment_regions(mesh, kfs, regions))
-        guides = [guide_count(int(kf_frames[s + 1] - kf_frames[s]), every)
-                  for s in range(len(kfs) - 1)]
         options.setdefault("parallel", PARALLEL)
         need = overlapping(kf_frames, frames.min(), frames.max())
         if need:
