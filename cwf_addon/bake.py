@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import _core, bridge, cache, cost, fcurves, pc2, profile, regions, shapekeys
+from . import _core, bridge, cache, cost, fcurves, modifiers, pc2, profile, regions, shapekeys
 from . import result as result_mark
 from .keyframes import collect_wrinkle_keyframes
 
@@ -277,7 +277,7 @@ def gather(obj, scene=None, frames=None, levels=None, pc2_path=None, use_pc2=Non
         raise _core.CWFError(f"precision: expected 'double' or 'single', got {precision!r}")
     deform = s.deform if deform is None else deform
     deformed = None
-    if deform == 'ON' or (deform == 'AUTO' and bridge.is_deforming(obj)):
+    if deform == 'ON' or (deform == 'AUTO' and modifiers.is_deforming(obj)):
         deformed = _evaluated_frames(obj, scene, fr, wm)
     options = dict(interp_options or {})
     if sequence is None and len(keyframes) > 1 and "region" not in options:

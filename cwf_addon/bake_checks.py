@@ -1,12 +1,10 @@
-"""What a bake is checked against before anything is allocated or written (bpy-free).
+"""What a bake is checked against before anything is allocated or written (bpy-free); its
+memory budget is :mod:`cwf_addon.cost`'s one estimate.
 
 * :func:`check_blend_header` — a file is a .blend (plain, zstd or gzip) before Blender
   opens it: an empty, truncated-to-nothing or foreign file is refused with one line.
 * :func:`check_settings` — the numbers a .blend or data.json hands the bake (levels,
   displacement scale, frames) are finite and in range; nothing is clamped silently.
-* :func:`bake_bytes` / :func:`check_bake_budget` — the bake's peak memory from its sizes
-  (core.budget's measured constants plus the float32 result arrays Blender copies),
-  refused above ``--max-memory`` with the estimate and how to lower it.
 * :func:`check_inside` — a path a .blend names lies inside the folders a command line
   named (issue 11 §7).
 """
@@ -75,42 +73,6 @@ def check_settings(where, levels, scale, frames, kf_frames):
             if not -MAX_FRAME <= int(f) <= MAX_FRAME:
                 raise _core.CWFError(f"{where}: {what} {int(f)} is outside "
                                      f"Blender's frame range ±{MAX_FRAME}")
-
-
-def bake_bytes(n_vertices, levels, n_frames, span, deforming=False):
-    """Estimated peak bytes of a bake.
-
-    n_vertices : int   coarse vertices; levels : int   Loop levels
-    n_frames : int     baked frames (k)
-    span : int         solved frames of the interpolation (last − first keyframe + 1; 0 or
-                       1 for a constant bake)
-    deforming : bool   the evaluated base positions per frame are kept (k × n × 3 float64)
-
-    The interpolation and upsampler come from ``core.budget.interpolate_bytes``; the result
-    holds k × nf × 5 float32 (positions, amplitude, phase), which Blender copies once more
-    into shape keys or the PC2 buffer (× 2).
-    """
-    b = _core.budget
-    nf = float(n_vertices) * 4.0 ** int(levels)
-    est = b.interpolate_bytes(n_vertices, max(int(span), 0) if span > 1 else 0, levels)
-    est += 2 * 20.0 * nf * float(n_frames)
-    if deforming:
-        est += 24.0 * float(n_vertices) * float(n_frames)
-    return est
-
-
-def check_bake_budget(where, n_vertices, levels, frames, kf_frames, limit, deforming=False):
-    """BudgetError (core.budget) if the bake of ``frames`` (A, B) would exceed ``limit``."""
-    a, b = int(frames[0]), int(frames[1])
-    k = b - a + 1
-    span = (max(kf_frames) - min(kf_frames) + 1) if len(kf_frames) > 1 else 0
-    est = bake_bytes(n_vertices, levels, k, span, deforming)
-    what = (f"{where}: bake of {k} frames × {int(n_vertices * 4 ** levels)} fine "
-            f"vertices (levels {levels})" + (f", keyframes spanning {span} frames"
-                                             if span else ""))
-    _core.budget.check_budget(est, limit, what, "fewer frames (--frames), fewer --levels "
-                                                "or keyframes closer together")
-    return est
 
 
 def check_inside(path, folders, what):

@@ -4,26 +4,28 @@ Conversions use ``foreach_get``/``foreach_set`` on preallocated arrays: float32 
 Blender's buffers, float64/int64 for the core.
 
 The wrinkle mesh (:func:`wrinkle_mesh`) is the mesh the artist sees: the base as its
-modifier stack makes it, without the deforming modifiers (armature, lattice, shape keys …,
-sampled per frame by :func:`deformed_frames`). Topology-changing modifiers that do not vary
-over time (Mirror, Subdivision Surface at its viewport level, Array, Solidify …) are part of
-it, with the vertex groups Blender carries through them (:func:`vertex_group_weights` reads
-the evaluated mesh). Polygons are triangulated by :func:`core.polygons.triangulate` (quads
-along 0–2 unless that makes a triangle without area, n-gons by ear clipping: never a zero-area
-triangle out of a valid polygon, and the same triangles in every Blender version); polygon
-p's triangles are consecutive and ``tri_poly[t] = p``. A :class:`core.errors.MeshError` names
-Blender's polygon / edge / vertex indices and is remembered for the Select Problem Elements
-operator (:func:`last_problem`).
+modifier stack makes it (the stack: :mod:`cwf_addon.modifiers`), without the deforming
+modifiers (armature, lattice, shape keys …, sampled per frame by :func:`deformed_frames`).
+Topology-changing modifiers that do not vary over time (Mirror, Subdivision Surface at its
+viewport level, Array, Solidify …) are part of it, with the vertex groups Blender carries
+through them (:func:`vertex_group_weights` reads the evaluated mesh). Polygons are
+triangulated by :func:`core.polygons.triangulate` (quads along 0–2 unless that makes a
+triangle without area, n-gons by ear clipping: never a zero-area triangle out of a valid
+polygon, and the same triangles in every Blender version); polygon p's triangles are
+consecutive and ``tri_poly[t] = p``. A :class:`core.errors.MeshError` names Blender's
+polygon / edge / vertex indices and is remembered for the Select Problem Elements operator
+(:func:`last_problem`).
 """
 from __future__ import annotations
 
-import contextlib
 import weakref
 from dataclasses import dataclass
 
 import numpy as np
 
-from . import _core
+from . import _core, modifiers
+from .modifiers import (check_time_invariant, evaluated_mesh, rest_evaluation,
+                        topology_modifiers)
 
 
 def _mesh_of(obj_or_mesh):
@@ -54,19 +56,6 @@ def mesh_corners(mesh):
     mesh.polygons.foreach_get("loop_total", total)
     mesh.loops.foreach_get("vertex_index", cv)
     return start.astype(np.int64), total.astype(np.int64), cv.astype(np.int64)
-
-
-# Modifiers that only move vertices (keep the topology): sampled per frame, not part of the
-# wrinkle mesh.
-DEFORM_MODIFIERS = frozenset((
-    'ARMATURE', 'CAST', 'CLOTH', 'CORRECTIVE_SMOOTH', 'CURVE', 'DISPLACE', 'HOOK',
-    'LAPLACIANDEFORM', 'LAPLACIANSMOOTH', 'LATTICE', 'MESH_CACHE', 'MESH_DEFORM',
-    'MESH_SEQUENCE_CACHE', 'SHRINKWRAP', 'SIMPLE_DEFORM', 'SMOOTH', 'SOFT_BODY',
-    'SURFACE_DEFORM', 'WARP', 'WAVE', 'VOLUME_DISPLACE', 'GREASE_PENCIL_NOISE'))
-# Modifiers whose topology changes from frame to frame by design.
-TIME_VARYING_MODIFIERS = frozenset((
-    'BUILD', 'EXPLODE', 'PARTICLE_INSTANCE', 'PARTICLE_SYSTEM', 'FLUID', 'DYNAMIC_PAINT',
-    'OCEAN'))
 
 
 @dataclass(frozen=True)
@@ -111,74 +100,6 @@ class Problem:
 def last_problem(obj):
     """The :class:`Problem` of the last refused mesh of ``obj``, or None."""
     return _PROBLEMS.get(obj.name)
-
-
-def topology_modifiers(obj):
-    """Enabled (viewport) modifiers of ``obj`` that are not deforming, in stack order."""
-    return [m for m in obj.modifiers if m.show_viewport and m.type not in DEFORM_MODIFIERS]
-
-
-def _animated_modifiers(obj):
-    """Names of modifiers with an F-curve or a driver on one of their settings."""
-    from . import fcurves
-    paths = [fc.data_path for _, fc in fcurves.id_fcurve_owners(obj)]
-    ad = obj.animation_data
-    if ad is not None:
-        paths += [d.data_path for d in ad.drivers]
-    out = set()
-    for p in paths:
-        if p.startswith('modifiers["'):
-            out.add(p[len('modifiers["'):].split('"]', 1)[0])
-    return out
-
-
-def check_time_invariant(obj, mods=None):
-    """Refuse a stack whose topology can change over time, naming the modifier."""
-    mods = topology_modifiers(obj) if mods is None else mods
-    animated = _animated_modifiers(obj)
-    for m in mods:
-        if m.type in TIME_VARYING_MODIFIERS:
-            raise _core.TopologyMismatchError(
-                f"object '{obj.name}': modifier '{m.name}' ({m.type}) changes the mesh over "
-                "time; wrinkles need a fixed mesh: apply it or disable it in the viewport")
-        if m.name in animated:
-            raise _core.TopologyMismatchError(
-                f"object '{obj.name}': modifier '{m.name}' ({m.type}) has animated settings, "
-                "so its mesh may change over time; remove the animation, or apply or disable "
-                "the modifier")
-
-
-@contextlib.contextmanager
-def rest_evaluation(obj):
-    """Temporarily disable the deforming modifiers and show only the basis shape key, so the
-    evaluated mesh is the rest wrinkle mesh; everything is restored on exit."""
-    off = [m for m in obj.modifiers if m.show_viewport and m.type in DEFORM_MODIFIERS]
-    keys = obj.data.shape_keys
-    only = (obj.show_only_shape_key, obj.active_shape_key_index) if keys is not None else None
-    for m in off:
-        m.show_viewport = False
-    if only is not None:
-        obj.show_only_shape_key, obj.active_shape_key_index = True, 0
-    try:
-        yield
-    finally:
-        for m in off:
-            m.show_viewport = True
-        if only is not None:
-            obj.show_only_shape_key, obj.active_shape_key_index = only
-
-
-@contextlib.contextmanager
-def evaluated_mesh(obj, depsgraph=None):
-    """The evaluated ``bpy.types.Mesh`` of ``obj`` (freed on exit)."""
-    import bpy
-    dg = bpy.context.evaluated_depsgraph_get() if depsgraph is None else depsgraph
-    ob_eval = obj.evaluated_get(dg)
-    me = ob_eval.to_mesh()
-    try:
-        yield me
-    finally:
-        ob_eval.to_mesh_clear()
 
 
 def _build(obj, me, mods):
@@ -325,14 +246,6 @@ def evaluated_positions(obj, depsgraph, corner_vertex=None):
         return mesh_positions(me)
 
 
-def is_deforming(obj):
-    """True when the evaluated mesh may move away from the rest mesh: shape keys, or an
-    enabled modifier that only deforms (armature, lattice, …)."""
-    if obj.data.shape_keys is not None and len(obj.data.shape_keys.key_blocks) > 1:
-        return True
-    return any(m.show_viewport and m.type in DEFORM_MODIFIERS for m in obj.modifiers)
-
-
 def deformed_frames(obj, scene, frames, wm):
     """(k, n, 3) float64 evaluated positions of the wrinkle mesh ``wm`` at each frame (the
     whole stack: deforming and topology modifiers), or None when nothing moves; the current
@@ -349,39 +262,13 @@ def deformed_frames(obj, scene, frames, wm):
                 out[i] = evaluated_positions(obj, dg, wm.corner_vertex)
             except _core.TopologyMismatchError:
                 raise _core.TopologyMismatchError(
-                    f"object '{obj.name}': at frame {int(f)} {_blame(obj, wm)}; wrinkles need "
-                    "a mesh that keeps its topology: apply or disable it") from None
+                    f"object '{obj.name}': at frame {int(f)} {modifiers.blame(obj)}; wrinkles "
+                    "need a mesh that keeps its topology: apply or disable it") from None
     finally:
         scene.frame_set(cur, subframe=sub)
     if np.all(out == out[:1]) and np.array_equal(out[0], wm.mesh.V):
         return None  # modifiers present but nothing moves: rest path (bit-identical)
     return out
-
-
-def _blame(obj, wm):
-    """'modifier 'X' (TYPE) changes the mesh': the first modifier of the stack after which
-    the evaluated corners differ from the wrinkle mesh's (error path only)."""
-    mods = topology_modifiers(obj)
-    n_rest = len(obj.data.loops)
-    state = [m.show_viewport for m in mods]
-    try:
-        for k, m in enumerate(mods):
-            for j, other in enumerate(mods):
-                other.show_viewport = j <= k
-            with rest_evaluation(obj), evaluated_mesh(obj) as rest_me:
-                n_ok = len(rest_me.loops)
-            with evaluated_mesh(obj) as me:
-                n_now = len(me.loops)
-            if n_now != n_ok:
-                return f"modifier '{m.name}' ({m.type}) changes the mesh"
-        with evaluated_mesh(obj) as me:
-            if len(me.loops) != n_rest and not mods:
-                return "a deforming modifier changes the mesh"
-    finally:
-        for m, on in zip(mods, state):
-            m.show_viewport = on
-    names = ", ".join(f"'{m.name}'" for m in mods) or "the deforming modifiers"
-    return f"the modifiers ({names}) change the mesh"
 
 
 def vertex_group_weights(obj, name, mesh=None):

@@ -38,7 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import _core, pc2
+from . import _core, cost, pc2
 from . import bake_checks as checks
 
 common = _core.cli_common
@@ -156,9 +156,9 @@ def _open_blend(blend):
 
 
 def _preflight(obj, args, frames, limit, levels=None):
-    """Numbers and budget of the bake of ``obj`` before anything is allocated."""
+    """Numbers and budget of the bake of ``obj`` before anything is allocated (the add-on's
+    one estimate, :func:`cwf_addon.cost.estimate_object`, on the wrinkle mesh)."""
     import bpy
-    from . import bridge
     from .bake import frames_to_bake
     scene = bpy.context.scene
     s = obj.cwf
@@ -168,10 +168,9 @@ def _preflight(obj, args, frames, limit, levels=None):
         or (scene.frame_start, scene.frame_end)
     kf = [int(k.frame) for k in s.keyframes]
     checks.check_settings(f"object '{obj.name}'", levels, float(s.displacement_scale), rng, kf)
-    frames_to_bake(rng[:2], None, None)          # A <= B
-    deforming = s.deform == 'ON' or (s.deform == 'AUTO' and bridge.is_deforming(obj))
-    checks.check_bake_budget(f"object '{obj.name}'", len(obj.data.vertices), levels, rng, kf, limit,
-                             deforming)
+    fr = frames_to_bake(rng[:2], None, None)          # A <= B
+    cost.check(cost.estimate_object(obj, fr, levels), limit, f"object '{obj.name}'",
+               cost.CLI_ADVICE)
     return levels
 
 
@@ -279,8 +278,9 @@ def _run_bake_data(args):
     rng = frames or (1, int(cfg["num_frame"]))
     checks.check_settings(str(data), levels, float(cfg["wrinkle_amp_ratio"]), rng,
                           [1, int(cfg["num_frame"])])
-    checks.check_bake_budget(str(data), n, levels, rng, [1, int(cfg["num_frame"])],
-                             limit)
+    k = len(bake.frames_to_bake(rng[:2]))
+    cost.check(cost.estimate_bake(n, levels, k, cost.solved_frames([1, int(cfg["num_frame"])])),
+               limit, str(data), cost.CLI_ADVICE)
     bpy.ops.wm.read_homefile(use_empty=True)
     progress = (lambda f, m="": None) if args.quiet else jobs.print_progress()
     progress(0.0, f"importing {data}")

@@ -26,6 +26,9 @@ SECONDS_PER_FINE_VERTEX_BUILD = 8e-6
 SECONDS_PER_FINE_VERTEX_FRAME = 1.1e-6
 SECONDS_PER_VERTEX_SOLVED_FRAME = 1.5e-4
 ADVICE = "fewer Levels, a shorter frame range (Custom Range) or a larger Solve Every N Frames"
+BUDGET_ADVICE = "raise Max Memory in the add-on's preferences (--max-memory on the command line)"
+CLI_ADVICE = ("fewer --levels, a shorter --frames range or a larger Solve Every N Frames",
+              "a larger --max-memory")
 
 
 @dataclass(frozen=True)
@@ -114,9 +117,15 @@ def estimate_preview(n_vertices, levels):
 
 
 def estimate_object(obj, frames, levels=None, deform=None):
-    """:class:`Estimate` of baking ``frames`` ((k,) ints) of ``obj`` (cheap:
-    vertex count, the keyframe frames and F-curve keys; nothing is solved)."""
-    from . import bridge, regions
+    """:class:`Estimate` of baking ``frames`` ((k,) ints) of ``obj`` (cheap: the wrinkle
+    mesh's vertex count, the keyframe frames and F-curve keys; nothing is solved).
+
+    The vertex count is the wrinkle mesh's (:func:`cwf_addon.modifiers.wrinkle_counts`: the
+    base after its topology modifiers, e.g. Subdivision Surface), the mesh the bake
+    upsamples, not ``len(obj.data.vertices)``. The add-on's bake (``bake.gather``), the
+    Bake panel, the preview and the command line's preflight all use this one estimate.
+    """
+    from . import modifiers, regions
     from .planners import plan_wrinkle_keyframes
     s = obj.cwf
     levels = s.levels if levels is None else int(levels)
@@ -127,21 +136,24 @@ def estimate_object(obj, frames, levels=None, deform=None):
     except _core.CWFError:
         kf = [k.frame for k in s.keyframes]
     deform = s.deform if deform is None else deform
-    deforming = deform == 'ON' or (deform == 'AUTO' and bridge.is_deforming(obj))
-    return estimate_bake(len(obj.data.vertices), levels, len(frames),
+    deforming = deform == 'ON' or (deform == 'AUTO' and modifiers.is_deforming(obj))
+    return estimate_bake(modifiers.wrinkle_counts(obj)[0], levels, len(frames),
                          solved_frames(kf, s.solve_every), deforming)
 
 
-def check(est, limit, what):
+def check(est, limit, what, advice=(ADVICE, BUDGET_ADVICE)):
     """Raise ``core.budget.BudgetError`` if ``est`` needs more than ``limit`` bytes; the
-    message gives the sizes, the estimate and what to lower."""
+    one-line message gives the sizes, the estimate and what to lower.
+
+    advice : (what to lower, how to raise the budget); the command line passes
+        :data:`CLI_ADVICE` (its flags) instead of the add-on's setting names.
+    """
     if est.bytes > limit:
         fs = _core.core.budget.format_size
         raise _core.core.budget.BudgetError(
             f"{what}: {est.n_vertices} vertices × {est.n_frames} frames at {est.levels} levels "
             f"({est.n_fine} wrinkle vertices) needs {est.text()}, more than the memory budget "
-            f"{fs(limit)}: use {ADVICE}, or raise Max Memory in the add-on's preferences "
-            f"(--max-memory on the command line)")
+            f"{fs(limit)}: use {advice[0]}, or {advice[1]}")
     return est
 
 

@@ -2,16 +2,15 @@
 modifiers it is made with), the last mesh problem, Select Problem Elements and Clean Mesh."""
 import bpy
 
-from ..cwf_addon import bridge
+from ..cwf_addon import bridge, modifiers
 from .wrinkles import _WrinklesPanel
 
 
 def mesh_summary(context, ob):
     """'153 vertices, 128 faces, after modifiers: Mirror, Subdivision' from the evaluated
     object (cheap: no triangulation, no validation; fit for drawing)."""
-    mods = [m.name for m in bridge.topology_modifiers(ob)]
-    me = ob.data if not mods else ob.evaluated_get(context.evaluated_depsgraph_get()).data
-    text = f"{len(me.vertices)} vertices, {len(me.polygons)} faces"
+    n, p, mods = modifiers.wrinkle_counts(ob, context.evaluated_depsgraph_get())
+    text = f"{n} vertices, {p} faces"
     return text + (f", after modifiers: {', '.join(mods)}" if mods else ", no modifiers")
 
 

@@ -1,0 +1,83 @@
+"""One bake estimate (cwf_addon.cost) for the add-on and the command line, on the wrinkle
+mesh (the base after its topology modifiers), refused before anything is written."""
+import numpy as np
+import pytest
+
+bpy = pytest.importorskip("bpy")
+
+from tests.addon.helpers import grid_object, plane_wave  # noqa: E402
+
+
+def _subdivided_grid(ext, n=20, levels=2):
+    ob = grid_object(ext, n=n)
+    ob.modifiers.new("Subdivision", 'SUBSURF').levels = levels
+    mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
+    api = ext.cwf_addon.api
+    api.add_keyframe(ob, 1, plane_wave(ext, mesh, (20, 0, 0)))
+    api.add_keyframe(ob, 60, plane_wave(ext, mesh, (0, 20, 0)))
+    return ob, mesh
+
+
+def test_estimate_counts_the_wrinkle_mesh_not_the_base(ext):
+    ob, mesh = _subdivided_grid(ext)
+    cost, modifiers = ext.cwf_addon.cost, ext.cwf_addon.modifiers
+    n_base = len(ob.data.vertices)
+    assert n_base == 21 * 21
+    n, p, mods = modifiers.wrinkle_counts(ob)
+    V, E, F = n_base, len(ob.data.edges), len(ob.data.polygons)      # triangles
+    V1, E1, F1 = V + E + F, 2 * E + 3 * F, 3 * F                      # Catmull-Clark: quads
+    assert (n, mods) == (mesh.n_vertices, ["Subdivision"]) and n == V1 + E1 + F1
+    assert p == ext.cwf_addon.bridge.wrinkle_mesh(ob).n_polygons
+    frames = np.arange(1, 61)
+    est = cost.estimate_object(ob, frames, 2)
+    assert est.n_vertices == mesh.n_vertices and est.n_fine == mesh.n_vertices * 16
+    assert est.bytes == cost.estimate_bake(mesh.n_vertices, 2, 60, 60).bytes
+    assert est.bytes > cost.estimate_bake(n_base, 2, 60, 60).bytes * 10
+    ob.modifiers["Subdivision"].show_viewport = False       # off: the base is the mesh
+    assert modifiers.wrinkle_counts(ob) == (n_base, F, [])
+    assert cost.estimate_object(ob, frames, 2).n_vertices == n_base
+
+
+def test_cli_preflight_refuses_with_the_wrinkle_mesh_estimate(ext, tmp_path, capsys):
+    ob, mesh = _subdivided_grid(ext)
+    cost = ext.cwf_addon.cost
+    wrinkle = cost.estimate_bake(mesh.n_vertices, 2, 60, 60).bytes
+    base = cost.estimate_bake(len(ob.data.vertices), 2, 60, 60).bytes
+    limit = int((wrinkle * base) ** 0.5)               # the base's estimate would fit
+    path = tmp_path / "sub.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    before = path.read_bytes()
+    capsys.readouterr()
+    code = ext.cwf_addon.cli.cli_command(["bake", "--object", "Grid", "--frames", "1:60",
+                                          "--levels", "2", "--max-memory", str(limit)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1, err
+    msg = err[0]
+    assert msg.startswith("error: ") and "object 'Grid'" in msg
+    assert f"{mesh.n_vertices} vertices × 60 frames at 2 levels" in msg
+    assert f"({mesh.n_vertices * 16} wrinkle vertices) needs about" in msg
+    assert "--levels" in msg and "--frames" in msg and "--max-memory" in msg
+    assert path.read_bytes() == before and sorted(p.name for p in tmp_path.iterdir()) == \
+        ["sub.blend"]
+    assert "Grid_wrinkles" not in bpy.data.objects
+    # one estimate: the add-on's bake refuses the same bake with the same figures
+    ob = bpy.data.objects["Grid"]
+    with pytest.raises(ext.core.budget.BudgetError) as raised:
+        ext.cwf_addon.api.bake_object(ob, frames=(1, 60), levels=2, max_memory=limit)
+    addon_msg = str(raised.value)
+    assert addon_msg.split(": use ")[0] == msg[len("error: "):].split(": use ")[0].split(
+        ": ", 1)[1]
+    assert "Max Memory in the add-on's preferences" in addon_msg
+
+
+def test_bake_data_preflight_refuses_before_reading_arrays(ext, tmp_path, capsys):
+    from tests.core.fixtures import BUNNY
+    out = tmp_path / "bunny.blend"
+    capsys.readouterr()
+    code = ext.cwf_addon.cli.main(["bake-data", str(BUNNY / "data.json"), "--out", str(out),
+                                   "--max-memory", "1M"], standalone=True)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1, err
+    assert str(BUNNY / "data.json") in err[0] and "more than the memory budget 1.0 MB" in err[0]
+    assert "--levels" in err[0] and not out.exists()
+    assert not hasattr(ext.cwf_addon.bake_checks, "bake_bytes")
