@@ -48,6 +48,8 @@ def assert_promise(r, folder, before, outputs, names):
         assert after == before, sorted(set(after.items()) ^ set(before.items()))
         return lines[0]
     changed = {k for k in set(after) | set(before) if after.get(k) != before.get(k)}
+    # the bake's segment cache beside the .blend (//cwf_cache/<object>/, issue 13) is ours too
+    changed = {k for k in changed if not k.startswith("cwf_cache" + os.sep)}
     assert changed <= set(outputs), (changed, outputs)
     assert not [k for k in after if ".cwf-tmp." in k or ".cwf_tmp" in k], after
     return None

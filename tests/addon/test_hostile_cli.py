@@ -85,7 +85,7 @@ def _bake_tampered(ext, work, tamper, in_place):
     """Save a scene changed by ``tamper(ob)``, bake it from the command line; returns
     (CompletedProcess, the output .blend's name). The promise is asserted here."""
     for p in list(work.iterdir()) + list((work.parent / "outside").iterdir()):
-        p.unlink()
+        shutil.rmtree(p) if p.is_dir() else p.unlink()
     bpy.ops.wm.read_homefile(use_empty=True)
     ob = scene_blend(ext, None)
     tamper(ob)
@@ -193,7 +193,7 @@ def ext_module():
     (["--pc2", "."], "--pc2 is a folder"),
     (["--out", "ds"], "--out is a folder"),
     (["--out", "ds/data.json"], "expected a .blend path"),
-    (["--max-memory", "1M"], "more than --max-memory"),
+    (["--max-memory", "1M"], "more than the memory budget"),
     (["--frames", "1:100000000"], "outside Blender's frame range"),
     (["--levels", "12"], "levels: expected an integer 0 .. 7, got 12"),
 ])
