@@ -41,8 +41,9 @@ from scipy.sparse import identity  # noqa: E402
 from scipy.sparse.linalg import splu  # noqa: E402
 
 from core.design import Designer, Source  # noqa: E402
-from core.edit import (VertexOps, blend_amp, blend_omega, edit_from_reference,  # noqa: E402
-                       edited_omega_amp, target_z)
+from core.edit import (VertexOps, blend_amp, blend_omega, edited_omega_amp,  # noqa: E402
+                       target_z)
+from core.edit_reference import edit_from_reference  # noqa: E402
 from core.io import load_reference, read_obj  # noqa: E402
 from core.mesh import TriMesh  # noqa: E402
 from core.regions import labels_from_regions, region_from_seed  # noqa: E402

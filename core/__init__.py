@@ -16,7 +16,8 @@ from .subdivision import Upsampler, UpsampleResult, upsample
 from .stripes import StripeSolver   # not the function stripes: core.stripes stays the module
 from .design import Source, Designer, design_keyframe, design_from_field
 from .design_spec import load_design_spec, spec_to_sources
-from .edit import RegionEdit, edit_keyframe, edit_from_reference
+from .edit import RegionEdit, edit_keyframe
+from .edit_reference import edit_from_reference
 from .regions import Region, RegionLabels, region_from_seed, labels_from_reference
 from .interpolation import (interpolate_keyframes, interpolate_reference, solve_segment,
                             segment_key, SegmentCache)

@@ -6,8 +6,9 @@ Three steps, so that a cancel or an error leaves the scene exactly as it was:
    (the wrinkle mesh: the base after its topology-changing modifiers; keyframes with the
    topology check; the evaluated positions of the whole stack per frame when the base
    deforms; the current frame is restored afterwards).
-2. :func:`compute` (any thread; numpy only, no ``bpy``) is the job: one space-time
-   interpolation over all keyframes (core.interpolation), then per frame the CWF upsampling
+2. :func:`compute` (any thread; numpy only, no ``bpy``) is the job: the space-time
+   interpolation of the segments the baked frames overlap, through the object's segment
+   cache (:mod:`cwf_addon.segments`, core.interpolation), then per frame the CWF upsampling
    (core.subdivision.Upsampler, cached) and the displacement ``x + s·Re(z')·n`` along the
    normals of the (deformed) fine surface. Returns a :class:`BakeResult` of float32 arrays.
 3. :func:`write` (main thread) checks the result (finite, float32 range), creates the
@@ -29,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import (_core, bridge, cache, cost, fcurves, modifiers, pc2, profile, regions, scrub,
+from . import (_core, bridge, cache, cost, modifiers, pc2, profile, regions, scrub,
                segments, shapekeys)
 from . import result as result_mark
 from .keyframes import collect_wrinkle_keyframes
@@ -111,35 +112,6 @@ def frames_to_bake(scene_range, settings_range=None, override=None):
 
 
 # Keyword arguments of interpolate_keyframes that do not change a segment's result.
-_RUN_OPTIONS = ("cache", "parallel", "workers", "progress", "should_cancel", "prune", "name")
-
-
-def segment_tasks_of(inp):
-    """The segment solves of ``inp``'s interpolation, exactly as :func:`compute` runs them.
-
-    Built on ``core.interpolation.segment_tasks`` with the keyframes and ``interp_options``
-    that :func:`interpolate_sequence` hands to ``interpolate_keyframes`` (which derives its
-    own tasks the same way), so a farm's per-segment solves and the bake agree on every
-    segment key.
-
-    Returns
-    -------
-    (mesh, tasks, keys) : TriMesh, list of S keyword dicts for
-        ``core.interpolation.solve_segment``, list of S hex keys
-        (``core.interpolation.segment_key``); S = 0 with fewer than two keyframes
-    """
-    mesh = _core.TriMesh(inp.V, inp.F)
-    if inp.sequence is not None or len(inp.keyframes) < 2:
-        return mesh, [], []
-    options = {k: v for k, v in inp.interp_options.items() if k not in _RUN_OPTIONS}
-    kfs, labels, guides, options = segments.segment_plan(mesh, inp.keyframes, **options)
-    interp = _core.interpolation
-    _, tasks = interp.segment_tasks(mesh, kfs, region=labels, guide_frames=guides, **options)
-    keys = [interp.segment_key(mesh, **{k: v for k, v in t.items() if k != "weights"})
-            for t in tasks]
-    return mesh, tasks, keys
-
-
 def interpolate_sequence(mesh, keyframes, frames, progress, should_cancel, **options):
     """Per-frame CWFs for ``frames`` from ``keyframes`` [(frame, CWF)] (one space-time solve).
 
@@ -159,22 +131,6 @@ def interpolate_sequence(mesh, keyframes, frames, progress, should_cancel, **opt
     # (cwf_addon.segments: per-segment regions, Solve Every N Frames).
     return segments.interpolate_range(mesh, keyframes, frames, progress, should_cancel,
                                       **options)
-
-
-def _sequence_by_frame(solved, kf_frames):
-    """Map the interpolation output to {frame: CWF} (frames first..last keyframe)."""
-    CWF = _core.core.cwf.CWF
-    if isinstance(solved, dict):
-        return solved
-    fr = getattr(solved, "frames", None)
-    if fr is not None:
-        omega, amp, z = solved.omega, solved.amp, solved.z
-        return {int(f): CWF(omega[i], amp[i], z[i]) for i, f in enumerate(fr)}
-    seq = list(solved)
-    expect = int(kf_frames[-1] - kf_frames[0] + 1)
-    if len(seq) != expect:
-        raise _core.CWFError(f"interpolation: expected {expect} frames, got {len(seq)}")
-    return {int(kf_frames[0]) + i: c for i, c in enumerate(seq)}
 
 
 def compute(inp: BakeInput, progress, should_cancel):
@@ -346,25 +302,6 @@ def _collections_of(obj, scene):
     return cols if cols else [scene.collection]
 
 
-def _remove_result(obj_res):
-    import bpy
-    me = obj_res.data
-    key = me.shape_keys if me is not None else None
-    action = fcurves.id_action(key)
-    bpy.data.objects.remove(obj_res, do_unlink=True)
-    if me is not None and me.users == 0:
-        bpy.data.meshes.remove(me)
-    if action is not None and action.users == 0:
-        bpy.data.actions.remove(action)
-
-
-def find_result(obj):
-    """The previous bake result of ``obj`` that the bake may replace, or None: the object
-    ``obj.cwf.result`` points at, or the one called ``<name>_wrinkles``, only if it carries
-    ``obj``'s result mark (:func:`cwf_addon.result.is_our_result`)."""
-    return result_mark.find_our_result(obj, result_name(obj))[0]
-
-
 def check_result(name, result: BakeResult):
     """CWFError unless every array about to be written is finite and within float32 range
     (the vertex buffers of Blender and PC2 files); names the result, frame and vertex."""
@@ -445,7 +382,7 @@ def write(obj, inp: BakeInput, result: BakeResult, scene=None):
         raise
     # Success: nothing below can fail on valid data.
     if old is not None:
-        _remove_result(old)
+        result_mark.remove_result(old)
     ob.name = name
     me.name = name
     if created["action"] is not None:

@@ -1,7 +1,7 @@
 """Render-farm job bundles: Open Job Description (``jobtemplate-2023-09``) for a bake.
 
 ``farm-job`` (:mod:`cwf_addon.cli`) opens the shot, lists each object's segments exactly as
-the bake does (:func:`cwf_addon.bake.segment_tasks_of`) and writes a job bundle folder
+the bake does (:func:`cwf_addon.segments.segment_tasks_of`) and writes a job bundle folder
 (atomically, :func:`core.atomic.atomic_folder`; an existing folder that is not a bundle is
 refused):
 

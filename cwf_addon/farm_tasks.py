@@ -4,7 +4,7 @@ Each function is one OpenJD task, run on a worker as ``<worker command> farm-sol
 ``farm-bake …`` / ``farm-render …`` (:mod:`cwf_addon.cli`):
 
 * :func:`solve_task` — one segment of one object: the object's segment tasks are listed by
-  :func:`cwf_addon.bake.segment_tasks_of` (the bake's own list, so keys agree); a valid
+  :func:`cwf_addon.segments.segment_tasks_of` (the bake's own list, so keys agree); a valid
   cache entry means nothing to do (not even a rewrite: bytes and mtime stay); otherwise the
   segment is solved and stored atomically (``SegmentCache.store`` → ``core.atomic``).
 * :func:`bake_task` — one object: every segment must already be in the cache (a missing
@@ -63,9 +63,9 @@ def find_object(name, option="--object"):
 
 def object_segments(obj, frames=None):
     """(BakeInput, mesh, tasks, keys) of ``obj`` as its bake sees them (levels irrelevant)."""
-    from . import bake
+    from . import bake, segments
     inp = bake.gather(obj, frames=frames, deform='OFF', use_pc2=False)
-    mesh, tasks, keys = bake.segment_tasks_of(inp)
+    mesh, tasks, keys = segments.segment_tasks_of(inp)
     return inp, mesh, tasks, keys
 
 
@@ -114,7 +114,7 @@ def bake_task(blend, cache, out, name, frames=None, levels=None, pc2=False, log=
               progress=None):
     """Bake object ``name`` from the cache (no solve) into ``out``; returns the .blend path."""
     import bpy
-    from . import bake, cli
+    from . import bake, cli, segments
     open_blend(blend)
     obj = find_object(name)
     out = Path(out)
@@ -124,7 +124,7 @@ def bake_task(blend, cache, out, name, frames=None, levels=None, pc2=False, log=
     blend_out, pc2_path = output_paths(out, name, pc2)
     inp = bake.gather(obj, frames=frames, levels=levels,
                       pc2_path=str(pc2_path) if pc2 else None, use_pc2=bool(pc2))
-    mesh, tasks, keys = bake.segment_tasks_of(inp)
+    mesh, tasks, keys = segments.segment_tasks_of(inp)
     require_cached(name, mesh, tasks, keys, cache)
     if tasks:
         # the farm's cache folder is shared by every object of the job: never prune it

@@ -59,7 +59,7 @@ def import_reference(data_json, name=None, scene=None, allow_outside=False):
     if ref.omega1 is not None:
         kf1 = core.cwf.CWF.from_full_z(mesh, ref.omega1, ref.z1)
     else:
-        omega1, amp1, z1 = core.edit.edit_from_reference(mesh, ref.omega0, z0, cfg)
+        omega1, amp1, z1 = core.edit_reference.edit_from_reference(mesh, ref.omega0, z0, cfg)
         kf1 = core.cwf.CWF(omega1, amp1, core.cwf.unit_phase(z1))
         _, regions = core.regions.labels_from_reference(mesh, cfg)
     K = int(cfg["num_frame"])

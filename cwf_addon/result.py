@@ -110,6 +110,28 @@ def find_our_result(base, name):
     return None, foreign
 
 
+def remove_result(obj_res):
+    """Delete a bake result object with its mesh and shape-key action (if no longer used)."""
+    import bpy
+    from . import fcurves
+    me = obj_res.data
+    key = me.shape_keys if me is not None else None
+    action = fcurves.id_action(key)
+    bpy.data.objects.remove(obj_res, do_unlink=True)
+    if me is not None and me.users == 0:
+        bpy.data.meshes.remove(me)
+    if action is not None and action.users == 0:
+        bpy.data.actions.remove(action)
+
+
+def find_result(obj):
+    """The previous bake result of ``obj`` that the bake may replace, or None: the object
+    ``obj.cwf.result`` points at, or the one called ``<name>_wrinkles``, only if it carries
+    ``obj``'s result mark (:func:`is_our_result`)."""
+    from .bake import result_name
+    return find_our_result(obj, result_name(obj))[0]
+
+
 def hide_base(obj, view_layer=None):
     """Hide the base in the viewport and in renders after a bake (unless Keep Base Visible);
     returns True if anything was hidden."""
@@ -151,7 +173,6 @@ def clear_bake(obj, view_layer=None):
     Returns the removed object's name, or None if there was no result. Refuses (CWFError,
     nothing changed) when ``obj.cwf.result`` points at an object that is not a bake result.
     """
-    from .bake import _remove_result, find_result
     if obj is None or getattr(obj, "type", None) != 'MESH':
         raise _core.CWFError("object: expected a mesh object")
     res = obj.cwf.result
@@ -162,7 +183,7 @@ def clear_bake(obj, view_layer=None):
     name = None
     if res is not None and is_our_result(res, obj):
         name = res.name
-        _remove_result(res)
+        remove_result(res)
         obj.cwf.result = None
     show_base(obj, view_layer)
     return name

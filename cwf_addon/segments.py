@@ -326,3 +326,32 @@ def bake_options(obj, mesh, options):
     out.setdefault("cache", cache_folder(obj))
     out.setdefault("name", obj.name)
     return out
+
+
+_RUN_OPTIONS = ("cache", "parallel", "workers", "progress", "should_cancel", "prune", "name")
+
+
+def segment_tasks_of(inp):
+    """The segment solves of ``inp``'s interpolation, exactly as :func:`compute` runs them.
+
+    Built on ``core.interpolation.segment_tasks`` with the keyframes and ``interp_options``
+    that :func:`cwf_addon.bake.interpolate_sequence` hands to ``interpolate_keyframes`` (which derives its
+    own tasks the same way), so a farm's per-segment solves and the bake agree on every
+    segment key.
+
+    Returns
+    -------
+    (mesh, tasks, keys) : TriMesh, list of S keyword dicts for
+        ``core.interpolation.solve_segment``, list of S hex keys
+        (``core.interpolation.segment_key``); S = 0 with fewer than two keyframes
+    """
+    mesh = _core.TriMesh(inp.V, inp.F)
+    if inp.sequence is not None or len(inp.keyframes) < 2:
+        return mesh, [], []
+    options = {k: v for k, v in inp.interp_options.items() if k not in _RUN_OPTIONS}
+    kfs, labels, guides, options = segment_plan(mesh, inp.keyframes, **options)
+    interp = _core.interpolation
+    _, tasks = interp.segment_tasks(mesh, kfs, region=labels, guide_frames=guides, **options)
+    keys = [interp.segment_key(mesh, **{k: v for k, v in t.items() if k != "weights"})
+            for t in tasks]
+    return mesh, tasks, keys

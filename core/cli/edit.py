@@ -29,7 +29,7 @@ def add_parser(subparsers):
 
 def run(args):
     """Handler of ``python -m core edit``."""
-    from ..edit import edit_from_reference
+    from ..edit_reference import edit_from_reference
     from ..mesh import TriMesh
     limit = max_memory(args)
     check_paths((args.data,), folders=(("--out", args.out),))

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..cwf import CWF, Keyframe
-from ..edit import edit_from_reference
+from ..edit_reference import edit_from_reference
 from ..errors import CWFError
 from ..io import ReferenceData, load_reference
 from ..mesh import TriMesh
@@ -269,7 +269,7 @@ def interpolate_reference(data_json, *, method="cwf", guide_frames=None, progres
     (:func:`core.io.load_reference` completes a missing zvals.txt by a stripe solve).
     The target keyframe comes from the tar_* files beside data.json when present
     (omega_tar.txt / zvals_tar.txt by default), else from the region edit
-    (:func:`core.edit.edit_from_reference`).
+    (:func:`core.edit_reference.edit_from_reference`).
 
     Returns (mesh, sequence, reference_data).
     """

@@ -125,7 +125,7 @@ def test_changed_topology_gives_the_clear_error(ext, tmp_blend):
         api.get_keyframes(ob)
     with pytest.raises(ext.core.TopologyMismatchError, match="different mesh topology"):
         api.bake_object(ob, frames=(1, 2))
-    assert ext.cwf_addon.bake.find_result(ob) is None
+    assert ext.cwf_addon.result.find_result(ob) is None
     # Same vertices, faces in another order: still refused (faces are in the fingerprint).
     ob.data = old
     Vo, Fo = ext.cwf_addon.bridge.mesh_to_arrays(ob)

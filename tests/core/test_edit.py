@@ -3,8 +3,8 @@ import numpy as np
 import pytest
 
 from core.cwf import CWF, corner_vectors, validate_cwf
-from core.edit import (RegionEdit, VertexOps, edit_from_reference, edit_keyframe,
-                       edited_omega_amp)
+from core.edit import RegionEdit, VertexOps, edit_keyframe, edited_omega_amp
+from core.edit_reference import edit_from_reference
 from core.errors import CWFError
 from core.io import load_reference, read_amp, read_omega, read_zvals
 from core.mesh import TriMesh
