@@ -196,6 +196,30 @@ def test_pc2_bake_round_trip_and_mesh_cache(ext, tmp_path):
         assert np.max(np.abs(_evaluated(res_ob) - res.positions[f - 2])) < 1e-6
 
 
+def test_pc2_path_is_blend_relative_and_survives_moving_the_folder(ext, tmp_path):
+    # issue 12: a PC2 bake in a saved file stores //wr.pc2, so the folder can move
+    import shutil
+    api = ext.cwf_addon.api
+    a, b = tmp_path / "a", tmp_path / "b"
+    a.mkdir()
+    ob, mesh = sphere_object(ext, level=1)
+    seq = _sequence(ext, mesh, 3)
+    api.add_keyframe(ob, 1, seq[0])
+    bpy.ops.wm.save_as_mainfile(filepath=str(a / "shot.blend"))
+    res_ob, res = api.bake_object(ob, frames=(1, 3), levels=1, pc2_path=str(a / "wr.pc2"),
+                                  sequence=seq)
+    assert res_ob.modifiers[0].filepath == "//wr.pc2"
+    bpy.ops.wm.save_as_mainfile(filepath=str(a / "shot.blend"))
+    name = res_ob.name
+    shutil.copytree(a, b)
+    shutil.rmtree(a)
+    bpy.ops.wm.open_mainfile(filepath=str(b / "shot.blend"))
+    res_ob = bpy.data.objects[name]
+    assert bpy.path.abspath(res_ob.modifiers[0].filepath) == str(b / "wr.pc2")
+    bpy.context.scene.frame_set(2)
+    assert np.max(np.abs(_evaluated(res_ob) - res.positions[1])) < 1e-6
+
+
 def test_pc2_file_round_trip_and_errors(ext, tmp_path):
     pc2 = ext.cwf_addon.pc2
     rng = np.random.default_rng(0)
