@@ -152,8 +152,12 @@ def render_task(baked, stem, frames, log=print):
     scene = bpy.context.scene
     folder = baked / "render"
     folder.mkdir(parents=True, exist_ok=True)
+    ext = scene.render.file_extension
     for f in range(int(frames[0]), int(frames[1]) + 1):
         scene.frame_set(f)
-        scene.render.filepath = str(folder / f"{safe_name(stem)}_{f:04d}")
-        bpy.ops.render.render(write_still=True)
-        log(f"rendered frame {f}: {scene.render.filepath}", flush=True)
+        target = folder / f"{safe_name(stem)}_{f:04d}{ext}"
+        bpy.ops.render.render()
+        # Blender's own image writer, onto a unique temporary name renamed once (atomic)
+        with _core.atomic.atomic_path(target, suffix=ext) as tmp:
+            bpy.data.images["Render Result"].save_render(filepath=str(tmp), scene=scene)
+        log(f"rendered frame {f}: {target}", flush=True)

@@ -247,3 +247,37 @@ def test_farm_job_refusals(ext, tmp_path):
     assert cli.main(["farm-solve", "--blend", str(shot), "--cache", str(tmp_path / "c"),
                      "--object", "A", "--segment", "2"]) == 2
     assert not (tmp_path / "c").exists()
+
+
+def test_render_task_writes_each_frame_atomically(ext, tmp_path):
+    # the Render step's task on a baked file (Workbench, tiny): one image per frame, nothing
+    # else left in the folder, a re-run replaces the images whole
+    baked = tmp_path / "out"
+    baked.mkdir()
+    bpy.ops.wm.read_homefile(use_empty=True)
+    scene = bpy.context.scene
+    scene.frame_start, scene.frame_end = 1, 2
+    ob, mesh = sphere_object(ext, level=1, name="A")
+    ext.cwf_addon.api.add_keyframe(ob, 1, plane_wave(ext, mesh, (8, 3, 0)))
+    ext.cwf_addon.api.add_keyframe(ob, 2, plane_wave(ext, mesh, (3, 8, 0)))
+    ext.cwf_addon.api.bake_object(ob, frames=(1, 2), levels=1)
+    cam = bpy.data.objects.new("Cam", bpy.data.cameras.new("Cam"))
+    scene.collection.objects.link(cam)
+    cam.location = (0, -4, 0)
+    cam.rotation_euler = (1.5708, 0, 0)
+    scene.camera = cam
+    scene.render.engine = 'BLENDER_WORKBENCH'
+    scene.render.resolution_x, scene.render.resolution_y = 32, 24
+    scene.render.image_settings.file_format = 'PNG'
+    bpy.ops.wm.save_as_mainfile(filepath=str(baked / "A.blend"))
+    bpy.ops.wm.read_homefile(use_empty=True)
+    for _ in range(2):
+        r = _cwf(["farm-render", "--baked", str(baked), "--file", "A", "--frames", "1:2"],
+                 tmp_path)
+        assert r.returncode == 0, r.stderr[-2000:]
+        files = sorted(p.name for p in (baked / "render").iterdir())
+        assert files == ["A_0001.png", "A_0002.png"], files
+    for name in files:
+        img = bpy.data.images.load(str(baked / "render" / name))
+        assert tuple(img.size) == (32, 24)
+
