@@ -148,8 +148,8 @@ def _limit(args):
 def _open_blend(blend):
     import bpy
     checks.check_blend_header(blend)
-    try:
-        bpy.ops.wm.open_mainfile(filepath=str(blend), load_ui=False)
+    try:   # absolute: Blender resolves relative paths against $PWD, not the cwd
+        bpy.ops.wm.open_mainfile(filepath=os.path.abspath(blend), load_ui=False)
     except RuntimeError as err:
         raise _core.CWFError(f"{blend}: --blend: Blender could not open it "
                              f"({_bpy_message(err)})") from None
