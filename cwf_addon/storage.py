@@ -66,9 +66,12 @@ def write_arrays(item, mesh, cwf):
     omega, amp, z = _core.core.cwf.validate_cwf(mesh, cwf.omega, cwf.amp, cwf.z)
     zz = np.empty(2 * z.size, dtype=np.float64)
     zz[0::2], zz[1::2] = z.real, z.imag
-    item["_omega"] = omega
-    item["_amp"] = amp
-    item["_z"] = zz
+    for key, arr in (("_omega", omega), ("_amp", amp), ("_z", zz)):
+        # Delete first: assigning a numpy array over an existing ID-property array of
+        # another length keeps the old length or corrupts the heap (bpy 4.5 and 5.3).
+        if key in item.keys():
+            del item[key]
+        item[key] = arr
     item.fingerprint = mesh.fingerprint
     item.n_vertices = mesh.n_vertices
     item.n_edges = mesh.n_edges

@@ -170,3 +170,18 @@ def test_displacement_scale_of_a_file_saved_before_the_rename_is_migrated(ext, t
     assert new.cwf.displacement_scale == 3.0 and "amplitude_scale" not in new.cwf.keys()
     assert bpy.data.objects["Plain"].cwf.displacement_scale == 1.0
     assert ext.cwf_addon.migrate.migrate_objects(bpy.data.objects) == {}    # idempotent
+
+
+def test_rewriting_a_keyframe_on_a_new_topology_stores_the_new_lengths(ext):
+    """Blender keeps an ID-property array's length (or corrupts memory) when a numpy array
+    of another length is assigned over it: write_arrays deletes the old arrays first."""
+    api = ext.cwf_addon.api
+    ob, mesh = sphere_object(ext, level=0)
+    api.add_keyframe(ob, 1, plane_wave(ext, mesh, (3, 0, 0)))
+    V, F = icosphere(1)
+    ob.data = ext.cwf_addon.bridge.new_mesh("finer", V, F)
+    fine = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
+    api.add_keyframe(ob, 1, plane_wave(ext, fine, (3, 0, 0)), mesh=fine)
+    c = api.get_keyframe(ob, 0)
+    assert c.omega.shape == (fine.n_edges,) and c.z.shape == (fine.n_vertices,)
+    assert np.allclose(c.omega, plane_wave(ext, fine, (3, 0, 0)).omega)
