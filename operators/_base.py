@@ -1,6 +1,8 @@
 """What every ``cwf`` operator shares: the mixin that polls for a mesh object and turns
-``CWFError`` into a report, and the ``index = -1`` = active item rule."""
-from ..cwf_addon import _core, api
+``CWFError`` into a report, the modal-job mixin, and the ``index = -1`` = active item rule."""
+from ..cwf_addon import _core, api, cost, jobs
+
+OUT_OF_MEMORY = f"the job ran out of memory: use {cost.ADVICE}"
 
 
 class CWFObjectOperator:
@@ -34,3 +36,60 @@ class CWFObjectOperator:
 def pick(index, active):
     """The operator's ``index`` property, −1 meaning the list's active item."""
     return active if index < 0 else index
+
+
+class ModalJob:
+    """Mixin: a job in a worker thread behind a modal timer (DESIGN.md data flow).
+
+    :meth:`start_job` starts ``job(progress, should_cancel)`` (:class:`cwf_addon.jobs.JobRunner`)
+    with progress in the status bar; Esc cancels. When it succeeds, ``job_done(context,
+    result)`` (main thread, the only place that writes) returns the report text; a CWFError
+    there or in the job is reported and the operator cancelled, any other error is reported
+    and re-raised. ``job_title`` prefixes the status text, ``cancelled_text`` is the warning
+    of a cancel."""
+    job_title = "Wrinkles"
+    cancelled_text = "Cancelled"
+
+    def start_job(self, context, job):
+        self._runner = jobs.JobRunner(job).start()
+        wm = context.window_manager
+        self._timer = wm.event_timer_add(0.1, window=context.window)
+        wm.progress_begin(0.0, 1.0)
+        wm.modal_handler_add(self)
+        return {'RUNNING_MODAL'}
+
+    def modal(self, context, event):
+        r = self._runner
+        if event.type == 'ESC':
+            r.cancel()
+            return {'RUNNING_MODAL'}
+        if event.type != 'TIMER' and not r.done:
+            return {'PASS_THROUGH'}
+        wm = context.window_manager
+        wm.progress_update(r.fraction)
+        context.workspace.status_text_set(f"{self.job_title}: {r.message}  (Esc to cancel)")
+        if not r.done:
+            return {'PASS_THROUGH'}
+        wm.event_timer_remove(self._timer)
+        wm.progress_end()
+        context.workspace.status_text_set(None)
+        if r.state == jobs.DONE:
+            try:
+                msg = self.job_done(context, r.result)
+            except _core.CWFError as err:
+                self.report({'ERROR'}, str(err))
+                return {'CANCELLED'}
+            if msg:
+                self.report({'INFO'}, msg)
+            return {'FINISHED'}
+        if r.state == jobs.ERROR:
+            if isinstance(r.error, MemoryError):
+                self.report({'ERROR'}, OUT_OF_MEMORY)
+                return {'CANCELLED'}
+            self.report({'ERROR'}, str(r.error))
+            if not isinstance(r.error, _core.CWFError):
+                raise r.error
+        else:
+            self.report({'WARNING'}, self.cancelled_text)
+        return {'CANCELLED'}
+

@@ -9,8 +9,8 @@ keyframes are written only after the whole job succeeded.
 import bpy
 from bpy.props import EnumProperty, FloatProperty, IntProperty, StringProperty
 
-from ..cwf_addon import _core, deformation, jobs
-from ._base import CWFObjectOperator
+from ..cwf_addon import _core, deformation
+from ._base import CWFObjectOperator, ModalJob
 
 AMPLITUDE_MODES = (
     ('LENGTH', "Keep Length", "Amplitude that keeps the compressed material's length "
@@ -31,9 +31,10 @@ def _report(applied):
     return msg
 
 
-class _DeformationJob(CWFObjectOperator):
+class _DeformationJob(ModalJob, CWFObjectOperator):
     """Mixin: ``runs(context, ob)`` gives the DeformationSettings; sync or modal job."""
     _modal = False
+    cancelled_text = "Keyframes from the deformation cancelled"
 
     def run(self, context, ob):
         return _report(deformation.run(ob, self.runs(context, ob), scene=context.scene))
@@ -48,47 +49,13 @@ class _DeformationJob(CWFObjectOperator):
             return {'CANCELLED'}
         inputs = self._inputs
         self._object_name = ob.name
-        self._runner = jobs.JobRunner(lambda p, c: deformation.compute(inputs, p, c)).start()
-        wm = context.window_manager
-        self._timer = wm.event_timer_add(0.1, window=context.window)
-        wm.progress_begin(0.0, 1.0)
-        wm.modal_handler_add(self)
-        return {'RUNNING_MODAL'}
+        return self.start_job(context, lambda p, c: deformation.compute(inputs, p, c))
 
-    def modal(self, context, event):
-        r = self._runner
-        if event.type == 'ESC':
-            r.cancel()
-            return {'RUNNING_MODAL'}
-        if event.type != 'TIMER' and not r.done:
-            return {'PASS_THROUGH'}
-        wm = context.window_manager
-        wm.progress_update(r.fraction)
-        context.workspace.status_text_set(f"Wrinkles: {r.message}  (Esc to cancel)")
-        if not r.done:
-            return {'PASS_THROUGH'}
-        wm.event_timer_remove(self._timer)
-        wm.progress_end()
-        context.workspace.status_text_set(None)
-        if r.state == jobs.DONE:
-            ob = bpy.data.objects.get(self._object_name)
-            try:
-                if ob is None:
-                    raise _core.CWFError(f"object '{self._object_name}' was deleted during "
-                                         "the job")
-                self.report({'INFO'}, _report(deformation.apply(ob, self._inputs, r.result,
-                                                                context.scene)))
-            except _core.CWFError as err:
-                self.report({'ERROR'}, str(err))
-                return {'CANCELLED'}
-            return {'FINISHED'}
-        if r.state == jobs.ERROR:
-            self.report({'ERROR'}, str(r.error))
-            if not isinstance(r.error, _core.CWFError):
-                raise r.error
-        else:
-            self.report({'WARNING'}, "Keyframes from the deformation cancelled")
-        return {'CANCELLED'}
+    def job_done(self, context, result):
+        ob = bpy.data.objects.get(self._object_name)
+        if ob is None:
+            raise _core.CWFError(f"object '{self._object_name}' was deleted during the job")
+        return _report(deformation.apply(ob, self._inputs, result, context.scene))
 
 
 class CWF_OT_keyframes_from_deformation(_DeformationJob, bpy.types.Operator):

@@ -3,7 +3,7 @@ import bpy
 from bpy.props import BoolProperty, IntProperty
 
 from ..cwf_addon import _core, api, jobs, scrub
-from ._base import CWFObjectOperator
+from ._base import CWFObjectOperator, ModalJob
 
 
 class CWF_OT_preview_toggle(CWFObjectOperator, bpy.types.Operator):
@@ -35,13 +35,15 @@ class CWF_OT_preview_update(CWFObjectOperator, bpy.types.Operator):
         api.update_preview(ob)
 
 
-class CWF_OT_preview_solve(CWFObjectOperator, bpy.types.Operator):
+class CWF_OT_preview_solve(ModalJob, CWFObjectOperator, bpy.types.Operator):
     """Solve the interpolation (cached segments) and show it on the preview while scrubbing"""
     bl_idname = "cwf.preview_solve"
     bl_label = "Solve Preview"
     solve_every: IntProperty(name="Solve Every N Frames", default=0, min=0,
                              description="0: the object's setting; N > 1 for a fast draft")
     refresh_preview = False
+    job_title = "Wrinkle preview"
+    cancelled_text = "Preview solve cancelled"
 
     def _gather(self, context):
         return scrub.gather_solve(context.object, context.scene,
@@ -61,40 +63,14 @@ class CWF_OT_preview_solve(CWFObjectOperator, bpy.types.Operator):
             self.report({'ERROR'}, str(err))
             return {'CANCELLED'}
         self._object_name = context.object.name
-        self._runner = jobs.JobRunner(job).start()
-        wm = context.window_manager
-        self._timer = wm.event_timer_add(0.1, window=context.window)
-        wm.progress_begin(0.0, 1.0)
-        wm.modal_handler_add(self)
-        return {'RUNNING_MODAL'}
+        return self.start_job(context, job)
 
-    def modal(self, context, event):
-        r = self._runner
-        if event.type == 'ESC':
-            r.cancel()
-            return {'RUNNING_MODAL'}
-        if event.type != 'TIMER' and not r.done:
-            return {'PASS_THROUGH'}
-        context.window_manager.progress_update(r.fraction)
-        context.workspace.status_text_set(f"Wrinkle preview: {r.message}  (Esc to cancel)")
-        if not r.done:
-            return {'PASS_THROUGH'}
-        wm = context.window_manager
-        wm.event_timer_remove(self._timer)
-        wm.progress_end()
-        context.workspace.status_text_set(None)
+    def job_done(self, context, result):
         ob = bpy.data.objects.get(self._object_name)
-        if r.state == jobs.DONE and ob is not None:
-            scrub.finish_solve(ob, context.scene)
-            self.report({'INFO'}, f"Preview solved: {r.result['solved']} segment(s) solved")
-            return {'FINISHED'}
-        if r.state == jobs.ERROR:
-            self.report({'ERROR'}, str(r.error))
-            if not isinstance(r.error, _core.CWFError):
-                raise r.error
-        else:
-            self.report({'WARNING'}, "Preview solve cancelled")
-        return {'CANCELLED'}
+        if ob is None:
+            raise _core.CWFError(f"object '{self._object_name}' was deleted during the solve")
+        scrub.finish_solve(ob, context.scene)
+        return f"Preview solved: {result['solved']} segment(s) solved"
 
 
 CLASSES = (CWF_OT_preview_toggle, CWF_OT_preview_update, CWF_OT_preview_solve)

@@ -28,7 +28,9 @@ def _fake(ext, ob, runner):
     op = SimpleNamespace(_runner=runner, _timer="T", _object_name=ob.name,
                          _input=ext.cwf_addon.bake.gather(ob, frames=(1, 3), levels=1),
                          report=lambda kind, msg: reports.append((set(kind), msg)))
-    op._finish = lambda ctx: ext.operators.bake.CWF_OT_bake._finish(op, ctx)
+    cls = ext.operators.bake.CWF_OT_bake
+    op.job_done = lambda ctx, result: cls.job_done(op, ctx, result)
+    op.job_title, op.cancelled_text = cls.job_title, cls.cancelled_text
     status = []
     ctx = SimpleNamespace(window_manager=_WM(), scene=bpy.context.scene,
                           workspace=SimpleNamespace(status_text_set=status.append))
