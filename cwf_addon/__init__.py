@@ -73,6 +73,7 @@ def _make_load_post():
         from . import cache, migrate, segments
         cache.clear()
         segments.forget()            # scrub data of the previous file
+        segments.new_session()       # an unsaved file's cache never follows another file
         migrate.migrate_objects(_bpy.data.objects)
     return cwf_load_post
 

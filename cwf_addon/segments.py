@@ -54,6 +54,14 @@ def session_root():
     return _state["session_root"]
 
 
+def new_session():
+    """Drop the unsaved-file cache root (on file load): entries solved in one unsaved file
+    must not be carried beside another file when it is saved."""
+    old, _state["session_root"] = _state["session_root"], None
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)
+
+
 def cache_root(blend_path=None):
     """``<folder of the .blend>/cwf_cache`` for a saved file, else :func:`session_root`."""
     if blend_path is None:

@@ -73,8 +73,9 @@ def test_bake_in_process_saves_out_and_in_place(ext, tmp_path, capsys):
                                           "--levels", "1", "--out", str(out)]) == 0
     text = capsys.readouterr().out
     assert "[100%]" in text and "baked Base_wrinkles: 3 frames 2..4" in text
-    # the segment cache of the saved file sits beside it (cwf_addon.segments)
-    assert sorted(os.listdir(tmp_path)) == ["cwf_cache", "out.blend", "scene.blend"]
+    # one keyframe: nothing to solve, so no segment cache beside the file (and none carried
+    # over from other files of the session)
+    assert sorted(os.listdir(tmp_path)) == ["out.blend", "scene.blend"]
     bpy.ops.wm.open_mainfile(filepath=str(out))
     res = bpy.data.objects["Base_wrinkles"]
     assert [k.name for k in res.data.shape_keys.key_blocks] == \
