@@ -134,7 +134,13 @@ def interpolate_sequence(mesh, keyframes, frames, progress, should_cancel, **opt
 
 
 def compute(inp: BakeInput, progress, should_cancel):
-    """The bake job (numpy only). See the module docstring."""
+    """The bake job (numpy only). See the module docstring. A failed or cancelled job leaves
+    the segment cache as it found it (:func:`cwf_addon.segments.rollback`)."""
+    with segments.rollback(inp.interp_options.get("cache")):
+        return _compute(inp, progress, should_cancel)
+
+
+def _compute(inp: BakeInput, progress, should_cancel):
     t0 = time.perf_counter()
     timings = {}
     mesh = _core.TriMesh(inp.V, inp.F)
@@ -408,6 +414,7 @@ def bake_object(obj, frames=None, levels=None, pc2_path=None, use_pc2=None, sequ
     inp = gather(obj, scene=scene, frames=frames, levels=levels, pc2_path=pc2_path,
                  use_pc2=use_pc2, sequence=sequence, deform=deform,
                  interp_options=interp_options, precision=precision, max_memory=max_memory)
-    result = compute(inp, progress, should_cancel)
-    ob = write(obj, inp, result, scene=scene)
+    with segments.rollback(inp.interp_options.get("cache")):     # a failed write too
+        result = compute(inp, progress, should_cancel)
+        ob = write(obj, inp, result, scene=scene)
     return ob, result

@@ -20,6 +20,7 @@ The interpolated frames of the last solve are also kept in memory per object
 from __future__ import annotations
 
 import atexit
+import contextlib
 import hashlib
 import math
 import os
@@ -83,6 +84,29 @@ def folder_name(name):
 def cache_folder(obj, blend_path=None):
     """The segment-cache folder of ``obj`` (str; created on the first stored segment)."""
     return str(cache_root(blend_path) / folder_name(obj.name))
+
+
+@contextlib.contextmanager
+def rollback(folder):
+    """On an exception in the body, remove the segment-cache entries the body added to
+    ``folder`` (and the folders it created), so a failed or cancelled bake changes nothing
+    on disk; entries that were there before are kept."""
+    if folder is None:
+        yield
+        return
+    folder = Path(folder)
+    made = [p for p in (folder, folder.parent) if not p.exists()]
+    before = set(folder.glob("*.npz")) if folder.is_dir() else set()
+    try:
+        yield
+    except BaseException:
+        for p in (set(folder.glob("*.npz")) if folder.is_dir() else set()) - before:
+            with contextlib.suppress(OSError):
+                p.unlink()
+        for p in made:                   # folder first, then cwf_cache/, only if empty now
+            with contextlib.suppress(OSError):
+                p.rmdir()
+        raise
 
 
 def carry_over(old_root, new_root, names, move):

@@ -178,8 +178,9 @@ def cases():
     out.append(("bake: .blend truncated", "addon", "truncate", ["out.blend"], "refuse"))
     for kind in ("omega_1e308", "amp_nan", "z_short", "z_missing", "omega_string",
                  "scale_nan", "scale_inf", "kf_max", "scene_million", "pc2_outside"):
-        out.append((f"bake: {kind}", "addon", kind, ["out.blend"], "refuse"))
-    out.append(("bake: foreign cwf.result", "addon", "foreign", ["out.blend"], "keep:Mine"))
+        out.append((f"bake: {kind}", "addon", kind, ["out.blend", "cwf_cache"], "refuse"))
+    out.append(("bake: foreign cwf.result", "addon", "foreign", ["out.blend", "cwf_cache"],
+                "keep:Mine"))
     return out
 
 

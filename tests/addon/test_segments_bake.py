@@ -207,3 +207,28 @@ def test_preview_solve_operator_reuses_the_cache(ext):
     with ctx(ob):
         assert bpy.ops.cwf.preview_solve() == {'FINISHED'}
     assert ext.cwf_addon.segments.last_stats(ob.name)["solved"] == 0
+
+
+def test_a_failed_bake_leaves_the_cache_as_it_was(ext, tmp_blend, monkeypatch):
+    # a refusal changes nothing (issue 11): segments solved by a bake that then fails (here
+    # its write step) are removed again, and so are the folders it created
+    ob, _ = _scene(ext)
+    bpy.ops.wm.save_as_mainfile(filepath=str(tmp_blend))
+    root = tmp_blend.parent / "cwf_cache"
+    assert not root.exists()
+    CWFError = ext.core.errors.CWFError
+
+    def fail(*a, **k):
+        raise CWFError("the disk is full")
+    monkeypatch.setattr(ext.cwf_addon.bake, "write", fail)
+    with pytest.raises(CWFError, match="disk is full"):
+        ext.cwf_addon.api.bake_object(ob, frames=(FRAMES[0], FRAMES[1]))
+    assert not root.exists()
+    monkeypatch.undo()
+    _bake(ext, ob, frames=(FRAMES[0], FRAMES[1]))          # succeeds: one segment kept
+    kept = sorted(root.glob("*/*.npz"))
+    assert len(kept) == 1
+    monkeypatch.setattr(ext.cwf_addon.bake, "write", fail)
+    with pytest.raises(CWFError):
+        ext.cwf_addon.api.bake_object(ob)                  # solves two more, then fails
+    assert sorted(root.glob("*/*.npz")) == kept             # the earlier entry stays
