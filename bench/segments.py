@@ -1,6 +1,6 @@
-"""Issue 13 items 2-4 on the bunny: segments in parallel, guide frames, resolution independence.
+"""Issue 13 items 2 and 4 on the bunny: segments in parallel, guide frames.
 
-    .venv/bin/python bench/segments.py [--cases parallel,guides,resolution]
+    .venv/bin/python bench/segments.py [--cases parallel,guides]
 
 * ``parallel``: the bunny edit keyed back and forth (keyframes at 0, 25, 50, 75: three
   segments of 26 frames), solved serially, on 2 threads and on 2 spawned processes (same
@@ -8,10 +8,7 @@
   bit-identical.
 * ``guides``: Solve Every N Frames (§4.1) for N = 2, 4 on the bunny's 51 frames: seconds,
   ratio to the exact solve, max and mean |Δz̃| against it, E on all 51 frames.
-* ``resolution``: the bunny and its Loop ×1 refinement with the same edit (keyframes
-  upsampled with CWF Loop, region by parent face), literal objective and ``resolution=True``:
-  Newton counts and the difference of a·z̃ between the refined solve and the coarse solve
-  upsampled one level (max over frames of max|Δ| / max|a z̃|, and the mean |Δ| / mean |a z̃|).
+(Resolution independence, item 3, is measured by bench/resolution.py.)
 """
 from __future__ import annotations
 
@@ -67,35 +64,12 @@ def case_guides():
               f"E(all frames) {seq.stats['energy_full_frames']:.2f}")
 
 
-def case_resolution():
-    from core.interpolation import interpolate_keyframes
-    from core.subdivision import Upsampler
-    mesh, kfs, labels = _bunny_problem()
-    fine, fkfs, flabels = _refined(1)
-    up = Upsampler(mesh, 1)
-    print(f"resolution: bunny {mesh.n_vertices} v vs Loop x1 {fine.n_vertices} v, same edit")
-    for res in (False, True):
-        c, tc = _timed(lambda: interpolate_keyframes(mesh, kfs, region=labels, resolution=res))
-        f, tf = _timed(lambda: interpolate_keyframes(fine, fkfs, region=flabels,
-                                                     resolution=res))
-        worst, mean_rel = 0.0, []
-        for i in range(len(c)):
-            zc = up(c.omega[i], None, c.full_z()[i]).z
-            zf = f.full_z()[i]
-            worst = max(worst, np.abs(zc - zf).max() / np.abs(zf).max())
-            mean_rel.append(np.abs(zc - zf).mean() / np.abs(zf).mean())
-        nc, nf = c.stats["iterations"], f.stats["iterations"]
-        print(f"  resolution={res!s:5s}: Newton {nc} -> {nf} ({nf / nc - 1:+.0%}), "
-              f"{tc:.1f} s -> {tf:.1f} s; a*z~ difference max {worst:.3f} of max, "
-              f"mean {np.mean(mean_rel):.4f} of mean")
-
-
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--cases", default="parallel,guides,resolution")
+    ap.add_argument("--cases", default="parallel,guides")
     a = ap.parse_args()
     for c in a.cases.split(","):
-        {"parallel": case_parallel, "guides": case_guides, "resolution": case_resolution}[c]()
+        {"parallel": case_parallel, "guides": case_guides}[c]()
         sys.stdout.flush()
 
 

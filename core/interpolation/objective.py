@@ -68,6 +68,9 @@ class SpaceTimeObjective:
     vertex_weight : (n,) float or None   kinetic weight w_v (A §2.7); None = 1
     ratios : (R_amp, R_kn)
     knoppel_omega : (K, e) float or None   ω_com(t) (computed from ``track`` if None)
+    energy_scale : float > 0   multiplies every term (κ, α, β): the same minimiser in other
+        units (:func:`.resolution.resolution_scale` makes the solver's absolute tolerances
+        see the same numbers at any model scale); 1 = the reference
 
     Attributes
     ----------
@@ -78,8 +81,12 @@ class SpaceTimeObjective:
     """
 
     def __init__(self, mesh, track, *, labels=None, vertex_weight=None, ratios=(1000.0, 1000.0),
-                 knoppel_omega=None):
+                 knoppel_omega=None, energy_scale=1.0):
         self.mesh = mesh
+        c = float(energy_scale)
+        if not 0 < c < np.inf:
+            raise CWFError(f"energy_scale: expected a positive finite number, got "
+                           f"{energy_scale!r}")
         self.track = track
         K, n, e = track.n_frames, mesh.n_vertices, mesh.n_edges
         r_amp, r_kn = _check_ratios(ratios)
@@ -124,14 +131,14 @@ class SpaceTimeObjective:
         self.g_ave, self.g_bd = g_ave, g_bd
         iseg = seg[:-1]                                            # interval i→i+1 in segment
         with np.errstate(over="ignore", invalid="ignore"):
-            self.kappa = g_bd[iseg] / g_ave[iseg, None] * w * Av / dt_seg[iseg, None]
+            self.kappa = g_bd[iseg] / g_ave[iseg, None] * w * (c * Av) / dt_seg[iseg, None]
         if not np.all(np.isfinite(self.kappa)):
             v = int(np.flatnonzero(~np.isfinite(self.kappa).all(axis=0))[0])
             raise CWFError(f"keyframes: kinetic weight not finite at vertex {v} (a|ω|² "
                            f"overflows: amplitudes or frequencies too large)")
         dtf = np.where(self.free, dt_seg[seg], 0.0)[:, None]
-        self.alpha = r_amp * Av * dtf
-        self.beta = r_kn * Ae * dtf
+        self.alpha = r_amp * (c * Av) * dtf
+        self.beta = r_kn * (c * Ae) * dtf
         self.z_fixed = np.where(track.is_key[:, None], track.linear_z(), 0.0)
         self.free_frames = np.flatnonzero(self.free)
 

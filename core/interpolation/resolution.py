@@ -18,15 +18,26 @@ initial-guess Knöppel / unit: 924 / 262, Loop ×1 599 / 268, Loop ×2 255 / 248
 changes. Scaling R_kn by A/h̄² (dimensionless, ×≈4 per Loop level, unchanged by a uniform
 scale) restores the balance; the constant :data:`REFERENCE_EDGE_DENSITY` = h̄²/A of the
 authors' bunny makes the factor 1 on the reference example.
+
+A uniform scale leaves the minimiser unchanged but multiplies the energy and its gradient by
+s², which the solver's absolute tolerances (‖∇E‖ stops, the regularisation) do see: a model
+built 100× smaller stopped early (E 5e−6 above the minimum, z̃ 0.02 away from it).
+:func:`resolution_scale` = :data:`REFERENCE_AREA`/A multiplies every term so the solver sees
+the bunny's magnitudes at any scale (1 on the bunny, ≈ constant under refinement).
 """
 from __future__ import annotations
 
+from ..errors import CWFError
 from .objective import _check_ratios
 
-__all__ = ["resolution_factor", "resolution_ratios", "REFERENCE_EDGE_DENSITY"]
+__all__ = ["resolution_factor", "resolution_ratios", "resolution_scale",
+           "REFERENCE_EDGE_DENSITY", "REFERENCE_AREA"]
 
 REFERENCE_EDGE_DENSITY = 0.0024765
 """h̄²/A of the authors' bunny (502 vertices, h̄ = 0.145426, A = 8.53971): 0.00247650."""
+
+REFERENCE_AREA = 8.53971
+"""Surface area of the authors' bunny (scene units²)."""
 
 
 def resolution_factor(mesh):
@@ -42,3 +53,14 @@ def resolution_ratios(mesh, ratios):
     the Knöppel term against the kinetic and unit terms on any resolution and scale."""
     r_amp, r_kn = _check_ratios(ratios)
     return r_amp, r_kn * resolution_factor(mesh)
+
+
+def resolution_scale(mesh):
+    """REFERENCE_AREA / A: the energy scale of :class:`.objective.SpaceTimeObjective` that
+    makes the objective's magnitude independent of the model's units (every term is ∝ A).
+
+    mesh : TriMesh -> float > 0"""
+    area = float(mesh.face_areas.sum())
+    if not area > 0:
+        raise CWFError(f"mesh: expected a positive surface area, got {area!r}")
+    return REFERENCE_AREA / area

@@ -29,14 +29,14 @@ from .newton import newton_pcg, newton_reference
 from .objective import SpaceTimeObjective
 from .omega_interp import KeyframeTrack
 from .options import NewtonOptions
-from .resolution import resolution_ratios
+from .resolution import resolution_ratios, resolution_scale
 from .weights import kinetic_vertex_weights
 
 __all__ = ["solve_segment", "segment_key", "changed_region_labels", "SegmentSolution",
            "SEGMENT_KEY_VERSION", "METHODS"]
 
 METHODS = ("cwf", "linear", "knoppel")
-SEGMENT_KEY_VERSION = b"cwf-segment-v1"
+SEGMENT_KEY_VERSION = b"cwf-segment-v2"   # v2: resolution=True scales the energy
 """Changes whenever the solver's result for the same inputs may change (cache invalidation)."""
 
 
@@ -104,8 +104,9 @@ def solve_segment(mesh, kf_a, kf_b, *, region=None, ratios=(1000.0, 1000.0), met
     guide_frames : int or None   solve only this many frames of the segment (2 .. K_s, the
         two keyframes included) and blend z̃ linearly between them (§4.1)
     solver : 'pcg' | 'direct';  solver_options : NewtonOptions, dict or None
-    resolution : bool   scale R_kn by :func:`.resolution.resolution_ratios` (resolution- and
-        scale-independent motion; False = the reference's literal objective)
+    resolution : bool   scale R_kn by :func:`.resolution.resolution_ratios` and the objective
+        by :func:`.resolution.resolution_scale` (resolution- and scale-independent motion;
+        False = the reference's literal objective)
     weights : (n,) float or None   the kinetic weight w_v precomputed for ``region``
     progress(fraction, message), should_cancel() : job callbacks
 
@@ -129,34 +130,39 @@ def solve_segment(mesh, kf_a, kf_b, *, region=None, ratios=(1000.0, 1000.0), met
     else:
         labels = _labels(mesh, region)
         w = kinetic_vertex_weights(mesh, labels) if weights is None else np.asarray(weights)
+        scale = 1.0
         if resolution:
-            ratios = resolution_ratios(mesh, ratios)
+            ratios, scale = resolution_ratios(mesh, ratios), resolution_scale(mesh)
         stats["ratios"] = [float(ratios[0]), float(ratios[1])]
+        stats["energy_scale"] = scale
         if guide_frames is None or int(guide_frames) >= K:
-            Z, st = _solve_cwf(mesh, track, labels, w, ratios, progress, should_cancel,
-                               solver, options)
+            Z, st = _solve_cwf(mesh, track, labels, w, ratios, scale, progress,
+                               should_cancel, solver, options)
         else:
             n = int(guide_frames)
             if n < 2:
                 raise CWFError(f"guide_frames: expected 2 .. {K} (the segment's frame count), "
                                f"got {n}")
             gtrack = KeyframeTrack(mesh, [0, n - 1], track.omega, track.amp, track.z)
-            Zg, st = _solve_cwf(mesh, gtrack, labels, w, ratios, progress, should_cancel,
-                                solver, options)
+            Zg, st = _solve_cwf(mesh, gtrack, labels, w, ratios, scale, progress,
+                                should_cancel, solver, options)
             x = track.local_t * (n - 1)
             j = np.minimum(np.floor(x).astype(np.int64), n - 2)
             u = (x - j)[:, None]
             Z = (1.0 - u) * Zg[j] + u * Zg[j + 1]
             st["guide_frames"] = n
-            obj = SpaceTimeObjective(mesh, track, labels=labels, vertex_weight=w, ratios=ratios)
+            obj = SpaceTimeObjective(mesh, track, labels=labels, vertex_weight=w, ratios=ratios,
+                                     energy_scale=scale)
             st["energy_full_frames"] = obj.energy(Z)
         stats.update(st)
     stats["seconds"] = time.perf_counter() - t0
     return SegmentSolution(track.all_frames, Z, stats)
 
 
-def _solve_cwf(mesh, track, labels, weights, ratios, progress, should_cancel, solver, options):
-    obj = SpaceTimeObjective(mesh, track, labels=labels, vertex_weight=weights, ratios=ratios)
+def _solve_cwf(mesh, track, labels, weights, ratios, scale, progress, should_cancel, solver,
+               options):
+    obj = SpaceTimeObjective(mesh, track, labels=labels, vertex_weight=weights, ratios=ratios,
+                             energy_scale=scale)
     Z0 = track.linear_z()
     e0 = obj.energy(Z0)
     hs = obj.hessian_structure()
