@@ -21,7 +21,6 @@ The data sets are written by this checkout's tests.core.hostile (plain text form
 from __future__ import annotations
 
 import argparse
-import hashlib
 import json
 import os
 import resource
@@ -35,7 +34,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(HERE))
 
-from tests.core.hostile import make_dataset  # noqa: E402
+from tests.core.hostile import make_dataset, snapshot  # noqa: E402
 
 TAMPER = r"""
 import sys, json, numpy as np, bpy
@@ -81,15 +80,6 @@ print(json.dumps({"objects": [o.name for o in bpy.data.objects], "nonfinite": bo
 
 def _limit():
     resource.setrlimit(resource.RLIMIT_AS, (6 << 30, 6 << 30))
-
-
-def snapshot(folder):
-    out = {}
-    for root, _, files in os.walk(folder):
-        for name in files:
-            p = Path(root) / name
-            out[str(p.relative_to(folder))] = hashlib.sha256(p.read_bytes()).hexdigest()
-    return out
 
 
 def nonfinite_text(folder, names):

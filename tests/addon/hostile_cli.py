@@ -2,7 +2,6 @@
 .blend to tamper with, ``python -m cwf_addon`` in a subprocess, folder snapshots, and the
 exact promise (exit 2, one ``error:`` line naming the file or object, nothing changed;
 exit 0 with finite results and nothing changed but the outputs named)."""
-import hashlib
 import os
 import subprocess
 import sys
@@ -11,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from tests.addon.helpers import plane_wave, sphere_object
+from tests.core.hostile import snapshot  # noqa: F401 (the suites import it from here)
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -23,16 +23,6 @@ def run_cli(argv, cwd, timeout=240, script=None):
     cmd = [sys.executable] + (["-c", script] if script else ["-m", "cwf_addon"])
     return subprocess.run(cmd + [str(a) for a in argv], cwd=cwd, env=env,
                           capture_output=True, text=True, timeout=timeout)
-
-
-def snapshot(folder):
-    """{relative path: sha256} of every file under ``folder``."""
-    out = {}
-    for root, _, files in os.walk(folder):
-        for name in files:
-            p = Path(root) / name
-            out[str(p.relative_to(folder))] = hashlib.sha256(p.read_bytes()).hexdigest()
-    return out
 
 
 def assert_promise(r, folder, before, outputs, names):

@@ -38,6 +38,16 @@ def make_dataset(folder, num_frame=3):
     return folder / "data.json"
 
 
+def snapshot(folder):
+    """{relative path: sha256} of every file under ``folder``."""
+    out = {}
+    for root, _, files in os.walk(folder):
+        for name in files:
+            p = Path(root) / name
+            out[str(p.relative_to(folder))] = hashlib.sha256(p.read_bytes()).hexdigest()
+    return out
+
+
 def tree_hash(folder):
     """Hash of every name and byte under ``folder`` (symlinks not followed)."""
     h = hashlib.sha256()
