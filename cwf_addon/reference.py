@@ -98,9 +98,11 @@ def reference_interp_options(data_json, obj):
     cfg = core.io.read_data_json(data_json)
     mesh = bridge.mesh_to_trimesh(obj)
     sr = cfg["spatial_ratio"]
-    # The authors' literal objective (no resolution-independent ratios): bake-data keeps
-    # reproducing their optZvals.
-    options = {"ratios": (sr["amp_ratio"], sr["knoppel_ratio"]), "resolution": False}
+    # The authors' literal objective (no resolution-independent ratios) and the exact
+    # Newton stops (not the add-on's artist preset): bake-data keeps reproducing their
+    # optZvals.
+    options = {"ratios": (sr["amp_ratio"], sr["knoppel_ratio"]), "resolution": False,
+               "solver_options": None}
     if cfg.get("region_local_details") or (cfg.get("region_global_details") or {}).get(
             "select_all"):
         labels, _ = core.regions.labels_from_reference(mesh, cfg)

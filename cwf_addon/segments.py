@@ -39,6 +39,15 @@ PARALLEL = "serial"
 """Default segment concurrency (core.interpolation.solve_segments mode): measured in
 bench/sleeve.py and docs/solver_notes.md; 'auto' uses worker processes."""
 
+SOLVER_OPTIONS = {"decrement_tol": 1e-3}
+"""The add-on's "artist" Newton preset (core.interpolation.NewtonOptions fields over its
+defaults), chosen here only: stop once two full Newton steps in a row predict the
+remaining decrease well and below 1e-3·|E| (the ``decrement_tol`` stop). On the issue-13
+sleeve it ends each segment 4–5 iterations earlier (106 → 93 Newton, 28 % fewer CG) with the
+objective within 3e-5 of the exact stop's (docs/solver_notes.md, "The artist stop"). The
+reference CLI and ``bake-data`` keep the exact stops (``solver_options=None``). Part of
+every segment key (core.interpolation.segment_key hashes every NewtonOptions field)."""
+
 _state = {"session_root": None, "blend_root": None}
 _LOCK = threading.Lock()
 _SCRUB: dict = {}
@@ -347,7 +356,8 @@ def forget(name=None):
 def bake_options(obj, mesh, options):
     """The add-on's interpolation options for ``obj`` (main thread): the object's regions,
     Solve Every N Frames, resolution-independent ratios (object setting, unless ``options``
-    says), its cache folder; ``options`` (explicit keyword arguments) win."""
+    says), the artist solver preset (:data:`SOLVER_OPTIONS`), its cache folder; ``options``
+    (explicit keyword arguments) win."""
     from . import regions as _regions
     s = obj.cwf
     out = dict(options)
@@ -355,6 +365,7 @@ def bake_options(obj, mesh, options):
         out.setdefault("regions", [_regions.region_of(obj, r, mesh) for r in s.regions])
     out.setdefault("every", int(getattr(s, "solve_every", 1)))
     out.setdefault("resolution", bool(getattr(s, "use_resolution_ratios", True)))
+    out.setdefault("solver_options", dict(SOLVER_OPTIONS))
     out.setdefault("cache", cache_folder(obj))
     out.setdefault("name", obj.name)
     return out

@@ -74,6 +74,28 @@ def _line_search(obj, hs, Z, f, gdx, dx, c1=0.2, min_alpha=1e-12, max_alpha=1.0,
     return alpha, Zn, fn
 
 
+def _decrement_stop(o, used_exact, alpha, decrease, predicted, f, last):
+    """The ``decrement_tol`` stop (NewtonOptions; off at 0): (stop?, predicted decrease to
+    remember for the next step).
+
+    A step counts as a Newton step when it is an exact-phase step taken in full (α = 1, no
+    expansion) whose actual decrease is within [½, 2]× the model's ``predicted`` = −½ gᵀΔx
+    (the Newton decrement λ²/2). Stop after two such steps in a row when the second
+    predicted at most ``decrement_tol``·|E| and at most a quarter of the first (quadratic
+    contraction): the remaining decrease is then ≲ decrement_tol/4 of E. The contraction test
+    keeps the slow, shifted steps of the non-convex stretch (small predictions that do not
+    shrink) from stopping it (docs/solver_notes.md, "The artist stop")."""
+    if not o.decrement_tol > 0.0:
+        return False, None
+    newton_step = (used_exact and alpha == 1.0 and predicted > 0.0
+                   and 0.5 * predicted <= decrease <= 2.0 * predicted)
+    if not newton_step:
+        return False, None
+    stop = (last is not None and predicted <= o.decrement_tol * abs(f)
+            and predicted <= 0.25 * last)
+    return stop, predicted
+
+
 def _check_finite(f, gn, it):
     """Divergence stop: a non-finite energy or gradient ends the solve at once."""
     if not (math.isfinite(f) and math.isfinite(gn)):
@@ -226,6 +248,7 @@ def newton_pcg(obj, Z0, hs=None, options=None, *, active=None, progress=None,
     exact_built = False
     dx_prev = None
     exact_refresh = o.exact_refresh
+    newton_pred = None          # predicted decrease of the last step the model predicted well
     for it in range(1, o.max_iter + 1):
         _check_cancel(should_cancel)
         if gn < o.grad_tol:
@@ -299,7 +322,8 @@ def newton_pcg(obj, Z0, hs=None, options=None, *, active=None, progress=None,
         ndx = float(_norm(dx))
         hist.append({"energy": fn, "grad_norm": gn_new, "step": ndx, "alpha": alpha,
                      "projected": not used_exact, "cg": cg_it,
-                     "shifts": shifts, "reg": reg_used if used_exact else 0.0})
+                     "shifts": shifts, "reg": reg_used if used_exact else 0.0,
+                     "predicted": -0.5 * gdx})
         decrease = f - fn
         if decrease < o.switch_tol * abs(f) or ndx < 1e-5 or gn_new < 1e-4:
             projected = False
@@ -307,6 +331,8 @@ def newton_pcg(obj, Z0, hs=None, options=None, *, active=None, progress=None,
         # round-off: the gradient is at its round-off floor (weights up to 1e10)
         stalled = (used_exact and alpha >= 1.0 and gn_new > 0.5 * gn
                    and decrease <= o.stall_tol * abs(f))
+        converged, newton_pred = _decrement_stop(o, used_exact, alpha, decrease, -0.5 * gdx,
+                                                 fn, newton_pred)
         Z, f, g, gn = Zn, fn, gvec, gn_new
         report(it, f, gn)
         if gn < o.grad_tol:
@@ -317,6 +343,9 @@ def newton_pcg(obj, Z0, hs=None, options=None, *, active=None, progress=None,
             break
         if used_exact and alpha >= 1.0 and decrease < o.rel_tol * abs(f):
             reason = "energy stagnation at round-off"
+            break
+        if converged:
+            reason = "predicted decrease below decrement_tol"
             break
         if alpha < 1e-8:
             reason = "step too small"

@@ -26,6 +26,13 @@ class NewtonOptions:
                                     rel_tol·|E| (the round-off floor)
         stall_tol : float >= 0      (pcg) also stop when a full exact step decreases E by at most
                                     stall_tol·|E| and leaves ‖∇E‖ above half its value
+        decrement_tol : float >= 0  (pcg) stop after two consecutive full exact Newton steps
+                                    whose model decrease −½gᵀΔx matched the actual one
+                                    (within ½–2×) when the second predicts at most
+                                    decrement_tol·|E| and a quarter of the first; 0 = off
+                                    (the default: the reference's stops, E = 506.44045… on
+                                    the bunny). The add-on's artist preset sets it
+                                    (cwf_addon.segments.SOLVER_OPTIONS)
         x_tol, f_tol : float >= 0   (reference) stop on a step or energy decrease below these
     Schedule (pcg)
         switch_tol : float >= 0     leave the projected phase when (f − f_new)/f < switch_tol
@@ -52,6 +59,7 @@ class NewtonOptions:
     grad_tol: float = 1e-6
     rel_tol: float = 1e-13
     stall_tol: float = 1e-10
+    decrement_tol: float = 0.0
     x_tol: float = 1e-16
     f_tol: float = 1e-16
     switch_tol: float = 1e-3
@@ -75,7 +83,8 @@ class NewtonOptions:
                 continue
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
                 raise CWFError(f"solver_options.{name}: expected an integer >= 1, got {v!r}")
-        lower = {"grad_tol": 0.0, "rel_tol": 0.0, "stall_tol": 0.0, "x_tol": -math.inf,
+        lower = {"grad_tol": 0.0, "rel_tol": 0.0, "stall_tol": 0.0, "decrement_tol": 0.0,
+                 "x_tol": -math.inf,
                  "f_tol": -math.inf, "switch_tol": 0.0, "frozen_weight": 0.0}
         above = {"reg_growth": 1.0, "reg_shrink": 1.0, "block_budget": 0.0, "eta": 0.0}
         at_least_one = ("expand", "expand_exact")

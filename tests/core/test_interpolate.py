@@ -409,3 +409,54 @@ def test_step_expansion_reaches_the_same_minimum(flat):
     assert fast.energy == pytest.approx(plain.energy, rel=1e-10)
     assert np.abs(fast.Z - plain.Z).max() <= 1e-6
     assert sum(h["cg"] for h in fast.history) == fast.linear_iterations
+
+
+@pytest.mark.parametrize("K", [9, 17])
+def test_decrement_stop_ends_near_the_exact_minimum_in_fewer_iterations(flat, K):
+    """The add-on's artist stop (decrement_tol): fewer Newton and CG iterations than the exact
+    stops, the same minimum, the objective above it by at most decrement_tol/4 (the bound of
+    the rule: the last Newton step predicted ≤ tol·|E| after a 4× contraction)."""
+    track, obj = _small_obj(flat, K)
+    Z0 = track.linear_z()
+    exact = newton_pcg(obj, Z0)
+    tol = 1e-3
+    artist = newton_pcg(obj, Z0, options=NewtonOptions(decrement_tol=tol))
+    assert artist.reason == "predicted decrease below decrement_tol"
+    assert artist.iterations < exact.iterations
+    assert artist.linear_iterations < exact.linear_iterations
+    gap = (artist.energy - exact.energy) / exact.energy
+    assert -1e-12 <= gap <= tol / 4
+    # the same minimum: the exact solve ends where the artist one would have gone on to
+    assert np.abs(artist.Z - exact.Z).max() <= 1e-2
+    # the stop's own evidence: the last two steps were full exact steps, the last one
+    # predicting at most a quarter of the one before and at most tol·|E|
+    a, b = artist.history[-2], artist.history[-1]
+    assert not a["projected"] and not b["projected"] and a["alpha"] == b["alpha"] == 1.0
+    assert b["predicted"] <= 0.25 * a["predicted"]
+    assert b["predicted"] <= tol * abs(artist.energy)
+    # off by default: the exact run never stops on it
+    assert exact.reason != artist.reason
+
+
+def test_decrement_stop_ignores_slow_steps_that_do_not_contract():
+    """Small predicted decreases without a 4× contraction, a partial or expanded step, or a
+    model that mispredicts the decrease never stop the solve (the non-convex stretch)."""
+    from core.interpolation.newton import _decrement_stop
+    o = NewtonOptions(decrement_tol=1e-3)
+    E = 100.0
+    # a creeping exact step: predicted 0.05 (5e-4·E) after 0.08, full step, good model
+    assert _decrement_stop(o, True, 1.0, 0.05, 0.05, E, 0.08) == (False, 0.05)
+    # contraction but a partial / expanded step, a projected step, a bad model
+    assert _decrement_stop(o, True, 0.5, 0.01, 0.01, E, 0.08)[0] is False
+    assert _decrement_stop(o, True, 2.0, 0.01, 0.01, E, 0.08)[0] is False
+    assert _decrement_stop(o, False, 1.0, 0.01, 0.01, E, 0.08)[0] is False
+    assert _decrement_stop(o, True, 1.0, 0.003, 0.01, E, 0.08) == (False, None)
+    assert _decrement_stop(o, True, 1.0, 0.03, 0.01, E, 0.08) == (False, None)
+    # the first good step only arms it; the second with a 4× contraction stops
+    assert _decrement_stop(o, True, 1.0, 0.01, 0.01, E, None) == (False, 0.01)
+    assert _decrement_stop(o, True, 1.0, 0.01, 0.01, E, 0.08) == (True, 0.01)
+    # above tol·|E| it goes on, however fast it contracts; off at 0
+    assert _decrement_stop(o, True, 1.0, 0.2, 0.2, E, 1.0)[0] is False
+    assert _decrement_stop(NewtonOptions(), True, 1.0, 0.01, 0.01, E, 0.08) == (False, None)
+    with pytest.raises(CWFError, match="solver_options.decrement_tol: expected >= 0.0"):
+        NewtonOptions(decrement_tol=-1.0)
