@@ -40,11 +40,37 @@ def _bake(bpy, ob, **kw):
     return time.perf_counter() - t0
 
 
+def _timed(module, name, into):
+    """Wrap ``module.name`` to add its wall time to ``into[name]`` (the bake's three steps,
+    called through the module's globals by bake_object)."""
+    fn = getattr(module, name)
+
+    def wrapper(*a, **k):
+        t0 = time.perf_counter()
+        try:
+            return fn(*a, **k)
+        finally:
+            into[name] = into.get(name, 0.0) + time.perf_counter() - t0
+    setattr(module, name, wrapper)
+
+
 def run_case(case, nu, nv, workdir, parallel="serial", every=1, literal=False):
     from bench import scenes
 
     bpy, _ext = scenes.enable_extension(workdir)
     _ext.cwf_addon.segments.PARALLEL = parallel
+    steps = {}
+    bake_mod = _ext.cwf_addon.bake
+    for name in ("gather", "compute", "write"):
+        _timed(bake_mod, name, steps)
+    results = []
+    _compute = bake_mod.compute
+
+    def compute(*a, **k):
+        r = _compute(*a, **k)
+        results.append(r)
+        return r
+    bake_mod.compute = compute
     bpy.ops.wm.read_homefile(use_empty=True)
     t0 = time.perf_counter()
     ob = scenes.sleeve(bpy, nu, nv)
@@ -71,12 +97,14 @@ def run_case(case, nu, nv, workdir, parallel="serial", every=1, literal=False):
         r.rotate_angle = math.radians(120)
         r.keyframe_insert("rotate_angle", frame=bpy.context.scene.frame_end)
         out["first_s"] = t
+        steps.clear()
         t = _bake(bpy, ob)
     elif case == "reopen":
         blend = Path(workdir) / "sleeve.blend"
         bpy.ops.wm.save_as_mainfile(filepath=str(blend))
         bpy.ops.wm.open_mainfile(filepath=str(blend))
         out["first_s"] = t
+        steps.clear()
         t = _bake(bpy, bpy.data.objects["Sleeve"])
     out["bake_s"] = t
     st = _ext.cwf_addon.segments.last_stats("Sleeve") or {"segments": [], "solved": 0}
@@ -87,6 +115,19 @@ def run_case(case, nu, nv, workdir, parallel="serial", every=1, literal=False):
     out["solve_s"] = sum(float(x.get("seconds", 0.0)) for x in st["segments"]
                          if not x.get("cached"))
     out["peak_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**10
+    out["modes"] = sorted({str(x.get("parallel")) for x in st["segments"]
+                           if not x.get("cached")})
+    # the time outside the solve, by step (the last bake): gather (scene, keyframes, the
+    # deforming base per frame), the interpolation minus the solves (cache reads, ω(t)),
+    # the per-frame upsampling and displacement, write (check, mesh, shape keys)
+    tm = results[-1].timings if results else {}
+    out["steps"] = {"gather": steps.get("gather", 0.0),
+                    "interp_other": tm.get("interpolate", 0.0) - out["solve_s"],
+                    "upsample": tm.get("operators", 0.0) + tm.get("upsample", 0.0),
+                    "compute_other": steps.get("compute", 0.0) - sum(
+                        tm.get(k, 0.0) for k in ("interpolate", "operators", "upsample")),
+                    "write": steps.get("write", 0.0)}
+    out["steps"]["rest"] = t - sum(out["steps"].values()) - out["solve_s"]
     return out
 
 
@@ -124,12 +165,20 @@ def main(argv=None):
     print(f"sleeve {args.nu} x {args.nv}, parallel {args.parallel}, every {args.every}, "
           f"{'literal' if args.literal else 'resolution-independent'} ratios")
     print(f"{'case':8s} {'bake s':>8s} {'/ full':>7s} {'first s':>8s} {'solved':>6s} "
-          f"{'cached':>6s} {'Newton':>6s} {'solve s':>8s} {'peak MiB':>9s}")
+          f"{'cached':>6s} {'Newton':>6s} {'solve s':>8s} {'peak MiB':>9s}  mode")
     for r in rows:
         ratio = f"{r['bake_s'] / base:7.3f}" if base else "      -"
         first = f"{r['first_s']:8.2f}" if "first_s" in r else "       -"
         print(f"{r['case']:8s} {r['bake_s']:8.2f} {ratio} {first} {r['solved']:6d} "
-              f"{r['cached']:6d} {r['newton']:6d} {r['solve_s']:8.2f} {r['peak_mib']:9.0f}")
+              f"{r['cached']:6d} {r['newton']:6d} {r['solve_s']:8.2f} {r['peak_mib']:9.0f}"
+              f"  {','.join(r.get('modes', [])) or '-'}")
+    print("outside the solve, seconds (last bake of each case):")
+    names = list(rows[0]["steps"]) if rows else []
+    print(f"{'case':8s} " + " ".join(f"{n:>13s}" for n in names) + f" {'total':>8s}")
+    for r in rows:
+        st = r["steps"]
+        print(f"{r['case']:8s} " + " ".join(f"{st[n]:13.3f}" for n in names)
+              + f" {sum(st.values()):8.3f}")
     return 0
 
 

@@ -315,6 +315,8 @@ def check_result(name, result: BakeResult):
     for what, arr in (("rest positions", result.Vf), ("positions", result.positions),
                       ("amplitude", result.amp), ("phase", result.phase)):
         a = np.asarray(arr)
+        if a.size and -fmax <= a.min() and a.max() <= fmax:
+            continue          # min/max propagate NaN (and ±inf fails the bounds): all finite
         with np.errstate(invalid="ignore", over="ignore"):
             bad = ~np.isfinite(a) | (np.abs(a) > fmax)
         if bad.any():

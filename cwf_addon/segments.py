@@ -35,7 +35,7 @@ import numpy as np
 from . import _core
 
 CACHE_DIR = "cwf_cache"
-PARALLEL = "serial"
+PARALLEL = "auto"
 """Default segment concurrency (core.interpolation.solve_segments mode): measured in
 bench/sleeve.py and docs/solver_notes.md; 'auto' uses worker processes."""
 

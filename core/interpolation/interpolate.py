@@ -39,13 +39,23 @@ __all__ = ["Sequence", "interpolate_keyframes", "interpolate_reference", "segmen
 
 @dataclass
 class Sequence:
-    """Interpolated frames (module docstring for the meaning of each array)."""
+    """Interpolated frames (module docstring for the meaning of each array).
+
+    ``ref_omega`` may be given as a zero-argument callable: it is then computed on first
+    access (the bake never reads it; ≈ 0.2 s of ω(t) on the 120-frame sleeve)."""
     frames: np.ndarray
     omega: np.ndarray
     amp: np.ndarray
     z: np.ndarray
-    ref_omega: np.ndarray
+    _ref_omega: object
     stats: dict = field(default_factory=dict)
+
+    @property
+    def ref_omega(self):
+        """(K, e) Ωinterp of the unadjusted keyframes (refOmega)."""
+        if callable(self._ref_omega):
+            self._ref_omega = self._ref_omega()
+        return self._ref_omega
 
     def full_z(self):
         """(K, n) complex: z = a·z̃ (the reference's optZvals)."""
@@ -225,7 +235,7 @@ def interpolate_keyframes(mesh, keyframes, *, region=None, ratios=(1000.0, 1000.
     amps = track.amplitudes()
     kno = track.knoppel_omega()
     omega = track.opt_omega(kno)
-    ref = track.ref_omega()
+    ref = track.ref_omega                       # computed on first access (Sequence)
     stats = {"method": method, "frames": int(track.n_frames), "keyframes": frames.tolist()}
     stats.update(_sum_stats([r.stats for r in sols]))
     if guide_frames is not None and method == "cwf":

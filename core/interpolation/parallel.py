@@ -12,7 +12,8 @@ processes are terminated at once, threads stop at their next cancel check.
 
 Measured (docs/solver_notes.md, "Segments in parallel"): processes beat threads on this
 solver, whose Newton iterations are many small numpy/scipy calls that hold the GIL between
-them; ``mode='auto'`` picks processes when there are several segments and cores.
+them; ``mode='auto'`` picks processes when there are several big segments and cores
+(:func:`auto_mode`).
 """
 from __future__ import annotations
 
@@ -34,9 +35,16 @@ from ..mesh import TriMesh
 from .options import NewtonOptions
 from .segments import SegmentSolution, solve_segment
 
-__all__ = ["solve_segments", "MODES", "default_workers"]
+__all__ = ["solve_segments", "MODES", "default_workers", "idle_cores", "auto_mode",
+           "AUTO_MIN_WORK"]
 
 MODES = ("auto", "serial", "thread", "process")
+AUTO_MIN_WORK = 30_000
+"""``mode='auto'`` starts worker processes only when at least two space-time segments each
+have this many unknown vertex-frames (vertices × solved frames): below it a segment solves
+in about a worker's start-up time (bunny, 502 vertices × 26 frames = 13k: serial 7.05 s,
+processes 9.00 s); the issue-13 sleeve (1,584 × 40 = 63k) gains (docs/solver_notes.md,
+"Segments in parallel")."""
 _BLAS_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
               "VECLIB_MAXIMUM_THREADS", "NUMEXPR_NUM_THREADS")
 _ROOT = str(Path(__file__).resolve().parents[2])      # the folder holding this ``core``
@@ -52,6 +60,38 @@ def default_workers():
         return max(1, os.cpu_count() or 1)
 
 
+def idle_cores():
+    """Cores not busy with other work: :func:`default_workers` minus the 1-minute load
+    average beyond this process's own ≈ 1 (all of them where the platform has no load
+    average, e.g. Windows). On a shared machine whose other core is busy, worker processes
+    only slow each segment down (docs/solver_notes.md, "Segments in parallel")."""
+    cores = default_workers()
+    try:
+        load = os.getloadavg()[0]
+    except (AttributeError, OSError):
+        return cores
+    return max(1, min(cores, int(cores - max(0.0, load - 1.0) + 0.5)))
+
+
+def _work(mesh, task):
+    """Unknown vertex-frames of one segment task (0 for the baselines, which do not solve)."""
+    if task.get("method", "cwf") != "cwf":
+        return 0
+    frames = int(task["kf_b"].frame) - int(task["kf_a"].frame) + 1
+    g = task.get("guide_frames")
+    if g is not None:
+        frames = min(frames, int(g))
+    return mesh.n_vertices * frames
+
+
+def auto_mode(mesh, tasks, workers):
+    """What ``mode='auto'`` runs: 'process' when at least two cores are free (``workers``,
+    capped by :func:`idle_cores` in :func:`solve_segments`) and at least two tasks have
+    :data:`AUTO_MIN_WORK` vertex-frames or more, else 'serial'."""
+    big = sum(_work(mesh, t) >= AUTO_MIN_WORK for t in tasks)
+    return "process" if workers >= 2 and big >= 2 else "serial"
+
+
 def solve_segments(mesh, tasks, *, mode="auto", workers=None, progress=None,
                    should_cancel=None):
     """Solve independent segments; results in task order.
@@ -62,15 +102,16 @@ def solve_segments(mesh, tasks, *, mode="auto", workers=None, progress=None,
     tasks : list of dict   keyword arguments of :func:`.segments.solve_segment`: ``kf_a``,
         ``kf_b`` (core.cwf.Keyframe) and optionally region, ratios, method, guide_frames,
         solver, solver_options, resolution
-    mode : 'auto' | 'serial' | 'thread' | 'process'   ('auto': processes when there are at
-        least two tasks and two cores, else serial)
+    mode : 'auto' | 'serial' | 'thread' | 'process'   ('auto': :func:`auto_mode`, processes
+        when there are two cores and at least two segments big enough to repay a worker's
+        start-up, else serial)
     workers : int or None   concurrent workers (None: :func:`default_workers`)
     progress(fraction, message) : called as segments advance and complete (overall fraction)
     should_cancel() -> bool : polled; True raises :class:`core.errors.Cancelled`
 
     Returns
     -------
-    list of SegmentSolution
+    list of SegmentSolution (``stats['parallel']``: the mode that ran, 'auto' resolved)
     """
     if mode not in MODES:
         raise CWFError(f"mode: expected one of {', '.join(MODES)}, got {mode!r}")
@@ -80,20 +121,23 @@ def solve_segments(mesh, tasks, *, mode="auto", workers=None, progress=None,
         raise CWFError(f"workers: expected an integer >= 1, got {workers}")
     workers = min(workers, max(n, 1))
     if mode == "auto":
-        mode = "process" if n >= 2 and workers >= 2 else "serial"
+        mode = auto_mode(mesh, tasks, min(workers, idle_cores()))
     if n == 0:
         return []
     tracker = _Tracker(n, progress)
     if mode == "serial" or workers == 1:
-        out = []
+        mode, out = "serial", []
         for i, t in enumerate(tasks):
             out.append(solve_segment(mesh, progress=tracker.part(i),
                                      should_cancel=should_cancel, **t))
             tracker.done(i)
-        return out
-    if mode == "thread":
-        return _threads(mesh, tasks, workers, tracker, should_cancel)
-    return _processes(mesh, tasks, workers, tracker, should_cancel)
+    elif mode == "thread":
+        out = _threads(mesh, tasks, workers, tracker, should_cancel)
+    else:
+        out = _processes(mesh, tasks, workers, tracker, should_cancel)
+    for r in out:
+        r.stats["parallel"] = mode          # how it was solved (stats only, not in the key)
+    return out
 
 
 class _Tracker:

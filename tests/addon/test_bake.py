@@ -457,3 +457,24 @@ def test_armature_deformed_base(ext):
     assert np.max(np.abs(res.positions[0] - p0)) < 1e-6
     assert np.max(np.abs(p5 - p0 @ R.T)) < 1e-6            # measured 6e-8
     assert np.max(np.abs(res.positions[2] - p0)) > 0.1
+
+
+def test_check_result_refuses_non_finite_and_float32_overflow_naming_the_first(ext):
+    """check_result (the min/max fast path, then the exact search): finite float32-range
+    arrays pass; a NaN, an inf or a value beyond float32 is refused naming frame and vertex."""
+    bake = ext.cwf_addon.bake
+    k, nf = 3, 5
+    ok = dict(frames=np.array([4, 5, 6]), Vf=np.zeros((nf, 3), np.float32),
+              Ff=np.zeros((1, 3), np.int32), positions=np.ones((k, nf, 3), np.float32),
+              amp=np.ones((k, nf), np.float32), phase=np.zeros((k, nf), np.float32))
+    bake.check_result("Base", bake.BakeResult(**ok))
+    for bad in (np.nan, np.inf, -np.inf, 1e39):
+        pos = np.ones((k, nf, 3), np.float64)
+        pos[1, 3, 2] = bad
+        with pytest.raises(ext.core.errors.CWFError,
+                           match=r"object 'Base': the bake's positions .* at frame 5, vertex 3"):
+            bake.check_result("Base", bake.BakeResult(**{**ok, "positions": pos}))
+    amp = np.ones((k, nf), np.float32)
+    amp[2, 0] = np.nan
+    with pytest.raises(ext.core.errors.CWFError, match=r"amplitude .* frame 6, vertex 0"):
+        bake.check_result("Base", bake.BakeResult(**{**ok, "amp": amp}))

@@ -232,3 +232,65 @@ def test_a_failed_bake_leaves_the_cache_as_it_was(ext, tmp_blend, monkeypatch):
     with pytest.raises(CWFError):
         ext.cwf_addon.api.bake_object(ob)                  # solves two more, then fails
     assert sorted(root.glob("*/*.npz")) == kept             # the earlier entry stays
+
+
+def _folder_listing(root):
+    return sorted(str(p.relative_to(root)) for p in Path(root).rglob("*")) \
+        if Path(root).exists() else []
+
+
+def test_auto_parallel_picks_processes_for_big_segments_only(ext, monkeypatch):
+    """segments.PARALLEL = 'auto' (the default): worker processes only when at least two
+    segments to solve have AUTO_MIN_WORK vertex-frames and two cores are free; the result
+    is bit-identical either way."""
+    segs, par = ext.cwf_addon.segments, ext.core.interpolation.parallel
+    assert segs.PARALLEL == "auto"
+    ob, mesh = _scene(ext)
+    inp = ext.cwf_addon.bake.gather(ob)
+    _, tasks, _ = segs.segment_tasks_of(inp)
+    work = mesh.n_vertices * (FRAMES[1] - FRAMES[0] + 1)        # 5 frames per segment
+    assert work < par.AUTO_MIN_WORK
+    assert par.auto_mode(mesh, tasks, 2) == "serial"            # too small to repay start-up
+    monkeypatch.setattr(par, "AUTO_MIN_WORK", work)
+    assert par.auto_mode(mesh, tasks, 2) == "process"
+    assert par.auto_mode(mesh, tasks, 1) == "serial"            # one free core
+    assert par.auto_mode(mesh, tasks[:1], 2) == "serial"        # one segment to solve
+    monkeypatch.setattr(par, "idle_cores", lambda: 2)
+    res, st = _bake(ext, ob)
+    assert st["solved"] == 3 and {s["parallel"] for s in st["segments"]} == {"process"}
+    parallel_keys = _keys(res)
+    monkeypatch.setattr(par, "idle_cores", lambda: 1)           # a busy machine: serial
+    monkeypatch.setitem(segs._state, "session_root", Path(str(segs.session_root()) + "-b"))
+    res, st = _bake(ext, ob)
+    assert st["solved"] == 3 and {s["parallel"] for s in st["segments"]} == {"serial"}
+    serial_keys = _keys(res)
+    assert serial_keys.keys() == parallel_keys.keys()
+    assert all(np.array_equal(serial_keys[k], parallel_keys[k]) for k in serial_keys)
+
+
+def test_cancel_during_a_process_bake_leaves_no_worker_and_no_cache_entry(ext, monkeypatch):
+    """Esc while worker processes solve: the bake raises Cancelled, every worker is gone,
+    the cache folder is as before (no entry, no temporary file) and no result was made."""
+    import multiprocessing
+    segs, par = ext.cwf_addon.segments, ext.core.interpolation.parallel
+    monkeypatch.setattr(par, "AUTO_MIN_WORK", 1)
+    monkeypatch.setattr(par, "idle_cores", lambda: 2)
+    ob, _ = _scene(ext)
+    _bake(ext, ob, frames=(FRAMES[0], FRAMES[1]))               # one entry already there
+    root = segs.session_root()
+    before = _folder_listing(root)
+    assert len([p for p in before if p.endswith(".npz")]) == 1
+    seen = []
+
+    def progress(f, msg=""):
+        if "Newton iteration" in msg:                            # a worker is mid-solve
+            seen.append(msg)
+
+    with pytest.raises(ext.core.errors.Cancelled):
+        ext.cwf_addon.api.bake_object(ob, progress=progress, should_cancel=lambda: bool(seen))
+    assert seen and multiprocessing.active_children() == []
+    assert _folder_listing(root) == before
+    assert "Base_wrinkles" in bpy.data.objects                  # the first bake's result
+    res, st = _bake(ext, ob)                                    # then it bakes as usual
+    assert st["solved"] == 2 and {s["parallel"] for s in st["segments"]
+                                  if not s["cached"]} == {"process"}
