@@ -12,6 +12,7 @@ Ratios are against ``full`` of the same run.
 
     .venv/bin/python bench/sleeve.py [--nu 48 --nv 33] [--cases full,range,tweak,reopen]
         [--parallel serial|auto|process|thread] [--every N]
+    .venv/bin/python bench/sleeve.py --stops     # exact vs artist Newton stops per segment
 
 Each row also gives the segments solved and read from the cache (cwf_addon.segments) and
 the Newton iterations of the solved ones.
@@ -121,14 +122,57 @@ def run_case(case, nu, nv, workdir, parallel="serial", every=1, literal=False):
     # deforming base per frame), the interpolation minus the solves (cache reads, ω(t)),
     # the per-frame upsampling and displacement, write (check, mesh, shape keys)
     tm = results[-1].timings if results else {}
+    # (with workers the solve's wall time is not the sum of the segments' seconds: the
+    # interpolation is then reported whole, solve included, and the row says so)
+    serial = set(out["modes"]) <= {"serial"}
     out["steps"] = {"gather": steps.get("gather", 0.0),
-                    "interp_other": tm.get("interpolate", 0.0) - out["solve_s"],
+                    "interp_other": tm.get("interpolate", 0.0) - (out["solve_s"] if serial
+                                                                  else 0.0),
                     "upsample": tm.get("operators", 0.0) + tm.get("upsample", 0.0),
                     "compute_other": steps.get("compute", 0.0) - sum(
                         tm.get(k, 0.0) for k in ("interpolate", "operators", "upsample")),
                     "write": steps.get("write", 0.0)}
-    out["steps"]["rest"] = t - sum(out["steps"].values()) - out["solve_s"]
+    out["steps"]["rest"] = t - sum(out["steps"].values()) - (out["solve_s"] if serial else 0.0)
     return out
+
+
+def run_stops(nu, nv, workdir):
+    """Each sleeve segment solved with the exact stops (NewtonOptions()) and with the
+    add-on's artist preset (cwf_addon.segments.SOLVER_OPTIONS), in this process, in turn:
+    Newton / CG counts, seconds, objective and |Δz̃| of the artist solve against the exact."""
+    from bench import scenes
+
+    bpy, _ext = scenes.enable_extension(workdir)
+    core, addon = _ext.core, _ext.cwf_addon
+    bpy.ops.wm.read_homefile(use_empty=True)
+    ob = scenes.sleeve(bpy, nu, nv)
+    mesh, tasks, _ = addon.segments.segment_tasks_of(addon.bake.gather(ob))
+    print(f"sleeve {nu} x {nv}: exact stops vs the artist preset "
+          f"{addon.segments.SOLVER_OPTIONS}")
+    print(f"{'segment':9s} {'Newton':>9s} {'CG':>11s} {'s exact':>8s} {'/ exact':>8s} "
+          f"{'E exact':>14s} {'dE/E':>9s} {'max|dz|':>8s} {'mean|dz|':>9s}")
+    tot = [0, 0, 0, 0, 0.0, 0.0]
+    for t in tasks:
+        runs = []
+        for opts in (core.interpolation.NewtonOptions(), t["solver_options"]):
+            t0 = time.perf_counter()
+            r = core.interpolation.solve_segment(mesh, **{**t, "solver_options": opts})
+            runs.append((r, time.perf_counter() - t0))
+        (a, ta), (b, tb) = runs
+        ea, eb = a.stats["energy"], b.stats["energy"]
+        dz = abs(b.z - a.z)
+        seg = f"{t['kf_a'].frame}-{t['kf_b'].frame}"
+        print(f"{seg:9s} {a.stats['iterations']:4d}->{b.stats['iterations']:<4d} "
+              f"{a.stats['linear_iterations']:5d}->{b.stats['linear_iterations']:<5d} "
+              f"{ta:8.2f} {tb / ta:8.3f} {ea:14.7f} {(eb - ea) / ea:9.2e} {dz.max():8.4f} "
+              f"{dz.mean():9.2e}")
+        for i, v in enumerate((a.stats["iterations"], b.stats["iterations"],
+                               a.stats["linear_iterations"], b.stats["linear_iterations"],
+                               ta, tb)):
+            tot[i] += v
+    print(f"{'all':9s} {tot[0]:4d}->{tot[1]:<4d} {tot[2]:5d}->{tot[3]:<5d} {tot[4]:8.2f} "
+          f"{tot[5] / tot[4]:8.3f}")
+    return 0
 
 
 def main(argv=None):
@@ -141,9 +185,14 @@ def main(argv=None):
     ap.add_argument("--every", type=int, default=1, help="Solve Every N Frames")
     ap.add_argument("--literal", action="store_true",
                     help="resolution-independent ratios off (the paper's literal objective)")
+    ap.add_argument("--stops", action="store_true",
+                    help="per segment: the exact Newton stops vs the add-on's artist preset")
     ap.add_argument("--one", help=argparse.SUPPRESS)
     ap.add_argument("--workdir", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
+    if args.stops:
+        with tempfile.TemporaryDirectory(prefix="cwf-sleeve-") as wd:
+            return run_stops(args.nu, args.nv, wd)
     if args.one:
         print("RESULT " + json.dumps(run_case(args.one, args.nu, args.nv, args.workdir,
                                               args.parallel, args.every, args.literal)))
@@ -177,8 +226,9 @@ def main(argv=None):
     print(f"{'case':8s} " + " ".join(f"{n:>13s}" for n in names) + f" {'total':>8s}")
     for r in rows:
         st = r["steps"]
+        note = "" if set(r.get("modes", [])) <= {"serial"} else "  (interp_other: with the solve)"
         print(f"{r['case']:8s} " + " ".join(f"{st[n]:13.3f}" for n in names)
-              + f" {sum(st.values()):8.3f}")
+              + f" {sum(st.values()):8.3f}{note}")
     return 0
 
 
