@@ -121,7 +121,8 @@ def solve_segments(mesh, tasks, *, mode="auto", workers=None, progress=None,
         raise CWFError(f"workers: expected an integer >= 1, got {workers}")
     workers = min(workers, max(n, 1))
     if mode == "auto":
-        mode = auto_mode(mesh, tasks, min(workers, idle_cores()))
+        workers = min(workers, idle_cores())
+        mode = auto_mode(mesh, tasks, workers)
     if n == 0:
         return []
     tracker = _Tracker(n, progress)

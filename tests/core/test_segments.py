@@ -263,3 +263,30 @@ def test_resolution_factor_ignores_scale_and_compensates_refinement(flat):
     res = solve_segment(flat, kfs[0], kfs[1], resolution=True, solver_options=OPTS)
     assert res.stats["ratios"][1] == pytest.approx(1000.0 * resolution_factor(flat))
     assert lit.stats["ratios"] == [1000.0, 1000.0]
+
+
+def test_idle_cores_and_the_auto_mode(monkeypatch):
+    """'auto' runs processes only with two idle cores and two segments big enough to repay
+    a worker's start-up; the load average beyond this process's own 1 takes cores away."""
+    from core.interpolation import parallel
+    monkeypatch.setattr(parallel, "default_workers", lambda: 4)
+    for load, idle in ((0.0, 4), (1.0, 4), (2.0, 3), (3.6, 1), (9.0, 1)):
+        monkeypatch.setattr(parallel.os, "getloadavg", lambda load=load: (load, 0.0, 0.0))
+        assert parallel.idle_cores() == idle, load
+    monkeypatch.delattr(parallel.os, "getloadavg")          # e.g. Windows: all cores
+    assert parallel.idle_cores() == 4
+    V, F = disc(rings=3, seed=1)
+    mesh = TriMesh(V, F)
+    z = np.ones(mesh.n_vertices, dtype=np.complex128)
+    c = CWF(np.zeros(mesh.n_edges), np.ones(mesh.n_vertices), z)
+    kfs = [Keyframe(f, c) for f in (0, 10, 20)]
+    tasks = [{"kf_a": kfs[s], "kf_b": kfs[s + 1]} for s in range(2)]
+    work = mesh.n_vertices * 11
+    monkeypatch.setattr(parallel, "AUTO_MIN_WORK", work)
+    assert parallel.auto_mode(mesh, tasks, 2) == "process"
+    assert parallel.auto_mode(mesh, tasks, 1) == "serial"
+    assert parallel.auto_mode(mesh, tasks[:1], 2) == "serial"
+    assert parallel.auto_mode(mesh, [{**t, "guide_frames": 3} for t in tasks], 2) == "serial"
+    assert parallel.auto_mode(mesh, [{**t, "method": "linear"} for t in tasks], 2) == "serial"
+    monkeypatch.setattr(parallel, "AUTO_MIN_WORK", work + 1)
+    assert parallel.auto_mode(mesh, tasks, 2) == "serial"
