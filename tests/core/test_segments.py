@@ -133,6 +133,7 @@ def test_segment_key_is_canonical_and_sensitive(flat):
         segment_key(flat, kfs[0], kfs[1], region=lab),
         segment_key(flat, kfs[0], kfs[1], guide_frames=3),
         segment_key(flat, kfs[0], kfs[1], solver_options={"grad_tol": 1e-7}),
+        segment_key(flat, kfs[0], kfs[1], solver_options={"decrement_tol": 1e-3}),  # artist
         segment_key(flat, kfs[0], kfs[1], resolution=True),
         segment_key(TriMesh(V, flat.F), kfs[0], kfs[1]),
     ]
