@@ -43,7 +43,7 @@ SOLVER_OPTIONS = {"decrement_tol": 1e-3}
 """The add-on's "artist" Newton preset (core.interpolation.NewtonOptions fields over its
 defaults), chosen here only: stop once two full Newton steps in a row predict the
 remaining decrease well and below 1e-3·|E| (the ``decrement_tol`` stop). On the issue-13
-sleeve it ends each segment 4–5 iterations earlier (106 → 93 Newton, 28 % fewer CG) with the
+sleeve it ends each segment 4–5 iterations earlier (106 → 93 Newton, 29 % fewer CG) with the
 objective within 3e-5 of the exact stop's (docs/solver_notes.md, "The artist stop"). The
 reference CLI and ``bake-data`` keep the exact stops (``solver_options=None``). Part of
 every segment key (core.interpolation.segment_key hashes every NewtonOptions field)."""
