@@ -12,6 +12,7 @@ Ratios are against ``full`` of the same run.
 
     .venv/bin/python bench/sleeve.py [--nu 48 --nv 33] [--cases full,range,tweak,reopen]
         [--parallel serial|auto|process|thread] [--every N]
+    .venv/bin/python bench/sleeve.py --stops     # exact vs artist Newton stops per segment
 
 Each row also gives the segments solved and read from the cache (cwf_addon.segments) and
 the Newton iterations of the solved ones.
@@ -40,11 +41,37 @@ def _bake(bpy, ob, **kw):
     return time.perf_counter() - t0
 
 
+def _timed(module, name, into):
+    """Wrap ``module.name`` to add its wall time to ``into[name]`` (the bake's three steps,
+    called through the module's globals by bake_object)."""
+    fn = getattr(module, name)
+
+    def wrapper(*a, **k):
+        t0 = time.perf_counter()
+        try:
+            return fn(*a, **k)
+        finally:
+            into[name] = into.get(name, 0.0) + time.perf_counter() - t0
+    setattr(module, name, wrapper)
+
+
 def run_case(case, nu, nv, workdir, parallel="serial", every=1, literal=False):
     from bench import scenes
 
     bpy, _ext = scenes.enable_extension(workdir)
     _ext.cwf_addon.segments.PARALLEL = parallel
+    steps = {}
+    bake_mod = _ext.cwf_addon.bake
+    for name in ("gather", "compute", "write"):
+        _timed(bake_mod, name, steps)
+    results = []
+    _compute = bake_mod.compute
+
+    def compute(*a, **k):
+        r = _compute(*a, **k)
+        results.append(r)
+        return r
+    bake_mod.compute = compute
     bpy.ops.wm.read_homefile(use_empty=True)
     t0 = time.perf_counter()
     ob = scenes.sleeve(bpy, nu, nv)
@@ -71,12 +98,14 @@ def run_case(case, nu, nv, workdir, parallel="serial", every=1, literal=False):
         r.rotate_angle = math.radians(120)
         r.keyframe_insert("rotate_angle", frame=bpy.context.scene.frame_end)
         out["first_s"] = t
+        steps.clear()
         t = _bake(bpy, ob)
     elif case == "reopen":
         blend = Path(workdir) / "sleeve.blend"
         bpy.ops.wm.save_as_mainfile(filepath=str(blend))
         bpy.ops.wm.open_mainfile(filepath=str(blend))
         out["first_s"] = t
+        steps.clear()
         t = _bake(bpy, bpy.data.objects["Sleeve"])
     out["bake_s"] = t
     st = _ext.cwf_addon.segments.last_stats("Sleeve") or {"segments": [], "solved": 0}
@@ -87,7 +116,63 @@ def run_case(case, nu, nv, workdir, parallel="serial", every=1, literal=False):
     out["solve_s"] = sum(float(x.get("seconds", 0.0)) for x in st["segments"]
                          if not x.get("cached"))
     out["peak_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**10
+    out["modes"] = sorted({str(x.get("parallel")) for x in st["segments"]
+                           if not x.get("cached")})
+    # the time outside the solve, by step (the last bake): gather (scene, keyframes, the
+    # deforming base per frame), the interpolation minus the solves (cache reads, ω(t)),
+    # the per-frame upsampling and displacement, write (check, mesh, shape keys)
+    tm = results[-1].timings if results else {}
+    # (with workers the solve's wall time is not the sum of the segments' seconds: the
+    # interpolation is then reported whole, solve included, and the row says so)
+    serial = set(out["modes"]) <= {"serial"}
+    out["steps"] = {"gather": steps.get("gather", 0.0),
+                    "interp_other": tm.get("interpolate", 0.0) - (out["solve_s"] if serial
+                                                                  else 0.0),
+                    "upsample": tm.get("operators", 0.0) + tm.get("upsample", 0.0),
+                    "compute_other": steps.get("compute", 0.0) - sum(
+                        tm.get(k, 0.0) for k in ("interpolate", "operators", "upsample")),
+                    "write": steps.get("write", 0.0)}
+    out["steps"]["rest"] = t - sum(out["steps"].values()) - (out["solve_s"] if serial else 0.0)
     return out
+
+
+def run_stops(nu, nv, workdir):
+    """Each sleeve segment solved with the exact stops (NewtonOptions()) and with the
+    add-on's artist preset (cwf_addon.segments.SOLVER_OPTIONS), in this process, in turn:
+    Newton / CG counts, seconds, objective and |Δz̃| of the artist solve against the exact."""
+    from bench import scenes
+
+    bpy, _ext = scenes.enable_extension(workdir)
+    core, addon = _ext.core, _ext.cwf_addon
+    bpy.ops.wm.read_homefile(use_empty=True)
+    ob = scenes.sleeve(bpy, nu, nv)
+    mesh, tasks, _ = addon.segments.segment_tasks_of(addon.bake.gather(ob))
+    print(f"sleeve {nu} x {nv}: exact stops vs the artist preset "
+          f"{addon.segments.SOLVER_OPTIONS}")
+    print(f"{'segment':9s} {'Newton':>9s} {'CG':>11s} {'s exact':>8s} {'/ exact':>8s} "
+          f"{'E exact':>14s} {'dE/E':>9s} {'max|dz|':>8s} {'mean|dz|':>9s}")
+    tot = [0, 0, 0, 0, 0.0, 0.0]
+    for t in tasks:
+        runs = []
+        for opts in (core.interpolation.NewtonOptions(), t["solver_options"]):
+            t0 = time.perf_counter()
+            r = core.interpolation.solve_segment(mesh, **{**t, "solver_options": opts})
+            runs.append((r, time.perf_counter() - t0))
+        (a, ta), (b, tb) = runs
+        ea, eb = a.stats["energy"], b.stats["energy"]
+        dz = abs(b.z - a.z)
+        seg = f"{t['kf_a'].frame}-{t['kf_b'].frame}"
+        print(f"{seg:9s} {a.stats['iterations']:4d}->{b.stats['iterations']:<4d} "
+              f"{a.stats['linear_iterations']:5d}->{b.stats['linear_iterations']:<5d} "
+              f"{ta:8.2f} {tb / ta:8.3f} {ea:14.7f} {(eb - ea) / ea:9.2e} {dz.max():8.4f} "
+              f"{dz.mean():9.2e}")
+        for i, v in enumerate((a.stats["iterations"], b.stats["iterations"],
+                               a.stats["linear_iterations"], b.stats["linear_iterations"],
+                               ta, tb)):
+            tot[i] += v
+    print(f"{'all':9s} {tot[0]:4d}->{tot[1]:<4d} {tot[2]:5d}->{tot[3]:<5d} {tot[4]:8.2f} "
+          f"{tot[5] / tot[4]:8.3f}")
+    return 0
 
 
 def main(argv=None):
@@ -100,9 +185,14 @@ def main(argv=None):
     ap.add_argument("--every", type=int, default=1, help="Solve Every N Frames")
     ap.add_argument("--literal", action="store_true",
                     help="resolution-independent ratios off (the paper's literal objective)")
+    ap.add_argument("--stops", action="store_true",
+                    help="per segment: the exact Newton stops vs the add-on's artist preset")
     ap.add_argument("--one", help=argparse.SUPPRESS)
     ap.add_argument("--workdir", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
+    if args.stops:
+        with tempfile.TemporaryDirectory(prefix="cwf-sleeve-") as wd:
+            return run_stops(args.nu, args.nv, wd)
     if args.one:
         print("RESULT " + json.dumps(run_case(args.one, args.nu, args.nv, args.workdir,
                                               args.parallel, args.every, args.literal)))
@@ -124,12 +214,21 @@ def main(argv=None):
     print(f"sleeve {args.nu} x {args.nv}, parallel {args.parallel}, every {args.every}, "
           f"{'literal' if args.literal else 'resolution-independent'} ratios")
     print(f"{'case':8s} {'bake s':>8s} {'/ full':>7s} {'first s':>8s} {'solved':>6s} "
-          f"{'cached':>6s} {'Newton':>6s} {'solve s':>8s} {'peak MiB':>9s}")
+          f"{'cached':>6s} {'Newton':>6s} {'solve s':>8s} {'peak MiB':>9s}  mode")
     for r in rows:
         ratio = f"{r['bake_s'] / base:7.3f}" if base else "      -"
         first = f"{r['first_s']:8.2f}" if "first_s" in r else "       -"
         print(f"{r['case']:8s} {r['bake_s']:8.2f} {ratio} {first} {r['solved']:6d} "
-              f"{r['cached']:6d} {r['newton']:6d} {r['solve_s']:8.2f} {r['peak_mib']:9.0f}")
+              f"{r['cached']:6d} {r['newton']:6d} {r['solve_s']:8.2f} {r['peak_mib']:9.0f}"
+              f"  {','.join(r.get('modes', [])) or '-'}")
+    print("outside the solve, seconds (last bake of each case):")
+    names = list(rows[0]["steps"]) if rows else []
+    print(f"{'case':8s} " + " ".join(f"{n:>13s}" for n in names) + f" {'total':>8s}")
+    for r in rows:
+        st = r["steps"]
+        note = "" if set(r.get("modes", [])) <= {"serial"} else "  (interp_other: with the solve)"
+        print(f"{r['case']:8s} " + " ".join(f"{st[n]:13.3f}" for n in names)
+              + f" {sum(st.values()):8.3f}{note}")
     return 0
 
 
