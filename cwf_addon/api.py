@@ -24,6 +24,10 @@ Bake
     (memory and time before the work), clear_bake, is_our_result
 Edit keyframes
     record_edit_values, keyframe_edit_values
+Layers (issue 14; every function above acts on the active layer, ``obj.cwf.active_layer``)
+    ensure_layer, add_layer, remove_layer, move_layer, set_layer_mute, set_layer_solo,
+    set_active_layer, find_layer, baked_layers, layer_active (a ``with`` block);
+    bake_object(obj, layers=[names]) bakes only those layers (default: all unmuted ones)
 """
 from __future__ import annotations
 
@@ -32,6 +36,12 @@ import numpy as np
 from . import _core, bridge, keyframes, storage
 from .arrows import add_source, remove_source, set_source  # noqa: F401  (re-exports)
 from .bake import bake_object  # noqa: F401
+from .layers import add_layer, baked_layers, move_layer, remove_layer  # noqa: F401
+from .layers import active as layer_active  # noqa: F401
+from .layers import ensure as ensure_layer  # noqa: F401
+from .layers import find as find_layer  # noqa: F401
+from .layers import set_mute as set_layer_mute  # noqa: F401
+from .layers import set_solo as set_layer_solo  # noqa: F401
 from .cost import estimate_object as estimate_bake  # noqa: F401
 from .keyframes import keyframe_edit_values, record_edit_values  # noqa: F401
 from .result import clear_bake, is_our_result  # noqa: F401
@@ -88,3 +98,13 @@ def add_keyframe(obj, frame, cwf=None, *, omega=None, amp=None, z=None, kind=Non
         cwf = make_cwf(omega, amp, z)
     return keyframes.add_keyframe(obj, frame, cwf, kind=kind, scene=scene, mesh=mesh,
                                   replace=replace)
+
+
+def set_active_layer(obj, layer):
+    """Make ``layer`` (an index or a name) the active layer of ``obj``; returns its index."""
+    from . import layers
+    layers.ensure(obj)
+    i = layers.find(obj, layer) if isinstance(layer, str) else int(layer)
+    layers._check_index(obj, i)
+    obj.cwf.active_layer = i
+    return i

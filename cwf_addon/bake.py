@@ -25,12 +25,12 @@ from __future__ import annotations
 import contextlib
 import os
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
-from . import (_core, bridge, cache, cost, modifiers, pc2, profile, regions, scrub,
+from . import (_core, bridge, cache, cost, layers, modifiers, pc2, profile, regions, scrub,
                segments, shapekeys)
 from . import result as result_mark
 from .keyframes import collect_wrinkle_keyframes
@@ -41,6 +41,18 @@ AMP_ATTR, PHASE_ATTR = "cwf_amplitude", "cwf_phase"
 
 # ------------------------------------------------------------------------ data
 @dataclass
+class LayerInput:
+    """One baked wrinkle layer (issue 14), as plain data: what :class:`BakeInput` holds per
+    layer. keyframes : list of (frame, core.cwf.CWF); profiles : k Profiles or None (Sine)."""
+    name: str
+    keyframes: list
+    scale: float = 1.0
+    interp_options: dict = field(default_factory=dict)
+    profiles: list | None = None
+    sequence: list | None = None
+
+
+@dataclass
 class BakeInput:
     """Everything the job needs, as plain arrays (no bpy).
 
@@ -50,6 +62,9 @@ class BakeInput:
     frames : (k,) int64 scene frames to bake, increasing
     deformed : (k, n, 3) float64 evaluated base positions per frame, or None (rest)
     sequence : optional list of k CWFs that replaces the interpolation (precomputed)
+    layers : list of LayerInput, every baked layer (issue 14); the per-layer fields here
+        (keyframes, scale, interp_options, profiles, sequence) are those of layers[0], and
+        with one layer (or none listed) the bake is exactly the one-layer bake
     """
     name: str
     V: np.ndarray
@@ -66,6 +81,13 @@ class BakeInput:
     interp_options: dict = field(default_factory=dict)
     precision: str = "double"
     profiles: list | None = None     # k core.profiles.Profile (per frame), None = Sine
+    layers: list = field(default_factory=list)
+
+    def layer_input(self, layer):
+        """This input with ``layer``'s (a LayerInput) keyframes, options, scale, profiles."""
+        return replace(self, keyframes=layer.keyframes, scale=layer.scale,
+                       interp_options=layer.interp_options, profiles=layer.profiles,
+                       sequence=layer.sequence, layers=[layer])
 
 
 @dataclass
@@ -86,6 +108,7 @@ class BakeResult:
     timings: dict = field(default_factory=dict)
     profile_warning: str | None = None
     notes: list = field(default_factory=list)   # one-line remarks of write() for the user
+    heights: np.ndarray | None = None   # (k, nf) float64 s·a·P(φ) of one layer (layered bake)
 
 
 # ---------------------------------------------------------------- plain logic
@@ -137,10 +160,61 @@ def compute(inp: BakeInput, progress, should_cancel):
     """The bake job (numpy only). See the module docstring. A failed or cancelled job leaves
     the segment cache as it found it (:func:`cwf_addon.segments.rollback`)."""
     with segments.rollback(inp.interp_options.get("cache")):
+        if len(inp.layers) > 1:
+            return _compute_layers(inp, progress, should_cancel)
         return _compute(inp, progress, should_cancel)
 
 
-def _compute(inp: BakeInput, progress, should_cancel):
+def _compute_layers(inp: BakeInput, progress, should_cancel):
+    """Several layers: each one's interpolation and upsampling (:func:`_compute`, heights
+    only), then the sum ``X + Σ_l s_l·a_l·P_l(φ_l)·N`` on the shared fine mesh (rest or
+    deformed per frame). ``amp`` is the sum of the layers' amplitudes, ``phase`` the first
+    layer's. The segment cache keeps every layer's segments."""
+    t0 = time.perf_counter()
+    n = len(inp.layers)
+    parts = []
+    for j, layer in enumerate(inp.layers):
+        sub_inp = inp.layer_input(layer)
+        sub_inp.interp_options = dict(layer.interp_options, prune=False)
+        a, b = j / n, (j + 1) / n
+
+        def sub(f, msg="", a=a, b=b, name=layer.name):
+            progress(a + (b - a) * f, f"layer '{name}': {msg}")
+        try:
+            parts.append(_compute(sub_inp, sub, should_cancel, heights=True))
+        except _core.Cancelled:
+            raise
+        except _core.CWFError as err:
+            raise type(err)(f"layer '{layer.name}': {err}") from None
+    segments.prune_layers(_core.TriMesh(inp.V, inp.F),
+                          [(x.keyframes, x.interp_options) for x in inp.layers])
+    first = parts[0]
+    H = first.heights
+    for p in parts[1:]:
+        H = H + p.heights
+    mesh = _core.TriMesh(inp.V, inp.F)
+    up = cache.upsampler(mesh, inp.levels)
+    k = first.frames.size
+    positions = np.empty((k,) + np.asarray(up.V).shape, dtype=np.float32)
+    for i in range(k):
+        if should_cancel():
+            raise _core.Cancelled()
+        if inp.deformed is not None:
+            X = up.fine_positions(inp.deformed[i])
+            positions[i] = X + H[i][:, None] * up.fine_normals(X)
+        else:
+            positions[i] = np.asarray(up.V) + H[i][:, None] * np.asarray(up.N)
+    amp = np.sum([p.amp for p in parts], axis=0, dtype=np.float32)
+    timings = {key: sum(p.timings.get(key, 0.0) for p in parts) for key in first.timings}
+    warning = next((p.profile_warning for p in parts if p.profile_warning), None)
+    return BakeResult(frames=first.frames, Vf=first.Vf, Ff=first.Ff, positions=positions,
+                      amp=amp, phase=first.phase, core_seconds=time.perf_counter() - t0,
+                      timings=timings, profile_warning=warning)
+
+
+def _compute(inp: BakeInput, progress, should_cancel, heights=False):
+    """One layer's bake (:func:`compute`); ``heights`` True returns the per-frame fine
+    heights ``s·a·P(φ)`` (k, nf) float64 in ``BakeResult.heights`` instead of positions."""
     t0 = time.perf_counter()
     timings = {}
     mesh = _core.TriMesh(inp.V, inp.F)
@@ -169,7 +243,8 @@ def _compute(inp: BakeInput, progress, should_cancel):
     Vf = np.asarray(up.V)
     Ff = np.asarray(up.F)
     nf = Vf.shape[0]
-    positions = np.empty((k, nf, 3), dtype=np.float32)
+    positions = None if heights else np.empty((k, nf, 3), dtype=np.float32)
+    H = np.empty((k, nf), dtype=np.float64) if heights else None
     amp = np.empty((k, nf), dtype=np.float32)
     phase = np.empty((k, nf), dtype=np.float32)
     s = float(inp.scale)
@@ -192,7 +267,9 @@ def _compute(inp: BakeInput, progress, should_cancel):
             r = up(c.omega, None, np.asarray(c.amp) * np.asarray(c.z), precision=inp.precision)
             amp[i] = r.amp
             phase[i] = np.angle(r.z)
-        if inp.deformed is not None:
+        if heights:
+            H[i] = s * (r.z.real if prof is None or prof.is_sine else prof.height(r.z))
+        elif inp.deformed is not None:
             X = up.fine_positions(inp.deformed[i])
             h = r.z.real if prof is None else prof.height(r.z)   # a·P(φ); Sine: Re z'
             positions[i] = X + (s * h)[:, None] * up.fine_normals(X)
@@ -208,7 +285,7 @@ def _compute(inp: BakeInput, progress, should_cancel):
     return BakeResult(frames=frames, Vf=Vf.astype(np.float32), Ff=Ff.astype(np.int32),
                       positions=positions, amp=amp, phase=phase,
                       core_seconds=time.perf_counter() - t0, timings=timings,
-                      profile_warning=warning or None)
+                      profile_warning=warning or None, heights=H)
 
 
 # ---------------------------------------------------------------- Blender side
@@ -217,7 +294,8 @@ def result_name(obj):
 
 
 def gather(obj, scene=None, frames=None, levels=None, pc2_path=None, use_pc2=None,
-           sequence=None, deform=None, interp_options=None, precision=None, max_memory=None):
+           sequence=None, deform=None, interp_options=None, precision=None, max_memory=None,
+           layer_names=None):
     """Read a :class:`BakeInput` from ``obj`` (main thread; the scene is left unchanged).
 
     Parameters
@@ -236,6 +314,9 @@ def gather(obj, scene=None, frames=None, levels=None, pc2_path=None, use_pc2=Non
         arithmetic of the per-frame upsampling (core.subdivision.Upsampler)
     max_memory : bytes or None (the add-on preference): the bake is refused before any
         heavy work if its estimate (:mod:`cwf_addon.cost`) is larger
+    layer_names : list of layer names or None: bake only these layers (mute and solo
+        ignored); None bakes every layer that is not muted (only the soloed ones while any
+        is soloed, :func:`cwf_addon.layers.baked_layers`)
     """
     import bpy
     scene = bpy.context.scene if scene is None else scene
@@ -250,9 +331,15 @@ def gather(obj, scene=None, frames=None, levels=None, pc2_path=None, use_pc2=Non
                cost.max_memory() if max_memory is None else max_memory, f"object '{obj.name}'")
     wm = bridge.wrinkle_mesh(obj)       # the mesh the artist sees (topology modifiers applied)
     mesh = wm.mesh
-    keyframes = wrinkle_keyframes(obj, mesh) if sequence is None else []
-    if sequence is None and not keyframes:
-        raise _core.CWFError(f"object '{obj.name}': has no wrinkle keyframes (add one first)")
+    order = layers.baked_layers(obj, layer_names)
+    if sequence is not None and len(order) > 1:
+        raise _core.CWFError(f"sequence: object '{obj.name}' bakes {len(order)} layers; a "
+                             "precomputed sequence replaces one layer (give layers=[name])")
+    baked = []
+    for li in order:
+        with layers.active(obj, li):      # the per-layer readers act on the active layer
+            baked.append(_gather_layer(obj, mesh, fr, sequence, interp_options,
+                                       len(obj.cwf.layers) > 1))
     use_pc2 = s.use_pc2 if use_pc2 is None else bool(use_pc2)
     if pc2_path is not None:
         use_pc2 = True
@@ -272,15 +359,30 @@ def gather(obj, scene=None, frames=None, levels=None, pc2_path=None, use_pc2=Non
     deformed = None
     if deform == 'ON' or (deform == 'AUTO' and modifiers.is_deforming(obj)):
         deformed = _evaluated_frames(obj, scene, fr, wm)
+    first = baked[0]
+    return BakeInput(name=obj.name, V=np.array(mesh.V), F=np.array(mesh.F),
+                     keyframes=first.keyframes, frames=fr, levels=levels,
+                     scale=first.scale, deformed=deformed, sequence=first.sequence,
+                     pc2_path=path, frame_attributes=bool(s.store_frame_attributes),
+                     attr_frame=int(scene.frame_current), interp_options=first.interp_options,
+                     precision=precision, profiles=first.profiles, layers=baked)
+
+
+def _gather_layer(obj, mesh, frames, sequence, interp_options, named):
+    """The :class:`LayerInput` of the active layer of ``obj`` (main thread); ``named``: the
+    object has several layers, so a missing keyframe names the layer."""
+    layer = obj.cwf.layer
+    keyframes = wrinkle_keyframes(obj, mesh) if sequence is None else []
+    if sequence is None and not keyframes:
+        where = f"object '{obj.name}': layer '{layer.name}'" if named else f"object '{obj.name}'"
+        raise _core.CWFError(f"{where}: has no wrinkle keyframes (add one first"
+                             f"{', or mute the layer' if named else ''})")
     options = dict(interp_options or {})
     if sequence is None and len(keyframes) > 1:
         options = segments.bake_options(obj, mesh, options)
-    return BakeInput(name=obj.name, V=np.array(mesh.V), F=np.array(mesh.F),
-                     keyframes=keyframes, frames=fr, levels=levels,
-                     scale=float(s.displacement_scale), deformed=deformed, sequence=sequence,
-                     pc2_path=path, frame_attributes=bool(s.store_frame_attributes),
-                     attr_frame=int(scene.frame_current), interp_options=options,
-                     precision=precision, profiles=profile.profiles_at(obj, fr))
+    return LayerInput(name=layer.name, keyframes=keyframes, scale=float(layer.displacement_scale),
+                      interp_options=options, profiles=profile.profiles_at(obj, frames),
+                      sequence=sequence)
 
 
 def region_labels(obj, mesh):
@@ -405,15 +507,18 @@ def write(obj, inp: BakeInput, result: BakeResult, scene=None):
 
 def bake_object(obj, frames=None, levels=None, pc2_path=None, use_pc2=None, sequence=None,
                 progress=None, should_cancel=None, scene=None, deform=None,
-                interp_options=None, precision=None, max_memory=None):
+                interp_options=None, precision=None, max_memory=None, layers=None):
     """Gather, compute and write in this thread; returns (result object, BakeResult).
+
+    ``layers``: names of the layers to bake (None: the unmuted/soloed ones, :func:`gather`).
 
     ``progress(fraction, message)`` and ``should_cancel()`` as in :mod:`cwf_addon.jobs`."""
     progress = (lambda f, m="": None) if progress is None else progress
     should_cancel = (lambda: False) if should_cancel is None else should_cancel
     inp = gather(obj, scene=scene, frames=frames, levels=levels, pc2_path=pc2_path,
                  use_pc2=use_pc2, sequence=sequence, deform=deform,
-                 interp_options=interp_options, precision=precision, max_memory=max_memory)
+                 interp_options=interp_options, precision=precision, max_memory=max_memory,
+                 layer_names=layers)
     with segments.rollback(inp.interp_options.get("cache")):     # a failed write too
         result = compute(inp, progress, should_cancel)
         ob = write(obj, inp, result, scene=scene)

@@ -64,6 +64,9 @@ def build_parser(prog="cwf"):
     b = sub.add_parser("bake", help="bake an object's wrinkle keyframes")
     b.add_argument("--object", required=True, metavar="NAME", help="base mesh object")
     b.add_argument("--blend", metavar="FILE", help="open this .blend first")
+    b.add_argument("--layer", action="append", metavar="NAME",
+                   help="bake only this wrinkle layer (repeat for several; default: every "
+                        "layer that is not muted, only the soloed ones if any is)")
     _common(b)
     b.add_argument("--out", metavar="OUT.blend",
                    help="save the result here (default: save the open file in place)")
@@ -171,8 +174,14 @@ def _preflight(obj, args, frames, limit, levels=None):
         else levels
     rng = frames or ((s.frame_start, s.frame_end) if s.use_frame_range else None) \
         or (scene.frame_start, scene.frame_end)
-    kf = [int(k.frame) for k in s.keyframes]
-    checks.check_settings(f"object '{obj.name}'", levels, float(s.displacement_scale), rng, kf)
+    from . import layers
+    names = getattr(args, "layer", None)
+    for li in layers.baked_layers(obj, names):
+        with layers.active(obj, li):
+            kf = [int(k.frame) for k in s.keyframes]
+            where = f"object '{obj.name}'" if len(s.layers) < 2 \
+                else f"object '{obj.name}': layer '{s.layer.name}'"
+            checks.check_settings(where, levels, float(s.displacement_scale), rng, kf)
     fr = frames_to_bake(rng[:2], None, None)          # A <= B
     cost.check(cost.estimate_object(obj, fr, levels), limit, f"object '{obj.name}'",
                cost.CLI_ADVICE)
@@ -248,7 +257,7 @@ def _run_bake(args):
                                    pc2_path=str(pc2_path) if pc2_path else None,
                                    progress=progress,
                                    precision="single" if args.single else None,
-                                   max_memory=limit)
+                                   max_memory=limit, layers=args.layer)
     target = _save_blend(target)
     _report(ob, res, target, pc2_path, t0)
     return 0

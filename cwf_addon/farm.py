@@ -79,7 +79,8 @@ def _scalar(v):
 
 # ------------------------------------------------------------------ planning (bpy)
 def plan_objects(names=None, frames=None):
-    """[(object name, segment count)] of the open file: ``names`` (in order, duplicates
+    """[(object name, segment count)] of the open file (the count covers every baked layer:
+    the Solve tasks are object × layer × segment): ``names`` (in order, duplicates
     refused) or every mesh object with wrinkle keyframes. Raises CWFError on a missing
     object or one without keyframes (so no bundle is written)."""
     import bpy
@@ -88,7 +89,7 @@ def plan_objects(names=None, frames=None):
     from .storage import get_keyframes
     if not names:
         names = [o.name for o in bpy.data.objects
-                 if o.type == 'MESH' and len(o.cwf.keyframes) > 0]
+                 if o.type == 'MESH' and any(len(x.keyframes) for x in o.cwf.layers)]
         if not names:
             raise _core.CWFError("--object: the file has no mesh object with wrinkle "
                                  "keyframes")
@@ -101,7 +102,10 @@ def plan_objects(names=None, frames=None):
                                  f"output name '{stem}'")
         seen[stem] = name
         obj = farm_tasks.find_object(name)
-        get_keyframes(obj)  # topology check of the stored keyframes
+        from . import layers
+        for li in layers.baked_layers(obj):
+            with layers.active(obj, li):
+                get_keyframes(obj)  # topology check of every baked layer's keyframes
         _, _, tasks, _ = farm_tasks.object_segments(obj, frames)
         out.append((name, len(tasks)))
     return out

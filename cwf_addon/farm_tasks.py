@@ -128,7 +128,8 @@ def bake_task(blend, cache, out, name, frames=None, levels=None, pc2=False, log=
     require_cached(name, mesh, tasks, keys, cache)
     if tasks:
         # the farm's cache folder is shared by every object of the job: never prune it
-        inp.interp_options.update(cache=str(cache), prune=False)
+        for opts in [x.interp_options for x in inp.layers] or [inp.interp_options]:
+            opts.update(cache=str(cache), prune=False)
     t0 = time.perf_counter()
     progress = (lambda f, m="": None) if progress is None else progress
     result = bake.compute(inp, progress, lambda: False)

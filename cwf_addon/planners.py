@@ -28,7 +28,6 @@ from . import _core
 
 MARKER_PREFIX = "cwf:"
 EDIT_PARAMS = ("rotate_angle", "frequency_scale", "amplitude_scale")
-_REGION_PATH = "cwf.regions["
 
 
 # ---------------------------------------------------------------- markers
@@ -200,17 +199,24 @@ def region_edit_args(operation, rotate_angle, frequency_scale, amplitude_scale, 
                 amp_scale=float(amplitude_scale), coupled=bool(coupled))
 
 
-def region_param_path(index, param):
-    """The F-curve data path ``cwf.regions[<index>].<param>`` of a region edit parameter."""
-    return f"{_REGION_PATH}{int(index)}].{param}"
+def _region_prefix(layer):
+    return f"cwf.layers[{int(layer)}].regions["
 
 
-def parse_region_param_path(data_path):
-    """(region index, parameter) of an F-curve path ``cwf.regions[i].<param>`` whose
-    parameter is one of :data:`EDIT_PARAMS`, or None for any other path."""
-    if not data_path.startswith(_REGION_PATH):
+def region_param_path(index, param, layer=0):
+    """The F-curve data path ``cwf.layers[<layer>].regions[<index>].<param>`` of a region
+    edit parameter (files made before layers used ``cwf.regions[…]``: cwf_addon.migrate)."""
+    return f"{_region_prefix(layer)}{int(index)}].{param}"
+
+
+def parse_region_param_path(data_path, layer=0):
+    """(region index, parameter) of an F-curve path ``cwf.layers[<layer>].regions[i].<param>``
+    whose parameter is one of :data:`EDIT_PARAMS`, or None for any other path (another
+    layer's too)."""
+    prefix = _region_prefix(layer)
+    if not data_path.startswith(prefix):
         return None
-    idx, _, prop = data_path[len(_REGION_PATH):].partition("].")
+    idx, _, prop = data_path[len(prefix):].partition("].")
     if not idx.isdigit() or prop not in EDIT_PARAMS:
         return None
     return int(idx), prop

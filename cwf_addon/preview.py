@@ -5,7 +5,9 @@ The preview object ``<name>_cwf_preview`` holds the fine mesh of
 first build is expensive); an update writes its positions ``V_f + s·Re(z_f)·N_f`` with one
 ``foreach_set`` — the same formula as the bake (s = ``displacement_scale``).
 
-Which keyframe is shown (:func:`preview_cwf`): the active keyframe of the list, exactly as the
+With several layers the preview shows the sum of the baked layers (not muted; the soloed
+ones while any is), each layer's own active keyframe. Which keyframe is shown
+(:func:`preview_cwf`): the active keyframe of the list, exactly as the
 bake will use it: an ``EDIT`` keyframe is recomputed from its base with its recorded edit
 values (keyed region values at its frame; :func:`cwf_addon.keyframes.keyframe_edit_values`),
 so editing them in the Keyframes panel shows the edit; a designed or imported one shows its stored
@@ -57,6 +59,28 @@ def preview_cwf(obj, mesh, live=True):
     return storage.get_keyframe_arrays(obj, item, mesh=mesh)
 
 
+def _layer_cwfs(obj, mesh):
+    """[(CWF, Profile, displacement scale)] of every baked layer the preview shows
+    (:func:`preview_cwf` of each; a layer with nothing to show is left out). CWFError when
+    no layer has anything."""
+    from . import layers, profile
+    if len(obj.cwf.layers) <= 1:
+        return [(preview_cwf(obj, mesh), profile.profile_at(obj), obj.cwf.displacement_scale)]
+    out, first_err = [], None
+    for li in layers.baked_layers(obj):
+        with layers.active(obj, li):
+            try:
+                out.append((preview_cwf(obj, mesh), profile.profile_at(obj),
+                            obj.cwf.displacement_scale))
+            except _core.TopologyMismatchError:
+                raise
+            except _core.CWFError as err:
+                first_err = first_err or err
+    if not out:
+        raise first_err or _core.CWFError(f"object '{obj.name}': nothing to preview")
+    return out
+
+
 def preview_positions(up, cwf, scale, profile=None):
     """(n_f, 3) float64 displaced fine positions ``V_f + scale·a_f·P(φ_f)·N_f``
     (``UpsampleResult.wrinkled``; the Sine profile, or None, is ``Re z_f``, as the bake)."""
@@ -100,14 +124,21 @@ def update_preview(obj, cwf=None, mesh=None):
     levels = cost.check_levels(obj.cwf.levels)
     cost.check(cost.estimate_preview(mesh.n_vertices, levels), cost.max_memory(),
                f"preview of '{obj.name}'")
-    cwf = preview_cwf(obj, mesh) if cwf is None else cwf
-    prof = profile.profile_at(obj)
+    shown = [(cwf, profile.profile_at(obj), obj.cwf.displacement_scale)] \
+        if cwf is not None else _layer_cwfs(obj, mesh)
     tb = time.perf_counter()
     up = cache.upsampler(mesh, levels)
     tb = time.perf_counter() - tb
-    r = _upsampled(up, cwf)
-    X = r.wrinkled(obj.cwf.displacement_scale, prof).astype(np.float32)
-    profile.remember_warning(obj.name, profile.resolution_message(prof, r))
+    X, warn = None, None
+    for c, prof, scale in shown:
+        r = _upsampled(up, c)
+        if X is None:                        # one layer: exactly the formula of before
+            X = r.wrinkled(scale, prof)
+        else:                                # the next layers add s·a·P(φ)·N
+            X = X + (r.wrinkled(scale, prof) - np.asarray(up.V))
+        warn = warn or profile.resolution_message(prof, r)
+    X = X.astype(np.float32)
+    profile.remember_warning(obj.name, warn)
     ob = _ensure_object(obj, up)
     ob.data.vertices.foreach_set("co", X.ravel())
     ob.data.update()

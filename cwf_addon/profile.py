@@ -24,7 +24,6 @@ from . import _core, fcurves
 
 CUSTOM_SAMPLES = 64
 CURVE_NODE = "Profile"
-SHARPNESS_PATH = "cwf.profile_sharpness"
 #: the default Custom curve: a cosine through 9 points (crest at both ends, valley at 0.5)
 DEFAULT_POINTS = tuple((j / 8, round(math.cos(math.pi * j / 4), 6)) for j in range(9))
 _warnings: dict = {}
@@ -92,12 +91,17 @@ def custom_samples(settings, n=CUSTOM_SAMPLES):
     return np.clip(y, -1.0, 1.0)
 
 
+def sharpness_path(layer=0):
+    """The F-curve path of a layer's Sharpness, ``cwf.layers[<layer>].profile_sharpness``."""
+    return f"cwf.layers[{int(layer)}].profile_sharpness"
+
+
 def sharpness_at(obj, frames):
-    """(k,) float64 sharpness at each frame: the F-curve's value where it is animated (clipped
+    """(k,) float64 sharpness of the active layer at each frame: the F-curve's value where it is animated (clipped
     to [0, 1]), else the property."""
     frames = np.atleast_1d(np.asarray(frames, dtype=np.float64))
-    fc = next((fc for _, fc in fcurves.id_fcurve_owners(obj) if fc.data_path == SHARPNESS_PATH),
-              None)
+    path = sharpness_path(obj.cwf.layer_index)
+    fc = next((fc for _, fc in fcurves.id_fcurve_owners(obj) if fc.data_path == path), None)
     if fc is None:
         return np.full(frames.shape, float(obj.cwf.profile_sharpness))
     return np.clip([fc.evaluate(float(f)) for f in frames], 0.0, 1.0)

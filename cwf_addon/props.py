@@ -8,11 +8,18 @@ arrays on the keyframe item, read and written only through :mod:`cwf_addon.stora
 Layout on an object::
 
     obj.cwf : CWFObjectSettings
-        levels, wavelength, amplitude, displacement_scale, frame range, PC2 settings, ...
-        sources[]   : CWFSource     sources for designed keyframes (paper §6.1)
-        regions[]   : CWFRegion     vertex-group regions + their edit (paper §6.2)
-        keyframes[] : CWFKeyframe   frame + kind + arrays (via storage) + fingerprint
+        levels, frame range, deforming base, PC2 settings, preview, ...
+        layers[]    : CWFLayer      wrinkle layers, summed by the bake (issue 14)
+            name, mute, solo, wavelength, amplitude, displacement_scale, solve_every,
+            use_resolution_ratios, profile, profile_sharpness, profile_curve
+            sources[]   : CWFSource     sources for designed keyframes (paper §6.1)
+            regions[]   : CWFRegion     vertex-group regions + their edit (paper §6.2)
+            keyframes[] : CWFKeyframe   frame + kind + arrays (via storage) + fingerprint
+        active_layer: int           the layer the panels and operators act on
         result      : Object        the last bake's ``<name>_wrinkles`` object
+
+``obj.cwf.sources``, ``obj.cwf.displacement_scale`` … (:data:`LAYER_SETTINGS`) forward to
+the active layer, so scripts written before layers keep working.
 """
 
 import math
@@ -153,13 +160,19 @@ class CWFKeyframe(bpy.types.PropertyGroup):
                      description="Stable id of the keyframe (for markers and undo)")
 
 
-class CWFObjectSettings(bpy.types.PropertyGroup):
-    """The add-on's data on one base-mesh object (``Object.cwf``)."""
-    # No hard max: a value above the maximum is refused with a message by the bake and the
-    # preview (cwf_addon.cost.check_levels), never clamped silently.
-    levels: IntProperty(name="Levels", default=2, min=0, soft_max=4, options=set(),
-                        description="Subdivision levels of the wrinkled mesh: each level has "
-                                    "about 4 times the vertices (more detail, more memory)")
+class CWFLayer(bpy.types.PropertyGroup):
+    """One wrinkle layer (issue 14): its own sources, regions, keyframes, interpolation and
+    look. The bake sums the layers' displacements ``s_l·a_l·P_l(φ_l)·n`` on the object's one
+    Loop mesh (the layers share the levels, the frame range and the deforming base)."""
+    name: StringProperty(name="Name", default="Wrinkles",
+                         description="Name of the wrinkle layer (the CLI's --layer)")
+    uid: IntProperty(name="Layer ID", default=0, options={'HIDDEN'},
+                     description="Stable id of the layer (its keyframes' timeline markers)")
+    mute: BoolProperty(name="Mute", default=False, options=set(),
+                       description="Leave this layer out of the bake and the preview")
+    solo: BoolProperty(name="Solo", default=False, options=set(),
+                       description="Bake and preview only the soloed layers (when any layer "
+                                   "is soloed)")
     wavelength: FloatProperty(name="Wavelength", default=0.05, subtype='DISTANCE',
                               unit='LENGTH', description="Default wrinkle wavelength, scene units")
     amplitude: FloatProperty(name="Amplitude", default=0.005, subtype='DISTANCE',
@@ -168,60 +181,15 @@ class CWFObjectSettings(bpy.types.PropertyGroup):
                                       soft_max=10.0, options=set(),
                                       description="Multiply the height of every wrinkle "
                                                   "in the bake and the preview")
-    use_frame_range: BoolProperty(name="Custom Range", default=False, options=set(),
-                                  description="Bake Frame Start..End instead of the scene range")
-    frame_start: IntProperty(name="Start", default=1, options=set(),
-                             description="First frame to bake (with Custom Range)")
-    frame_end: IntProperty(name="End", default=250, options=set(),
-                           description="Last frame to bake (with Custom Range)")
     solve_every: IntProperty(name="Solve Every N Frames", default=1, min=1, soft_max=8,
                              options=set(),
                              description="Work out the wrinkles' motion on every N-th frame "
                                          "only and fill in between: faster and lighter, "
                                          "slightly less smooth")
-    deform: EnumProperty(name="Deforming Base", default='AUTO', options=set(),
-                         description="Whether the wrinkles follow the object's animation "
-                                     "(armature, shape keys, deforming modifiers)", items=(
-        ('AUTO', "Auto", "Follow the object's animation when it has modifiers or shape keys"),
-        ('ON', "Evaluated", "Always follow the object's animation, frame by frame"),
-        ('OFF', "Rest", "Use the object at rest: the wrinkles do not follow its animation")))
-    use_pc2: BoolProperty(name="PC2 Cache", default=False, options=set(),
-                          description="Write a PC2 file and a Mesh Cache modifier instead of "
-                                      "shape keys (for long bakes)")
-    pc2_path: StringProperty(name="PC2 File", subtype='FILE_PATH', default="//wrinkles.pc2",
-                             options=_PATH_OPTIONS,
-                             description="Cache file the bake writes with PC2 Cache "
-                                         "(// is the folder of the .blend)")
-    store_frame_attributes: BoolProperty(
-        name="Per-Frame Attributes", default=False, options=set(),
-        description="Also store amplitude and phase of every frame as attributes "
-                    "cwf_amplitude_<frame> / cwf_phase_<frame>")
-    use_single_precision: BoolProperty(
-        name="Single Precision", default=False, options=set(),
-        description="Upsample the wrinkle phases in float32: about 1.7x faster per frame, "
-                    "positions within 4e-7 of the wrinkle amplitude of the double-precision "
-                    "bake (Blender stores float32 positions)")
-    show_preview: BoolProperty(name="Preview", default=False, options=set(),
-                               description="Show the live wrinkle preview")
     use_resolution_ratios: BoolProperty(
         name="Resolution Independent", default=True, options=set(),
         description="Scale the spatial balance by the mesh's edge density, so refining or "
                     "scaling the mesh keeps the motion (off: the paper's literal objective)")
-    preview_animation: BoolProperty(
-        name="Animated Preview", default=False, options=set(),
-        description="While the preview is shown, scrubbing the timeline shows the "
-                    "interpolated wrinkles of the last solve (Solve Preview or Bake)")
-    keep_base_visible: BoolProperty(name="Keep Base Visible", default=False, options=set(),
-                                    description="Leave the object visible after a bake (by "
-                                                "default it is hidden in the viewport and in "
-                                                "renders, so it does not show through the "
-                                                "wrinkles)")
-    base_hidden_viewport: BoolProperty(options={'HIDDEN'}, name="Hidden by Bake",
-                                       description="The last bake hid the object in the "
-                                                   "viewport (Clear Bake shows it again)")
-    base_hidden_render: BoolProperty(options={'HIDDEN'}, name="Hidden in Renders by Bake",
-                                     description="The last bake hid the object in renders "
-                                                 "(Clear Bake shows it again)")
     profile: EnumProperty(name="Profile", items=PROFILES, default='SINE', options=set(),
                           update=_profile_changed,
                           description="Shape of one wrinkle wave, from crest to crest")
@@ -248,8 +216,119 @@ class CWFObjectSettings(bpy.types.PropertyGroup):
                                              "preview")
     next_uid: IntProperty(default=1, options={'HIDDEN'}, name="Next ID",
                           description="Id given to the next new keyframe")
+
+
+class CWFObjectSettings(bpy.types.PropertyGroup):
+    """The add-on's data on one base-mesh object (``Object.cwf``)."""
+    # No hard max: a value above the maximum is refused with a message by the bake and the
+    # preview (cwf_addon.cost.check_levels), never clamped silently.
+    levels: IntProperty(name="Levels", default=2, min=0, soft_max=4, options=set(),
+                        description="Subdivision levels of the wrinkled mesh: each level has "
+                                    "about 4 times the vertices (more detail, more memory)")
+    use_frame_range: BoolProperty(name="Custom Range", default=False, options=set(),
+                                  description="Bake Frame Start..End instead of the scene range")
+    frame_start: IntProperty(name="Start", default=1, options=set(),
+                             description="First frame to bake (with Custom Range)")
+    frame_end: IntProperty(name="End", default=250, options=set(),
+                           description="Last frame to bake (with Custom Range)")
+    deform: EnumProperty(name="Deforming Base", default='AUTO', options=set(),
+                         description="Whether the wrinkles follow the object's animation "
+                                     "(armature, shape keys, deforming modifiers)", items=(
+        ('AUTO', "Auto", "Follow the object's animation when it has modifiers or shape keys"),
+        ('ON', "Evaluated", "Always follow the object's animation, frame by frame"),
+        ('OFF', "Rest", "Use the object at rest: the wrinkles do not follow its animation")))
+    use_pc2: BoolProperty(name="PC2 Cache", default=False, options=set(),
+                          description="Write a PC2 file and a Mesh Cache modifier instead of "
+                                      "shape keys (for long bakes)")
+    pc2_path: StringProperty(name="PC2 File", subtype='FILE_PATH', default="//wrinkles.pc2",
+                             options=_PATH_OPTIONS,
+                             description="Cache file the bake writes with PC2 Cache "
+                                         "(// is the folder of the .blend)")
+    store_frame_attributes: BoolProperty(
+        name="Per-Frame Attributes", default=False, options=set(),
+        description="Also store amplitude and phase of every frame as attributes "
+                    "cwf_amplitude_<frame> / cwf_phase_<frame>")
+    use_single_precision: BoolProperty(
+        name="Single Precision", default=False, options=set(),
+        description="Upsample the wrinkle phases in float32: about 1.7x faster per frame, "
+                    "positions within 4e-7 of the wrinkle amplitude of the double-precision "
+                    "bake (Blender stores float32 positions)")
+    show_preview: BoolProperty(name="Preview", default=False, options=set(),
+                               description="Show the live wrinkle preview")
+    preview_animation: BoolProperty(
+        name="Animated Preview", default=False, options=set(),
+        description="While the preview is shown, scrubbing the timeline shows the "
+                    "interpolated wrinkles of the last solve (Solve Preview or Bake)")
+    keep_base_visible: BoolProperty(name="Keep Base Visible", default=False, options=set(),
+                                    description="Leave the object visible after a bake (by "
+                                                "default it is hidden in the viewport and in "
+                                                "renders, so it does not show through the "
+                                                "wrinkles)")
+    base_hidden_viewport: BoolProperty(options={'HIDDEN'}, name="Hidden by Bake",
+                                       description="The last bake hid the object in the "
+                                                   "viewport (Clear Bake shows it again)")
+    base_hidden_render: BoolProperty(options={'HIDDEN'}, name="Hidden in Renders by Bake",
+                                     description="The last bake hid the object in renders "
+                                                 "(Clear Bake shows it again)")
+    layers: CollectionProperty(type=CWFLayer, name="Layers",
+                               description="Wrinkle layers, bottom first; the bake sums them")
+    active_layer: IntProperty(options={'HIDDEN'}, name="Active Layer",
+                              description="Index of the layer the panels and operators use")
+    next_layer_uid: IntProperty(default=1, options={'HIDDEN'}, name="Next Layer ID",
+                                description="Id given to the next new layer")
+    no_layer: PointerProperty(type=CWFLayer, name="No Layer", options={'HIDDEN'},
+                              description="Defaults read while the object has no layer yet "
+                                          "(never written)")
     result: PointerProperty(type=bpy.types.Object, name="Result", options=set(),
                             description="The object written by the last bake")
+
+
+    @property
+    def layer_index(self):
+        """Index of the layer the add-on's functions act on: ``active_layer``, or the one
+        :func:`cwf_addon.layers.active` selects for a block (clamped to the list)."""
+        i = ACTING_LAYER.get(self.as_pointer(), self.active_layer)
+        return min(max(int(i), 0), max(len(self.layers) - 1, 0))
+
+    @property
+    def layer(self):
+        """The acting :class:`CWFLayer` (:attr:`layer_index`), or the read-only defaults
+        ``no_layer`` while the object has none (:func:`cwf_addon.layers.ensure` gives it one
+        on first use)."""
+        layers = self.layers
+        if not len(layers):
+            return self.no_layer
+        return layers[self.layer_index]
+
+
+#: {CWFObjectSettings pointer: layer index} set by :func:`cwf_addon.layers.active` for a
+#: block of main-thread code (no write to the object, so it is safe in UI handlers).
+ACTING_LAYER: dict = {}
+
+#: Settings of the active layer that stay reachable on the object (``ob.cwf.sources``,
+#: ``ob.cwf.displacement_scale = 2`` …) for scripts written before layers: Python
+#: properties on CWFObjectSettings that forward to ``ob.cwf.layer`` (issue 14; checked in
+#: bpy 4.5 and 5.3). They are not RNA properties: F-curves and ``ob.cwf["…"]`` use the
+#: layer paths ``cwf.layers[i].…``.
+LAYER_SETTINGS = ("wavelength", "amplitude", "displacement_scale", "solve_every",
+                  "use_resolution_ratios", "profile", "profile_sharpness", "profile_curve",
+                  "sources", "active_source", "regions", "active_region", "keyframes",
+                  "active_keyframe", "next_uid")
+
+
+def _forward(name):
+    def get(self):
+        return getattr(self.layer, name)
+
+    def set_(self, value):
+        from . import layers
+        setattr(layers.ensure_settings(self), name, value)
+    return property(get, set_, doc=f"The active layer's ``{name}`` (``cwf.layer.{name}``)")
+
+
+for _name in LAYER_SETTINGS:
+    setattr(CWFObjectSettings, _name, _forward(_name))
+del _name
 
 
 class CWFSceneSettings(bpy.types.PropertyGroup):
@@ -260,5 +339,5 @@ class CWFSceneSettings(bpy.types.PropertyGroup):
                            description="What the running bake is doing")
 
 
-CLASSES = (CWFSource, CWFRegion, CWFEditValue, CWFKeyframe, CWFObjectSettings,
+CLASSES = (CWFSource, CWFRegion, CWFEditValue, CWFKeyframe, CWFLayer, CWFObjectSettings,
            CWFSceneSettings)

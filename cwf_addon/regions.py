@@ -120,15 +120,16 @@ def remove_region(obj, index):
     later regions' curves are renumbered."""
     s = storage.settings(obj)
     _check_index(s, index)
+    layer = s.layer_index
     for curves, fc in fcurves.id_fcurve_owners(obj):
-        key = parse_region_param_path(fc.data_path)
+        key = parse_region_param_path(fc.data_path, layer)
         if key is None:
             continue
         j, prop = key
         if j == index:
             curves.remove(fc)
         elif j > index:
-            fc.data_path = region_param_path(j - 1, prop)
+            fc.data_path = region_param_path(j - 1, prop, layer)
     s.regions.remove(index)
     s.active_region = min(s.active_region, max(len(s.regions) - 1, 0))
 
@@ -140,12 +141,13 @@ def _check_index(s, index):
 
 # ---------------------------------------------------------------- animated edit parameters
 def edit_param_fcurves(obj):
-    """{(region index, parameter): F-curve} of the animated region edit parameters
-    (curves of removed regions are ignored)."""
-    n = len(storage.settings(obj).regions)
+    """{(region index, parameter): F-curve} of the animated region edit parameters of the
+    active layer (curves of removed regions are ignored)."""
+    s = storage.settings(obj)
+    n, layer = len(s.regions), s.layer_index
     out = {}
     for _, fc in fcurves.id_fcurve_owners(obj):
-        key = parse_region_param_path(fc.data_path)
+        key = parse_region_param_path(fc.data_path, layer)
         if key is not None and key[0] < n:
             out[key] = fc
     return out

@@ -4,7 +4,8 @@ After a solve (``cwf.preview_solve``, a draft with Solve Every N Frames and fewe
 a bake) the interpolated frames are kept in memory (:func:`cwf_addon.segments.scrub_data`).
 A ``frame_change_post`` handler then writes frame f's wrinkles onto the preview object
 ``<name>_cwf_preview``: the CWF upsampling of ω(f), a(f)·z̃(f) (cached Upsampler) and the
-displacement ``V_f + s·Re(z_f)·N_f`` on the rest surface — the bake's formula (upsampled in
+displacement ``V_f + s·Re(z_f)·N_f`` on the rest surface (summed over the baked layers,
+each solved layer's frames are kept under :func:`cwf_addon.segments.layer_name`) — the bake's formula (upsampled in
 single precision), so frame f equals the bake's shape key f of a non-deforming base to
 float32 precision. Never a solve
 in the handler; objects without scrub data, or with ``preview_animation`` off, are skipped.
@@ -29,19 +30,33 @@ PRECISION = "single"
 def show_frame(obj, frame):
     """Write ``frame``'s interpolated wrinkles onto the preview of ``obj``; returns the
     preview object, or None when ``obj`` has no scrub data."""
-    from . import cache, preview
+    from . import cache, layers, preview
     t0 = time.perf_counter()
-    data = segments.scrub_data(obj.name)
-    if data is None:
-        return None
     s = obj.cwf
-    up = cache.upsampler(data.mesh, s.levels)
-    omega, zfull = data.at(frame)
+    parts = []          # (scrub data, displacement scale) of every baked layer solved
+    try:
+        order = layers.baked_layers(obj)
+    except _core.CWFError:
+        order = []
+    for li in order:
+        layer = s.layers[li] if len(s.layers) else s.layer
+        data = segments.scrub_data(segments.layer_name(obj, layer))
+        if data is not None:
+            parts.append((data, float(layer.displacement_scale)))
+    if not parts:
+        return None
+    up = cache.upsampler(parts[0][0].mesh, s.levels)
     # Single precision always: ~1.7x faster, within 4e-7 of the amplitude of the double
     # bake (below Blender's float32 positions); the preview is a viewport aid.
-    r = up(omega, None, zfull, precision=PRECISION)
-    X = (np.asarray(up.V) + (float(s.displacement_scale) * r.z.real)[:, None]
-         * np.asarray(up.N)).astype(np.float32)
+    # Several layers: the sum of the layers' s·Re z' (issue 14), one layer as before.
+    h = None
+    for data, scale in parts:
+        if data.mesh.fingerprint != parts[0][0].mesh.fingerprint:
+            continue                      # solved on another topology: the next solve fixes it
+        omega, zfull = data.at(frame)
+        r = up(omega, None, zfull, precision=PRECISION)
+        h = scale * r.z.real if h is None else h + scale * r.z.real
+    X = (np.asarray(up.V) + h[:, None] * np.asarray(up.N)).astype(np.float32)
     ob = preview._ensure_object(obj, up)
     ob.data.vertices.foreach_set("co", X.ravel())
     ob.data.update()
@@ -69,7 +84,7 @@ def on_frame_change(scene, *_args):
     import bpy
     if _last["suspended"]:
         return
-    for name in segments.scrub_names():
+    for name in dict.fromkeys(segments.object_name(n) for n in segments.scrub_names()):
         ob = bpy.data.objects.get(name)
         s = getattr(ob, "cwf", None) if ob is not None else None
         if s is None or not (s.show_preview and s.preview_animation):
@@ -95,36 +110,52 @@ def unregister():
 
 # ------------------------------------------------------------------ the preview solve
 def gather_solve(obj, scene=None, every=None):
-    """Read what the preview solve needs (main thread): (mesh, keyframes, frames, options).
+    """Read what the preview solve needs (main thread): a list of (mesh, keyframes, frames,
+    options), one per baked layer with two or more wrinkle keyframes (a layer with one is
+    constant: nothing to solve). CWFError when no layer has two.
 
-    every : int or None   Solve Every N Frames for this solve (None: the object's)."""
+    every : int or None   Solve Every N Frames for this solve (None: each layer's)."""
     import bpy
-    from . import bake, bridge
+    from . import bake, bridge, layers
     from .keyframes import collect_wrinkle_keyframes
     scene = bpy.context.scene if scene is None else scene
     if obj is None or obj.type != 'MESH':
         raise _core.CWFError("object: expected a mesh object")
     mesh = bridge.mesh_to_trimesh(obj)
-    keyframes = collect_wrinkle_keyframes(obj, mesh=mesh)
-    if len(keyframes) < 2:
-        raise _core.CWFError(f"object '{obj.name}': needs two wrinkle keyframes to "
-                             f"interpolate, has {len(keyframes)}")
     s = obj.cwf
     rng = (s.frame_start, s.frame_end) if s.use_frame_range else None
     frames = bake.frames_to_bake((scene.frame_start, scene.frame_end), rng)
-    opts = segments.bake_options(obj, mesh, {} if every is None else {"every": int(every)})
-    return mesh, keyframes, frames, opts
+    out, counts = [], []
+    for li in layers.baked_layers(obj):
+        with layers.active(obj, li):
+            keyframes = collect_wrinkle_keyframes(obj, mesh=mesh)
+            counts.append(len(keyframes))
+            if len(keyframes) >= 2:
+                opts = segments.bake_options(obj, mesh,
+                                             {} if every is None else {"every": int(every)})
+                out.append((mesh, keyframes, frames, opts))
+    if not out:
+        raise _core.CWFError(f"object '{obj.name}': needs two wrinkle keyframes to "
+                             f"interpolate, has {max(counts, default=0)}")
+    return out
 
 
 def solve_job(gathered):
-    """The job ``fn(progress, should_cancel)`` of a preview solve (numpy only)."""
-    mesh, keyframes, frames, opts = gathered
-
+    """The job ``fn(progress, should_cancel)`` of a preview solve (numpy only): every layer
+    of :func:`gather_solve` in turn; returns the stats of the last one solved."""
     def job(progress, should_cancel):
         from . import bake
-        bake.interpolate_sequence(mesh, keyframes, frames, progress, should_cancel,
-                                  **dict(opts))
-        return segments.last_stats(opts["name"])
+        stats = None
+        n = len(gathered)
+        for j, (mesh, keyframes, frames, opts) in enumerate(gathered):
+            def sub(f, msg="", a=j / n, b=(j + 1) / n):
+                progress(a + (b - a) * f, msg)
+            bake.interpolate_sequence(mesh, keyframes, frames, sub, should_cancel,
+                                      **dict(opts, prune=False) if n > 1 else dict(opts))
+            stats = segments.last_stats(opts["name"])
+        if n > 1:
+            segments.prune_layers(gathered[0][0], [(k, o) for _, k, _, o in gathered])
+        return stats
     return job
 
 

@@ -146,7 +146,8 @@ def on_save_post(*_args):
     """After a save: the unsaved session's (or the previous location's) entries follow the
     file to ``//cwf_cache/``."""
     import bpy
-    names = [o.name for o in bpy.data.objects if hasattr(o, "cwf") and len(o.cwf.keyframes)]
+    names = [o.name for o in bpy.data.objects
+             if hasattr(o, "cwf") and any(len(x.keyframes) for x in o.cwf.layers)]
     new = cache_root(bpy.data.filepath)
     old = _state["blend_root"]
     if old is None:
@@ -287,6 +288,37 @@ def _prune(mesh, kfs, labels, guides, cache, options):
     _core.interpolation.SegmentCache(cache).prune(keep)
 
 
+def layer_keys(mesh, keyframes, options):
+    """The segment-cache keys of one layer's interpolation of ``keyframes`` [(frame, CWF)]
+    with its ``options`` (as :func:`bake_options` gives them), exactly as
+    :func:`interpolate_range` prunes to them."""
+    options = {k: v for k, v in options.items() if k not in _RUN_OPTIONS}
+    regions, every = options.pop("regions", None), options.pop("every", 1)
+    kfs, labels, guides, options = segment_plan(mesh, keyframes, regions=regions, every=every,
+                                                **options)
+    keys = set()
+    for s in range(len(kfs) - 1):
+        keys.add(_core.interpolation.segment_key(
+            mesh, kfs[s], kfs[s + 1], region=labels[s], guide_frames=guides[s],
+            **{k: options[k] for k in ("ratios", "method", "solver", "solver_options",
+                                       "resolution") if k in options}))
+    return keys
+
+
+def prune_layers(mesh, layers):
+    """Prune each cache folder of ``layers`` [(keyframes, options)] (wrinkle layers of one
+    object share its folder) to the union of the layers' current segment keys, so that no
+    layer's bake drops another layer's entries."""
+    by_folder = {}
+    for keyframes, options in layers:
+        cache = options.get("cache")
+        if cache is None or options.get("prune") is False or len(keyframes) < 2:
+            continue
+        by_folder.setdefault(cache, set()).update(layer_keys(mesh, keyframes, options))
+    for cache, keep in by_folder.items():
+        _core.interpolation.SegmentCache(cache).prune(keep)
+
+
 def last_stats(name):
     """Stats of the object's last interpolation: ``segments`` (one dict per solved range
     segment, ``cached`` True when read from the cache) and ``solved`` (count)."""
@@ -356,8 +388,22 @@ def bake_options(obj, mesh, options):
     out.setdefault("every", int(getattr(s, "solve_every", 1)))
     out.setdefault("resolution", bool(getattr(s, "use_resolution_ratios", True)))
     out.setdefault("cache", cache_folder(obj))
-    out.setdefault("name", obj.name)
+    out.setdefault("name", layer_name(obj))
     return out
+
+
+def layer_name(obj, layer=None):
+    """The name a layer's interpolation is remembered under (scrub data, stats): the
+    object's name for its first layer (uid 0; every one-layer object made before layers),
+    ``<object>#<uid>`` for the others. ``layer`` defaults to the active one."""
+    layer = obj.cwf.layer if layer is None else layer
+    return obj.name if int(layer.uid) == 0 else f"{obj.name}#{int(layer.uid)}"
+
+
+def object_name(name):
+    """The object name of a :func:`layer_name`."""
+    head, sep, uid = name.rpartition("#")
+    return head if sep and uid.isdigit() else name
 
 
 _RUN_OPTIONS = ("cache", "parallel", "workers", "progress", "should_cancel", "prune", "name")
@@ -375,15 +421,23 @@ def segment_tasks_of(inp):
     -------
     (mesh, tasks, keys) : TriMesh, list of S keyword dicts for
         ``core.interpolation.solve_segment``, list of S hex keys
-        (``core.interpolation.segment_key``); S = 0 with fewer than two keyframes
+        (``core.interpolation.segment_key``): every baked layer's segments, layer after
+        layer; a layer with fewer than two keyframes has none
     """
     mesh = _core.TriMesh(inp.V, inp.F)
-    if inp.sequence is not None or len(inp.keyframes) < 2:
-        return mesh, [], []
-    options = {k: v for k, v in inp.interp_options.items() if k not in _RUN_OPTIONS}
-    kfs, labels, guides, options = segment_plan(mesh, inp.keyframes, **options)
-    interp = _core.interpolation
-    _, tasks = interp.segment_tasks(mesh, kfs, region=labels, guide_frames=guides, **options)
-    keys = [interp.segment_key(mesh, **{k: v for k, v in t.items() if k != "weights"})
-            for t in tasks]
-    return mesh, tasks, keys
+    all_tasks, all_keys = [], []
+    # every baked layer in turn (issue 14): the farm's tasks are object × layer × segment
+    for keyframes, interp_options, sequence in (
+            [(x.keyframes, x.interp_options, x.sequence) for x in inp.layers]
+            or [(inp.keyframes, inp.interp_options, inp.sequence)]):
+        if sequence is not None or len(keyframes) < 2:
+            continue
+        options = {k: v for k, v in interp_options.items() if k not in _RUN_OPTIONS}
+        kfs, labels, guides, options = segment_plan(mesh, keyframes, **options)
+        interp = _core.interpolation
+        _, tasks = interp.segment_tasks(mesh, kfs, region=labels, guide_frames=guides,
+                                        **options)
+        all_tasks += tasks
+        all_keys += [interp.segment_key(mesh, **{k: v for k, v in t.items() if k != "weights"})
+                     for t in tasks]
+    return mesh, all_tasks, all_keys

@@ -1,6 +1,6 @@
 """Keyframe arrays on the object, saved in the .blend, with a topology check.
 
-A keyframe (``obj.cwf.keyframes[i]``, :class:`~cwf_addon.props.CWFKeyframe`) carries its
+A keyframe (``obj.cwf.keyframes[i]``: the active layer's, ``obj.cwf.layers[l].keyframes[i]``; :class:`~cwf_addon.props.CWFKeyframe`) carries its
 CWF arrays as ID-property double arrays on the collection item itself, so they move with
 the item when the list is reordered and are saved, undone and copied with the object:
 
@@ -27,10 +27,15 @@ _KEYS = ("_omega", "_amp", "_z")
 
 
 def settings(obj):
-    """``obj.cwf``; CWFError unless ``obj`` is a mesh object."""
+    """``obj.cwf``; CWFError unless ``obj`` is a mesh object. The object gets its first
+    wrinkle layer here where Blender allows writing (:func:`cwf_addon.layers.try_ensure`),
+    so ``settings(obj).keyframes`` … are the active layer's (issue 14)."""
     if obj is None or getattr(obj, "type", None) != 'MESH':
         raise _core.CWFError(f"object: expected a mesh object, got "
                              f"{'None' if obj is None else obj.type}")
+    if not len(obj.cwf.layers):
+        from . import layers
+        layers.try_ensure(obj)
     return obj.cwf
 
 
@@ -122,9 +127,10 @@ def has_arrays(item):
     return all(k in item.keys() for k in _KEYS)
 
 
-def sort_keyframes(obj):
-    """Reorder ``obj.cwf.keyframes`` by frame (stable), keeping the active one active."""
-    s = settings(obj)
+def sort_keyframes(obj, layer=None):
+    """Reorder ``obj.cwf.keyframes`` (of ``layer``, default the active layer) by frame
+    (stable), keeping the active one active."""
+    s = settings(obj) if layer is None else layer
     kfs = s.keyframes
     active_uid = kfs[s.active_keyframe].uid if 0 <= s.active_keyframe < len(kfs) else None
     frames = [k.frame for k in kfs]

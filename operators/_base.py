@@ -21,6 +21,7 @@ class CWFObjectOperator:
 
     def execute(self, context):
         try:
+            api.ensure_layer(context.object)      # an object's first use gives it a layer
             msg = self.run(context, context.object)
         except _core.CWFError as err:
             self.report({'ERROR'}, str(err))

@@ -36,12 +36,13 @@ class CWF_PT_bake(bpy.types.Panel):
         layout.use_property_split = True
         layout.use_property_decorate = False
         s = context.object.cwf
+        layer = s.layer                # the active layer's own settings (issue 14)
         col = layout.column()
         col.prop(s, "levels")
-        col.prop(s, "displacement_scale")
+        col.prop(layer, "displacement_scale")
         col.prop(s, "deform")
-        col.prop(s, "solve_every")
-        col.prop(s, "use_resolution_ratios")
+        col.prop(layer, "solve_every")
+        col.prop(layer, "use_resolution_ratios")
         col.prop(s, "use_frame_range")
         sub = col.column(align=True)
         sub.active = s.use_frame_range
@@ -54,7 +55,9 @@ class CWF_PT_bake(bpy.types.Panel):
         row.active = s.use_pc2
         row.prop(s, "pc2_path")
         col.prop(s, "keep_base_visible")
-        col.label(text=f"{len(s.keyframes)} keyframe(s)", icon='KEYFRAME')
+        n = sum(len(x.keyframes) for x in s.layers)
+        col.label(text=f"{n} keyframe(s)" if len(s.layers) < 2 else
+                  f"{n} keyframe(s) in {len(s.layers)} layers", icon='KEYFRAME')
         text, fits = estimate_text(context.object, context.scene)
         col.label(text=text, icon='MEMORY' if fits else 'ERROR')
         row = layout.row(align=True)

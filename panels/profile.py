@@ -18,7 +18,7 @@ class CWF_PT_profile(bpy.types.Panel):
         return ob is not None and ob.type == 'MESH' and hasattr(ob, "cwf")
 
     def draw(self, context):
-        layout, s = self.layout, context.object.cwf
+        layout, s = self.layout, context.object.cwf.layer     # the active layer's profile
         layout.use_property_split = True
         layout.prop(s, "profile")
         if s.profile == 'CUSTOM':

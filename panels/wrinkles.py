@@ -1,5 +1,19 @@
-"""The "Wrinkles" sidebar tab: keyframes, sources, regions, preview. Drawing only."""
+"""The "Wrinkles" sidebar tab: layers, keyframes, sources, regions, preview. Drawing only.
+
+The keyframes, sources and regions panels show the active layer (``ob.cwf.layer``)."""
 import bpy
+
+
+class CWF_UL_layers(bpy.types.UIList):
+    """Wrinkle layers like Blender's other layer lists: name, solo and mute per row."""
+    def draw_item(self, context, layout, data, item, icon, active_data, active_prop, index=0,
+                  flt_flag=0):
+        row = layout.row(align=True)
+        row.prop(item, "name", text="", emboss=False, icon='MOD_SMOOTH')
+        row.prop(item, "solo", text="", emboss=False,
+                 icon='SOLO_ON' if item.solo else 'SOLO_OFF')
+        row.prop(item, "mute", text="", emboss=False,
+                 icon='HIDE_ON' if item.mute else 'HIDE_OFF')
 
 
 class CWF_UL_keyframes(bpy.types.UIList):
@@ -46,13 +60,29 @@ def _list_buttons(col, add, remove, extra=()):
         col.operator(op, text="", icon=icon)
 
 
+class CWF_PT_layers(_WrinklesPanel, bpy.types.Panel):
+    bl_label = "Layers"
+    bl_idname = "CWF_PT_layers"
+    bl_order = 5
+
+    def draw(self, context):
+        s = context.object.cwf
+        row = self.layout.row()
+        row.template_list("CWF_UL_layers", "", s, "layers", s, "active_layer", rows=2)
+        col = row.column(align=True)
+        col.operator("cwf.layer_add", text="", icon='ADD')
+        col.operator("cwf.layer_remove", text="", icon='REMOVE')
+        col.operator("cwf.layer_move", text="", icon='TRIA_UP').direction = 'UP'
+        col.operator("cwf.layer_move", text="", icon='TRIA_DOWN').direction = 'DOWN'
+
+
 class CWF_PT_keyframes(_WrinklesPanel, bpy.types.Panel):
     bl_label = "Keyframes"
     bl_idname = "CWF_PT_keyframes"
     bl_order = 10
 
     def draw(self, context):
-        s, ui = context.object.cwf, context.window_manager.cwf_ui
+        s, ui = context.object.cwf.layer, context.window_manager.cwf_ui
         self.layout.prop(ui, "new_keyframe_kind", expand=True)
         row = self.layout.row()
         row.template_list("CWF_UL_keyframes", "", s, "keyframes", s, "active_keyframe", rows=4)
@@ -82,7 +112,7 @@ class CWF_PT_sources(_WrinklesPanel, bpy.types.Panel):
     bl_order = 20
 
     def draw(self, context):
-        layout, s = self.layout, context.object.cwf
+        layout, s = self.layout, context.object.cwf.layer
         layout.operator("cwf.source_tool", icon='FORWARD')
         row = layout.row()
         row.template_list("CWF_UL_sources", "", s, "sources", s, "active_source", rows=3)
@@ -102,7 +132,7 @@ class CWF_PT_regions(_WrinklesPanel, bpy.types.Panel):
     bl_order = 30
 
     def draw(self, context):
-        layout, s = self.layout, context.object.cwf
+        layout, s = self.layout, context.object.cwf.layer
         row = layout.row(align=True)
         row.operator("cwf.region_group_from_selection", text="From Selection").add_region = True
         row.operator("cwf.region_group_from_seed", text="Grow from Face").add_region = True
@@ -144,7 +174,8 @@ class CWF_MT_wrinkles(bpy.types.Menu):
     """Object > Wrinkles: every authoring operator, so F3 menu search finds them all."""
     bl_label = "Wrinkles"
     bl_idname = "CWF_MT_wrinkles"
-    OPERATORS = ("cwf.source_tool", "cwf.source_add", "cwf.source_remove", "cwf.source_snap",
+    OPERATORS = ("cwf.layer_add", "cwf.layer_remove", "cwf.layer_move", None,
+                 "cwf.source_tool", "cwf.source_add", "cwf.source_remove", "cwf.source_snap",
                  None, "cwf.keyframe_add", "cwf.keyframe_remove", "cwf.keyframe_duplicate",
                  "cwf.keyframe_move", "cwf.keyframe_jump", "cwf.keyframe_sync",
                  "cwf.keyframe_record", "cwf.keyframes_from_deformation",
@@ -174,5 +205,5 @@ class CWF_MT_wrinkles(bpy.types.Menu):
         bpy.types.VIEW3D_MT_object.remove(cls.draw_entry)
 
 
-CLASSES = (CWF_MT_wrinkles, CWF_UL_keyframes, CWF_UL_sources, CWF_UL_regions, CWF_PT_keyframes,
-           CWF_PT_sources, CWF_PT_regions, CWF_PT_preview)
+CLASSES = (CWF_MT_wrinkles, CWF_UL_layers, CWF_UL_keyframes, CWF_UL_sources, CWF_UL_regions,
+           CWF_PT_layers, CWF_PT_keyframes, CWF_PT_sources, CWF_PT_regions, CWF_PT_preview)

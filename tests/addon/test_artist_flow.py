@@ -272,7 +272,7 @@ def test_preset_and_animated_sharpness_bake_a_times_profile(ext):
     ob.cwf.profile = 'FOLD'
     for frame, k in ((1, 0.0), (3, 1.0)):
         ob.cwf.profile_sharpness = k
-        ob.keyframe_insert('cwf.profile_sharpness', frame=frame)
+        ob.keyframe_insert('cwf.layers[0].profile_sharpness', frame=frame)
     res = _profile_bake(ext, ob)
     a, phi = np.abs(r.z), np.angle(r.z)
     for i, frame in enumerate((1, 2, 3)):

@@ -93,11 +93,17 @@ def test_region_edit_args():
 
 
 def test_region_param_paths_round_trip():
-    for i in (0, 3, 12):
-        for p in EDIT_PARAMS:
-            assert parse_region_param_path(region_param_path(i, p)) == (i, p)
-    for path in ("cwf.regions[2].threshold", "cwf.regions[x].rotate_angle", "location",
-                 'key_blocks["frame_0001"].value', "cwf.regions[1]rotate_angle"):
+    for layer in (0, 2):
+        for i in (0, 3, 12):
+            for p in EDIT_PARAMS:
+                path = region_param_path(i, p, layer)
+                assert path == f"cwf.layers[{layer}].regions[{i}].{p}"
+                assert parse_region_param_path(path, layer) == (i, p)
+                assert parse_region_param_path(path, layer + 1) is None   # another layer's
+    for path in ("cwf.layers[0].regions[2].threshold", "cwf.layers[0].regions[x].rotate_angle",
+                 "location", 'key_blocks["frame_0001"].value',
+                 "cwf.layers[0].regions[1]rotate_angle",
+                 "cwf.regions[1].rotate_angle"):          # the pre-layer path (migrated on load)
         assert parse_region_param_path(path) is None
 
 

@@ -40,9 +40,9 @@ def test_every_property_survives_save_and_reload(ext, tmp_blend):
     s.show_preview = True
     # An animated region parameter (the authoring issue keys these with I).
     s.regions[0].rotate_angle = 0.0
-    ob.keyframe_insert('cwf.regions[0].rotate_angle', frame=1)
+    ob.keyframe_insert('cwf.layers[0].regions[0].rotate_angle', frame=1)
     s.regions[0].rotate_angle = math.pi / 2
-    ob.keyframe_insert('cwf.regions[0].rotate_angle', frame=40)
+    ob.keyframe_insert('cwf.layers[0].regions[0].rotate_angle', frame=40)
     before = {p: getattr(s, p) for p in ("levels", "wavelength", "amplitude", "displacement_scale",
                                          "use_frame_range", "frame_start", "frame_end",
                                          "deform", "use_pc2", "pc2_path",
