@@ -92,8 +92,8 @@ def add_source(obj, location, direction, wavelength=None, amplitude=None, radius
                        radius defaults to 4 wavelengths)
 
     Returns the new source's index."""
-    from . import bridge
-    s = obj.cwf
+    from . import bridge, storage
+    s = storage.settings(obj)        # the active layer's (the first one is made on first use)
     mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
     wavelength = s.wavelength if wavelength is None else float(wavelength)
     amplitude = s.amplitude if amplitude is None else float(amplitude)
@@ -190,7 +190,8 @@ def place_from_hit(obj, hit, drag_direction, wavelength, index=None, mesh=None):
     from . import bridge
     mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
     tri, bary, _p, _n = hit
-    s = obj.cwf
+    from . import storage
+    s = storage.settings(obj)        # the active layer's (the first one is made on first use)
     if index is None:
         src = s.sources.add()
         src.name = f"Source {len(s.sources)}"

@@ -12,6 +12,10 @@ OpenImageDenoise when the bpy module has it:
   frame-to-frame change ⟨|z̃_{t+1} − z̃_t|²⟩ (bottom) of the three (red, blue, green);
 * ``profiles.png`` — Sine, Fold, Crease, Ridge (sharpness 1) and a Custom curve on the
   same patch, a plane wave of three wavelengths (core/profiles.py);
+* ``layers.png`` — two wrinkle layers summed on one Loop mesh (issue 14 §2, as the add-on's
+  bake does): broad Fold-profile folds turning by 40° over frames 0–4, and fine Crease
+  wrinkles along another direction with their own timing (held until frame 2, then turning
+  the other way); rows folds, fine, sum; columns frames 0, 2, 3, 4;
 * ``deformation.png`` — wrinkles generated from the deformation (core/deformation.py,
   issue 15): a sleeve bending at the elbow (keyframes every 5 frames, CWF interpolation,
   frames 0–20 by 5) and a twisted sleeve.
@@ -334,6 +338,69 @@ def profiles(cfg, out, work, log):
     log(f"profiles: rendered {w}x{h} ({time.perf_counter() - t0:.1f} s)")
 
 
+def _plane_wave_keyframe(mesh, frame, k, amp):
+    """core.cwf.Keyframe of the plane wave e^{i k·x} with constant amplitude ``amp``."""
+    from core.cwf import CWF, Keyframe
+    V, E = mesh.V, mesh.E
+    k = np.asarray(k, dtype=np.float64)
+    return Keyframe(frame, CWF((V[E[:, 1]] - V[E[:, 0]]) @ k, np.full(len(V), float(amp)),
+                               np.exp(1j * (V @ k))))
+
+
+def _turned(k, deg):
+    c, s = math.cos(math.radians(deg)), math.sin(math.radians(deg))
+    return (c * k[0] - s * k[1], s * k[0] + c * k[1], 0.0)
+
+
+def layers(cfg, out, work, log):
+    """layers.png: two wrinkle layers, each interpolated on its own (core.interpolate) and
+    upsampled on the same Loop mesh, their displacements s_l·a_l·P_l(φ_l)·n summed (the
+    add-on's layered bake, cwf_addon/bake.py)."""
+    from core.mesh import TriMesh
+    from core.profiles import Profile
+    from core.subdivision import Upsampler
+    _, interpolate_keyframes, _ = _interp()
+    t0 = time.perf_counter()
+    L = 2.0
+    V, F = grid(cfg.grid_n, L)
+    mesh = TriMesh(V, F)
+    broad = (2 * np.pi * 1.5 / L, 0.0, 0.0)               # 1.5 folds across, along x
+    fine = _turned((2 * np.pi * 6 / L, 0.0, 0.0), 75.0)   # 6 per length, nearly along y
+    folds = interpolate_keyframes(mesh, [_plane_wave_keyframe(mesh, 0, broad, 1.0),
+                                         _plane_wave_keyframe(mesh, 4, _turned(broad, 40), 1.0)])
+    fine_seq = interpolate_keyframes(mesh, [_plane_wave_keyframe(mesh, 2, fine, 1.0),
+                                            _plane_wave_keyframe(mesh, 4, _turned(fine, -30),
+                                                                 1.0)])
+    log(f"layers: two interpolations ({time.perf_counter() - t0:.1f} s)")
+    up = Upsampler(mesh, cfg.plane_levels + 1)
+    looks = ((folds, Profile("FOLD", 0.8), 0.2), (fine_seq, Profile("CREASE", 0.6), 0.03))
+    cols = (0, 2, 3, 4)
+    rows = [[], [], []]                                    # folds, fine, sum (displaced)
+    for f in cols:
+        H = np.zeros(up.V.shape[0])
+        for r, (seq, prof, s) in enumerate(looks):
+            i = int(np.clip(f - seq.frames[0], 0, len(seq.frames) - 1))   # held outside
+            res = up(seq.omega[i], None, seq.amp[i] * seq.z[i])
+            h = s * prof.height(res.z)
+            H = H + h
+            rows[r].append(np.asarray(up.V) + h[:, None] * np.asarray(up.N))
+        rows[2].append(np.asarray(up.V) + H[:, None] * np.asarray(up.N))
+    scene = _reset()
+    w = cfg.still_width
+    h = int(round(w * 3 / 4))
+    _render_settings(scene, (w, h), cfg.samples)
+    _world_and_sun(scene, (math.radians(55), 0, math.radians(-20)), 4.0)   # grazing light
+    mat = _material("cloth", (0.62, 0.5, 0.42))
+    gap = 1.12 * L
+    for r, shapes in enumerate(rows):
+        for c, Y in enumerate(shapes):
+            _mesh_object(scene, f"layers_{r}_{c}", Y, up.F, mat,
+                         ((c - 1.5) * gap, (1 - r) * gap, 0))
+    _camera(scene, (0, -6.0, 10.4), (math.radians(30), 0, 0), ortho_scale=4.1 * gap)
+    _atomic_copy(_render(scene, work / "layers.png"), out / "layers.png")
+    log(f"layers: rendered {w}x{h} ({time.perf_counter() - t0:.1f} s)")
+
+
 def _sleeve(n_around, n_up, height=2.0, radius=0.5):
     """Open cylinder along z: (n_around (n_up + 1), 3) positions and outward triangles."""
     t = np.arange(n_around) * 2 * np.pi / n_around
@@ -410,12 +477,15 @@ def deformation(cfg, out, work, log):
     log(f"deformation: rendered {w}x{h} ({time.perf_counter() - t0:.1f} s)")
 
 
+ITEMS = ("bunny", "fig8", "profiles", "layers", "deformation")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description="Render the README gallery into docs/img.")
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "img")
     ap.add_argument("--tiny", action="store_true", help="seconds-long configuration (tests)")
-    ap.add_argument("--only", choices=("bunny", "fig8", "profiles", "deformation"),
-                    action="append")
+    ap.add_argument("--only", choices=ITEMS, action="append",
+                    help="render only this item (repeat for several; default: all)")
     args = ap.parse_args(argv)
     os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="cwf-gallery-"))
     cfg = TINY if args.tiny else FULL
@@ -426,7 +496,7 @@ def main(argv=None):
         print(f"[{time.perf_counter() - t0:6.1f} s] {msg}", flush=True)
 
     with tempfile.TemporaryDirectory(prefix="cwf-gallery-") as work:
-        for name in args.only or ("bunny", "fig8", "profiles", "deformation"):
+        for name in args.only or ITEMS:
             globals()[name](cfg, args.out, Path(work), log)
     log(f"gallery written to {args.out}")
     return 0

@@ -222,10 +222,11 @@ def test_every_cwf_property_and_operator_has_a_tooltip(ext):
             if p.type == 'ENUM':
                 missing += [f"{rna.identifier}.{p.identifier}:{i.identifier}"
                             for i in p.enum_items if not i.description.strip()]
-    assert {"CWFObjectSettings", "CWFKeyframe", "CWFRegion", "CWFSource",
+    assert {"CWFObjectSettings", "CWFLayer", "CWFKeyframe", "CWFRegion", "CWFSource",
             "CWFEditValue"} <= seen
     ops = [name for name in dir(bpy.ops.cwf) if not name.startswith("_")]
-    assert {"bake", "bake_clear", "keyframe_record", "profile_curve_reset"} <= set(ops)
+    assert {"bake", "bake_clear", "keyframe_record", "profile_curve_reset", "layer_add",
+            "layer_remove", "layer_move"} <= set(ops)
     for name in ops:
         rna = getattr(bpy.ops.cwf, name).get_rna_type()
         if not rna.description.strip():
@@ -235,7 +236,7 @@ def test_every_cwf_property_and_operator_has_a_tooltip(ext):
     assert missing == []
     seed = bpy.ops.cwf.region_group_from_seed.get_rna_type()
     assert "reference" not in seed.description.lower()
-    region = bpy.types.Object.bl_rna.properties["cwf"].fixed_type.properties["regions"]
+    region = ext.cwf_addon.props.CWFLayer.bl_rna.properties["regions"]
     assert "reference" not in region.fixed_type.properties["seed_face"].description
 
 

@@ -16,7 +16,8 @@ import gallery_images as gi  # noqa: E402
 bpy = pytest.importorskip("bpy")
 
 PNGS = {"bunny_strip.png": (3 * 96, 72), "fig8_methods.png": (240, 144),
-        "fig8_plot.png": (240, 2 * 72), "profiles.png": (240, 72), "deformation.png": (240, 72)}
+        "fig8_plot.png": (240, 2 * 72), "profiles.png": (240, 72), "layers.png": (240, 180),
+        "deformation.png": (240, 72)}
 
 
 def _png_size(path):

@@ -85,6 +85,13 @@ def test_compat_properties_forward_to_the_active_layer(ext):
     with api.layer_active(ob, 1):                    # a block acting on another layer
         assert ob.cwf.profile == 'CREASE'
     assert ob.cwf.profile == 'SINE' and ob.cwf.active_layer == 0
+    # API writers on an object without a layer give it one (never the read-only defaults)
+    other = grid_object(ext, name="Other")
+    api.add_source(other, (0.5, 0.5, 0), (1, 0, 0), wavelength=0.2, amplitude=0.01)
+    mesh = ext.cwf_addon.bridge.mesh_to_trimesh(other)
+    api.add_keyframe(other, 3, ext.cwf_addon.keyframes.design_keyframe(other, mesh))
+    assert [(len(x.sources), len(x.keyframes)) for x in other.cwf.layers] == [(1, 1)]
+    assert len(other.cwf.no_layer.sources) == 0 and len(other.cwf.no_layer.keyframes) == 0
 
 
 def test_operators_act_on_the_active_layer_and_markers_per_layer(ext):
