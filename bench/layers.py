@@ -13,10 +13,17 @@ Printed, best of ``--repeat`` interleaved runs in this process (wall s; ratio to
 one-layer bake): the whole bake, its interpolation part, and the per-frame displacement
 cost (upsampling + displacement per frame, everything after the interpolation).
 
-Figures (``--n 24 --levels 3 --frames 21 --repeat 3``, 40 401 fine vertices, this shared
-2-core machine with other jobs running, 2026-12-17; see the report for the numbers)::
+Figures (``--n 24 --levels 3 --frames 21 --repeat 3``, 37 249 fine vertices, this shared
+2-core machine with other jobs running, 2026-12-17)::
 
-    (filled in by the run below)
+    bake        total s   /one  interp s   /one  ms/frame   /one
+    one layer      3.75   1.00      2.94   1.00      38.6   1.00
+    two layers     8.04   2.14      6.71   2.29      62.9   1.63
+
+Each layer is its own interpolation (the fine layer, four times the frequency, solves
+slower than the folds: 2.29× the interpolation), and each frame upsamples once per layer
+on the shared operators (built once), then one sum and one normal displacement: 1.63× per
+frame, not 2×.
 """
 from __future__ import annotations
 

@@ -70,14 +70,25 @@ def find(obj, name):
     raise _core.CWFError(f"layer: object '{obj.name}' has no layer {name!r} (layers: {have})")
 
 
+def unique_name(names, name):
+    """``name``, or ``name.001``, ``name.002`` … (Blender's rule) if ``names`` has it."""
+    if name not in names:
+        return name
+    i = 1
+    while f"{name}.{i:03d}" in names:
+        i += 1
+    return f"{name}.{i:03d}"
+
+
 def add_layer(obj, name="Layer"):
-    """Add a layer above the others and make it active; returns its index.
+    """Add a layer after the others and make it active; returns its index. A name already
+    used gets Blender's ``.001`` suffix, so ``--layer NAME`` names one layer.
 
     The first layer of an object is the default one (created by :func:`ensure` if missing)."""
     ensure(obj)
     s = obj.cwf
     item = s.layers.add()
-    item.name = str(name) if name else "Layer"
+    item.name = unique_name([x.name for x in s.layers][:-1], str(name) if name else "Layer")
     item.uid = s.next_layer_uid
     s.next_layer_uid += 1
     s.active_layer = len(s.layers) - 1

@@ -85,6 +85,8 @@ def test_compat_properties_forward_to_the_active_layer(ext):
     with api.layer_active(ob, 1):                    # a block acting on another layer
         assert ob.cwf.profile == 'CREASE'
     assert ob.cwf.profile == 'SINE' and ob.cwf.active_layer == 0
+    assert [ob.cwf.layers[api.add_layer(ob, "Fine")].name for _ in range(2)] == \
+        ["Fine.001", "Fine.002"]
     # API writers on an object without a layer give it one (never the read-only defaults)
     other = grid_object(ext, name="Other")
     api.add_source(other, (0.5, 0.5, 0), (1, 0, 0), wavelength=0.2, amplitude=0.01)
@@ -347,3 +349,37 @@ def test_cli_bakes_all_or_the_named_layers(ext, tmp_path):
         bpy.ops.wm.open_mainfile(filepath=str(path))
         got = _coords(bpy.data.objects["Grid_wrinkles"])
         assert all(np.array_equal(got[k], want[k]) for k in want)
+
+
+def test_layers_share_the_deforming_base(ext):
+    """With a deforming base the layers' heights are summed along the normals of the one
+    evaluated fine surface per frame (cwf_addon.bake.compute, numpy only)."""
+    from tests.core.fixtures import flat_grid
+    bake, core = ext.cwf_addon.bake, ext.core
+    V, F = flat_grid(6, 1.0)
+    mesh = core.TriMesh(V, F)
+
+    def wave(k, amp):
+        k = np.asarray(k, float)
+        return core.cwf.CWF((V[mesh.E[:, 1]] - V[mesh.E[:, 0]]) @ k, np.full(len(V), amp),
+                            np.exp(1j * (V @ k)))
+    frames = np.arange(1, 5)
+    deformed = np.stack([V + np.c_[0 * V[:, :2], 0.3 * t * (V[:, 0] - 0.5) ** 2]
+                         for t in range(4)])
+    A = bake.LayerInput("A", [(1, wave((9, 0, 0), 0.05)), (4, wave((6, 6, 0), 0.05))])
+    B = bake.LayerInput("B", [(2, wave((0, 20, 0), 0.02))], scale=2.0)
+
+    def run(layers):
+        inp = bake.BakeInput(name="G", V=V, F=F, keyframes=layers[0].keyframes, frames=frames,
+                             levels=1, scale=layers[0].scale, deformed=deformed,
+                             layers=list(layers))
+        return bake.compute(inp, lambda f, m="": None, lambda: False).positions
+    pa, pb, pab = run([A]), run([B]), run([A, B])
+    up = ext.cwf_addon.cache.upsampler(mesh, 1)
+    for i in range(frames.size):
+        X = up.fine_positions(deformed[i])
+        da, db = pa[i] - X, pb[i] - X
+        amp = max(np.abs(da).max(), np.abs(db).max())
+        assert amp > 1e-3
+        err = np.abs(pab[i] - X - (da + db)).max()
+        assert err <= 1e-6 * amp + 4 * np.finfo(np.float32).eps * np.abs(X).max()
