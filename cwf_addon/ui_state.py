@@ -112,13 +112,14 @@ def object_changed(ob):
     if ob is None or ob.type != 'MESH' or preview.is_preview(ob) or not hasattr(ob, "cwf"):
         return False
     sig = arrows.sources_signature(ob)
+    key = (ob.name, int(ob.cwf.layer.uid))      # per layer: switching layers edits nothing
     redesigned = False
-    if _busy["sigs"].get(ob.name, sig) != sig:
+    if _busy["sigs"].get(key, sig) != sig:
         try:
             redesigned = keyframes.follow_sources(ob) is not None
         except _core.CWFError:
             pass
-    _busy["sigs"][ob.name] = sig
+    _busy["sigs"][key] = sig
     if getattr(ob.cwf, "show_preview", False):
         _busy["pending"].add(ob.name)
     return redesigned

@@ -383,3 +383,17 @@ def test_layers_share_the_deforming_base(ext):
         assert amp > 1e-3
         err = np.abs(pab[i] - X - (da + db)).max()
         assert err <= 1e-6 * amp + 4 * np.finfo(np.float32).eps * np.abs(X).max()
+
+
+def test_switching_layers_re_designs_nothing(ext):
+    """The UI re-designs the active designed keyframe when its layer's sources change, never
+    because another layer (with other sources) became active."""
+    ui = ext.cwf_addon.ui_state
+    ob = _two_layers(ext)
+    assert ui.object_changed(ob) is False            # first look at layer "Fine"
+    ob.cwf.active_layer = 0
+    assert ui.object_changed(ob) is False            # other sources, but another layer
+    ob.cwf.active_layer = 1
+    assert ui.object_changed(ob) is False
+    ob.cwf.sources[0].wavelength = 0.3               # an edit in the panel
+    assert ui.object_changed(ob) is True
