@@ -42,7 +42,7 @@ SHOTS = ("authoring_1_sources", "authoring_2_region", "authoring_3_preview",
          "authoring_4_baked")
 MAX_MEMORY_GB = 4.0          # a fixed budget, so the Bake panel's rows do not vary by machine
 ICONS = {"ADD": "+", "REMOVE": "−", "DUPLICATE": "⧉", "SORTTIME": "⇅", "TIME": "◷",
-         "FILE_REFRESH": "⟳", "X": "×", "TRASH": "clear"}
+         "FILE_REFRESH": "⟳", "X": "×", "TRASH": "clear", "TRIA_UP": "▲", "TRIA_DOWN": "▼"}
 
 
 # ------------------------------------------------------------------ panel rows as text
@@ -278,7 +278,8 @@ def build(ext, log):
                             g._material("arrow", (1.0, 0.45, 0.05)))
     log(f"sources and keyframe 1 ({len(base)} sources)")
     yield (SHOTS[0], [ob, arrows], "Two sources (arrows: direction, length = wavelength) and a "
-           "*Designed* keyframe at frame 1.", ["CWF_PT_sources", "CWF_PT_keyframes"])
+           "*Designed* keyframe at frame 1.",
+           ["CWF_PT_layers", "CWF_PT_sources", "CWF_PT_keyframes"])
 
     seed = int(np.argmin(np.linalg.norm(
         np.array([p.center for p in ob.data.polygons]) - [0.3, -0.2, 0], axis=1)))
