@@ -256,11 +256,13 @@ def test_farm_tasks_are_object_by_layer_by_segment(ext):
 # ------------------------------------------------------------------ migration (fixture)
 def test_fixture_opens_as_one_layer_with_nothing_lost(ext, tmp_path):
     mig = ext.cwf_addon.migrate
+    fixture = tmp_path / "prelayers.blend"        # a copy: nothing is ever written beside
+    shutil.copy(FIXTURE, fixture)                 # the repository's file
     handlers = bpy.app.handlers.load_post
     ours = ext.cwf_addon._on_load_post
     handlers.remove(ours)
     try:
-        bpy.ops.wm.open_mainfile(filepath=str(FIXTURE))
+        bpy.ops.wm.open_mainfile(filepath=str(fixture))
     finally:
         handlers.append(ours)
     ob = bpy.data.objects["Base"]
@@ -275,10 +277,9 @@ def test_fixture_opens_as_one_layer_with_nothing_lost(ext, tmp_path):
     _check_migrated(ext, ob, old, old_sources)
     assert mig.migrate_objects(bpy.data.objects) == {}             # idempotent
     # the load handler does the same; saving and reopening changes nothing
-    bpy.ops.wm.open_mainfile(filepath=str(FIXTURE))
+    bpy.ops.wm.open_mainfile(filepath=str(fixture))
     ob = bpy.data.objects["Base"]
     _check_migrated(ext, ob, old, old_sources)
-    shutil.copy(FIXTURE, tmp_path / "in.blend")
     bpy.ops.wm.save_as_mainfile(filepath=str(tmp_path / "migrated.blend"))
     bpy.ops.wm.open_mainfile(filepath=str(tmp_path / "migrated.blend"))
     assert mig.migrate_objects(bpy.data.objects) == {}
@@ -311,14 +312,17 @@ def _check_migrated(ext, ob, old, old_sources):
     assert markers() == [("cwf:Base:1", 1), ("cwf:Base:2", 4)]
 
 
-def test_fixture_rebakes_bit_for_bit(ext):
+def test_fixture_rebakes_bit_for_bit(ext, tmp_path):
     """A one-layer object bakes exactly as before layers: the re-bake of the migrated fixture
     equals the bake stored in it by the pre-layer code (bpy 4.5), in bpy 4.5 and 5.3."""
-    bpy.ops.wm.open_mainfile(filepath=str(FIXTURE))
+    copy = tmp_path / "prelayers.blend"          # the bake's cache goes beside the copy
+    shutil.copy(FIXTURE, copy)
+    bpy.ops.wm.open_mainfile(filepath=str(copy))
     ob = bpy.data.objects["Base"]
     stored = _coords(ob.cwf.result)
     res, _ = ext.cwf_addon.api.bake_object(ob)
     again = _coords(res)
+    assert (tmp_path / "cwf_cache").is_dir() and not (FIXTURE.parent / "cwf_cache").exists()
     assert list(again) == list(stored) and len(stored) == 7
     for key in stored:
         assert np.array_equal(again[key], stored[key]), key
