@@ -14,8 +14,10 @@ frame 50, then times (best of --repeat, in this process):
 * baseline: one bare ``Upsampler.__call__`` (the core's share), and the ratios to it.
 
 * scrub (issue 13): after one interpolation (cached segments), one frame of the timeline
-  scrub (``scrub.show_frame``: upsample the interpolated frame + write) and a whole
-  ``frame_set`` (the frame_change_post handler plus Blender's own frame change).
+  scrub (``scrub.show_frame``: upsample the interpolated frame + write), a whole
+  ``frame_set`` (the frame_change_post handler plus Blender's own frame change), and one
+  frame on a deforming base (an animated shape key: evaluated positions, fine surface and
+  normals per frame).
 
 Targets: an update under 0.2 s after the first build (issue 6); a scrubbed frame <= 30 ms
 at 8,000 fine vertices (issue 13).
@@ -99,6 +101,17 @@ def main(argv=None):
     t_scrub_d = best(lambda: scrub.show_frame(ob, next(scrub_frames)), max(args.repeat, 10))
     scrub.PRECISION = "single"
     t_set = best(lambda: bpy.context.scene.frame_set(next(scrub_frames)), max(args.repeat, 10))
+    # a deforming base (an animated shape key): the scrub reads the evaluated base per frame
+    ob.shape_key_add(name="Basis")
+    kb = ob.shape_key_add(name="Bulge", from_mix=False)
+    kb.data.foreach_set("co", (1.1 * mesh.V).astype(np.float32).ravel())
+    for f, v in ((1, 0.0), (50, 1.0)):
+        kb.value = v
+        kb.keyframe_insert("value", frame=f)
+    dg = bpy.context.evaluated_depsgraph_get()
+    t_deform = best(lambda: scrub.show_frame(ob, next(scrub_frames), dg),
+                    max(args.repeat, 10))
+    ob.shape_key_clear()
     ob.cwf.preview_animation = False
     # a designed keyframe follows its sources: one source on the bunny, keyframe 0 active
     api.add_source(ob, tuple(mesh.V[100]), (1.0, 0.0, 0.0), wavelength=0.02,
@@ -130,7 +143,10 @@ def main(argv=None):
           f"({t_scrub_d / t_core:5.2f} x baseline)")
     print(f"  scrub: frame_set (handler + depsgraph): {t_set:8.4f} s   "
           f"({t_set / t_core:5.2f} x baseline)")
-    print(f"  scrub target <= 0.030 s per frame: {'met' if t_scrub <= 0.030 else 'NOT met'}")
+    print(f"  scrub: one frame, deforming base  : {t_deform:8.4f} s   "
+          f"({t_deform / t_core:5.2f} x baseline)")
+    print(f"  scrub target <= 0.030 s per frame: "
+          f"{'met' if max(t_scrub, t_deform) <= 0.030 else 'NOT met'}")
     print(f"  target < 0.2 s after the first build: "
           f"{'met' if max(t_stored, t_live, t_design) < 0.2 else 'NOT met'}")
     return 0

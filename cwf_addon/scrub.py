@@ -4,11 +4,12 @@ After a solve (``cwf.preview_solve``, a draft with Solve Every N Frames and fewe
 a bake) the interpolated frames are kept in memory (:func:`cwf_addon.segments.scrub_data`).
 A ``frame_change_post`` handler then writes frame f's wrinkles onto the preview object
 ``<name>_cwf_preview``: the CWF upsampling of ω(f), a(f)·z̃(f) (cached Upsampler) and the
-displacement ``V_f + s·Re(z_f)·N_f`` on the rest surface (summed over the baked layers,
-each solved layer's frames are kept under :func:`cwf_addon.segments.layer_name`) — the bake's formula (upsampled in
-single precision), so frame f equals the bake's shape key f of a non-deforming base to
-float32 precision. Never a solve
-in the handler; objects without scrub data, or with ``preview_animation`` off, are skipped.
+bake's displacement ``X_f + Σ_l s_l·a_l·P_l(φ_l)·N_f`` summed over the baked layers (each
+solved layer's frames are kept under :func:`cwf_addon.segments.layer_name`), with each
+layer's profile at f, on the rest surface or — when the base deforms — on the fine surface
+of the evaluated base at f (:func:`_surface`). Upsampled in single precision, so frame f
+equals the bake's shape key f to float32 precision. Never a solve in the handler; objects
+without scrub data, or with ``preview_animation`` off, are skipped.
 
 The solve itself is a job (:func:`gather_solve` on the main thread, :func:`solve_job` in
 any thread) that the modal operator runs like the bake (progress, Esc).
@@ -27,13 +28,16 @@ PRECISION = "single"
 """Arithmetic of the scrub's upsampling (core.subdivision.Upsampler ``precision``)."""
 
 
-def show_frame(obj, frame):
+def show_frame(obj, frame, depsgraph=None):
     """Write ``frame``'s interpolated wrinkles onto the preview of ``obj``; returns the
-    preview object, or None when ``obj`` has no scrub data."""
-    from . import cache, layers, preview
+    preview object, or None when ``obj`` has no scrub data.
+
+    depsgraph : the evaluated depsgraph at ``frame`` (the handler's), or None for the
+    context's; read only when the base deforms (:func:`_surface`)."""
+    from . import cache, layers, preview, profile
     t0 = time.perf_counter()
     s = obj.cwf
-    parts = []          # (scrub data, displacement scale) of every baked layer solved
+    parts = []          # (scrub data, displacement scale, profile) of every baked layer solved
     try:
         order = layers.baked_layers(obj)
     except _core.CWFError:
@@ -42,26 +46,52 @@ def show_frame(obj, frame):
         layer = s.layers[li] if len(s.layers) else s.layer
         data = segments.scrub_data(segments.layer_name(obj, layer))
         if data is not None:
-            parts.append((data, float(layer.displacement_scale)))
+            with layers.active(obj, li):      # the layer's profile at this frame, as the bake
+                prof = profile.profile_at(obj, frame)
+            parts.append((data, float(layer.displacement_scale), prof))
     if not parts:
         return None
-    up = cache.upsampler(parts[0][0].mesh, s.levels)
+    mesh = parts[0][0].mesh
+    up = cache.upsampler(mesh, s.levels)
     # Single precision always: ~1.7x faster, within 4e-7 of the amplitude of the double
     # bake (below Blender's float32 positions); the preview is a viewport aid.
-    # Several layers: the sum of the layers' s·Re z' (issue 14), one layer as before.
+    # Several layers: the sum of the layers' s·a·P(φ) (issue 14), one layer as before.
     h = None
-    for data, scale in parts:
-        if data.mesh.fingerprint != parts[0][0].mesh.fingerprint:
+    for data, scale, prof in parts:
+        if data.mesh.fingerprint != mesh.fingerprint:
             continue                      # solved on another topology: the next solve fixes it
         omega, zfull = data.at(frame)
         r = up(omega, None, zfull, precision=PRECISION)
-        h = scale * r.z.real if h is None else h + scale * r.z.real
-    X = (np.asarray(up.V) + h[:, None] * np.asarray(up.N)).astype(np.float32)
+        hl = scale * (r.z.real if prof.is_sine else prof.height(r.z))   # a·P(φ); Sine: Re z'
+        h = hl if h is None else h + hl
+    X, N = _surface(obj, mesh, up, depsgraph)
+    X = (X + h[:, None] * N).astype(np.float32)
     ob = preview._ensure_object(obj, up)
     ob.data.vertices.foreach_set("co", X.ravel())
     ob.data.update()
     _last["seconds"] = time.perf_counter() - t0
     return ob
+
+
+def _surface(obj, mesh, up, depsgraph):
+    """(X, N) fine positions and unit normals the wrinkles displace: the rest surface, or,
+    when the base deforms (the bake's rule: Deforming Base 'ON', or 'AUTO' with shape keys or
+    deforming modifiers), the fine surface of the evaluated base at the depsgraph's frame —
+    the bake's ``X = S·P_f``, ``N = normals(X)`` (cwf_addon.bake)."""
+    from . import bridge, modifiers
+    mode = obj.cwf.deform
+    if mode == 'OFF' or (mode == 'AUTO' and not modifiers.is_deforming(obj)):
+        return np.asarray(up.V), np.asarray(up.N)
+    import bpy
+    dg = bpy.context.evaluated_depsgraph_get() if depsgraph is None else depsgraph
+    try:
+        P = bridge.evaluated_positions(obj, dg, bridge.wrinkle_info(obj, mesh).corner_vertex)
+    except _core.CWFError:
+        return np.asarray(up.V), np.asarray(up.N)   # the stack changes the mesh: the bake says
+    if P.shape != mesh.V.shape or np.array_equal(P, mesh.V):
+        return np.asarray(up.V), np.asarray(up.N)
+    X = up.fine_positions(P)
+    return X, up.fine_normals(X)
 
 
 def last_seconds():
@@ -79,8 +109,9 @@ def suspended():
         _last["suspended"] -= 1
 
 
-def on_frame_change(scene, *_args):
-    """frame_change_post: the animated previews follow the current frame."""
+def on_frame_change(scene, *args):
+    """frame_change_post(scene, depsgraph): the animated previews follow the current
+    frame."""
     import bpy
     if _last["suspended"]:
         return
@@ -90,7 +121,7 @@ def on_frame_change(scene, *_args):
         if s is None or not (s.show_preview and s.preview_animation):
             continue
         try:
-            show_frame(ob, scene.frame_current)
+            show_frame(ob, scene.frame_current, args[0] if args else None)
         except _core.CWFError:
             continue        # a handler never raises into Blender; the next solve fixes it
 

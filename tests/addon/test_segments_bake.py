@@ -193,6 +193,38 @@ def test_scrubbing_shows_the_bakes_frames(ext):
     assert np.array_equal(positions(prev), a)
 
 
+def test_scrubbing_follows_a_deforming_base_and_the_profile(ext):
+    """The scrubbed frame is the bake's on a base moved by an animated shape key, with a
+    sharp profile: the same fine surface S·P_f, its normals and a·P(φ)."""
+    ob, mesh = _scene(ext)
+    ob.shape_key_add(name="Basis")
+    kb = ob.shape_key_add(name="Stretch", from_mix=False)
+    co = mesh.V * np.array([1.3, 1.0, 0.8])
+    kb.data.foreach_set("co", co.astype(np.float32).ravel())
+    for f, v in ((FRAMES[0], 0.0), (FRAMES[-1], 1.0)):
+        kb.value = v
+        kb.keyframe_insert("value", frame=f)
+    ob.cwf.profile, ob.cwf.profile_sharpness = 'FOLD', 0.8
+    res, _ = _bake(ext, ob)
+    keys = _keys(res)
+    scene = bpy.context.scene
+    ext.cwf_addon.api.show_preview(ob, True)
+    ob.cwf.preview_animation = True
+    prev = ext.cwf_addon.preview.find_preview(ob)
+    rest = None
+    for f in (3, 7, 13):
+        scene.frame_set(f)
+        got, want = positions(prev), keys[f"frame_{f:04d}"]
+        assert np.abs(got - want).max() <= 1e-6 * max(1.0, float(np.abs(got).max())), f
+        rest = got if rest is None else rest
+    assert np.abs(positions(prev) - rest).max() > 0.05      # it moved with the shape key
+    ob.cwf.deform = 'OFF'                                   # the rest surface, as the bake
+    scene.frame_set(13)
+    res, _ = _bake(ext, ob)
+    assert np.abs(positions(prev) - _keys(res)["frame_0013"]).max() <= 1e-6 * max(
+        1.0, float(np.abs(positions(prev)).max()))
+
+
 def test_preview_solve_operator_reuses_the_cache(ext):
     ob, _ = _scene(ext)
     with ctx(ob):
