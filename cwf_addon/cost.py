@@ -19,9 +19,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from . import _core
 
 BYTES_PER_BAKED_VALUE = 20 + 12       # BakeResult arrays + Blender's shape-key copy
+BYTES_PER_LAYER_VALUE = 4 + 4 + 8     # each layer's amplitude, phase (float32), height (f64)
 SECONDS_PER_FINE_VERTEX_BUILD = 8e-6
 SECONDS_PER_FINE_VERTEX_FRAME = 1.1e-6
 SECONDS_PER_VERTEX_SOLVED_FRAME = 1.5e-4
@@ -94,17 +97,26 @@ def guide_frames(keyframe_frames, solve_every=1):
 
 
 def estimate_bake(n_vertices, levels, n_frames, n_solved, deforming=False):
-    """:class:`Estimate` of a bake: interpolation, upsampler, the baked frames."""
+    """:class:`Estimate` of a bake: interpolation, upsampler, the baked frames.
+
+    n_solved : int, or one int per baked wrinkle layer (issue 14). Layers are interpolated
+        one after the other (the peak is the largest layer's), each keeps its amplitudes,
+        phases and float64 heights of every baked frame until they are summed
+        (:data:`BYTES_PER_LAYER_VALUE`), and the times add up."""
     b = _core.core.budget
     n, k = int(n_vertices), int(n_frames)
+    solved = [int(x) for x in np.atleast_1d(n_solved)] or [0]
     nf = int(n * 4.0 ** int(levels))
-    mem = b.interpolate_bytes(n, n_solved, levels) if n_solved else b.upsample_bytes(n, levels)
+    mem = max(b.interpolate_bytes(n, m, levels) if m else b.upsample_bytes(n, levels)
+              for m in solved)
     mem += BYTES_PER_BAKED_VALUE * float(nf) * k
+    if len(solved) > 1:
+        mem += BYTES_PER_LAYER_VALUE * float(nf) * k * len(solved)
     if deforming:
         mem += 24.0 * n * k
-    t = (SECONDS_PER_VERTEX_SOLVED_FRAME * n * n_solved + SECONDS_PER_FINE_VERTEX_BUILD * nf
-         + SECONDS_PER_FINE_VERTEX_FRAME * nf * k)
-    return Estimate(n, nf, int(levels), k, int(n_solved), mem, t)
+    t = (SECONDS_PER_VERTEX_SOLVED_FRAME * n * sum(solved) + SECONDS_PER_FINE_VERTEX_BUILD * nf
+         + SECONDS_PER_FINE_VERTEX_FRAME * nf * k * len(solved))
+    return Estimate(n, nf, int(levels), k, sum(solved), mem, t)
 
 
 def estimate_preview(n_vertices, levels):
@@ -124,21 +136,37 @@ def estimate_object(obj, frames, levels=None, deform=None):
     base after its topology modifiers, e.g. Subdivision Surface), the mesh the bake
     upsamples, not ``len(obj.data.vertices)``. The add-on's bake (``bake.gather``), the
     Bake panel, the preview and the command line's preflight all use this one estimate.
+    Every baked wrinkle layer counts (:func:`estimate_bake`).
     """
-    from . import modifiers, regions
-    from .planners import plan_wrinkle_keyframes
+    from . import layers, modifiers
     s = obj.cwf
     levels = s.levels if levels is None else int(levels)
     try:
-        plan = plan_wrinkle_keyframes([(k.frame, k.kind) for k in s.keyframes],
-                                      regions.param_key_frames(obj))
-        kf = [p.frame for p in plan]
+        baked = layers.baked_layers(obj)
     except _core.CWFError:
-        kf = [k.frame for k in s.keyframes]
+        baked = [s.layer_index]                 # every layer muted: the bake refuses anyway
+    solved = []
+    for li in baked:
+        with layers.active(obj, li):
+            solved.append(solved_frames(_key_frames(obj), s.solve_every))
     deform = s.deform if deform is None else deform
     deforming = deform == 'ON' or (deform == 'AUTO' and modifiers.is_deforming(obj))
-    return estimate_bake(modifiers.wrinkle_counts(obj)[0], levels, len(frames),
-                         solved_frames(kf, s.solve_every), deforming)
+    return estimate_bake(modifiers.wrinkle_counts(obj)[0], levels, len(frames), solved,
+                         deforming)
+
+
+def _key_frames(obj):
+    """Frames of the acting layer's wrinkle keyframes as the bake plans them (Edit
+    keyframes at keyed region values included)."""
+    from . import regions
+    from .planners import plan_wrinkle_keyframes
+    s = obj.cwf
+    try:
+        plan = plan_wrinkle_keyframes([(k.frame, k.kind) for k in s.keyframes],
+                                      regions.param_key_frames(obj))
+        return [p.frame for p in plan]
+    except _core.CWFError:
+        return [k.frame for k in s.keyframes]
 
 
 def check(est, limit, what, advice=(ADVICE, BUDGET_ADVICE)):

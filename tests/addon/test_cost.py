@@ -38,6 +38,26 @@ def test_estimate_counts_the_wrinkle_mesh_not_the_base(ext):
     assert cost.estimate_object(ob, frames, 2).n_vertices == n_base
 
 
+def test_estimate_counts_every_baked_layer(ext):
+    """A second layer adds its solve time and its per-frame arrays; the peak of the
+    interpolation is the larger layer's; muting it gives the one-layer estimate back."""
+    ob, mesh = _subdivided_grid(ext, n=8, levels=1)
+    cost, api = ext.cwf_addon.cost, ext.cwf_addon.api
+    frames = np.arange(1, 61)
+    one = cost.estimate_object(ob, frames, 1)
+    api.add_layer(ob, "Fine")                          # active: the new layer
+    api.add_keyframe(ob, 1, plane_wave(ext, mesh, (30, 5, 0)))
+    api.add_keyframe(ob, 30, plane_wave(ext, mesh, (5, 30, 0)))
+    two = cost.estimate_object(ob, frames, 1)
+    nf, k = one.n_fine, 60
+    assert two.n_solved == one.n_solved + 30
+    assert two.bytes == pytest.approx(
+        one.bytes + cost.BYTES_PER_LAYER_VALUE * nf * k * 2, rel=1e-12)
+    assert two.seconds > one.seconds + cost.SECONDS_PER_FINE_VERTEX_FRAME * nf * k * 0.99
+    api.set_layer_mute(ob, api.find_layer(ob, "Fine"), True)
+    assert cost.estimate_object(ob, frames, 1).bytes == one.bytes
+
+
 def test_cli_preflight_refuses_with_the_wrinkle_mesh_estimate(ext, tmp_path, capsys):
     ob, mesh = _subdivided_grid(ext)
     cost = ext.cwf_addon.cost
