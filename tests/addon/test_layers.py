@@ -314,18 +314,32 @@ def _check_migrated(ext, ob, old, old_sources):
 
 def test_fixture_rebakes_bit_for_bit(ext, tmp_path):
     """A one-layer object bakes exactly as before layers: the re-bake of the migrated fixture
-    equals the bake stored in it by the pre-layer code (bpy 4.5), in bpy 4.5 and 5.3."""
+    with the solver settings of that code (the objective without the energy scale and the
+    exact Newton stops, both added in the same session as layers) equals the bake stored in
+    it by the pre-layer code (bpy 4.5), in bpy 4.5 and 5.3; with today's defaults (the
+    artist stop, resolution_scale) it stays within 1e-3 of the wrinkle displacement
+    (measured 3.9e-7 at most)."""
     copy = tmp_path / "prelayers.blend"          # the bake's cache goes beside the copy
     shutil.copy(FIXTURE, copy)
     bpy.ops.wm.open_mainfile(filepath=str(copy))
     ob = bpy.data.objects["Base"]
     stored = _coords(ob.cwf.result)
-    res, _ = ext.cwf_addon.api.bake_object(ob)
+    mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
+    before = {"resolution": False, "solver_options": None,
+              "ratios": ext.core.interpolation.resolution_ratios(mesh, (1000.0, 1000.0))}
+    res, _ = ext.cwf_addon.api.bake_object(ob, interp_options=before)
     again = _coords(res)
     assert (tmp_path / "cwf_cache").is_dir() and not (FIXTURE.parent / "cwf_cache").exists()
     assert list(again) == list(stored) and len(stored) == 7
     for key in stored:
         assert np.array_equal(again[key], stored[key]), key
+    res, _ = ext.cwf_addon.api.bake_object(ob)
+    now = _coords(res)
+    basis = next(iter(stored))                   # the rest fine surface
+    for key in stored:
+        if key.startswith("frame_"):
+            wrinkle = float(np.abs(stored[key] - stored[basis]).max())
+            assert np.abs(now[key] - stored[key]).max() <= 1e-3 * max(wrinkle, 1e-9), key
 
 
 # ------------------------------------------------------------------ CLI
