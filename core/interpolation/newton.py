@@ -24,6 +24,7 @@ import scipy.sparse as sp
 
 from ..errors import Cancelled, SolverError
 from ..linalg import Factor, _dot, _norm, pcg
+from .multilevel import AMGPreconditioner, amg_available
 from .options import NewtonOptions
 from .preconditioners import SpaceTimePreconditioner
 
@@ -46,6 +47,7 @@ class NewtonResult:
     history: list = field(default_factory=list)
     linear_iterations: int = 0
     block_vertices: int = -1
+    preconditioner: str = "spacetime"
 
 
 def _line_search(obj, hs, Z, f, gdx, dx, c1=0.2, min_alpha=1e-12, max_alpha=1.0,
@@ -196,7 +198,8 @@ def newton_pcg(obj, Z0, hs=None, options=None, *, active=None, progress=None,
     options : NewtonOptions or None (defaults)
     active : (n,) bool or vertex indices or None   vertices given the block factorisation
         in the preconditioner (None = all); the others get per-vertex time chains. Only
-        the preconditioner changes: every vertex stays a variable.
+        the preconditioner changes: every vertex stays a variable. Ignored by the 'amg'
+        preconditioner (``options.preconditioner``; the space-time one without pyamg).
     progress(fraction, message), should_cancel() : job callbacks, per iteration (cancel
         also inside CG); cancelling raises :class:`core.errors.Cancelled`
 
@@ -212,7 +215,11 @@ def newton_pcg(obj, Z0, hs=None, options=None, *, active=None, progress=None,
     t0 = time.perf_counter()
     hs = obj.hessian_structure() if hs is None else hs
     _check_finite(obj.energy(Z0), float(_norm(hs.to_vector(obj.gradient(Z0)))), 0)
-    prec = SpaceTimePreconditioner(obj, hs, active, Z=Z0, max_block_bytes=o.block_budget)
+    amg = o.preconditioner == "amg" and amg_available()
+    if amg:
+        prec = AMGPreconditioner(hs)
+    else:
+        prec = SpaceTimePreconditioner(obj, hs, active, Z=Z0, max_block_bytes=o.block_budget)
     block_vertices = int(prec.A.size)
     switched = False
     Z = Z0.copy()
@@ -234,7 +241,8 @@ def newton_pcg(obj, Z0, hs=None, options=None, *, active=None, progress=None,
         He = Hp = res = None                       # free last iteration's matrices first
         if not projected and not switched:
             switched = True
-            chains = o.exact_block is False or (o.exact_block is None and prec.time_dominated())
+            chains = not amg and (o.exact_block is False
+                                  or (o.exact_block is None and prec.time_dominated()))
             if chains and prec.A.size:
                 # exact phase: per-vertex time chains only (cheap to rebuild every iteration)
                 prec = None
@@ -322,4 +330,4 @@ def newton_pcg(obj, Z0, hs=None, options=None, *, active=None, progress=None,
             reason = "step too small"
             break
     return NewtonResult(Z, f, gn, it, reason, time.perf_counter() - t0, hist, total_cg,
-                        block_vertices)
+                        block_vertices, "amg" if amg else "spacetime")

@@ -9,7 +9,10 @@ import numpy as np
 
 from ..errors import CWFError
 
-__all__ = ["NewtonOptions", "FROZEN_WEIGHT"]
+__all__ = ["NewtonOptions", "FROZEN_WEIGHT", "PRECONDITIONERS"]
+
+PRECONDITIONERS = ("spacetime", "amg")
+"""Values of :attr:`NewtonOptions.preconditioner` (docs/solver_notes.md, "Multigrid")."""
 
 FROZEN_WEIGHT = 3.0
 """Default :attr:`NewtonOptions.frozen_weight` (docs/solver_notes.md, "The frozen weight")."""
@@ -47,6 +50,9 @@ class NewtonOptions:
         block_budget : float > 0    bytes allowed for the block factors (else chains everywhere)
         frozen_weight : float >= 0  (interpolate_keyframes) vertices with kinetic weight above it
                                     get time chains in the preconditioner
+        preconditioner : str        'spacetime' (frame blocks / time chains, the measured best
+                                    on this machine) or 'amg' (smoothed-aggregation multigrid,
+                                    :mod:`.multilevel`; needs pyamg, else 'spacetime' is used)
     """
     max_iter: int = 1000
     grad_tol: float = 1e-6
@@ -67,6 +73,7 @@ class NewtonOptions:
     exact_block: Optional[bool] = None
     block_budget: float = 512e6
     frozen_weight: float = FROZEN_WEIGHT
+    preconditioner: str = "spacetime"
 
     def __post_init__(self):
         for name in ("max_iter", "max_cg", "refresh", "exact_refresh"):
@@ -97,6 +104,10 @@ class NewtonOptions:
             v = getattr(self, name)
             if not (isinstance(v, bool) or (v is None and name == "exact_block")):
                 raise CWFError(f"solver_options.{name}: expected True or False, got {v!r}")
+
+        if self.preconditioner not in PRECONDITIONERS:
+            raise CWFError(f"solver_options.preconditioner: expected one of "
+                           f"{', '.join(PRECONDITIONERS)}, got {self.preconditioner!r}")
 
     @classmethod
     def from_mapping(cls, options):
