@@ -6,7 +6,9 @@
 Each case runs in its own process (peak memory is its own) and prints: vertices, frames,
 unknowns, wall seconds of the solve, Newton and CG iterations, CG per Newton, peak resident
 memory, seconds per vertex-frame (µs) and its ratio to the 500-vertex case of the same shape
-and frame count (the goal: ≤ 2 at 8k). Cases past ``--timeout`` are killed and marked.
+and frame count (the goal: ≤ 2 at 8k), and the 1-minute load average when the case ended (the
+machine is shared: seconds at load > 2 are inflated). Cases past ``--timeout`` are killed
+and marked.
 
 * bunny: the bunny edit (bench/interpolate.py) and its Loop ×1 / ×2 refinements (502, 2,002,
   8,002 vertices; keyframes upsampled with CWF Loop, region mapped by parent face), keyframes
@@ -23,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import resource
 import subprocess
 import sys
@@ -120,7 +123,7 @@ def run_case(shape, size, frames, preconditioner, balance, dump_dir):
     return {"shape": shape, "size": size, "vertices": int(mesh.n_vertices), "frames": frames,
             "unknowns": int(st["unknowns"]), "wall_s": wall, "newton": int(st["iterations"]),
             "cg": int(st["linear_iterations"]), "energy": float(st["energy"]),
-            "peak_mb": _peak_mb()}
+            "peak_mb": _peak_mb(), "load": os.getloadavg()[0]}
 
 
 def _spawn(args, timeout):
@@ -172,7 +175,7 @@ def main(argv=None):
     print(f"preconditioner {a.preconditioner or 'default'}, bunny balance {a.balance}; "
           f"{sys.executable} {' '.join(sys.argv)}")
     print(f"{'shape':6s} {'verts':>6s} {'frames':>6s} {'unknowns':>9s} {'s':>8s} {'Newton':>6s} "
-          f"{'CG':>6s} {'CG/N':>5s} {'peak MB':>8s} {'us/vf':>7s} {'/500':>6s}")
+          f"{'CG':>6s} {'CG/N':>5s} {'peak MB':>8s} {'us/vf':>7s} {'/500':>6s} {'load':>5s}")
     for shape in shapes:
         for f in frames:
             base = None
@@ -190,7 +193,7 @@ def main(argv=None):
                 print(f"{shape:6s} {r['vertices']:6d} {r['frames']:6d} {r['unknowns']:9d} "
                       f"{r['wall_s']:8.1f} {r['newton']:6d} {r['cg']:6d} "
                       f"{r['cg'] / max(r['newton'], 1):5.1f} {r['peak_mb']:8.0f} {per:7.2f} "
-                      f"{ratio}  E={r['energy']:.6f}", flush=True)
+                      f"{ratio} {r.get('load', float('nan')):5.1f}  E={r['energy']:.6f}", flush=True)
     return 0
 
 
