@@ -104,8 +104,7 @@ class NewtonOptions:
             v = getattr(self, name)
             if not (isinstance(v, bool) or (v is None and name == "exact_block")):
                 raise CWFError(f"solver_options.{name}: expected True or False, got {v!r}")
-
-        if self.preconditioner not in PRECONDITIONERS:
+        if not (isinstance(self.preconditioner, str) and self.preconditioner in PRECONDITIONERS):
             raise CWFError(f"solver_options.preconditioner: expected one of "
                            f"{', '.join(PRECONDITIONERS)}, got {self.preconditioner!r}")
 

@@ -133,3 +133,5 @@ def test_preconditioner_option_is_validated():
     with pytest.raises(CWFError, match="solver_options.preconditioner: expected one of "
                                        "spacetime, amg, got 'multigrid'"):
         NewtonOptions(preconditioner="multigrid")
+    with pytest.raises(CWFError, match=r"solver_options.preconditioner: .* got \['amg'\]"):
+        NewtonOptions.from_mapping({"preconditioner": ["amg"]})
