@@ -4,9 +4,10 @@
         [--preconditioner spacetime|amg|auto] [--timeout 900]
 
 Each case runs in its own process (peak memory is its own) and prints: vertices, frames,
-unknowns, wall seconds of the solve, Newton and CG iterations, CG per Newton, peak resident
+unknowns, wall and CPU seconds of the solve (CPU time is less inflated by the other
+sessions' load than wall time), Newton and CG iterations, CG per Newton, peak resident
 memory, seconds per vertex-frame (µs) and its ratio to the 500-vertex case of the same shape
-and frame count (the goal: ≤ 2 at 8k), and the 1-minute load average when the case ended (the
+and frame count (the goal: ≤ 2 at 8k), the same ratio in CPU time, and the 1-minute load average when the case ended (the
 machine is shared: seconds at load > 2 are inflated). Cases past ``--timeout`` are killed
 and marked.
 
@@ -43,6 +44,11 @@ DUMP_DIR = Path(tempfile.gettempdir()) / "cwf_scaling"
 
 def _peak_mb():
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def _cpu_s():
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
 
 
 def dump_sleeve(nu, nv, out, workdir):
@@ -115,13 +121,14 @@ def run_case(shape, size, frames, preconditioner, balance, dump_dir):
         mesh, kfs, region, ratios, resolution = _sleeve_problem(size, dump_dir)
     kfs = [replace(kfs[0], frame=0), replace(kfs[1], frame=frames - 1)]
     opts = {} if preconditioner is None else {"preconditioner": preconditioner}
-    t = time.perf_counter()
+    t, c = time.perf_counter(), _cpu_s()
     seq = interpolate_keyframes(mesh, kfs, region=region, ratios=ratios, resolution=resolution,
                                 solver_options=opts)
-    wall = time.perf_counter() - t
+    wall, cpu = time.perf_counter() - t, _cpu_s() - c
     st = seq.stats
     return {"shape": shape, "size": size, "vertices": int(mesh.n_vertices), "frames": frames,
-            "unknowns": int(st["unknowns"]), "wall_s": wall, "newton": int(st["iterations"]),
+            "unknowns": int(st["unknowns"]), "wall_s": wall, "cpu_s": cpu,
+            "newton": int(st["iterations"]),
             "cg": int(st["linear_iterations"]), "energy": float(st["energy"]),
             "peak_mb": _peak_mb(), "load": os.getloadavg()[0]}
 
@@ -174,11 +181,12 @@ def main(argv=None):
                 print(f"sleeve {SLEEVES[s][0]} x {SLEEVES[s][1]}: {r}", flush=True)
     print(f"preconditioner {a.preconditioner or 'default'}, bunny balance {a.balance}; "
           f"{sys.executable} {' '.join(sys.argv)}")
-    print(f"{'shape':6s} {'verts':>6s} {'frames':>6s} {'unknowns':>9s} {'s':>8s} {'Newton':>6s} "
-          f"{'CG':>6s} {'CG/N':>5s} {'peak MB':>8s} {'us/vf':>7s} {'/500':>6s} {'load':>5s}")
+    print(f"{'shape':6s} {'verts':>6s} {'frames':>6s} {'unknowns':>9s} {'s':>8s} {'cpu s':>8s} "
+          f"{'Newton':>6s} {'CG':>6s} {'CG/N':>5s} {'peak MB':>8s} {'us/vf':>7s} {'/500':>6s} {'cpu /500':>8s} "
+          f"{'load':>5s}")
     for shape in shapes:
         for f in frames:
-            base = None
+            base = cbase = None
             for s in sizes:
                 extra = ["--balance", a.balance, "--dump-dir", a.dump_dir]
                 if a.preconditioner:
@@ -188,12 +196,14 @@ def main(argv=None):
                     print(f"{shape:6s} size {s} frames {f}: {r['error']}", flush=True)
                     continue
                 per = r["wall_s"] / (r["vertices"] * r["frames"]) * 1e6
-                base = per if s == 0 else base
+                cper = r["cpu_s"] / (r["vertices"] * r["frames"]) * 1e6
+                base, cbase = (per, cper) if s == 0 else (base, cbase)
                 ratio = f"{per / base:6.2f}" if base else "     -"
+                cratio = f"{cper / cbase:8.2f}" if cbase else "       -"
                 print(f"{shape:6s} {r['vertices']:6d} {r['frames']:6d} {r['unknowns']:9d} "
-                      f"{r['wall_s']:8.1f} {r['newton']:6d} {r['cg']:6d} "
+                      f"{r['wall_s']:8.1f} {r['cpu_s']:8.1f} {r['newton']:6d} {r['cg']:6d} "
                       f"{r['cg'] / max(r['newton'], 1):5.1f} {r['peak_mb']:8.0f} {per:7.2f} "
-                      f"{ratio} {r.get('load', float('nan')):5.1f}  E={r['energy']:.6f}", flush=True)
+                      f"{ratio} {cratio} {r['load']:5.1f}  E={r['energy']:.6f}", flush=True)
     return 0
 
 
