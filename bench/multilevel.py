@@ -116,7 +116,8 @@ def main(argv=None):
                   f"{r['solve_s']:8.2f} {r['energy']:14.8f} {extra}{f10}", flush=True)
         b, m = rows["spacetime"], rows["amg"]
         print(f"{case:9s} amg/spacetime: Newton {m['newton'] / b['newton']:.2f}, CG "
-              f"{m['cg'] / b['cg']:.2f}, CG/N {(m['cg'] / m['newton']) / (b['cg'] / b['newton']):.2f}, "
+              f"{m['cg'] / b['cg']:.2f}, "
+              f"CG/N {(m['cg'] / m['newton']) / (b['cg'] / b['newton']):.2f}, "
               f"s/N {(m['solve_s'] / m['newton']) / (b['solve_s'] / b['newton']):.2f}, total "
               f"{m['solve_s'] / b['solve_s']:.2f}", flush=True)
     return 0

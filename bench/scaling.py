@@ -7,9 +7,9 @@ Each case runs in its own process (peak memory is its own) and prints: vertices,
 unknowns, wall and CPU seconds of the solve (CPU time is less inflated by the other
 sessions' load than wall time), Newton and CG iterations, CG per Newton, peak resident
 memory, seconds per vertex-frame (µs) and its ratio to the 500-vertex case of the same shape
-and frame count (the goal: ≤ 2 at 8k), the same ratio in CPU time, and the 1-minute load average when the case ended (the
-machine is shared: seconds at load > 2 are inflated). Cases past ``--timeout`` are killed
-and marked.
+and frame count (the goal: ≤ 2 at 8k), the same ratio in CPU time, and the 1-minute load
+average when the case ended (the machine is shared: seconds at load > 2 are inflated).
+Cases past ``--timeout`` are killed and marked.
 
 * bunny: the bunny edit (bench/interpolate.py) and its Loop ×1 / ×2 refinements (502, 2,002,
   8,002 vertices; keyframes upsampled with CWF Loop, region mapped by parent face), keyframes
@@ -182,7 +182,8 @@ def main(argv=None):
     print(f"preconditioner {a.preconditioner or 'default'}, bunny balance {a.balance}; "
           f"{sys.executable} {' '.join(sys.argv)}")
     print(f"{'shape':6s} {'verts':>6s} {'frames':>6s} {'unknowns':>9s} {'s':>8s} {'cpu s':>8s} "
-          f"{'Newton':>6s} {'CG':>6s} {'CG/N':>5s} {'peak MB':>8s} {'us/vf':>7s} {'/500':>6s} {'cpu /500':>8s} "
+          f"{'Newton':>6s} {'CG':>6s} {'CG/N':>5s} {'peak MB':>8s} {'us/vf':>7s} {'/500':>6s} "
+          f"{'cpu /500':>8s} "
           f"{'load':>5s}")
     for shape in shapes:
         for f in frames:

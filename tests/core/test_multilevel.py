@@ -84,8 +84,8 @@ def test_amg_cg_count_does_not_grow_with_refinement(discs):
         Z = track.linear_z()
         H = hs.matrix(Z, True)
         b = np.random.default_rng(lev).standard_normal(hs.N)
-        for prec, its in ((multilevel.AMGPreconditioner(hs), amg_its),
-                          (SpaceTimePreconditioner(obj, hs, np.zeros(hs.q, dtype=bool)), chain_its)):
+        chains = SpaceTimePreconditioner(obj, hs, np.zeros(hs.q, dtype=bool))
+        for prec, its in ((multilevel.AMGPreconditioner(hs), amg_its), (chains, chain_its)):
             prec.update(Z)
             res = pcg(H, b, rtol=1e-8, maxiter=2000, M=prec.aslinearoperator())
             assert res.converged
