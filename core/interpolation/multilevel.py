@@ -56,7 +56,8 @@ class AMGPreconditioner:
     The near-null space given to the aggregation is the pair of constant fields (1, 0) and
     (0, 1) per vertex and frame (real and imaginary parts of z̃): the Knöppel term's
     near-kernel is z̃ parallel along ω, which the smoothed prolongator recovers locally; the
-    transported-phase pair (z̃/|z̃|, i·z̃/|z̃|) gave the same CG counts (docs/solver_notes.md).
+    current field's directions (z̃/|z̃|, i·z̃/|z̃|) gave the same CG counts
+    (docs/solver_notes.md).
     """
 
     def __init__(self, hs, *, theta=0.0, max_coarse=500):
