@@ -19,6 +19,8 @@ within the core readers' bounds (``core.io.MAX_OMEGA``, ``MAX_AMPLITUDE``; ampli
 """
 from __future__ import annotations
 
+import re
+
 import numpy as np
 
 from . import _core, bridge
@@ -52,7 +54,18 @@ def _resolve(obj, keyframe):
 
 
 def _describe(item):
-    return f"keyframe at frame {item.frame}"
+    """'keyframe at frame 10', with its layer named when the object has several
+    ("layer 'Fine' keyframe at frame 10")."""
+    text = f"keyframe at frame {item.frame}"
+    try:
+        layers = item.id_data.cwf.layers
+        m = _LAYER_PATH.match(item.path_from_id()) if len(layers) > 1 else None
+    except (AttributeError, ValueError, RuntimeError):
+        return text
+    return f"layer '{layers[int(m.group(1))].name}' {text}" if m else text
+
+
+_LAYER_PATH = re.compile(r"cwf\.layers\[(\d+)\]")
 
 
 def check_topology(obj, item, mesh):

@@ -342,6 +342,20 @@ def test_fixture_rebakes_bit_for_bit(ext, tmp_path):
             assert np.abs(now[key] - stored[key]).max() <= 1e-3 * max(wrinkle, 1e-9), key
 
 
+def test_a_damaged_keyframe_names_its_layer(ext):
+    ob = _two_layers(ext)
+    item = ob.cwf.layers[1].keyframes[0]
+    a = np.array(item["_omega"])
+    a[3] = np.nan
+    del item["_omega"]
+    item["_omega"] = a
+    with pytest.raises(ext.core.CWFError,
+                       match=r"layer 'Fine' keyframe at frame 2: array _omega: value nan at "
+                             r"index 3"):
+        ext.cwf_addon.api.bake_object(ob)
+    assert ob.cwf.result is None
+
+
 # ------------------------------------------------------------------ CLI
 def test_cli_bakes_all_or_the_named_layers(ext, tmp_path):
     ob = _two_layers(ext)
