@@ -343,6 +343,8 @@ def gather(obj, scene=None, frames=None, levels=None, pc2_path=None, use_pc2=Non
     use_pc2 = s.use_pc2 if use_pc2 is None else bool(use_pc2)
     if pc2_path is not None:
         use_pc2 = True
+    if not use_pc2:
+        cost.check_shape_keys(len(fr), f"object '{obj.name}'")
     path = None
     if use_pc2:
         path = bpy.path.abspath(pc2_path if pc2_path is not None else s.pc2_path)

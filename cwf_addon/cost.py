@@ -169,6 +169,21 @@ def _key_frames(obj):
         return [k.frame for k in s.keyframes]
 
 
+MAX_SHAPE_KEY_FRAMES = 100_000
+"""Most frames a bake writes as shape keys. Blender's ``shape_key_add`` costs time linear in
+the keys already there (0.016 ms per key at 1,000 keys, 0.17 ms at 8,000), so a million
+frames would take hours in key creation alone; PC2 (a Mesh Cache file) is linear."""
+
+
+def check_shape_keys(n_frames, what):
+    """Refuse a shape-key bake of more than :data:`MAX_SHAPE_KEY_FRAMES` frames."""
+    if int(n_frames) > MAX_SHAPE_KEY_FRAMES:
+        raise _core.core.budget.BudgetError(
+            f"{what}: {int(n_frames)} frames as shape keys is more than "
+            f"{MAX_SHAPE_KEY_FRAMES} (Blender slows down with every shape key added): bake a "
+            f"shorter frame range, or turn on PC2 Cache")
+
+
 def check(est, limit, what, advice=(ADVICE, BUDGET_ADVICE)):
     """Raise ``core.budget.BudgetError`` if ``est`` needs more than ``limit`` bytes; the
     one-line message gives the sizes, the estimate and what to lower.

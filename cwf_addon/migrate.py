@@ -27,9 +27,18 @@ def _layer_settings():
     return LAYER_SETTINGS
 
 
+_COLLECTIONS = ("sources", "regions", "keyframes")
+
+
 def move_into_layer(settings):
     """Move the pre-layer ID properties of one ``CWFObjectSettings`` into its first layer
-    (created if missing; an existing value in the layer wins). Returns the names moved."""
+    (created if missing). Returns the names moved.
+
+    This version never writes those names on the object (its settings live in the layers),
+    so a number found there in a file that already has layers was written raw by a script
+    (``ob.cwf["displacement_scale"] = 2``) after the layer: it wins over the layer's value,
+    and the bake's checks see it. Collections (sources, regions, keyframes) found there
+    never replace the layer's."""
     from . import layers
     keys = set(settings.keys())
     old = [k for k in _layer_settings() if k in keys]
@@ -40,7 +49,7 @@ def move_into_layer(settings):
     first = settings.layers[0]
     have = set(first.keys())
     for k in old:
-        if k not in have:
+        if k not in have or k not in _COLLECTIONS:
             first[k] = settings[k]        # a deep copy (groups, arrays, ID pointers)
         del settings[k]
     return old

@@ -101,3 +101,19 @@ def test_bake_data_preflight_refuses_before_reading_arrays(ext, tmp_path, capsys
     assert str(BUNNY / "data.json") in err[0] and "more than the memory budget 1.0 MB" in err[0]
     assert "--levels" in err[0] and not out.exists()
     assert not hasattr(ext.cwf_addon.bake_checks, "bake_bytes")
+
+
+def test_too_many_shape_keys_are_refused_before_any_work(ext):
+    """Blender's shape-key creation slows down with every key (hours for a million): a
+    shape-key bake above MAX_SHAPE_KEY_FRAMES is refused before anything is computed or
+    written, naming PC2; at the limit it is not refused by this rule."""
+    ob, mesh = _subdivided_grid(ext, n=4, levels=0)
+    cost = ext.cwf_addon.cost
+    n = cost.MAX_SHAPE_KEY_FRAMES + 1
+    bpy.context.scene.frame_start, bpy.context.scene.frame_end = 1, n
+    with pytest.raises(ext.core.budget.BudgetError,
+                       match=rf"object '{ob.name}': {n} frames as shape keys is more than "
+                             rf"{n - 1} .*PC2 Cache"):
+        ext.cwf_addon.api.bake_object(ob, levels=0, max_memory=1e15)
+    assert ob.cwf.result is None and ob.data.shape_keys is None
+    cost.check_shape_keys(n - 1, "x")

@@ -342,6 +342,30 @@ def test_fixture_rebakes_bit_for_bit(ext, tmp_path):
             assert np.abs(now[key] - stored[key]).max() <= 1e-3 * max(wrinkle, 1e-9), key
 
 
+def test_a_raw_object_setting_in_a_layered_file_wins_over_the_first_layer(ext, tmp_path):
+    """This version never writes ``ob.cwf["displacement_scale"]``; a value written there by
+    a script (or a damaged file) is the newest one: on load it becomes layer 0's, and a bad
+    one is refused by the bake. A stray collection never replaces the layer's."""
+    ob = _two_layers(ext)
+    name, n_keys = ob.name, len(ob.cwf.layers[0].keyframes)
+    ob.cwf.layers[0].displacement_scale = 1.5
+    ob.cwf["displacement_scale"] = 2.5
+    ob.cwf["keyframes"] = []
+    path = tmp_path / "raw.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    bpy.ops.wm.open_mainfile(filepath=str(path))
+    ob = bpy.data.objects[name]
+    assert ob.cwf.layers[0].displacement_scale == 2.5
+    assert "displacement_scale" not in ob.cwf.keys() and "keyframes" not in ob.cwf.keys()
+    assert len(ob.cwf.layers[0].keyframes) == n_keys
+    ob.cwf["displacement_scale"] = float("nan")
+    bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    bpy.ops.wm.open_mainfile(filepath=str(path))
+    ob = bpy.data.objects[name]
+    with pytest.raises(ext.core.CWFError, match="displacement scale"):
+        ext.cwf_addon.api.bake_object(ob)
+
+
 def test_a_damaged_keyframe_names_its_layer(ext):
     ob = _two_layers(ext)
     item = ob.cwf.layers[1].keyframes[0]
