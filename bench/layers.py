@@ -39,16 +39,9 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tools"))
 
-
-def grid(n, size=2.0):
-    x = np.linspace(-size / 2, size / 2, n + 1)
-    X, Y = np.meshgrid(x, x, indexing="xy")
-    V = np.stack([X.ravel(), Y.ravel(), np.zeros(X.size)], 1)
-    idx = np.arange((n + 1) ** 2).reshape(n + 1, n + 1)
-    a, b = idx[:-1, :-1].ravel(), idx[:-1, 1:].ravel()
-    c, d = idx[1:, 1:].ravel(), idx[1:, :-1].ravel()
-    return V, np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)]).astype(np.int64)
+from gallery import grid  # noqa: E402  (the gallery's layer patch)
 
 
 def _turned(k, deg):
@@ -65,7 +58,7 @@ def _wave(core, mesh, k, amp):
 def scene(core, bake, n, levels, n_frames):
     """(one-layer BakeInput, two-layer BakeInput) of the same scene."""
     from core.profiles import Profile
-    V, F = grid(n)
+    V, F = grid(n, 2.0)
     mesh = core.TriMesh(V, F)
     last = n_frames - 1
     broad = np.array([2 * np.pi * 1.5 / 2.0, 0.0, 0.0])
