@@ -170,19 +170,28 @@ def test_resolution_ratios_default_on_and_off_for_reference_data(ext):
     assert st["segments"][0]["ratios"] == [1000.0, 1000.0]
 
 
-def test_scrubbing_shows_the_bakes_frames(ext):
-    ob, _ = _scene(ext)
-    res, _ = _bake(ext, ob)
-    keys = _keys(res)
-    scene = bpy.context.scene
+def _scrub_equals_bake(ext, ob, frames):
+    """Bake ``ob``, turn on its animated preview, scrub to each of ``frames`` and assert the
+    preview equals the bake's shape key of that frame (float32, 1e-6 relative); returns the
+    preview object and its positions at the last frame."""
+    keys = _keys(_bake(ext, ob)[0])
     ext.cwf_addon.api.show_preview(ob, True)
     ob.cwf.preview_animation = True
     prev = ext.cwf_addon.preview.find_preview(ob)
-    for f in (3, 7, 11, 13):
-        scene.frame_set(f)
+    first = None
+    for f in frames:
+        bpy.context.scene.frame_set(f)
         got = positions(prev)
         assert np.abs(got - keys[f"frame_{f:04d}"]).max() <= 1e-6 * max(
             1.0, float(np.abs(got).max())), f
+        first = got.copy() if first is None else first
+    return prev, first
+
+
+def test_scrubbing_shows_the_bakes_frames(ext):
+    ob, _ = _scene(ext)
+    prev, _ = _scrub_equals_bake(ext, ob, (3, 7, 11, 13))
+    scene = bpy.context.scene
     scene.frame_set(3)
     a = positions(prev).copy()
     with ext.cwf_addon.scrub.suspended():        # the bake's sampling of a deforming base
@@ -205,24 +214,10 @@ def test_scrubbing_follows_a_deforming_base_and_the_profile(ext):
         kb.value = v
         kb.keyframe_insert("value", frame=f)
     ob.cwf.profile, ob.cwf.profile_sharpness = 'FOLD', 0.8
-    res, _ = _bake(ext, ob)
-    keys = _keys(res)
-    scene = bpy.context.scene
-    ext.cwf_addon.api.show_preview(ob, True)
-    ob.cwf.preview_animation = True
-    prev = ext.cwf_addon.preview.find_preview(ob)
-    rest = None
-    for f in (3, 7, 13):
-        scene.frame_set(f)
-        got, want = positions(prev), keys[f"frame_{f:04d}"]
-        assert np.abs(got - want).max() <= 1e-6 * max(1.0, float(np.abs(got).max())), f
-        rest = got if rest is None else rest
-    assert np.abs(positions(prev) - rest).max() > 0.05      # it moved with the shape key
+    prev, at3 = _scrub_equals_bake(ext, ob, (3, 7, 13))
+    assert np.abs(positions(prev) - at3).max() > 0.05      # it moved with the shape key
     ob.cwf.deform = 'OFF'                                   # the rest surface, as the bake
-    scene.frame_set(13)
-    res, _ = _bake(ext, ob)
-    assert np.abs(positions(prev) - _keys(res)["frame_0013"]).max() <= 1e-6 * max(
-        1.0, float(np.abs(positions(prev)).max()))
+    _scrub_equals_bake(ext, ob, (13,))
 
 
 def test_preview_solve_operator_reuses_the_cache(ext):
