@@ -30,7 +30,8 @@ from ..regions import labels_from_reference
 from .omega_interp import KeyframeTrack
 from .parallel import solve_segments
 from .segment_cache import SegmentCache
-from .segments import METHODS, SegmentSolution, _labels, _options, segment_key
+from .segments import (METHODS, SegmentSolution, _labels, _options, segment_key,
+                       zero_segment_kind)
 from .weights import kinetic_vertex_weights
 
 __all__ = ["Sequence", "interpolate_keyframes", "interpolate_reference", "segment_tasks",
@@ -235,6 +236,7 @@ def interpolate_keyframes(mesh, keyframes, *, region=None, ratios=(1000.0, 1000.
     amps = track.amplitudes()
     kno = track.knoppel_omega()
     omega = track.opt_omega(kno)
+    _hold_wrinkled_omega(track, kfs, omega)
     ref = track.ref_omega                       # computed on first access (Sequence)
     stats = {"method": method, "frames": int(track.n_frames), "keyframes": frames.tolist()}
     stats.update(_sum_stats([r.stats for r in sols]))
@@ -245,6 +247,17 @@ def interpolate_keyframes(mesh, keyframes, *, region=None, ratios=(1000.0, 1000.
     if progress is not None:
         progress(1.0, f"interpolated {track.n_frames} frames")
     return Sequence(track.all_frames.copy(), omega, amps, Z, ref, stats)
+
+
+def _hold_wrinkled_omega(track, kfs, omega):
+    """On a segment from or to a keyframe without wrinkles, every inner frame takes the
+    wrinkled keyframe's ω (the wrinkles grow in or fade out in place; a zero keyframe's own
+    ω is arbitrary). ``omega`` (K, e) is changed in place."""
+    for s in range(len(kfs) - 1):
+        kind = zero_segment_kind(kfs[s], kfs[s + 1])
+        if kind in ("grow", "fade"):
+            sel = (track.segment == s) & ~track.is_key
+            omega[sel] = kfs[s + 1 if kind == "grow" else s].cwf.omega
 
 
 _SUMMED = ("energy_initial", "energy", "iterations", "linear_iterations", "solve_seconds",

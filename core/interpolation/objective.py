@@ -126,8 +126,10 @@ class SpaceTimeObjective:
                 g_bd[s] = 0.5 * (fk[s] ** 2 + fk[s + 1] ** 2)
         if np.any(g_ave <= 0):
             s = int(np.flatnonzero(g_ave <= 0)[0])
-            raise CWFError(f"keyframes: segment {s} has zero a|ω|² on the active region "
-                           f"(no wrinkles to interpolate)")
+            raise CWFError(f"keyframes at frames {kf[s]} and {kf[s + 1]}: no wave on the "
+                           f"edited region in either (a|ω|² = 0 there: amplitude or "
+                           f"frequency 0), nothing to interpolate; give one of them "
+                           f"wrinkles or a wavelength")
         self.g_ave, self.g_bd = g_ave, g_bd
         iseg = seg[:-1]                                            # interval i→i+1 in segment
         with np.errstate(over="ignore", invalid="ignore"):

@@ -33,7 +33,7 @@ from .resolution import resolution_ratios, resolution_scale
 from .weights import kinetic_vertex_weights
 
 __all__ = ["solve_segment", "segment_key", "changed_region_labels", "SegmentSolution",
-           "SEGMENT_KEY_VERSION", "METHODS"]
+           "SEGMENT_KEY_VERSION", "METHODS", "is_zero_keyframe", "zero_segment_kind"]
 
 METHODS = ("cwf", "linear", "knoppel")
 SEGMENT_KEY_VERSION = b"cwf-segment-v2"   # v2: resolution=True scales the energy
@@ -123,6 +123,11 @@ def solve_segment(mesh, kf_a, kf_b, *, region=None, ratios=(1000.0, 1000.0), met
     track = _segment_track(mesh, kf_a, kf_b)
     K = track.n_frames
     stats = {"method": method, "frames": int(K), "keyframes": [kf_a.frame, kf_b.frame]}
+    kind = zero_segment_kind(kf_a, kf_b)
+    if kind is not None:
+        stats.update(zero_keyframes=kind, iterations=0, linear_iterations=0)
+        stats["seconds"] = time.perf_counter() - t0
+        return SegmentSolution(track.all_frames, zero_segment_z(track, kind), stats)
     if method == "linear":
         Z = track.linear_z()
     elif method == "knoppel":
@@ -194,6 +199,36 @@ def _knoppel_frames(mesh, track, progress, should_cancel):
         Z[i] = unit_phase(solver.solve(omega[i], amps[i]))
         if progress is not None:
             progress((k + 1) / inner.size, f"stripe solve frame {track.all_frames[i]}")
+    return Z
+
+
+# ------------------------------------------------------------------ zero keyframes
+def is_zero_keyframe(kf):
+    """True when the keyframe has no wrinkles: its amplitude is 0 at every vertex."""
+    return not np.any(np.asarray(kf.cwf.amp))
+
+
+def zero_segment_kind(kf_a, kf_b):
+    """'rest' (both keyframes without wrinkles), 'grow' (the first without), 'fade' (the
+    second without) or None (both wrinkled: the space-time solve)."""
+    za, zb = is_zero_keyframe(kf_a), is_zero_keyframe(kf_b)
+    if za and zb:
+        return "rest"
+    return "grow" if za else ("fade" if zb else None)
+
+
+def zero_segment_z(track, kind):
+    """(K_s, n) z̃ of a segment with a zero keyframe, nothing solved.
+
+    a(t) is linear, so it is exactly 0 on a 'rest' segment (z̃ blended linearly: nothing
+    moves) and grows from / fades to 0 on 'grow' / 'fade' ones, where every inner frame
+    keeps the wrinkled keyframe's z̃ (its phase, with its ω: the wrinkles grow in place).
+    The keyframe rows hold the keyframes' own z̃."""
+    if kind == "rest":
+        return track.linear_z()
+    src = track.z[1] if kind == "grow" else track.z[0]
+    Z = np.repeat(src[None, :], track.n_frames, axis=0)
+    Z[0], Z[-1] = track.z[0], track.z[1]
     return Z
 
 
