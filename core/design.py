@@ -172,7 +172,10 @@ def source_regions(mesh, vertices, radii, distance_solver=None, return_vertices=
             vs = np.zeros(n, dtype=bool)
             vs[mesh.F[f].ravel()] = True
         else:
-            vs = distance_solver.compute_distance(int(v)) <= -r
+            # the heat-method distance on another island is an arbitrary constant: a
+            # source reaches only its own connected component
+            vs = ((distance_solver.compute_distance(int(v)) <= -r)
+                  & (mesh.components == mesh.components[v]))
             vs[v] = True
             f = np.any(vs[mesh.F], axis=1)
         faces.append(f)
@@ -183,6 +186,11 @@ def source_regions(mesh, vertices, radii, distance_solver=None, return_vertices=
 FALLOFF = 0.1
 """Amplitude fall-off length at the rim of a source's region, as a fraction of its radius
 (scaled data term of :func:`amplitude_from_sources`)."""
+
+
+CURL_CAP = 0.5
+"""Largest curl weight of the amplitude solve, as a fraction of the sources' data weight at
+a vertex (:func:`amplitude_from_sources`)."""
 
 
 def amplitude_from_sources(mesh, omega, regions, values, s_coef=1.0, area_scaled=True,
@@ -201,7 +209,8 @@ def amplitude_from_sources(mesh, omega, regions, values, s_coef=1.0, area_scaled
         region to c_s within a fall-off length ℓ = FALLOFF · R_s of the rim
         (ℓ = √(s_coef/μ) for −½s_coef·aᵀLa + ½μΣA_j(a_j − c)², Dirichlet vs data): the
         result depends neither on the scene scale nor on the mesh resolution, and inside
-        0.8 R_s it is ≥ (1 − e⁻²) c_s up to the curl term. False: the literal B.9 weights A_j;
+        0.8 R_s it is ≥ (1 − e⁻²) c_s up to the curl term (capped: :data:`CURL_CAP`).
+        False: the literal B.9 weights A_j;
         the cot Dirichlet term is scale-free in 2D while A_j scales with h², so on fine or
         small meshes the amplitude stays far below c_s (**[ours≠ref]**, unverified
         reference behaviour).
@@ -239,6 +248,11 @@ def amplitude_from_sources(mesh, omega, regions, values, s_coef=1.0, area_scaled
         infl |= vs
     curl = mesh.d1 @ omega
     diag = np.bincount(mesh.F.ravel(), np.repeat(curl ** 2 / 6.0, 3), minlength=n)
+    # The curl term lowers a where ω is not closed (B.9); where a source asks for an
+    # amplitude it is capped at CURL_CAP × the data weight, so that a non-closed ω (long
+    # thin faces against the wavelength, an n-gon letter) keeps ≥ c/(1 + CURL_CAP) of it
+    # away from the rim instead of being eaten; z̃'s own fall-off marks the singularities.
+    diag = np.where(data_w > 0, np.minimum(diag, CURL_CAP * data_w), diag)
     H = (-s_coef * mesh.cotan_laplacian + sp.diags(diag + data_w)).tocsc()
     fi = np.flatnonzero(infl)
     amp = np.zeros(n)
