@@ -10,8 +10,9 @@ counts too). :func:`limit_inward` keeps the displaced points outside a collider.
 
 Both limit by a per-vertex factor c ∈ [0, 1] (``h ← c·h``): c is lowered at the vertices of
 the offending triangles and spread over a few rings by min-preserving smoothing
-(``c ← min(c, ½(c + mean of the neighbours' c))``), so the displacement fades into the limit
-instead of stopping at a visible clamp line. Where nothing needs limiting the input heights
+(``c ← min(c, min of the neighbours' c + δ)``, a ramp over ``spread`` rings), so the displacement fades into the limit
+instead of stopping at a visible clamp line (neighbouring factors differ by at most
+1/(spread + 1)). Where nothing needs limiting the input heights
 are returned unchanged (the same array: bit-identical).
 """
 from __future__ import annotations
@@ -106,7 +107,7 @@ class FoldoverLimiter:
     max_iter : int      rounds before the remaining flipped triangles are left undisplaced
     """
 
-    def __init__(self, F, n, threshold=FLIP_THRESHOLD, spread=3, max_iter=30):
+    def __init__(self, F, n, threshold=FLIP_THRESHOLD, spread=4, max_iter=30):
         self.F = np.ascontiguousarray(F, dtype=np.int64)
         self.n = int(n)
         self.threshold = float(threshold)
@@ -123,11 +124,22 @@ class FoldoverLimiter:
         self.adjacency = A
 
     def smooth_min(self, c, steps=None):
-        """Min-preserving spread of a factor: ``c ← min(c, ½(c + mean_nbr c))`` ``steps``
-        times (never raises a value, lowers the rings around a low one)."""
-        for _ in range(self.spread if steps is None else steps):
-            c = np.minimum(c, 0.5 * (c + self.mean @ c))
-        return c
+        """Min-preserving spread of a factor over ``steps`` rings: ``c ← min(c, min_nbr c + δ)``
+        with δ = 1/(steps + 1), ``steps + 1`` times (a ramp: neighbours differ by at most δ),
+        then once ``c ← min(c, ½(c + mean_nbr c))`` (rounds the ramp's kinks). Never raises
+        a value."""
+        steps = self.spread if steps is None else int(steps)
+        if steps <= 0:
+            return c
+        delta = 1.0 / (steps + 1)
+        A = self.adjacency
+        rows = np.diff(A.indptr) > 0
+        starts = A.indptr[:-1][rows]
+        for _ in range(steps + 1):
+            nb = np.ones_like(c)
+            nb[rows] = np.minimum.reduceat(c[A.indices], starts)
+            c = np.minimum(c, nb + delta)
+        return np.minimum(c, 0.5 * (c + self.mean @ c))
 
     def regions(self, mask):
         """Connected patches (edges of the triangulation) of the vertices in ``mask``."""
@@ -198,7 +210,7 @@ def _face_scale(V, F, N, H, n0, flip, threshold):
     return np.clip(0.9 * np.where(np.isfinite(t), t, 0.5), 0.05, 0.9)
 
 
-def limit_heights(V, F, N, h, threshold=FLIP_THRESHOLD, spread=3, max_iter=30):
+def limit_heights(V, F, N, h, threshold=FLIP_THRESHOLD, spread=4, max_iter=30):
     """One-off :meth:`FoldoverLimiter.limit`: ``(h_limited (n,), LimitInfo)``.
 
     Parameters
@@ -216,7 +228,7 @@ def limit_heights(V, F, N, h, threshold=FLIP_THRESHOLD, spread=3, max_iter=30):
     return FoldoverLimiter(F, V.shape[0], threshold, spread, max_iter).limit(V, N, h)
 
 
-def limit_inward(X, N, h, collider=None, *, normals=None, sdf=None, margin=0.0, spread=3,
+def limit_inward(X, N, h, collider=None, *, normals=None, sdf=None, margin=0.0, spread=4,
                  limiter=None):
     """Keep ``X + h·N`` outside a collider: ``(h_limited (n,), LimitInfo)``.
 
