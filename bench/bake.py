@@ -34,7 +34,8 @@ def run_one(mode, frames, levels, workdir):
     import numpy as np
     import bpy  # noqa: F401
     import cwf_addon
-    from cwf_addon import api, bake, cache
+    from cwf_addon import api
+    from cwf_addon.bake import bake, cache
     import core
 
     cwf_addon.register(cli=False)
@@ -42,7 +43,7 @@ def run_one(mode, frames, levels, workdir):
     t_import = time.perf_counter()
     ref = core.io.load_reference(DATA / "data.json")
     ob = api.object_from_arrays("bunny", ref.V, ref.F)
-    mesh = cwf_addon.bridge.mesh_to_trimesh(ob)
+    mesh = cwf_addon.mesh.bridge.mesh_to_trimesh(ob)
     kf = core.cwf.CWF.from_full_z(mesh, ref.omega0, ref.z0)
     api.add_keyframe(ob, 1, kf, mesh=mesh)
     ob.cwf.displacement_scale = 1.0
@@ -81,7 +82,8 @@ def run_pipeline(workdir):
     os.environ.setdefault("BLENDER_USER_RESOURCES", str(Path(workdir) / "user"))
     import bpy  # noqa: F401
     import cwf_addon
-    from cwf_addon import api, bake
+    from cwf_addon import api
+    from cwf_addon.bake import bake
 
     cwf_addon.register(cli=False)
     bpy.ops.wm.read_homefile(use_empty=True)

@@ -58,7 +58,7 @@ def micro(nu, nv, repeat):
     from core.interpolation.omega_interp import KeyframeTrack
     from core.mesh import TriMesh
     from core.subdivision import Upsampler, vertex_normals
-    from cwf_addon.bake import BakeResult, check_result
+    from cwf_addon.bake.bake import BakeResult, check_result
     V, Q = cylinder_arrays(nu, nv)
     mesh = TriMesh(V, np.concatenate([Q[:, [0, 1, 2]], Q[:, [0, 2, 3]]]))
     up = Upsampler(mesh, 2)
@@ -115,12 +115,12 @@ def main(argv=None):
     bpy.ops.wm.open_mainfile(filepath=str(blend))
     steps = {}
     for name in ("gather", "compute", "write"):
-        _timed(addon.bake, name, steps)
+        _timed(addon.bake.bake, name, steps)
     results = []
-    compute = addon.bake.compute
-    addon.bake.compute = lambda *a, **k: results.append(compute(*a, **k)) or results[-1]
+    compute = addon.bake.bake.compute
+    addon.bake.bake.compute = lambda *a, **k: results.append(compute(*a, **k)) or results[-1]
     sub, interp_mod = core.subdivision, core.interpolation.interpolate
-    new = {"normals": sub.vertex_normals, "check": addon.bake.check_result,
+    new = {"normals": sub.vertex_normals, "check": addon.bake.bake.check_result,
            "interp": interp_mod.interpolate_keyframes}
 
     def eager(*a, **k):
@@ -130,7 +130,7 @@ def main(argv=None):
 
     def use(before):
         sub.vertex_normals = _old_vertex_normals if before else new["normals"]
-        addon.bake.check_result = _old_check_result if before else new["check"]
+        addon.bake.bake.check_result = _old_check_result if before else new["check"]
         interp_mod.interpolate_keyframes = eager if before else new["interp"]
         core.interpolation.interpolate_keyframes = interp_mod.interpolate_keyframes
 
@@ -140,7 +140,7 @@ def main(argv=None):
             use(label == "before")
             steps.clear()
             t = _bake(bpy, bpy.data.objects["Sleeve"])
-            st = addon.segments.last_stats("Sleeve")
+            st = addon.bake.segments.last_stats("Sleeve")
             assert st["solved"] == 0, "the re-bake solved a segment"
             tm = results[-1].timings
             rows[label].append({

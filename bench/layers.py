@@ -5,7 +5,7 @@ Run: ``.venv/bin/python bench/layers.py [--n 24] [--levels 3] [--frames 21] [--r
 The scene (the gallery's ``layers.png``): a flat n × n grid; layer "Folds" interpolates a
 broad plane wave turning by 40° over frames 0..F−1 (Fold profile), layer "Fine" a wave of
 four times the frequency along another direction, held until frame F/4 and then turning the
-other way (Crease profile). Both bakes go through ``cwf_addon.bake.compute`` (the add-on's
+other way (Crease profile). Both bakes go through ``cwf_addon.bake.bake.compute`` (the add-on's
 job: per-layer interpolation through core.interpolation, per-frame upsampling on the shared
 Loop mesh, the summed displacement) with no segment cache, so every run solves.
 
@@ -92,7 +92,7 @@ def main(argv=None):
     os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="cwf-bench-"))
     import bpy  # noqa: F401  (the add-on's modules import it lazily; the bpy module is here)
     import core
-    from cwf_addon import bake
+    from cwf_addon.bake import bake
     one, two = scene(core, bake, args.n, args.levels, args.frames)
     quiet = (lambda f, m="": None), (lambda: False)
     bake.compute(one, *quiet)                    # warm the upsampler cache

@@ -61,36 +61,36 @@ def main(argv=None):
     core, addon = ext.core, ext.cwf_addon
     V, F = core.io.read_obj(DATA / "mesh.obj")
     ob = new_object(ext, V, F, "Bunny")
-    mesh = addon.bridge.mesh_to_trimesh(ob)
+    mesh = addon.mesh.bridge.mesh_to_trimesh(ob)
     omega0 = core.io.read_omega(DATA / "optOmega" / "omega_0.txt", mesh.n_edges)
     z0 = core.io.read_zvals(DATA / "optZvals" / "zvals_0.txt", mesh.n_vertices)
     base = core.cwf.CWF.from_full_z(mesh, omega0, z0)
-    addon.storage.add_keyframe(ob, 1, base, kind='DESIGNED', mesh=mesh)
+    addon.data.storage.add_keyframe(ob, 1, base, kind='DESIGNED', mesh=mesh)
     ob.cwf.levels = args.levels
     api = addon.api
     api.create_region_group(ob, "Region", seed_face=532, seed_rings=7, mesh=mesh)
     api.add_region(ob, "Region", rotate_angle=math.radians(90), interface_width=3)
     api.add_keyframe(ob, 50, kind='EDIT', mesh=mesh)
-    stored = addon.storage.get_keyframe_arrays(ob, 1, mesh=mesh)
+    stored = addon.data.storage.get_keyframe_arrays(ob, 1, mesh=mesh)
     ob.cwf.active_keyframe = 1
 
     t0 = time.perf_counter()
-    addon.preview.update_preview(ob, cwf=stored, mesh=mesh)
+    addon.viewport.preview.update_preview(ob, cwf=stored, mesh=mesh)
     first = time.perf_counter() - t0
-    up = addon.cache.upsampler(mesh, args.levels)
+    up = addon.bake.cache.upsampler(mesh, args.levels)
     nf = up.V.shape[0]
     t_core = best(lambda: up(stored.omega, stored.amp, stored.z), args.repeat)
-    t_stored = best(lambda: addon.preview.update_preview(ob, cwf=stored, mesh=mesh), args.repeat)
+    t_stored = best(lambda: addon.viewport.preview.update_preview(ob, cwf=stored, mesh=mesh), args.repeat)
     angles = iter(np.linspace(0.5, 2.0, args.repeat))
 
     def live():
         ob.cwf.regions[0].rotate_angle = next(angles)
-        addon.preview.update_preview(ob)
+        addon.viewport.preview.update_preview(ob)
     t_live = best(live, args.repeat)
-    t_edit = best(lambda: addon.keyframes.edit_keyframe(ob, mesh, base, 50), args.repeat)
+    t_edit = best(lambda: addon.authoring.keyframes.edit_keyframe(ob, mesh, base, 50), args.repeat)
     # the timeline scrub (issue 13): interpolate once (cached segments), then per frame
-    # the CWF upsampling of the interpolated frame onto the preview (cwf_addon.scrub)
-    scrub = addon.scrub
+    # the CWF upsampling of the interpolated frame onto the preview (cwf_addon.viewport.scrub)
+    scrub = addon.viewport.scrub
     t0 = time.perf_counter()
     stats = scrub.solve_job(scrub.gather_solve(ob))(lambda *a: None, lambda: False)
     t_solve = time.perf_counter() - t0
@@ -118,13 +118,13 @@ def main(argv=None):
                    amplitude=0.002, radius=0.1, mesh=mesh)
     ob.cwf.active_keyframe = 0
     api.follow_sources(ob, mesh=mesh)                     # builds the cached Designer
-    addon.preview.update_preview(ob)
+    addon.viewport.preview.update_preview(ob)
     lams = iter(np.linspace(0.02, 0.03, args.repeat))
 
     def live_design():                                    # what a source edit triggers
         ob.cwf.sources[0].wavelength = next(lams)
         api.follow_sources(ob)
-        addon.preview.update_preview(ob)
+        addon.viewport.preview.update_preview(ob)
     t_design = best(live_design, args.repeat)
     print(f"bunny {mesh.n_vertices} vertices, {args.levels} levels -> {nf} fine vertices "
           f"(bpy {bpy.app.version_string}, best of {args.repeat})")

@@ -14,7 +14,7 @@ Ratios are against ``full`` of the same run.
         [--parallel serial|auto|process|thread] [--every N]
     .venv/bin/python bench/sleeve.py --stops     # exact vs artist Newton stops per segment
 
-Each row also gives the segments solved and read from the cache (cwf_addon.segments) and
+Each row also gives the segments solved and read from the cache (cwf_addon.bake.segments) and
 the Newton iterations of the solved ones.
 """
 from __future__ import annotations
@@ -59,9 +59,9 @@ def run_case(case, nu, nv, workdir, parallel="serial", every=1, literal=False):
     from bench import scenes
 
     bpy, _ext = scenes.enable_extension(workdir)
-    _ext.cwf_addon.segments.PARALLEL = parallel
+    _ext.cwf_addon.bake.segments.PARALLEL = parallel
     steps = {}
-    bake_mod = _ext.cwf_addon.bake
+    bake_mod = _ext.cwf_addon.bake.bake
     for name in ("gather", "compute", "write"):
         _timed(bake_mod, name, steps)
     results = []
@@ -85,8 +85,8 @@ def run_case(case, nu, nv, workdir, parallel="serial", every=1, literal=False):
         # the bake before issue 13: the union of all regions on every segment, the literal
         # ratios, no cache (every segment solved)
         core, addon = _ext.core, _ext.cwf_addon
-        mesh = addon.bridge.mesh_to_trimesh(ob)
-        union = addon.regions.edit_region_labels(ob, mesh)
+        mesh = addon.mesh.bridge.mesh_to_trimesh(ob)
+        union = addon.authoring.regions.edit_region_labels(ob, mesh)
         t0 = time.perf_counter()
         addon.api.bake_object(ob, interp_options={"region": union, "resolution": False,
                                                   "cache": None})
@@ -108,7 +108,7 @@ def run_case(case, nu, nv, workdir, parallel="serial", every=1, literal=False):
         steps.clear()
         t = _bake(bpy, bpy.data.objects["Sleeve"])
     out["bake_s"] = t
-    st = _ext.cwf_addon.segments.last_stats("Sleeve") or {"segments": [], "solved": 0}
+    st = _ext.cwf_addon.bake.segments.last_stats("Sleeve") or {"segments": [], "solved": 0}
     out["solved"] = st["solved"]
     out["cached"] = sum(bool(x.get("cached")) for x in st["segments"])
     out["newton"] = sum(int(x.get("iterations", 0)) for x in st["segments"]
@@ -138,7 +138,7 @@ def run_case(case, nu, nv, workdir, parallel="serial", every=1, literal=False):
 
 def run_stops(nu, nv, workdir):
     """Each sleeve segment solved with the exact stops (NewtonOptions()) and with the
-    add-on's artist preset (cwf_addon.segments.SOLVER_OPTIONS), in this process, in turn:
+    add-on's artist preset (cwf_addon.bake.segments.SOLVER_OPTIONS), in this process, in turn:
     Newton / CG counts, seconds, objective and |Δz̃| of the artist solve against the exact."""
     from bench import scenes
 
@@ -146,9 +146,9 @@ def run_stops(nu, nv, workdir):
     core, addon = _ext.core, _ext.cwf_addon
     bpy.ops.wm.read_homefile(use_empty=True)
     ob = scenes.sleeve(bpy, nu, nv)
-    mesh, tasks, _ = addon.segments.segment_tasks_of(addon.bake.gather(ob))
+    mesh, tasks, _ = addon.bake.segments.segment_tasks_of(addon.bake.bake.gather(ob))
     print(f"sleeve {nu} x {nv}: exact stops vs the artist preset "
-          f"{addon.segments.SOLVER_OPTIONS}")
+          f"{addon.bake.segments.SOLVER_OPTIONS}")
     print(f"{'segment':9s} {'Newton':>9s} {'CG':>11s} {'s exact':>8s} {'/ exact':>8s} "
           f"{'E exact':>14s} {'dE/E':>9s} {'max|dz|':>8s} {'mean|dz|':>9s}")
     tot = [0, 0, 0, 0, 0.0, 0.0]

@@ -55,9 +55,9 @@ def main(argv=None):
     bpy.ops.wm.read_homefile(use_empty=True)
     ob = scenes.sleeve(bpy, args.nu, args.nv)
     core, addon = ext.core, ext.cwf_addon
-    mesh = addon.bridge.mesh_to_trimesh(ob)
-    kfs = dict(addon.keyframes.collect_wrinkle_keyframes(ob, mesh=mesh))
-    regs = [addon.regions.region_of(ob, r, mesh) for r in ob.cwf.regions]
+    mesh = addon.mesh.bridge.mesh_to_trimesh(ob)
+    kfs = dict(addon.authoring.keyframes.collect_wrinkle_keyframes(ob, mesh=mesh))
+    regs = [addon.authoring.regions.region_of(ob, r, mesh) for r in ob.cwf.regions]
     interp = core.interpolation
     a = core.cwf.Keyframe(40, kfs[40])
     b = core.cwf.Keyframe(80, kfs[80])

@@ -1,4 +1,4 @@
-"""Cost of reading the wrinkle mesh (cwf_addon.bridge.wrinkle_mesh) against the old fan path.
+"""Cost of reading the wrinkle mesh (cwf_addon.mesh.bridge.wrinkle_mesh) against the old fan path.
 
 Baseline (same process): the base polygons fan-triangulated from corner 0 + TriMesh
 validation. Measured: wrinkle_mesh without modifiers (core.polygons.triangulate +
@@ -15,7 +15,8 @@ import bpy
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from cwf_addon import _core, bridge  # noqa: E402
+import core  # noqa: E402
+from cwf_addon.mesh import bridge  # noqa: E402
 
 
 def best(fn, reps=5):
@@ -34,7 +35,7 @@ def fan(ob):
     k = np.arange(tri_poly.size) - np.repeat(np.cumsum(ntri) - ntri, ntri)
     s = start[tri_poly]
     F = np.stack([cv[s], cv[s + k + 1], cv[s + k + 2]], axis=1)
-    return _core.TriMesh(bridge.mesh_positions(ob.data), F)
+    return core.TriMesh(bridge.mesh_positions(ob.data), F)
 
 
 def main(n=150):

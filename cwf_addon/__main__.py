@@ -1,7 +1,7 @@
 """``python -m cwf_addon …`` with the PyPI bpy module (see :mod:`cwf_addon.cli`)."""
 import sys
 
-from .cli import main
+from . import cli
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:], standalone=True))
+    sys.exit(cli.main(sys.argv[1:], standalone=True))

@@ -20,7 +20,7 @@ Preview
 Objects and data sets
     make_cwf, cwf_from_full_z, object_from_arrays, import_reference, reference_interp_options
 Bake
-    bake_object (headless), plus :mod:`cwf_addon.bake` for the job pieces; estimate_bake
+    bake_object (headless), plus :mod:`cwf_addon.bake.bake` for the job pieces; estimate_bake
     (memory and time before the work), clear_bake, is_our_result
 Edit keyframes
     record_edit_values, keyframe_edit_values
@@ -33,30 +33,31 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _core, bridge, keyframes, storage
-from .arrows import add_source, remove_source, set_source  # noqa: F401  (re-exports)
-from .bake import bake_object  # noqa: F401
-from .layers import add_layer, baked_layers, move_layer, remove_layer  # noqa: F401
-from .layers import active as layer_active  # noqa: F401
-from .layers import ensure as ensure_layer  # noqa: F401
-from .layers import find as find_layer  # noqa: F401
-from .layers import set_mute as set_layer_mute  # noqa: F401
-from .layers import set_solo as set_layer_solo  # noqa: F401
-from .cost import estimate_object as estimate_bake  # noqa: F401
-from .keyframes import keyframe_edit_values, record_edit_values  # noqa: F401
-from .result import clear_bake, is_our_result  # noqa: F401
-from .deformation import keyframes_from_deformation  # noqa: F401
-from .deformation import regenerate as regenerate_deformation_keyframes  # noqa: F401
-from .keyframes import (collect_wrinkle_keyframes, duplicate_keyframe,  # noqa: F401
-                        follow_sources, jump_to_keyframe, move_keyframe, remove_keyframe)
-from .preview import is_preview, update_preview  # noqa: F401
-from .preview import last_update_seconds as preview_seconds  # noqa: F401
-from .preview import refresh as refresh_preview  # noqa: F401
-from .preview import set_preview as show_preview  # noqa: F401
-from .reference import (import_reference, object_from_arrays,  # noqa: F401
-                        reference_interp_options)
-from .regions import (add_region, create_region_group, region_parameters,  # noqa: F401
-                      remove_region)
+from .. import core
+from .mesh import bridge
+from .authoring import keyframes
+from .data import storage
+from .authoring.sources import add_source, remove_source, set_source  # noqa: F401  (re-exports)
+from .bake.bake import bake_object  # noqa: F401
+from .data.layers import add_layer, baked_layers, move_layer, remove_layer  # noqa: F401
+from .data.layers import active as layer_active  # noqa: F401
+from .data.layers import ensure as ensure_layer  # noqa: F401
+from .data.layers import find as find_layer  # noqa: F401
+from .data.layers import set_mute as set_layer_mute  # noqa: F401
+from .data.layers import set_solo as set_layer_solo  # noqa: F401
+from .bake.cost import estimate_object as estimate_bake  # noqa: F401
+from .authoring.keyframes import keyframe_edit_values, record_edit_values  # noqa: F401
+from .bake.result import clear_bake, is_our_result  # noqa: F401
+from .authoring.deformation import keyframes_from_deformation  # noqa: F401
+from .authoring.deformation import regenerate as regenerate_deformation_keyframes  # noqa: F401
+from .authoring.keyframes import (collect_wrinkle_keyframes, duplicate_keyframe, follow_sources,
+                                  jump_to_keyframe, move_keyframe, remove_keyframe)
+from .viewport.preview import is_preview, update_preview  # noqa: F401
+from .viewport.preview import last_update_seconds as preview_seconds  # noqa: F401
+from .viewport.preview import refresh as refresh_preview  # noqa: F401
+from .viewport.preview import set_preview as show_preview  # noqa: F401
+from .authoring.reference import import_reference, object_from_arrays, reference_interp_options
+from .authoring.regions import add_region, create_region_group, region_parameters, remove_region
 
 find_keyframe = storage.find_keyframe
 get_keyframes = storage.get_keyframes
@@ -67,15 +68,15 @@ sync_keyframes = keyframes.sort_and_sync
 
 def make_cwf(omega, amp, z):
     """A ``core.cwf.CWF`` (z is the unit phase z̃; use :func:`cwf_from_full_z` for a·z̃)."""
-    return _core.cwf.CWF(np.asarray(omega, np.float64), np.asarray(amp, np.float64),
+    return core.cwf.CWF(np.asarray(omega, np.float64), np.asarray(amp, np.float64),
                          np.asarray(z, np.complex128))
 
 
 def cwf_from_full_z(obj_or_mesh, omega, zfull):
     """CWF from the reference's full z = a·z̃ on the object's rest mesh (a TriMesh or object)."""
-    mesh = obj_or_mesh if isinstance(obj_or_mesh, _core.TriMesh) \
+    mesh = obj_or_mesh if isinstance(obj_or_mesh, core.TriMesh) \
         else bridge.mesh_to_trimesh(obj_or_mesh)
-    return _core.cwf.CWF.from_full_z(mesh, omega, zfull)
+    return core.cwf.CWF.from_full_z(mesh, omega, zfull)
 
 
 def add_keyframe(obj, frame, cwf=None, *, omega=None, amp=None, z=None, kind=None,
@@ -94,7 +95,7 @@ def add_keyframe(obj, frame, cwf=None, *, omega=None, amp=None, z=None, kind=Non
     given = [x is not None for x in (omega, amp, z)]
     if any(given):
         if cwf is not None or not all(given):
-            raise _core.CWFError("add_keyframe: give a CWF or all of omega, amp, z")
+            raise core.CWFError("add_keyframe: give a CWF or all of omega, amp, z")
         cwf = make_cwf(omega, amp, z)
     return keyframes.add_keyframe(obj, frame, cwf, kind=kind, scene=scene, mesh=mesh,
                                   replace=replace)
@@ -102,7 +103,7 @@ def add_keyframe(obj, frame, cwf=None, *, omega=None, amp=None, z=None, kind=Non
 
 def set_active_layer(obj, layer):
     """Make ``layer`` (an index or a name) the active layer of ``obj``; returns its index."""
-    from . import layers
+    from .data import layers
     layers.ensure(obj)
     i = layers.find(obj, layer) if isinstance(layer, str) else int(layer)
     layers._check_index(obj, i)

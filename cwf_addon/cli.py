@@ -14,7 +14,7 @@ Commands
     bake it and save.
 
 ``farm-job …``, ``farm-solve …``, ``farm-bake …``, ``farm-render …``
-    Render-farm job bundles and their tasks (:mod:`cwf_addon.farm_cli`).
+    Render-farm job bundles and their tasks (:mod:`cwf_addon.farm.cli`).
 
 ``bake`` and ``bake-data`` also take ``--max-memory SIZE`` (bakes estimated above it are refused before
 anything is allocated; default half the physical memory) and ``--allow-outside``.
@@ -41,10 +41,9 @@ from pathlib import Path
 
 import numpy as np
 
-from . import _core, cost, pc2
-from . import bake_checks as checks
-
-common = _core.cli_common
+from .. import core
+from ..core.cli import _common as common
+from .bake import checks, cost, pc2
 
 
 class _ArgError(Exception):
@@ -75,7 +74,7 @@ def build_parser(prog="cwf"):
     d.add_argument("--out", required=True, metavar="OUT.blend")
     d.add_argument("--name", help="object name (default: the data folder's name)")
     _common(d)
-    from . import farm_cli      # farm-job and the farm task commands (render farms)
+    from .farm import cli as farm_cli  # farm-job and the farm task commands (render farms)
     farm_cli.add_commands(sub)
     return p
 
@@ -104,11 +103,11 @@ def _save_blend(path):
     killed runs are removed by the next save of the same target)."""
     import bpy
     path = Path(path).absolute()
-    with _core.atomic.atomic_path(path) as tmp:
+    with core.atomic.atomic_path(path) as tmp:
         try:
             bpy.ops.wm.save_as_mainfile(filepath=str(tmp), copy=True, check_existing=False)
         except RuntimeError as err:
-            raise _core.CWFError(f"{path}: Blender could not save the file "
+            raise core.CWFError(f"{path}: Blender could not save the file "
                                  f"({_bpy_message(err)})") from None
     return path
 
@@ -124,11 +123,11 @@ def _check_out(out, what="--out"):
         return None
     out = Path(out)
     if out.is_dir():
-        raise _core.CWFError(f"{out}: {what} is a folder, expected a .blend file name")
+        raise core.CWFError(f"{out}: {what} is a folder, expected a .blend file name")
     if out.suffix.lower() != ".blend":
-        raise _core.CWFError(f"{what}: expected a .blend path, got {out}")
+        raise core.CWFError(f"{what}: expected a .blend path, got {out}")
     if not out.resolve().parent.is_dir():
-        raise _core.CWFError(f"{what}: folder {out.resolve().parent} does not exist")
+        raise core.CWFError(f"{what}: folder {out.resolve().parent} does not exist")
     return out
 
 
@@ -137,20 +136,20 @@ def _check_pc2(path):
         return None
     p = Path(path)
     if not str(path) or str(path).endswith(("/", os.sep)) or p.is_dir():
-        raise _core.CWFError(f"{path}: --pc2 is a folder, expected a file name")
+        raise core.CWFError(f"{path}: --pc2 is a folder, expected a file name")
     if not p.resolve().parent.is_dir():
-        raise _core.CWFError(f"{path}: --pc2: folder {p.resolve().parent} does not exist")
+        raise core.CWFError(f"{path}: --pc2: folder {p.resolve().parent} does not exist")
     return p
 
 
 def _frames(args):
-    from .bake import parse_frames
+    from .bake.bake import parse_frames
     return parse_frames(args.frames) if args.frames else None
 
 
 def _limit(args):
-    return (_core.budget.default_max_memory() if args.max_memory is None
-            else _core.budget.parse_size(args.max_memory))
+    return (core.budget.default_max_memory() if args.max_memory is None
+            else core.budget.parse_size(args.max_memory))
 
 
 def _open_blend(blend):
@@ -159,22 +158,22 @@ def _open_blend(blend):
     try:   # absolute: Blender resolves relative paths against $PWD, not the cwd
         bpy.ops.wm.open_mainfile(filepath=os.path.abspath(blend), load_ui=False)
     except RuntimeError as err:
-        raise _core.CWFError(f"{blend}: --blend: Blender could not open it "
+        raise core.CWFError(f"{blend}: --blend: Blender could not open it "
                              f"({_bpy_message(err)})") from None
 
 
 def _preflight(obj, args, frames, limit, levels=None):
     """Numbers and budget of the bake of ``obj`` before anything is allocated (the add-on's
-    one estimate, :func:`cwf_addon.cost.estimate_object`, on the wrinkle mesh)."""
+    one estimate, :func:`cwf_addon.bake.cost.estimate_object`, on the wrinkle mesh)."""
     import bpy
-    from .bake import frames_to_bake
+    from .bake.bake import frames_to_bake
     scene = bpy.context.scene
     s = obj.cwf
     levels = (args.levels if args.levels is not None else s.levels) if levels is None \
         else levels
     rng = frames or ((s.frame_start, s.frame_end) if s.use_frame_range else None) \
         or (scene.frame_start, scene.frame_end)
-    from . import layers
+    from .data import layers
     names = getattr(args, "layer", None)
     for li in layers.baked_layers(obj, names):
         with layers.active(obj, li):
@@ -198,8 +197,8 @@ def _pc2_target(obj, args):
     raw = obj.cwf.pc2_path
     path = bpy.path.abspath(raw) if raw else ""
     if not path or path.endswith(("/", os.sep)) or os.path.isdir(path):
-        raise _core.CWFError(f"object '{obj.name}': pc2_path: expected a file path, got "
-                             f"{_core.reading.excerpt(raw, 40)}")
+        raise core.CWFError(f"object '{obj.name}': pc2_path: expected a file path, got "
+                             f"{core.reading.excerpt(raw, 40)}")
     return Path(path)
 
 
@@ -213,7 +212,7 @@ def _report(ob, res, target, pc2_path, t0):
 
 def _run_bake(args):
     import bpy
-    from . import bake, jobs
+    from .bake import bake, jobs
     out = _check_out(args.out)
     pc2_arg = _check_pc2(args.pc2)
     frames = _frames(args)
@@ -221,12 +220,12 @@ def _run_bake(args):
     blend = Path(args.blend) if args.blend else None
     if blend is not None:
         if not blend.exists():
-            raise _core.CWFError(f"--blend: no such file {blend}")
+            raise core.CWFError(f"--blend: no such file {blend}")
         checks.check_blend_header(blend)
     source = blend if blend is not None else (Path(bpy.data.filepath)
                                               if bpy.data.filepath else None)
     if out is None and source is None:
-        raise _core.CWFError("--out: no file is open to save in place; give --out OUT.blend")
+        raise core.CWFError("--out: no file is open to save in place; give --out OUT.blend")
     # An output never replaces an input or another output; in place (no --out) is the one
     # way to write over the .blend.
     common.check_paths([source], files=[("--out", out), ("--pc2", pc2_arg)])
@@ -236,7 +235,7 @@ def _run_bake(args):
     if obj is None or obj.type != 'MESH':
         names = ", ".join(o.name for o in bpy.data.objects if o.type == 'MESH') or "none"
         what = "no object" if obj is None else f"not a mesh object ({obj.type}):"
-        raise _core.CWFError(f"--object: {what} named '{args.object}' (mesh objects: {names})")
+        raise core.CWFError(f"--object: {what} named '{args.object}' (mesh objects: {names})")
     where = source if source is not None else "the open file"
     with common.naming(where):
         levels = _preflight(obj, args, frames, limit)
@@ -250,7 +249,7 @@ def _run_bake(args):
                 checks.check_inside(pc2_path, allowed, "the PC2 path the .blend names")
             common.check_paths([source, target], files=[("pc2_path", pc2_path)])
             if not pc2_path.parent.is_dir():
-                raise _core.CWFError(f"{pc2_path}: pc2_path: folder does not exist")
+                raise core.CWFError(f"{pc2_path}: pc2_path: folder does not exist")
         progress = (lambda f, m="": None) if args.quiet else jobs.print_progress()
         t0 = time.perf_counter()
         ob, res = bake.bake_object(obj, frames=frames, levels=levels,
@@ -265,25 +264,25 @@ def _run_bake(args):
 
 def _data_inputs(data, allow_outside):
     """data.json validated and every file it names (for the collision checks)."""
-    core = _core.core
     cfg = core.io.read_data_json(data)
     keys = ("mesh_name", "init_omega", "init_amp", "init_zvals", "tar_omega", "tar_amp",
             "tar_zvals")
-    files = [data] + [_core.reading.resolve_inside(data.parent, cfg[k], data, k, allow_outside)
+    files = [data] + [core.reading.resolve_inside(data.parent, cfg[k], data, k, allow_outside)
                       for k in keys]
     return cfg, files
 
 
 def _run_bake_data(args):
     import bpy
-    from . import api, bake, jobs
+    from . import api
+    from .bake import bake, jobs
     out = _check_out(args.out)
     pc2_arg = _check_pc2(args.pc2)
     frames = _frames(args)
     limit = _limit(args)
     data = Path(args.data_json)
     if not data.is_file():
-        raise _core.CWFError(f"DATA.json: no such file {data}")
+        raise core.CWFError(f"DATA.json: no such file {data}")
     cfg, inputs = _data_inputs(data, args.allow_outside)
     common.check_paths(inputs, files=[("--out", out), ("--pc2", pc2_arg)])
     levels = int(cfg["upsampled_times"]) if args.levels is None else args.levels
@@ -318,7 +317,7 @@ def _run_bake_data(args):
 
 def _count_vertices(obj_path):
     """Vertex lines of an OBJ (bounded, strict read) — sizes the budget before parsing."""
-    text = _core.reading.read_text(obj_path, "mesh")
+    text = core.reading.read_text(obj_path, "mesh")
     return sum(1 for line in text.splitlines() if line.startswith("v "))
 
 
@@ -340,7 +339,7 @@ def main(argv=None, standalone=False):
             return int(done.code or 0)
         if standalone:
             _ensure_registered()
-        from .farm_cli import HANDLERS as farm_handlers
+        from .farm.cli import HANDLERS as farm_handlers
         run = {"bake": _run_bake, "bake-data": _run_bake_data, **farm_handlers}[args.command]
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
@@ -349,10 +348,10 @@ def main(argv=None, standalone=False):
     except _ArgError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
-    except _core.CWFError as err:
+    except core.CWFError as err:
         print(f"error: {_one_line(err)}", file=sys.stderr)
         return 2
-    except (KeyboardInterrupt, _core.Cancelled):
+    except (KeyboardInterrupt, core.Cancelled):
         print("error: cancelled", file=sys.stderr)
         return 130
     except MemoryError:

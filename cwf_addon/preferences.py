@@ -1,6 +1,6 @@
 """The add-on's preferences (Edit > Preferences > Add-ons > Complex Wrinkle Fields).
 
-``max_memory`` (GB) is the memory budget of bakes and previews (:mod:`cwf_addon.cost`); its
+``max_memory`` (GB) is the memory budget of bakes and previews (:mod:`cwf_addon.bake.cost`); its
 default is ``core.budget.default_max_memory()`` (half the physical memory) of the machine
 the add-on was first enabled on. The class is registered only when the add-on runs as an
 extension (its ``bl_idname`` must be the extension's module name); with the bpy module's
@@ -11,14 +11,14 @@ from __future__ import annotations
 import bpy
 from bpy.props import FloatProperty
 
-from . import _core
+from .. import core
 
 GIB = float(1 << 30)
 ROOT = (__package__ or "").rpartition(".")[0]      # the extension's module name, or ""
 
 
 def _default_gb():
-    return round(_core.core.budget.default_max_memory() / GIB, 1)
+    return round(core.budget.default_max_memory() / GIB, 1)
 
 
 class CWFPreferences(bpy.types.AddonPreferences):
@@ -41,7 +41,7 @@ def max_memory_bytes(context=None):
         addon = prefs.addons.get(ROOT) if prefs is not None else None
     p = getattr(addon, "preferences", None)
     if p is None or not hasattr(p, "max_memory"):
-        return _core.core.budget.default_max_memory()
+        return core.budget.default_max_memory()
     return int(float(p.max_memory) * GIB)
 
 

@@ -1,6 +1,8 @@
 """What every ``cwf`` operator shares: the mixin that polls for a mesh object and turns
 ``CWFError`` into a report, the modal-job mixin, and the ``index = -1`` = active item rule."""
-from ..cwf_addon import _core, api, cost, jobs
+from .. import core
+from ..cwf_addon import api
+from ..cwf_addon.bake import cost, jobs
 
 OUT_OF_MEMORY = f"the job ran out of memory: use {cost.ADVICE}"
 
@@ -23,7 +25,7 @@ class CWFObjectOperator:
         try:
             api.ensure_layer(context.object)      # an object's first use gives it a layer
             msg = self.run(context, context.object)
-        except _core.CWFError as err:
+        except core.CWFError as err:
             self.report({'ERROR'}, str(err))
             return {'CANCELLED'}
         warn = api.refresh_preview(context.object) if self.refresh_preview else None
@@ -42,7 +44,7 @@ def pick(index, active):
 class ModalJob:
     """Mixin: a job in a worker thread behind a modal timer (DESIGN.md data flow).
 
-    :meth:`start_job` starts ``job(progress, should_cancel)`` (:class:`cwf_addon.jobs.JobRunner`)
+    :meth:`start_job` starts ``job(progress, should_cancel)`` (:class:`cwf_addon.bake.jobs.JobRunner`)
     with progress in the status bar; Esc cancels. When it succeeds, ``job_done(context,
     result)`` (main thread, the only place that writes) returns the report text; a CWFError
     there or in the job is reported and the operator cancelled, any other error is reported
@@ -77,7 +79,7 @@ class ModalJob:
         if r.state == jobs.DONE:
             try:
                 msg = self.job_done(context, r.result)
-            except _core.CWFError as err:
+            except core.CWFError as err:
                 self.report({'ERROR'}, str(err))
                 return {'CANCELLED'}
             if msg:
@@ -88,7 +90,7 @@ class ModalJob:
                 self.report({'ERROR'}, OUT_OF_MEMORY)
                 return {'CANCELLED'}
             self.report({'ERROR'}, str(r.error))
-            if not isinstance(r.error, _core.CWFError):
+            if not isinstance(r.error, core.CWFError):
                 raise r.error
         else:
             self.report({'WARNING'}, self.cancelled_text)

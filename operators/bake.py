@@ -1,13 +1,15 @@
 """``cwf.bake``: interpolate the object's keyframes and bake ``<name>_wrinkles``.
 
-Interactive: the job runs in a worker thread (cwf_addon.jobs) behind a modal timer, with
+Interactive: the job runs in a worker thread (cwf_addon.bake.jobs) behind a modal timer, with
 progress in the status bar and Esc to cancel. In background mode (and with the bpy module,
 where timers never fire) ``invoke`` runs the bake synchronously. Either way the scene is only
 written after the job succeeded.
 """
 import bpy
 
-from ..cwf_addon import _core, api, bake
+from .. import core
+from ..cwf_addon import api
+from ..cwf_addon.bake import bake
 from ._base import OUT_OF_MEMORY, ModalJob
 
 
@@ -26,7 +28,7 @@ class CWF_OT_bake(ModalJob, bpy.types.Operator):
     def execute(self, context):
         try:
             ob, _ = api.bake_object(context.object, scene=context.scene)
-        except _core.CWFError as err:
+        except core.CWFError as err:
             self.report({'ERROR'}, str(err))
             return {'CANCELLED'}
         except MemoryError:
@@ -40,7 +42,7 @@ class CWF_OT_bake(ModalJob, bpy.types.Operator):
             return self.execute(context)
         try:
             self._input = bake.gather(context.object, scene=context.scene)
-        except _core.CWFError as err:
+        except core.CWFError as err:
             self.report({'ERROR'}, str(err))
             return {'CANCELLED'}
         inp = self._input
@@ -50,7 +52,7 @@ class CWF_OT_bake(ModalJob, bpy.types.Operator):
     def job_done(self, context, result):
         base = bpy.data.objects.get(self._object_name)
         if base is None:
-            raise _core.CWFError(f"object '{self._object_name}' was deleted during the bake")
+            raise core.CWFError(f"object '{self._object_name}' was deleted during the bake")
         ob = bake.write(base, self._input, result, scene=context.scene)
         return f"Baked {ob.name}"
 

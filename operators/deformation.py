@@ -1,15 +1,16 @@
 """``cwf.keyframes_from_deformation`` and ``cwf.keyframes_regenerate``: wrinkle keyframes
-generated from the animation of the base (issue 15, :mod:`cwf_addon.deformation`).
+generated from the animation of the base (issue 15, :mod:`cwf_addon.authoring.deformation`).
 
 Interactive (a window, not background): the settings dialog, then the job in a worker
-thread (:mod:`cwf_addon.jobs`) behind a modal timer, progress in the status bar, Esc
+thread (:mod:`cwf_addon.bake.jobs`) behind a modal timer, progress in the status bar, Esc
 cancels. Scripts (``execute``) and the bpy module run synchronously. Either way the
 keyframes are written only after the whole job succeeded.
 """
 import bpy
 from bpy.props import EnumProperty, FloatProperty, IntProperty, StringProperty
 
-from ..cwf_addon import _core, deformation
+from .. import core
+from ..cwf_addon.authoring import deformation
 from ._base import CWFObjectOperator, ModalJob
 
 AMPLITUDE_MODES = (
@@ -44,7 +45,7 @@ class _DeformationJob(ModalJob, CWFObjectOperator):
         try:
             self._inputs = [deformation.gather(ob, st, context.scene)
                             for st in self.runs(context, ob)]
-        except _core.CWFError as err:
+        except core.CWFError as err:
             self.report({'ERROR'}, str(err))
             return {'CANCELLED'}
         inputs = self._inputs
@@ -54,7 +55,7 @@ class _DeformationJob(ModalJob, CWFObjectOperator):
     def job_done(self, context, result):
         ob = bpy.data.objects.get(self._object_name)
         if ob is None:
-            raise _core.CWFError(f"object '{self._object_name}' was deleted during the job")
+            raise core.CWFError(f"object '{self._object_name}' was deleted during the job")
         return _report(deformation.apply(ob, self._inputs, result, context.scene))
 
 
@@ -123,7 +124,7 @@ class CWF_OT_keyframes_regenerate(_DeformationJob, bpy.types.Operator):
     def runs(self, context, ob):
         runs = deformation.stored_runs(ob)
         if not runs:
-            raise _core.CWFError(f"object '{ob.name}': has no keyframes generated from the "
+            raise core.CWFError(f"object '{ob.name}': has no keyframes generated from the "
                                  "deformation")
         return runs
 

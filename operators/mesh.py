@@ -3,7 +3,8 @@ Select Non-Manifold) and Clean Mesh (remove loose vertices, merge duplicate ones
 import bpy
 from bpy.props import BoolProperty, FloatProperty
 
-from ..cwf_addon import _core, mesh_fix
+from .. import core
+from ..cwf_addon.mesh import mesh_fix
 
 
 def _mesh_poll(context):
@@ -38,7 +39,7 @@ class CWF_OT_select_problems(bpy.types.Operator):
         ob = context.object
         try:
             kind, count = _in_object_mode(ob, lambda: mesh_fix.select_problem(ob), False)
-        except _core.CWFError as err:
+        except core.CWFError as err:
             self.report({'ERROR'}, str(err))
             return {'CANCELLED'}
         context.view_layer.objects.active = ob
@@ -72,7 +73,7 @@ class CWF_OT_mesh_clean(bpy.types.Operator):
             loose, merged = _in_object_mode(
                 ob, lambda: mesh_fix.clean_mesh(ob, self.merge_distance, self.remove_loose),
                 False)
-        except _core.CWFError as err:
+        except core.CWFError as err:
             self.report({'ERROR'}, str(err))
             return {'CANCELLED'}
         self.report({'INFO'}, f"Removed {loose} loose vertices, merged {merged} duplicate "

@@ -2,7 +2,10 @@
 import bpy
 from bpy.props import BoolProperty, IntProperty
 
-from ..cwf_addon import _core, api, jobs, scrub
+from .. import core
+from ..cwf_addon import api
+from ..cwf_addon.bake import jobs
+from ..cwf_addon.viewport import scrub
 from ._base import CWFObjectOperator, ModalJob
 
 
@@ -59,7 +62,7 @@ class CWF_OT_preview_solve(ModalJob, CWFObjectOperator, bpy.types.Operator):
             return self.execute(context)
         try:
             job = scrub.solve_job(self._gather(context))
-        except _core.CWFError as err:
+        except core.CWFError as err:
             self.report({'ERROR'}, str(err))
             return {'CANCELLED'}
         self._object_name = context.object.name
@@ -68,7 +71,7 @@ class CWF_OT_preview_solve(ModalJob, CWFObjectOperator, bpy.types.Operator):
     def job_done(self, context, result):
         ob = bpy.data.objects.get(self._object_name)
         if ob is None:
-            raise _core.CWFError(f"object '{self._object_name}' was deleted during the solve")
+            raise core.CWFError(f"object '{self._object_name}' was deleted during the solve")
         scrub.finish_solve(ob, context.scene)
         return f"Preview solved: {result['solved']} segment(s) solved"
 

@@ -1,7 +1,7 @@
 """``cwf.profile_curve_reset``: give the object a Custom profile curve (a cosine wave)."""
 import bpy
 
-from ..cwf_addon import profile
+from ..cwf_addon.data import profile
 from ._base import CWFObjectOperator
 
 

@@ -6,8 +6,9 @@ import bpy
 import numpy as np
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
 
-from ..cwf_addon import _core, api
-from ..cwf_addon.props import REGION_OPERATIONS
+from .. import core
+from ..cwf_addon import api
+from ..cwf_addon.data.props import REGION_OPERATIONS
 from ._base import CWFObjectOperator, pick
 
 
@@ -100,7 +101,7 @@ class CWF_OT_region_add(CWFObjectOperator, bpy.types.Operator):
         vg = self.vertex_group or (ob.vertex_groups.active.name if ob.vertex_groups.active
                                    else "")
         if not vg:
-            raise _core.CWFError("vertex_group: the object has no vertex group")
+            raise core.CWFError("vertex_group: the object has no vertex group")
         api.add_region(ob, vg, self.operation, self.rotate_angle, self.frequency_scale,
                              self.amplitude_scale, self.interface_width, self.threshold)
 

@@ -3,13 +3,15 @@
 The tool (``cwf.source_tool``) is modal: click on the surface to place a source and drag in
 the tangent plane to set direction and wavelength (the drawn arrow's length is one
 wavelength); click an existing source to pick it and re-drag it; Enter/right-click/Esc ends
-the tool. The maths lives in ``cwf_addon.picking`` / ``cwf_addon.arrows`` (rays, picking, the
+the tool. The maths lives in ``cwf_addon.viewport.picking`` / ``cwf_addon.authoring.sources`` (rays, picking, the
 drag); only event handling is here.
 """
 import bpy
 from bpy.props import FloatProperty, FloatVectorProperty, IntProperty
 
-from ..cwf_addon import _core, api, arrows
+from .. import core
+from ..cwf_addon import api
+from ..cwf_addon.authoring import sources
 from ._base import CWFObjectOperator, pick
 
 
@@ -89,7 +91,7 @@ class CWF_OT_source_tool(CWFObjectOperator, bpy.types.Operator):
         # started from the sidebar, the context region is 'UI': work in the view's WINDOW
         self._region = next(r for r in context.area.regions if r.type == 'WINDOW')
         self._rv3d = context.area.spaces.active.region_3d
-        self._drag = arrows.ArrowDrag(context.object,
+        self._drag = sources.ArrowDrag(context.object,
                                       depsgraph=context.evaluated_depsgraph_get())
         context.window_manager.modal_handler_add(self)
         context.workspace.status_text_set("Click: place/pick a source, drag: direction and "
@@ -105,13 +107,13 @@ class CWF_OT_source_tool(CWFObjectOperator, bpy.types.Operator):
         inside = 0 <= coord[0] < reg.width and 0 <= coord[1] < reg.height
         try:
             if event.type == 'LEFTMOUSE' and event.value == 'PRESS' and inside:
-                ray = arrows.view_ray(reg, rv3d, coord, ob)
-                picked = arrows.pick(ob, reg, rv3d, coord,
+                ray = sources.view_ray(reg, rv3d, coord, ob)
+                picked = sources.pick(ob, reg, rv3d, coord,
                                      context.window_manager.cwf_ui.pick_radius)
                 if not self._drag.press(ray, picked):
                     return {'PASS_THROUGH'}
             elif event.type == 'MOUSEMOVE' and self._drag.active:
-                self._drag.move(arrows.view_ray(reg, rv3d, coord, ob))
+                self._drag.move(sources.view_ray(reg, rv3d, coord, ob))
                 context.area.tag_redraw()
             elif event.type == 'LEFTMOUSE' and event.value == 'RELEASE' and self._drag.active:
                 if self._drag.release() is not None:
@@ -119,7 +121,7 @@ class CWF_OT_source_tool(CWFObjectOperator, bpy.types.Operator):
                     api.refresh_preview(ob)
             else:
                 return {'PASS_THROUGH'}
-        except _core.CWFError as err:   # e.g. a zero-length drag: keep the tool running
+        except core.CWFError as err:   # e.g. a zero-length drag: keep the tool running
             self.report({'WARNING'}, str(err))
         return {'RUNNING_MODAL'}
 

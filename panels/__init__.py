@@ -1,5 +1,6 @@
 """Panels: drawing only (STYLE.md 2.7). The sidebar tab is "Wrinkles"."""
-from ..cwf_addon import class_registrar, ui_state
+from ..cwf_addon import class_registrar
+from ..cwf_addon.data import ui_state
 from . import bake, deformation, mesh, profile, wrinkles
 
 # ui_state first: the panels read WindowManager.cwf_ui

@@ -1,7 +1,8 @@
 """The bake panel in the 3D viewport sidebar, tab "Wrinkles"."""
 import bpy
 
-from ..cwf_addon import _core, bake, cost
+from .. import core
+from ..cwf_addon.bake import bake, cost
 
 
 def estimate_text(ob, scene):
@@ -12,11 +13,11 @@ def estimate_text(ob, scene):
         rng = (s.frame_start, s.frame_end) if s.use_frame_range else None
         frames = bake.frames_to_bake((scene.frame_start, scene.frame_end), rng)
         est = cost.estimate_object(ob, frames, cost.check_levels(s.levels))
-    except _core.CWFError as err:
+    except core.CWFError as err:
         return str(err), False
     limit = cost.max_memory()
     fits = est.bytes <= limit
-    return (f"Estimate: {est.text()} (budget {_core.core.budget.format_size(limit)})", fits)
+    return (f"Estimate: {est.text()} (budget {core.budget.format_size(limit)})", fits)
 
 
 class CWF_PT_bake(bpy.types.Panel):

@@ -1,7 +1,7 @@
 """The "From Deformation" sub-panel of Keyframes (issue 15). Drawing only."""
 import bpy
 
-from ..cwf_addon import deformation
+from ..cwf_addon.authoring import deformation
 
 
 class CWF_PT_deformation(bpy.types.Panel):

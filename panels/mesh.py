@@ -2,7 +2,7 @@
 modifiers it is made with), the last mesh problem, Select Problem Elements and Clean Mesh."""
 import bpy
 
-from ..cwf_addon import bridge, modifiers
+from ..cwf_addon.mesh import bridge, modifiers
 from .wrinkles import _WrinklesPanel
 
 

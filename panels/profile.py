@@ -1,7 +1,7 @@
 """The wrinkle profile panel (shape of one wave) in the sidebar tab "Wrinkles". Drawing only."""
 import bpy
 
-from ..cwf_addon import profile
+from ..cwf_addon.data import profile
 
 
 class CWF_PT_profile(bpy.types.Panel):

@@ -272,7 +272,7 @@ def build(ext, log):
         bpy.ops.cwf.source_add(location=(0.5, 0.45, 0), direction=(0, 1, 0),
                                wavelength=0.2, amplitude=0.015, radius=1.2)
         bpy.ops.cwf.keyframe_add(frame=1, kind='DESIGNED')
-    base, tip = ext.cwf_addon.arrows.arrow_segments(ob)
+    base, tip = ext.cwf_addon.authoring.sources.arrow_segments(ob)
     V, F = arrow_mesh(base, tip, np.tile([0.0, 0.0, 1.0], (len(base), 1)))
     arrows = g._mesh_object(scene, "source arrows", V, F,
                             g._material("arrow", (1.0, 0.45, 0.05)))
@@ -287,7 +287,7 @@ def build(ext, log):
         bpy.ops.cwf.region_group_from_seed(name="Patch", seed_face=seed, rings=4)
         bpy.ops.cwf.region_add(vertex_group="Patch", operation='ROTATE',
                                rotate_angle=math.radians(90), interface_width=2)
-    w = ext.cwf_addon.bridge.vertex_group_weights(ob, "Patch")
+    w = ext.cwf_addon.mesh.bridge.vertex_group_weights(ob, "Patch")
     me = ob.data.copy()
     me.name = "region weights"
     col = np.zeros((len(w), 4), np.float32)
@@ -306,7 +306,7 @@ def build(ext, log):
         bpy.ops.cwf.keyframe_add(frame=24, kind='EDIT')
         ob.cwf.active_keyframe = 1
         bpy.ops.cwf.preview_toggle(show=True)
-    prev = ext.cwf_addon.preview.find_preview(ob)
+    prev = ext.cwf_addon.viewport.preview.find_preview(ob)
     prev.data.materials.clear()
     prev.data.materials.append(clay)
     log(f"edit keyframe 24 and its preview ({len(prev.data.vertices)} vertices)")

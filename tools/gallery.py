@@ -355,7 +355,7 @@ def _turned(k, deg):
 def layers(cfg, out, work, log):
     """layers.png: two wrinkle layers, each interpolated on its own (core.interpolate) and
     upsampled on the same Loop mesh, their displacements s_l·a_l·P_l(φ_l)·n summed (the
-    add-on's layered bake, cwf_addon/bake.py)."""
+    add-on's layered bake, cwf_addon/bake/bake.py)."""
     from core.mesh import TriMesh
     from core.profiles import Profile
     from core.subdivision import Upsampler

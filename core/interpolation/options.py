@@ -35,7 +35,7 @@ class NewtonOptions:
                                     decrement_tol·|E| and a quarter of the first; 0 = off
                                     (the default: the reference's stops, E = 506.44045… on
                                     the bunny). The add-on's artist preset sets it
-                                    (cwf_addon.segments.SOLVER_OPTIONS)
+                                    (cwf_addon.bake.segments.SOLVER_OPTIONS)
         x_tol, f_tol : float >= 0   (reference) stop on a step or energy decrease below these
     Schedule (pcg)
         switch_tol : float >= 0     leave the projected phase when (f − f_new)/f < switch_tol

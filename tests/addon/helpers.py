@@ -13,7 +13,7 @@ from tests.core.fixtures import flat_grid, icosphere  # noqa: F401
 def new_object(ext, V, F, name="Base"):
     """A mesh object from (n, 3) positions and (m, 3) triangles, linked to the scene."""
     import bpy
-    me = ext.cwf_addon.bridge.new_mesh(name, V, F)
+    me = ext.cwf_addon.mesh.bridge.new_mesh(name, V, F)
     ob = bpy.data.objects.new(name, me)
     bpy.context.scene.collection.objects.link(ob)
     return ob
@@ -22,7 +22,7 @@ def new_object(ext, V, F, name="Base"):
 def sphere_object(ext, level=1, name="Base"):
     """(object, its TriMesh) of a unit icosphere subdivided ``level`` times."""
     ob = new_object(ext, *icosphere(level), name=name)
-    return ob, ext.cwf_addon.bridge.mesh_to_trimesh(ob)
+    return ob, ext.cwf_addon.mesh.bridge.mesh_to_trimesh(ob)
 
 
 def grid_object(ext, n=8, size=1.0, name="Grid"):

@@ -72,5 +72,5 @@ def assert_finite_blend(ext, path):
             assert np.all(np.isfinite(buf)), (ob.name, kb.name)
         for mod in ob.modifiers:
             if mod.type == 'MESH_CACHE':
-                pos, _, _ = ext.cwf_addon.pc2.read_pc2(bpy.path.abspath(mod.filepath))
+                pos, _, _ = ext.cwf_addon.bake.pc2.read_pc2(bpy.path.abspath(mod.filepath))
                 assert np.all(np.isfinite(pos)), mod.filepath

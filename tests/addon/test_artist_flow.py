@@ -21,10 +21,10 @@ def _edit_setup(ext):
 
 
 def _edit(ext, ob, frame, angle):
-    mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
-    base = ext.cwf_addon.storage.get_keyframe_arrays(ob, 0)
+    mesh = ext.cwf_addon.mesh.bridge.mesh_to_trimesh(ob)
+    base = ext.cwf_addon.data.storage.get_keyframe_arrays(ob, 0)
     vals = [{"rotate_angle": float(angle), "frequency_scale": 1.0, "amplitude_scale": 1.0}]
-    return ext.cwf_addon.keyframes.edit_keyframe(ob, mesh, base, frame, values=vals)
+    return ext.cwf_addon.authoring.keyframes.edit_keyframe(ob, mesh, base, frame, values=vals)
 
 
 # ---------------------------------------------------------------- keyframes keep their values
@@ -87,7 +87,7 @@ def test_duplicated_edit_keyframe_keeps_its_values(ext):
 # ---------------------------------------------------------------- cost control
 def _big_grid(ext):
     ob = grid_object(ext, n=100)                    # 101 × 101 = 10 201 vertices
-    mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
+    mesh = ext.cwf_addon.mesh.bridge.mesh_to_trimesh(ob)
     api = ext.cwf_addon.api
     api.add_keyframe(ob, 1, plane_wave(ext, mesh, (20, 0, 0)))
     api.add_keyframe(ob, 120, plane_wave(ext, mesh, (0, 20, 0)))
@@ -158,7 +158,7 @@ def test_levels_above_the_maximum_are_refused_not_clamped(ext):
         ext.cwf_addon.api.bake_object(ob, frames=(1, 1))
     with pytest.raises(ext.core.CWFError, match=f"at most {top}"):
         ext.cwf_addon.api.update_preview(ob)
-    assert ob.cwf.result is None and ext.cwf_addon.preview.find_preview(ob) is None
+    assert ob.cwf.result is None and ext.cwf_addon.viewport.preview.find_preview(ob) is None
 
 
 # ---------------------------------------------------------------- after the bake
@@ -236,7 +236,7 @@ def test_every_cwf_property_and_operator_has_a_tooltip(ext):
     assert missing == []
     seed = bpy.ops.cwf.region_group_from_seed.get_rna_type()
     assert "reference" not in seed.description.lower()
-    region = ext.cwf_addon.props.CWFLayer.bl_rna.properties["regions"]
+    region = ext.cwf_addon.data.props.CWFLayer.bl_rna.properties["regions"]
     assert "reference" not in region.fixed_type.properties["seed_face"].description
 
 
@@ -277,7 +277,7 @@ def test_preset_and_animated_sharpness_bake_a_times_profile(ext):
     res = _profile_bake(ext, ob)
     a, phi = np.abs(r.z), np.angle(r.z)
     for i, frame in enumerate((1, 2, 3)):
-        k = ext.cwf_addon.profile.sharpness_at(ob, [frame])[0]
+        k = ext.cwf_addon.data.profile.sharpness_at(ob, [frame])[0]
         h = a * Profile("FOLD", float(k))(phi)
         want = r.V + (1.5 * h)[:, None] * r.N
         assert np.max(np.abs(res.positions[i] - want)) < 2e-7, frame
@@ -285,7 +285,7 @@ def test_preset_and_animated_sharpness_bake_a_times_profile(ext):
     assert not np.allclose(res.positions[2], res.positions[0], atol=1e-4)
     ob.cwf.profile = 'CUSTOM'
     assert ob.cwf.profile_curve is not None and ob.cwf.profile_curve.use_fake_user
-    y = ext.cwf_addon.profile.custom_samples(ob.cwf)
+    y = ext.cwf_addon.data.profile.custom_samples(ob.cwf)
     assert y.shape == (64,) and y[0] == pytest.approx(1.0) and y[32] == pytest.approx(-1.0)
     assert np.max(np.abs(y - np.cos(2 * np.pi * np.arange(64) / 64))) < 0.1
     res = _profile_bake(ext, ob, frames=(1, 1))
@@ -298,10 +298,10 @@ def test_under_resolved_sharp_profile_warns_in_the_panel(ext):
     ext.cwf_addon.api.add_keyframe(ob, 1, plane_wave(ext, mesh, (25, 0, 0), amp=0.03))
     ob.cwf.profile, ob.cwf.profile_sharpness = 'CREASE', 1.0
     ext.cwf_addon.api.bake_object(ob, frames=(1, 1), levels=0)
-    assert "wavelength" in (ext.cwf_addon.profile.last_warning(ob) or "")
+    assert "wavelength" in (ext.cwf_addon.data.profile.last_warning(ob) or "")
     ob.cwf.profile = 'SINE'
     ext.cwf_addon.api.bake_object(ob, frames=(1, 1), levels=0)
-    assert ext.cwf_addon.profile.last_warning(ob) is None
+    assert ext.cwf_addon.data.profile.last_warning(ob) is None
 
 
 def test_rebake_of_a_hidden_deforming_base_follows_its_animation(ext):

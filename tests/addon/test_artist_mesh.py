@@ -47,7 +47,7 @@ def _amp(ext, ob, frame=1):
 def test_suzanne_one_source_on_the_head_keyframe_edit_bake(ext):
     bpy.ops.mesh.primitive_monkey_add()
     ob = bpy.context.object
-    api, bridge = ext.cwf_addon.api, ext.cwf_addon.bridge
+    api, bridge = ext.cwf_addon.api, ext.cwf_addon.mesh.bridge
     mesh = bridge.mesh_to_trimesh(ob)
     lab = _components(mesh.n_vertices, mesh.F)
     assert lab.max() + 1 == 3                           # head and two eyes
@@ -99,7 +99,7 @@ def test_t_junction_five_gons_are_triangulated_without_zero_area(ext):
         j = polys[i].index(n)
         polys[i] = polys[i][j - 1:] + polys[i][:j - 1] if j else polys[i]
     ob = _object_from_polygons("TGrid", V, polys)
-    bridge = ext.cwf_addon.bridge
+    bridge = ext.cwf_addon.mesh.bridge
     mesh = bridge.mesh_to_trimesh(ob)
     tri_poly = bridge.triangle_polygons(ob, mesh)
     assert np.all(np.asarray(mesh.face_areas) > 1e-6)
@@ -116,7 +116,7 @@ def test_errors_name_blender_polygons_and_select_problems_selects_them(ext):
     V = np.r_[V, [(5, 0, 0), (6, 0, 0), (7, 0, 0)]]      # a flat triangle: polygon 9
     ob = _object_from_polygons("Bad", V, quads + [[16, 17, 18]])
     with pytest.raises(ext.core.errors.MeshError, match=r"polygon 9 is degenerate") as err:
-        ext.cwf_addon.bridge.mesh_to_trimesh(ob)
+        ext.cwf_addon.mesh.bridge.mesh_to_trimesh(ob)
     assert "Select Problem Elements" in str(err.value)
     with ctx(ob):
         with pytest.raises(RuntimeError, match="polygon 9 is degenerate"):
@@ -135,7 +135,7 @@ def test_loose_and_duplicate_vertices_are_offered_a_clean(ext):
     quads[0] = [0, 1, 17, 4]                             # polygon 0 uses the duplicate
     ob = _object_from_polygons("Loose", V, quads)
     with pytest.raises(ext.core.errors.MeshError, match=r"vertex 16.*Clean Mesh"):
-        ext.cwf_addon.bridge.mesh_to_trimesh(ob)
+        ext.cwf_addon.mesh.bridge.mesh_to_trimesh(ob)
     with ctx(ob):
         bpy.ops.cwf.select_problems()
         bpy.ops.object.mode_set(mode='OBJECT')
@@ -144,7 +144,7 @@ def test_loose_and_duplicate_vertices_are_offered_a_clean(ext):
         assert np.flatnonzero(sel).tolist() == [16]
         bpy.ops.cwf.mesh_clean()
     assert len(ob.data.vertices) == 16
-    mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)      # accepted now: one piece
+    mesh = ext.cwf_addon.mesh.bridge.mesh_to_trimesh(ob)      # accepted now: one piece
     assert _components(mesh.n_vertices, mesh.F).max() == 0
 
 
@@ -158,7 +158,7 @@ def test_mirror_and_subdivision_are_the_wrinkle_mesh(ext):
     vg = ob.vertex_groups.new(name="Band")
     P = np.asarray(V)
     vg.add(np.flatnonzero(P[:, 1] <= 0.5).tolist(), 1.0, 'REPLACE')
-    bridge, api = ext.cwf_addon.bridge, ext.cwf_addon.api
+    bridge, api = ext.cwf_addon.mesh.bridge, ext.cwf_addon.api
     wm = bridge.wrinkle_mesh(ob)
     dg = bpy.context.evaluated_depsgraph_get()
     ev = ob.evaluated_get(dg).data
@@ -188,7 +188,7 @@ def test_a_modifier_that_varies_over_time_is_refused_by_name(ext):
     ob = grid_object(ext)
     ob.modifiers.new("Grow", 'BUILD')
     with pytest.raises(ext.core.TopologyMismatchError, match=r"modifier 'Grow' \(BUILD\)"):
-        ext.cwf_addon.bridge.mesh_to_trimesh(ob)
+        ext.cwf_addon.mesh.bridge.mesh_to_trimesh(ob)
 
 
 # ---------------------------------------------------------------- sources do what they say
@@ -224,7 +224,7 @@ def test_radius_reaches_its_geodesic_distance_and_amplitude_is_as_requested(ext,
         bpy.ops.cwf.source_add(location=tuple(p), direction=d, wavelength=0.25, amplitude=amp,
                                radius=R)
         bpy.ops.cwf.keyframe_add(frame=1, kind='DESIGNED')
-    X = np.asarray(ext.cwf_addon.bridge.mesh_to_trimesh(ob).V)
+    X = np.asarray(ext.cwf_addon.mesh.bridge.mesh_to_trimesh(ob).V)
     a, g = _amp(ext, ob), dist(X)
     assert a[g < 0.8 * R].min() >= 0.5 * amp
     core = a[g < 0.5 * R]
@@ -284,7 +284,7 @@ def test_region_weight_is_the_share_of_the_rotation(ext, weight, want):
         bpy.ops.cwf.region_add(vertex_group="Half", operation='ROTATE',
                                rotate_angle=math.radians(90), threshold=0.25)
         bpy.ops.cwf.keyframe_add(frame=5, kind='EDIT')
-    mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
+    mesh = ext.cwf_addon.mesh.bridge.mesh_to_trimesh(ob)
     kf = {f: c for f, _, c in ext.cwf_addon.api.get_keyframes(ob)}
     X = np.asarray(mesh.V)
     inner = np.flatnonzero((X[:, 0] > 0.1) & (X[:, 0] < 0.3) & (X[:, 1] > 0.3) & (X[:, 1] < 0.7))
@@ -310,7 +310,7 @@ def test_a_source_removal_whose_redesign_fails_changes_nothing(ext, monkeypatch)
                                    amplitude=0.01, radius=0.3)
         bpy.ops.cwf.keyframe_add(frame=1, kind='DESIGNED')
     before = _amp(ext, ob).copy()
-    arrows = ext.cwf_addon.arrows
+    arrows = ext.cwf_addon.authoring.sources
 
     def fail(*_a, **_k):
         raise ext.core.errors.CWFError("design: failed on purpose")
@@ -324,7 +324,7 @@ def test_a_source_removal_whose_redesign_fails_changes_nothing(ext, monkeypatch)
         bpy.ops.cwf.source_remove(index=0)
     assert len(ob.cwf.sources) == 1
     a = _amp(ext, ob)
-    X = np.asarray(ext.cwf_addon.bridge.mesh_to_trimesh(ob).V)
+    X = np.asarray(ext.cwf_addon.mesh.bridge.mesh_to_trimesh(ob).V)
     assert a[X[:, 0] < 0.2].max() == 0 and a[X[:, 0] > 0.6].max() > 0.005
 
 
@@ -337,11 +337,11 @@ def test_region_and_keyframe_removals_refused_change_nothing(ext):
     ext.cwf_addon.api.add_region(ob, "R")
     ob.cwf.regions[0].keyframe_insert("rotate_angle", frame=10)
     state = (len(ob.cwf.regions), len(ob.cwf.keyframes),
-             len(ext.cwf_addon.regions.edit_param_fcurves(ob)))
+             len(ext.cwf_addon.authoring.regions.edit_param_fcurves(ob)))
     with ctx(ob):
         with pytest.raises(RuntimeError, match="region 3 out of range"):
             bpy.ops.cwf.region_remove(index=3)
         with pytest.raises(RuntimeError, match="index 4 out of range"):
             bpy.ops.cwf.keyframe_remove(index=4)
     assert state == (len(ob.cwf.regions), len(ob.cwf.keyframes),
-                     len(ext.cwf_addon.regions.edit_param_fcurves(ob)))
+                     len(ext.cwf_addon.authoring.regions.edit_param_fcurves(ob)))

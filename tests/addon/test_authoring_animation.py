@@ -19,8 +19,8 @@ def _setup(ext):
 
 
 def _core_edit(ext, ob, base, deg, amp_scale=1.0):
-    mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
-    w = ext.cwf_addon.bridge.vertex_group_weights(ob, "R")
+    mesh = ext.cwf_addon.mesh.bridge.mesh_to_trimesh(ob)
+    w = ext.cwf_addon.mesh.bridge.vertex_group_weights(ob, "R")
     region = ext.core.regions.region_from_weights(mesh, w, 0.5, 2)
     return ext.core.edit.edit_keyframe(
         mesh, base.omega, base.amp, base.z,
@@ -41,10 +41,10 @@ def test_fcurve_keys_are_wrinkle_keyframes(ext):
         assert r.keyframe_insert("rotate_angle", frame=frame)
     r.amplitude_scale = 0.5
     assert r.keyframe_insert("amplitude_scale", frame=70)
-    assert ext.cwf_addon.regions.param_key_frames(ob) == [1, 40, 70]
+    assert ext.cwf_addon.authoring.regions.param_key_frames(ob) == [1, 40, 70]
     got = ext.cwf_addon.api.collect_wrinkle_keyframes(ob)
     assert [f for f, _ in got] == [1, 40, 70]
-    base = ext.cwf_addon.storage.get_keyframe_arrays(ob, 0)
+    base = ext.cwf_addon.data.storage.get_keyframe_arrays(ob, 0)
     _same(got[0][1], base)                         # the base keyframe keeps its arrays
     # a one-key F-curve is constant: amplitude_scale is 0.5 at every frame
     _same(got[1][1], _core_edit(ext, ob, base, math.degrees(np.float32(math.radians(90))), 0.5))
@@ -61,14 +61,14 @@ def test_stored_edit_keyframe_uses_the_animated_value_at_its_frame(ext):
     bpy.context.scene.frame_set(1)
     with ctx(ob):
         bpy.ops.cwf.keyframe_add(frame=30, kind='EDIT')
-    fc = ext.cwf_addon.regions.edit_param_fcurves(ob)[(0, "rotate_angle")]
+    fc = ext.cwf_addon.authoring.regions.edit_param_fcurves(ob)[(0, "rotate_angle")]
     deg30 = math.degrees(fc.evaluate(30))
     assert 0.0 < deg30 < 80.0                       # Bézier in between
     got = dict(ext.cwf_addon.api.collect_wrinkle_keyframes(ob))
     assert sorted(got) == [1, 30, 60]
-    base = ext.cwf_addon.storage.get_keyframe_arrays(ob, 0)
+    base = ext.cwf_addon.data.storage.get_keyframe_arrays(ob, 0)
     _same(got[30], _core_edit(ext, ob, base, deg30))
-    _same(ext.cwf_addon.storage.get_keyframe_arrays(ob, 1), got[30])   # stored = collected
+    _same(ext.cwf_addon.data.storage.get_keyframe_arrays(ob, 1), got[30])   # stored = collected
 
 
 def test_without_a_base_keyframe_the_keys_are_ignored_and_edits_refused(ext):
@@ -83,7 +83,7 @@ def test_without_a_base_keyframe_the_keys_are_ignored_and_edits_refused(ext):
 
 def test_removing_a_region_keeps_its_neighbours_animation(ext):
     ob = _setup(ext)
-    auth = ext.cwf_addon.regions
+    auth = ext.cwf_addon.authoring.regions
     painted_group(ob, "S")
     auth.add_region(ob, "S")
     r0, r1 = ob.cwf.regions
@@ -119,10 +119,10 @@ def test_bake_uses_the_fcurve_keys(ext):
     # the last frame is the F-curve key's wrinkle keyframe: the edit at 90°
     got = dict(ext.cwf_addon.api.collect_wrinkle_keyframes(ob))
     assert sorted(got) == [1, 6]
-    mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
+    mesh = ext.cwf_addon.mesh.bridge.mesh_to_trimesh(ob)
     up = ext.core.subdivision.Upsampler(mesh, 1)
     want = up(got[6].omega, got[6].amp, got[6].z).wrinkled(ob.cwf.displacement_scale)
-    key6 = blocks[ext.cwf_addon.shapekeys.key_name(6)]
+    key6 = blocks[ext.cwf_addon.bake.shapekeys.key_name(6)]
     co = np.empty(3 * len(key6.data), dtype=np.float32)
     key6.data.foreach_get("co", co)
     np.testing.assert_allclose(co.reshape(-1, 3), want, atol=1e-6)

@@ -1,4 +1,4 @@
-"""Arrow placement on known meshes (plane, sphere) through cwf_addon.arrows and the operators."""
+"""Arrow placement on known meshes (plane, sphere) through cwf_addon.authoring.sources and the operators."""
 import importlib
 import math
 
@@ -19,16 +19,16 @@ def test_source_add_on_plane_snaps_point_and_projects_direction(ext):
     np.testing.assert_allclose(src.location, (0.7, 1.3, 0.0), atol=1e-6)
     np.testing.assert_allclose(src.direction, (0.6, 0.8, 0.0), atol=1e-6)
     assert (src.wavelength, src.amplitude, src.radius) == pytest.approx((0.25, 0.02, 1.0))
-    mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
-    p = ext.cwf_addon.picking.surface_point(mesh.V, mesh.F, src.triangle, src.barycentric)
+    mesh = ext.cwf_addon.mesh.bridge.mesh_to_trimesh(ob)
+    p = ext.cwf_addon.viewport.picking.surface_point(mesh.V, mesh.F, src.triangle, src.barycentric)
     np.testing.assert_allclose(p, (0.7, 1.3, 0.0), atol=1e-6)
-    v = ext.cwf_addon.arrows.frequency_vector(src)
+    v = ext.cwf_addon.authoring.sources.frequency_vector(src)
     np.testing.assert_allclose(v, 8 * np.pi * np.array([0.6, 0.8, 0.0]), rtol=1e-6)
 
 
 def test_click_and_drag_on_plane(ext):
     ob = grid_object(ext, n=8, size=1.0)
-    arrows = ext.cwf_addon.arrows
+    arrows = ext.cwf_addon.authoring.sources
     eye = np.array([0.3, -1.0, 2.0])
     hit = arrows.hit_from_ray(ob, eye, np.array([0.4, 0.5, 0.0]) - eye)
     tri, bary, point, normal = hit
@@ -52,7 +52,7 @@ def test_click_and_drag_on_plane(ext):
 
 def test_click_and_drag_on_sphere(ext):
     ob, _ = sphere_object(ext, level=3)
-    arrows = ext.cwf_addon.arrows
+    arrows = ext.cwf_addon.authoring.sources
     hit = arrows.hit_from_ray(ob, (3.0, 0.01, 0.02), (-1.0, 0.0, 0.0))
     tri, bary, point, normal = hit
     assert point[0] == pytest.approx(1.0, abs=0.01) and point[0] <= 1.0
@@ -71,10 +71,10 @@ def test_arrow_segments_follow_the_object_transform(ext):
     with ctx(ob):
         bpy.ops.cwf.source_add(location=(0.5, 0.5, 0), direction=(1, 0, 0), wavelength=0.2)
     ob.matrix_world = Matrix.Translation((1, 2, 3)) @ Matrix.Rotation(math.pi / 2, 4, 'Z')
-    base, tip = ext.cwf_addon.arrows.arrow_segments(ob)
+    base, tip = ext.cwf_addon.authoring.sources.arrow_segments(ob)
     np.testing.assert_allclose(base, [[0.5, 2.5, 3.0]], atol=1e-6)
     np.testing.assert_allclose(tip, [[0.5, 2.7, 3.0]], atol=1e-6)
-    overlay = importlib.import_module(f"{ext.__name__}.cwf_addon.overlay")
+    overlay = importlib.import_module(f"{ext.__name__}.cwf_addon.viewport.overlay")
     lines = overlay.arrow_lines(base, tip, normals=[[0, 0, 1]])
     assert lines.shape == (6, 3)
     np.testing.assert_allclose(lines[[0, 1]], [base[0], tip[0]], atol=1e-6)   # the shaft
@@ -108,7 +108,7 @@ def test_tool_and_snap_operators(ext):
 
 def test_tool_drag_state_places_picks_and_redrags(ext):
     ob = grid_object(ext, n=8, size=1.0)
-    drag = ext.cwf_addon.arrows.ArrowDrag(ob)
+    drag = ext.cwf_addon.authoring.sources.ArrowDrag(ob)
     eye = np.array([0.5, 0.5, 2.0])
 
     def ray(x, y):
@@ -147,7 +147,7 @@ def test_source_tool_modal_with_synthetic_events(ext):
     reports = []
 
     class Fake:                        # what modal() needs from the operator instance
-        _drag = ext.cwf_addon.arrows.ArrowDrag(ob)
+        _drag = ext.cwf_addon.authoring.sources.ArrowDrag(ob)
         _region = _rv3d = None
 
         def report(self, kind, msg):
@@ -159,7 +159,7 @@ def test_source_tool_modal_with_synthetic_events(ext):
         P = np.array(rv3d.perspective_matrix)
 
         def px(x, y):
-            return ext.cwf_addon.picking.project_points(P, region.width, region.height,
+            return ext.cwf_addon.viewport.picking.project_points(P, region.width, region.height,
                                                   [[x, y, 0.0]])[0]
 
         def send(type, value, x, y):

@@ -60,8 +60,8 @@ def test_error_catalogue(ext, call, match):
 def test_region_errors_name_the_region(ext):
     ob = grid_object(ext)
     designed(ext, ob, frame=1)
-    auth = ext.cwf_addon.regions
-    mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
+    auth = ext.cwf_addon.authoring.regions
+    mesh = ext.cwf_addon.mesh.bridge.mesh_to_trimesh(ob)
     ob.vertex_groups.new(name="Empty")                 # nothing painted: refused when made
     before = _state(ob)
     with pytest.raises(ext.core.errors.CWFError, match="region 'Empty': empty region"):

@@ -26,7 +26,7 @@ def test_duplicate_copies_arrays_and_adds_a_marker(ext):
         bpy.ops.cwf.keyframe_duplicate(index=0)              # next free frame: 6
         bpy.ops.cwf.keyframe_duplicate(index=0, frame=2)
     assert [f for f, _ in keys(ob)] == [2, 5, 6]
-    st = ext.cwf_addon.storage
+    st = ext.cwf_addon.data.storage
     a = [st.get_keyframe_arrays(ob, i) for i in range(3)]
     for c in a[1:]:
         assert (c.omega == a[0].omega).all() and (c.z == a[0].z).all()
@@ -57,7 +57,7 @@ def test_moving_a_marker_moves_the_keyframe_and_back(ext):
     assert dict(markers())[f"cwf:Grid:{uid10}"] == 8
     # typed in the list onto the other keyframe's frame: refused, and the list stays sorted.
     # (A UI edit sends a depsgraph update; a Python assignment does not, so call the handler.)
-    handler = ext.cwf_addon.ui_state.on_depsgraph_update
+    handler = ext.cwf_addon.data.ui_state.on_depsgraph_update
     assert handler in bpy.app.handlers.depsgraph_update_post
     ob.cwf.keyframes[1].frame = 8
     handler(bpy.context.scene)
@@ -78,12 +78,12 @@ def test_marker_onto_another_keyframe_is_refused_and_stale_markers_removed(ext):
     scene.timeline_markers.new("user marker", frame=30)
     scene.timeline_markers.remove(scene.timeline_markers[f"cwf:Grid:{u1}"])
     scene.timeline_markers.new("cwf:Gone:1", frame=3)          # its object was deleted
-    ext.cwf_addon.markers.sync_all(scene)
+    ext.cwf_addon.authoring.markers.sync_all(scene)
     assert keys(ob) == [(1, 'DESIGNED'), (10, 'DESIGNED')]
     assert markers() == sorted([(f"cwf:Grid:{u1}", 1), (f"cwf:Grid:{u10}", 10),
                                 ("user marker", 30)])
     ob.name = "Renamed"                                          # markers follow the name
-    ext.cwf_addon.markers.sync_all(scene)
+    ext.cwf_addon.authoring.markers.sync_all(scene)
     assert markers() == sorted([(f"cwf:Renamed:{u1}", 1), (f"cwf:Renamed:{u10}", 10),
                                 ("user marker", 30)])
 
@@ -109,7 +109,7 @@ def test_errors_report_and_change_nothing(ext):
 
 
 def test_handlers_installed_once_and_removed(ext):
-    ui = ext.cwf_addon.ui_state
+    ui = ext.cwf_addon.data.ui_state
     hs = bpy.app.handlers
     for _ in range(2):
         assert hs.depsgraph_update_post.count(ui.on_depsgraph_update) == 1

@@ -6,7 +6,7 @@ from tests.addon.helpers import ctx, designed, positions, sphere_object
 
 
 def _core_positions(ext, ob, cwf, levels, scale):
-    mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
+    mesh = ext.cwf_addon.mesh.bridge.mesh_to_trimesh(ob)
     up = ext.core.subdivision.Upsampler(mesh, levels)
     r = up(cwf.omega, cwf.amp, cwf.z)
     return r.wrinkled(scale), up
@@ -20,8 +20,8 @@ def test_preview_equals_core_output_and_follows_changes(ext):
              radius=0.8)
     with ctx(ob):
         assert bpy.ops.cwf.preview_toggle(show=True) == {'FINISHED'}
-    pv = ext.cwf_addon.preview.find_preview(ob)
-    cwf = ext.cwf_addon.storage.get_keyframe_arrays(ob, 0)
+    pv = ext.cwf_addon.viewport.preview.find_preview(ob)
+    cwf = ext.cwf_addon.data.storage.get_keyframe_arrays(ob, 0)
     want, up = _core_positions(ext, ob, cwf, 2, 3.0)
     assert len(pv.data.vertices) == up.V.shape[0] == 2562
     got_F = np.empty(3 * len(pv.data.polygons), dtype=np.int32)
@@ -33,16 +33,16 @@ def test_preview_equals_core_output_and_follows_changes(ext):
     ob.cwf.sources[0].wavelength = 0.2
     with ctx(ob):
         bpy.ops.cwf.source_snap()
-    mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
-    redesigned = ext.cwf_addon.storage.get_keyframe_arrays(ob, 0)
-    live = ext.cwf_addon.keyframes.design_keyframe(ob, mesh)
+    mesh = ext.cwf_addon.mesh.bridge.mesh_to_trimesh(ob)
+    redesigned = ext.cwf_addon.data.storage.get_keyframe_arrays(ob, 0)
+    live = ext.cwf_addon.authoring.keyframes.design_keyframe(ob, mesh)
     np.testing.assert_array_equal(redesigned.omega, live.omega)     # what you see is baked
     want2, _ = _core_positions(ext, ob, redesigned, 2, 3.0)
     np.testing.assert_array_equal(positions(pv), want2.astype(np.float32))
     assert not np.allclose(want2, want)
     with ctx(ob):
         bpy.ops.cwf.preview_toggle(show=False)
-    assert ext.cwf_addon.preview.find_preview(ob) is None and not ob.cwf.show_preview
+    assert ext.cwf_addon.viewport.preview.find_preview(ob) is None and not ob.cwf.show_preview
 
 
 def test_preview_of_an_edit_keyframe_uses_its_recorded_values(ext):
@@ -56,16 +56,16 @@ def test_preview_of_an_edit_keyframe_uses_its_recorded_values(ext):
         bpy.ops.cwf.region_add(vertex_group="R", rotate_angle=0.5, interface_width=1)
         bpy.ops.cwf.keyframe_add(frame=20, kind='EDIT')
         bpy.ops.cwf.preview_toggle(show=True)
-    mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
-    base = ext.cwf_addon.storage.get_keyframe_arrays(ob, 0)
-    kf = ext.cwf_addon.keyframes
+    mesh = ext.cwf_addon.mesh.bridge.mesh_to_trimesh(ob)
+    base = ext.cwf_addon.data.storage.get_keyframe_arrays(ob, 0)
+    kf = ext.cwf_addon.authoring.keyframes
 
     def expected(angle):
         vals = [{"rotate_angle": float(angle), "frequency_scale": 1.0, "amplitude_scale": 1.0}]
         live = kf.edit_keyframe(ob, mesh, base, 20, values=vals)
         return _core_positions(ext, ob, live, 1, ob.cwf.displacement_scale)[0]
 
-    pv = ext.cwf_addon.preview.find_preview(ob)
+    pv = ext.cwf_addon.viewport.preview.find_preview(ob)
     np.testing.assert_array_equal(positions(pv), expected(0.5).astype(np.float32))
     ob.cwf.regions[0].rotate_angle = 1.2           # slider moved: for keyframes added later
     with ctx(ob):
@@ -84,16 +84,16 @@ def test_arrow_edited_in_the_panel_redesigns_the_active_keyframe(ext):
     the handler's UI part is skipped in background mode)."""
     ob, _ = sphere_object(ext, level=2)
     designed(ext, ob, frame=1, wavelength=0.3, location=(0, 0, 1), radius=6.0)
-    ui = ext.cwf_addon.ui_state
+    ui = ext.cwf_addon.data.ui_state
     ui.on_data_replaced()
     assert not ui.object_changed(ob)                  # first sight: remembered only
-    before = ext.cwf_addon.storage.get_keyframe_arrays(ob, 0).omega
+    before = ext.cwf_addon.data.storage.get_keyframe_arrays(ob, 0).omega
     assert not ui.object_changed(ob)                  # nothing edited
     ob.cwf.sources[0].wavelength = 0.5                # the panel's slider
     assert ui.object_changed(ob)
-    after = ext.cwf_addon.storage.get_keyframe_arrays(ob, 0).omega
-    mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
-    np.testing.assert_array_equal(after, ext.cwf_addon.keyframes.design_keyframe(ob, mesh).omega)
+    after = ext.cwf_addon.data.storage.get_keyframe_arrays(ob, 0).omega
+    mesh = ext.cwf_addon.mesh.bridge.mesh_to_trimesh(ob)
+    np.testing.assert_array_equal(after, ext.cwf_addon.authoring.keyframes.design_keyframe(ob, mesh).omega)
     assert np.abs(after).max() < np.abs(before).max()   # longer wavelength, smaller ω
     ui.on_data_replaced()                             # after undo: not an edit
     ob.cwf.sources[0].wavelength = 0.3

@@ -10,22 +10,22 @@ from tests.addon.helpers import new_object
 
 
 def _weights(ext, ob, name):
-    return ext.cwf_addon.bridge.vertex_group_weights(ob, name)
+    return ext.cwf_addon.mesh.bridge.vertex_group_weights(ob, name)
 
 
 def test_painted_weights_reach_the_core_region(ext):
     ob = grid_object(ext, n=10)
-    mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
+    mesh = ext.cwf_addon.mesh.bridge.mesh_to_trimesh(ob)
     rng = np.random.default_rng(4)
     x, y = mesh.V[:, 0], mesh.V[:, 1]
     w = np.clip(1.2 - 4 * np.hypot(x - 0.5, y - 0.5), 0, 1)          # a soft painted blob
     w = np.round(w + 0.05 * rng.uniform(-1, 1, w.size), 3).clip(0, 1)
-    ext.cwf_addon.bridge.set_vertex_group(ob, "Paint", w)
+    ext.cwf_addon.mesh.bridge.set_vertex_group(ob, "Paint", w)
     with ctx(ob):
         bpy.ops.cwf.region_add(vertex_group="Paint", interface_width=2, threshold=0.6)
     r = ob.cwf.regions[0]
     assert (r.vertex_group, r.interface_width, r.threshold) == ("Paint", 2, pytest.approx(0.6))
-    got = ext.cwf_addon.regions.region_of(ob, r, mesh)
+    got = ext.cwf_addon.authoring.regions.region_of(ob, r, mesh)
     w32 = _weights(ext, ob, "Paint")
     np.testing.assert_allclose(w32, w, atol=1e-7)                 # Blender stores float32
     want = ext.core.regions.region_from_weights(mesh, w32, r.threshold, 2)
@@ -38,7 +38,7 @@ def test_painted_weights_reach_the_core_region(ext):
 
 def test_group_from_seed_follows_the_reference_rule(ext):
     ob = grid_object(ext, n=10)
-    mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
+    mesh = ext.cwf_addon.mesh.bridge.mesh_to_trimesh(ob)
     with ctx(ob):
         bpy.ops.cwf.region_group_from_seed(name="Seed", seed_face=57, rings=3)
     sel = ext.core.regions.grow_faces(mesh, np.array([57]), 3)
@@ -91,14 +91,14 @@ def test_group_from_selected_quads(ext):
 def test_edit_keyframe_equals_the_core_edit(ext):
     ob = grid_object(ext, n=12)
     designed(ext, ob, frame=1, wavelength=0.2, radius=5.0)
-    mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
+    mesh = ext.cwf_addon.mesh.bridge.mesh_to_trimesh(ob)
     with ctx(ob):
         bpy.ops.cwf.region_group_from_seed(name="R", seed_face=140, rings=3)
         bpy.ops.cwf.region_add(vertex_group="R", operation='ROTATE',
                                rotate_angle=math.radians(90), interface_width=2)
         bpy.ops.cwf.keyframe_add(frame=30, kind='EDIT')
     assert keys(ob) == [(1, 'DESIGNED'), (30, 'EDIT')]
-    st = ext.cwf_addon.storage
+    st = ext.cwf_addon.data.storage
     base, got = st.get_keyframe_arrays(ob, 0), st.get_keyframe_arrays(ob, 1)
     w = _weights(ext, ob, "R")
     region = ext.core.regions.region_from_weights(mesh, w, 0.5, 2)
@@ -132,9 +132,9 @@ def test_region_errors(ext):
 
 def test_edit_region_labels_for_the_interpolation(ext):
     ob = grid_object(ext, n=10)
-    auth = ext.cwf_addon.regions
+    auth = ext.cwf_addon.authoring.regions
     assert auth.edit_region_labels(ob) is None
-    mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
+    mesh = ext.cwf_addon.mesh.bridge.mesh_to_trimesh(ob)
     auth.create_region_group(ob, "A", seed_face=20, seed_rings=1)
     auth.create_region_group(ob, "B", seed_face=170, seed_rings=1)
     auth.add_region(ob, "A", interface_width=1)

@@ -46,7 +46,7 @@ def _evaluated(ob):
 
 
 def test_shape_keys_switch_and_positions_equal_the_core(ext):
-    api, sk = ext.cwf_addon.api, ext.cwf_addon.shapekeys
+    api, sk = ext.cwf_addon.api, ext.cwf_addon.bake.shapekeys
     ob, mesh = sphere_object(ext, level=1)
     ob.cwf.displacement_scale = 2.0
     n, levels = 5, 2
@@ -67,7 +67,7 @@ def test_shape_keys_switch_and_positions_equal_the_core(ext):
     assert np.array_equal(_key_positions(res_ob, "Basis"), up.V.astype(np.float32))
     # Exactly one key at value 1 at every frame and half frame, including outside the range.
     key = res_ob.data.shape_keys
-    fcs = {fc.data_path: fc for _, fc in ext.cwf_addon.fcurves.id_fcurve_owners(key)}
+    fcs = {fc.data_path: fc for _, fc in ext.cwf_addon.bake.fcurves.id_fcurve_owners(key)}
     assert len(fcs) == n
     for t in np.arange(0.0, 3 + n + 2, 0.5):
         vals = np.array([fcs[f'key_blocks["frame_{f:04d}"].value'].evaluate(t)
@@ -80,7 +80,7 @@ def test_shape_keys_switch_and_positions_equal_the_core(ext):
         want = _key_positions(res_ob, f"frame_{f:04d}")
         assert np.max(np.abs(_evaluated(res_ob) - want)) < 1e-6
     # Amplitude and phase attributes for shading (frame of the bake's current frame).
-    amp = ext.cwf_addon.bridge.get_point_attribute(res_ob.data, "cwf_amplitude")
+    amp = ext.cwf_addon.mesh.bridge.get_point_attribute(res_ob.data, "cwf_amplitude")
     assert amp.shape == (nv,) and np.all(amp >= 0)
     assert "cwf_phase" in res_ob.data.attributes
 
@@ -114,12 +114,12 @@ def test_single_precision_bake_follows_the_single_upsampler(ext):
 @pytest.mark.skipif("fcurves" not in bpy.types.Action.bl_rna.properties,
                     reason="this Blender has only layered Actions")
 def test_legacy_action_fcurves_path(ext):
-    sk = ext.cwf_addon.shapekeys
+    sk = ext.cwf_addon.bake.shapekeys
     ob, mesh = sphere_object(ext, level=0)
     pos = np.stack([np.asarray(mesh.V) * (1 + 0.1 * i) for i in range(3)])
     sk.write_shape_keys(ob, [1, 2, 3], pos, layered=False)
     key = ob.data.shape_keys
-    fcs = ext.cwf_addon.fcurves.action_fcurves(key.animation_data.action, key)
+    fcs = ext.cwf_addon.bake.fcurves.action_fcurves(key.animation_data.action, key)
     assert len(fcs) == 3
     for t in (0.5, 1, 1.5, 2, 2.5, 3, 9):
         vals = [fc.evaluate(t) for fc in fcs]
@@ -177,7 +177,7 @@ def test_deforming_base_bakes_onto_the_deformed_surface(ext):
 
 
 def test_pc2_bake_round_trip_and_mesh_cache(ext, tmp_path):
-    api, pc2 = ext.cwf_addon.api, ext.cwf_addon.pc2
+    api, pc2 = ext.cwf_addon.api, ext.cwf_addon.bake.pc2
     ob, mesh = sphere_object(ext, level=1)
     seq = _sequence(ext, mesh, 4)
     api.add_keyframe(ob, 1, seq[0])
@@ -221,7 +221,7 @@ def test_pc2_path_is_blend_relative_and_survives_moving_the_folder(ext, tmp_path
 
 
 def test_pc2_file_round_trip_and_errors(ext, tmp_path):
-    pc2 = ext.cwf_addon.pc2
+    pc2 = ext.cwf_addon.bake.pc2
     rng = np.random.default_rng(0)
     pos = rng.normal(size=(3, 7, 3)).astype(np.float32)
     p = pc2.write_pc2(tmp_path / "a.pc2", pos, start_frame=4.0, sample_rate=0.5)
@@ -249,7 +249,7 @@ def _prepare_with_result(ext):
 
 
 def test_cancel_leaves_scene_and_files_unchanged(ext, tmp_path):
-    api, jobs = ext.cwf_addon.api, ext.cwf_addon.jobs
+    api, jobs = ext.cwf_addon.api, ext.cwf_addon.bake.jobs
     ob, seq = _prepare_with_result(ext)
     before = data_snapshot()
     old_key = _key_positions(ob.cwf.result, "frame_0002").copy()
@@ -265,8 +265,8 @@ def test_cancel_leaves_scene_and_files_unchanged(ext, tmp_path):
     assert np.array_equal(_key_positions(ob.cwf.result, "frame_0002"), old_key)
     assert os.listdir(tmp_path) == []
     # The same through the worker thread the modal operator uses.
-    inp = ext.cwf_addon.bake.gather(ob, frames=(1, 3), levels=2, sequence=seq)
-    runner = jobs.JobRunner(lambda p, c: ext.cwf_addon.bake.compute(inp, p, c))
+    inp = ext.cwf_addon.bake.bake.gather(ob, frames=(1, 3), levels=2, sequence=seq)
+    runner = jobs.JobRunner(lambda p, c: ext.cwf_addon.bake.bake.compute(inp, p, c))
     runner.cancel()
     runner.start()
     assert runner.wait(60) == jobs.CANCELLED and runner.result is None
@@ -274,7 +274,7 @@ def test_cancel_leaves_scene_and_files_unchanged(ext, tmp_path):
 
 
 def test_errors_leave_scene_and_files_unchanged(ext, tmp_path, monkeypatch):
-    api, bake = ext.cwf_addon.api, ext.cwf_addon.bake
+    api, bake = ext.cwf_addon.api, ext.cwf_addon.bake.bake
     ob, seq = _prepare_with_result(ext)
     before = data_snapshot()
     # An error inside the job (wrong sequence length).
@@ -284,20 +284,20 @@ def test_errors_leave_scene_and_files_unchanged(ext, tmp_path, monkeypatch):
     # An error while writing to Blender, after the PC2 temporary was written.
     def boom(*a, **k):
         raise ext.core.CWFError("simulated failure while adding the modifier")
-    monkeypatch.setattr(ext.cwf_addon.pc2, "add_mesh_cache", boom)
+    monkeypatch.setattr(ext.cwf_addon.bake.pc2, "add_mesh_cache", boom)
     with pytest.raises(ext.core.CWFError, match="simulated failure"):
         api.bake_object(ob, frames=(1, 3), levels=1, sequence=seq,
                         pc2_path=str(tmp_path / "x.pc2"))
     monkeypatch.undo()
     # An error while writing shape keys (half of them written).
-    real = ext.cwf_addon.shapekeys.new_action_fcurves
+    real = ext.cwf_addon.bake.shapekeys.new_action_fcurves
 
     def late_boom(*a, **k):
         raise RuntimeError("simulated Blender failure")
-    monkeypatch.setattr(ext.cwf_addon.shapekeys, "new_action_fcurves", late_boom)
+    monkeypatch.setattr(ext.cwf_addon.bake.shapekeys, "new_action_fcurves", late_boom)
     with pytest.raises(RuntimeError, match="simulated Blender failure"):
         api.bake_object(ob, frames=(1, 3), levels=1, sequence=seq)
-    monkeypatch.setattr(ext.cwf_addon.shapekeys, "new_action_fcurves", real)
+    monkeypatch.setattr(ext.cwf_addon.bake.shapekeys, "new_action_fcurves", real)
     # Bad inputs found while gathering.
     with pytest.raises(ext.core.CWFError, match="pc2_path: folder .* does not exist"):
         api.bake_object(ob, frames=(1, 3), pc2_path=str(tmp_path / "no" / "x.pc2"))
@@ -328,7 +328,7 @@ def test_bake_operator_in_background(ext):
 
 
 def test_job_runner_done_error_and_progress(ext):
-    jobs = ext.cwf_addon.jobs
+    jobs = ext.cwf_addon.bake.jobs
     seen = []
 
     def job(progress, should_cancel):
@@ -347,7 +347,7 @@ def test_job_runner_done_error_and_progress(ext):
 
 
 def test_per_frame_attributes(ext):
-    api, bridge = ext.cwf_addon.api, ext.cwf_addon.bridge
+    api, bridge = ext.cwf_addon.api, ext.cwf_addon.mesh.bridge
     ob, mesh = sphere_object(ext, level=1)
     seq = _sequence(ext, mesh, 3)
     api.add_keyframe(ob, 1, seq[0])
@@ -425,7 +425,7 @@ def test_armature_deformed_base(ext):
     ob, base = sphere_object(ext, level=1)
     sub = ob.modifiers.new("Subdivision", 'SUBSURF')    # part of the wrinkle mesh
     sub.levels = 1
-    mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
+    mesh = ext.cwf_addon.mesh.bridge.mesh_to_trimesh(ob)
     assert mesh.n_vertices > base.n_vertices
     api.add_keyframe(ob, 1, plane_wave(ext, mesh, (7, 1, 2)))
     _, rest = api.bake_object(ob, frames=(1, 5), levels=1, deform='OFF')
@@ -462,7 +462,7 @@ def test_armature_deformed_base(ext):
 def test_check_result_refuses_non_finite_and_float32_overflow_naming_the_first(ext):
     """check_result (the min/max fast path, then the exact search): finite float32-range
     arrays pass; a NaN, an inf or a value beyond float32 is refused naming frame and vertex."""
-    bake = ext.cwf_addon.bake
+    bake = ext.cwf_addon.bake.bake
     k, nf = 3, 5
     ok = dict(frames=np.array([4, 5, 6]), Vf=np.zeros((nf, 3), np.float32),
               Ff=np.zeros((1, 3), np.int32), positions=np.ones((k, nf, 3), np.float32),

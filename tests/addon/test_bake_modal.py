@@ -26,7 +26,7 @@ class _WM:
 def _fake(ext, ob, runner):
     reports = []
     op = SimpleNamespace(_runner=runner, _timer="T", _object_name=ob.name,
-                         _input=ext.cwf_addon.bake.gather(ob, frames=(1, 3), levels=1),
+                         _input=ext.cwf_addon.bake.bake.gather(ob, frames=(1, 3), levels=1),
                          report=lambda kind, msg: reports.append((set(kind), msg)))
     cls = ext.operators.bake.CWF_OT_bake
     op.job_done = lambda ctx, result: cls.job_done(op, ctx, result)
@@ -42,13 +42,13 @@ def _modal(ext, op, ctx, event_type):
 
 
 def test_modal_runs_job_and_writes_on_success(ext):
-    jobs = ext.cwf_addon.jobs
+    jobs = ext.cwf_addon.bake.jobs
     ob, mesh = sphere_object(ext, level=1)
     ext.cwf_addon.api.add_keyframe(ob, 1, plane_wave(ext, mesh, (8, 0, 0)))
     inp_holder = {}
 
     def job(p, c):
-        return ext.cwf_addon.bake.compute(inp_holder["inp"], p, c)
+        return ext.cwf_addon.bake.bake.compute(inp_holder["inp"], p, c)
     runner = jobs.JobRunner(job)
     op, ctx, reports, status = _fake(ext, ob, runner)
     inp_holder["inp"] = op._input
@@ -62,7 +62,7 @@ def test_modal_runs_job_and_writes_on_success(ext):
 
 
 def test_modal_esc_cancels_and_leaves_scene_unchanged(ext):
-    jobs = ext.cwf_addon.jobs
+    jobs = ext.cwf_addon.bake.jobs
     ob, mesh = sphere_object(ext, level=1)
     ext.cwf_addon.api.add_keyframe(ob, 1, plane_wave(ext, mesh, (8, 0, 0)))
     before = data_snapshot()
@@ -82,7 +82,7 @@ def test_modal_esc_cancels_and_leaves_scene_unchanged(ext):
 
 
 def test_modal_reports_job_errors(ext):
-    jobs = ext.cwf_addon.jobs
+    jobs = ext.cwf_addon.bake.jobs
     ob, mesh = sphere_object(ext, level=1)
     ext.cwf_addon.api.add_keyframe(ob, 1, plane_wave(ext, mesh, (8, 0, 0)))
     before = data_snapshot()

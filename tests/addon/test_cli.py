@@ -88,7 +88,7 @@ def test_bake_in_process_saves_out_and_in_place(ext, tmp_path, capsys):
     bpy.ops.wm.open_mainfile(filepath=str(scene))
     res = bpy.data.objects["Base_wrinkles"]
     assert res.modifiers[0].type == 'MESH_CACHE' and res.data.shape_keys is None
-    pos, start, _ = ext.cwf_addon.pc2.read_pc2(pc2)
+    pos, start, _ = ext.cwf_addon.bake.pc2.read_pc2(pc2)
     assert pos.shape == (2, len(res.data.vertices), 3) and start == 1.0
 
 
@@ -96,7 +96,7 @@ def test_bake_single_flag(ext, tmp_path, monkeypatch):
     """--single reaches the bake as precision='single' (default: the object's setting)."""
     scene = tmp_path / "scene.blend"
     _scene_with_keyframe(ext, scene)
-    bake = ext.cwf_addon.bake
+    bake = ext.cwf_addon.bake.bake
     seen = []
     orig = bake.bake_object
 
@@ -136,7 +136,7 @@ def test_python_m_cwf_addon_bake(ext, tmp_path):
     assert not (tmp_path / "never.blend").exists()
     bpy.ops.wm.open_mainfile(filepath=str(out))
     res = bpy.data.objects["Base_wrinkles"]
-    mesh = ext.cwf_addon.bridge.mesh_to_trimesh(bpy.data.objects["Base"])
+    mesh = ext.cwf_addon.mesh.bridge.mesh_to_trimesh(bpy.data.objects["Base"])
     up = ext.core.subdivision.Upsampler(mesh, 2)
     c = ext.cwf_addon.api.get_keyframe(bpy.data.objects["Base"], 0)
     want = up(c.omega, None, c.amp * c.z).wrinkled(1.0).astype(np.float32)
@@ -189,7 +189,7 @@ def test_bake_data_bunny_frame_mapping(ext, tmp_path, capsys):
     base = bpy.data.objects["bunny_localRotation"]
     res = bpy.data.objects["bunny_localRotation_wrinkles"]
     io = ext.core.io
-    mesh = ext.cwf_addon.bridge.mesh_to_trimesh(base)
+    mesh = ext.cwf_addon.mesh.bridge.mesh_to_trimesh(base)
     up = ext.core.subdivision.Upsampler(mesh, 2)
     want = up(io.read_omega(BUNNY / "optOmega" / "omega_10.txt"), None,
               io.read_zvals(BUNNY / "optZvals" / "zvals_10.txt")).wrinkled(1.0)

@@ -1,4 +1,4 @@
-"""One bake estimate (cwf_addon.cost) for the add-on and the command line, on the wrinkle
+"""One bake estimate (cwf_addon.bake.cost) for the add-on and the command line, on the wrinkle
 mesh (the base after its topology modifiers), refused before anything is written."""
 import numpy as np
 import pytest
@@ -11,7 +11,7 @@ from tests.addon.helpers import grid_object, plane_wave  # noqa: E402
 def _subdivided_grid(ext, n=20, levels=2):
     ob = grid_object(ext, n=n)
     ob.modifiers.new("Subdivision", 'SUBSURF').levels = levels
-    mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
+    mesh = ext.cwf_addon.mesh.bridge.mesh_to_trimesh(ob)
     api = ext.cwf_addon.api
     api.add_keyframe(ob, 1, plane_wave(ext, mesh, (20, 0, 0)))
     api.add_keyframe(ob, 60, plane_wave(ext, mesh, (0, 20, 0)))
@@ -20,14 +20,14 @@ def _subdivided_grid(ext, n=20, levels=2):
 
 def test_estimate_counts_the_wrinkle_mesh_not_the_base(ext):
     ob, mesh = _subdivided_grid(ext)
-    cost, modifiers = ext.cwf_addon.cost, ext.cwf_addon.modifiers
+    cost, modifiers = ext.cwf_addon.bake.cost, ext.cwf_addon.mesh.modifiers
     n_base = len(ob.data.vertices)
     assert n_base == 21 * 21
     n, p, mods = modifiers.wrinkle_counts(ob)
     V, E, F = n_base, len(ob.data.edges), len(ob.data.polygons)      # triangles
     V1, E1, F1 = V + E + F, 2 * E + 3 * F, 3 * F                      # Catmull-Clark: quads
     assert (n, mods) == (mesh.n_vertices, ["Subdivision"]) and n == V1 + E1 + F1
-    assert p == ext.cwf_addon.bridge.wrinkle_mesh(ob).n_polygons
+    assert p == ext.cwf_addon.mesh.bridge.wrinkle_mesh(ob).n_polygons
     frames = np.arange(1, 61)
     est = cost.estimate_object(ob, frames, 2)
     assert est.n_vertices == mesh.n_vertices and est.n_fine == mesh.n_vertices * 16
@@ -42,7 +42,7 @@ def test_estimate_counts_every_baked_layer(ext):
     """A second layer adds its solve time and its per-frame arrays; the peak of the
     interpolation is the larger layer's; muting it gives the one-layer estimate back."""
     ob, mesh = _subdivided_grid(ext, n=8, levels=1)
-    cost, api = ext.cwf_addon.cost, ext.cwf_addon.api
+    cost, api = ext.cwf_addon.bake.cost, ext.cwf_addon.api
     frames = np.arange(1, 61)
     one = cost.estimate_object(ob, frames, 1)
     api.add_layer(ob, "Fine")                          # active: the new layer
@@ -60,7 +60,7 @@ def test_estimate_counts_every_baked_layer(ext):
 
 def test_cli_preflight_refuses_with_the_wrinkle_mesh_estimate(ext, tmp_path, capsys):
     ob, mesh = _subdivided_grid(ext)
-    cost = ext.cwf_addon.cost
+    cost = ext.cwf_addon.bake.cost
     wrinkle = cost.estimate_bake(mesh.n_vertices, 2, 60, 60).bytes
     base = cost.estimate_bake(len(ob.data.vertices), 2, 60, 60).bytes
     limit = int((wrinkle * base) ** 0.5)               # the base's estimate would fit
@@ -100,7 +100,7 @@ def test_bake_data_preflight_refuses_before_reading_arrays(ext, tmp_path, capsys
     assert code == 2 and len(err) == 1, err
     assert str(BUNNY / "data.json") in err[0] and "more than the memory budget 1.0 MB" in err[0]
     assert "--levels" in err[0] and not out.exists()
-    assert not hasattr(ext.cwf_addon.bake_checks, "bake_bytes")
+    assert not hasattr(ext.cwf_addon.bake.checks, "bake_bytes")
 
 
 def test_too_many_shape_keys_are_refused_before_any_work(ext):
@@ -108,7 +108,7 @@ def test_too_many_shape_keys_are_refused_before_any_work(ext):
     shape-key bake above MAX_SHAPE_KEY_FRAMES is refused before anything is computed or
     written, naming PC2; at the limit it is not refused by this rule."""
     ob, mesh = _subdivided_grid(ext, n=4, levels=0)
-    cost = ext.cwf_addon.cost
+    cost = ext.cwf_addon.bake.cost
     n = cost.MAX_SHAPE_KEY_FRAMES + 1
     bpy.context.scene.frame_start, bpy.context.scene.frame_end = 1, n
     with pytest.raises(ext.core.budget.BudgetError,

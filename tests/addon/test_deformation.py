@@ -14,7 +14,7 @@ LAM = 0.25
 
 
 def _deform(ext):
-    return ext.cwf_addon.deformation
+    return ext.cwf_addon.authoring.deformation
 
 
 def _keys(ob):
@@ -23,7 +23,7 @@ def _keys(ob):
 
 def _state(ext, ob):
     """Everything a refused run must leave alone: keyframes with arrays, markers."""
-    st = ext.cwf_addon.storage
+    st = ext.cwf_addon.data.storage
     return (_keys(ob), [k.uid for k in ob.cwf.keyframes], markers(),
             [np.concatenate([c.omega, c.amp, c.z.real, c.z.imag])
              for c in (st.read_arrays(k) for k in ob.cwf.keyframes)])
@@ -35,7 +35,7 @@ def _same_state(a, b):
 
 
 def _evaluated(ext, ob, frame):
-    mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
+    mesh = ext.cwf_addon.mesh.bridge.mesh_to_trimesh(ob)
     return _deform(ext).sample_positions(ob, bpy.context.scene, [frame], mesh)[0]
 
 
@@ -208,7 +208,7 @@ def test_generated_keyframes_bake_without_jumps(ext):
     amplitude."""
     ob, V0, F = _tube(ext, 24, 16)
     _elbow(ext, ob, V0, {1: 0.15, 21: 0.8})
-    for _, fc in ext.cwf_addon.fcurves.id_fcurve_owners(bpy.data.objects["Rig"]):
+    for _, fc in ext.cwf_addon.bake.fcurves.id_fcurve_owners(bpy.data.objects["Rig"]):
         for kp in fc.keyframe_points:
             kp.interpolation = 'LINEAR'
     api = ext.cwf_addon.api
@@ -228,12 +228,12 @@ def test_edit_keyframe_after_a_deformation_keyframe_edits_it(ext):
     _shape_key(ob, V0 * [0.9, 1.0, 1.0])
     api = ext.cwf_addon.api
     api.keyframes_from_deformation(ob, 1, 11, 10, LAM)
-    ext.cwf_addon.bridge.set_vertex_group(ob, "Left", (V0[:, 0] < 1.0).astype(float))
+    ext.cwf_addon.mesh.bridge.set_vertex_group(ob, "Left", (V0[:, 0] < 1.0).astype(float))
     api.add_region(ob, "Left", 'ROTATE', math.pi / 2)
     api.add_keyframe(ob, 14, kind='EDIT')
     kfs = api.collect_wrinkle_keyframes(ob)
     assert [f for f, _ in kfs] == [1, 11, 14]
-    mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
+    mesh = ext.cwf_addon.mesh.bridge.mesh_to_trimesh(ob)
     base, edit = (ext.core.fields.vectors_from_omega(mesh, c.omega) for c in (kfs[1][1], kfs[2][1]))
     left, right = V0[:, 0] < 0.5, V0[:, 0] > 1.6
 
@@ -247,8 +247,8 @@ def test_edit_keyframe_after_a_deformation_keyframe_edits_it(ext):
 def test_regenerate_follows_the_animation_and_keeps_other_keyframes(ext):
     ob, V0, F = _rectangle(ext)
     kb = _shape_key(ob, V0 * [0.9, 1.0, 1.0])
-    api, st = ext.cwf_addon.api, ext.cwf_addon.storage
-    mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
+    api, st = ext.cwf_addon.api, ext.cwf_addon.data.storage
+    mesh = ext.cwf_addon.mesh.bridge.mesh_to_trimesh(ob)
     api.add_keyframe(ob, 6, plane_wave(ext, mesh, (0, 9, 0)))          # the artist's
     api.add_keyframe(ob, 30, plane_wave(ext, mesh, (9, 0, 0)))
     applied = api.keyframes_from_deformation(ob, 1, 11, 5, LAM)
@@ -316,8 +316,8 @@ def test_vertex_group_masks_the_amplitude_or_scales_the_wavelength(ext):
     ob, V0, F = _rectangle(ext)
     _shape_key(ob, V0 * [0.9, 1.0, 1.0])
     w = np.clip(V0[:, 1] / 2.0, 0.0, 1.0)
-    ext.cwf_addon.bridge.set_vertex_group(ob, "W", w)
-    w = ext.cwf_addon.bridge.vertex_group_weights(ob, "W")       # as stored (float32)
+    ext.cwf_addon.mesh.bridge.set_vertex_group(ob, "W", w)
+    w = ext.cwf_addon.mesh.bridge.vertex_group_weights(ob, "W")       # as stored (float32)
     api = ext.cwf_addon.api
     with ctx(ob):
         assert bpy.ops.cwf.keyframes_from_deformation(
@@ -353,7 +353,7 @@ def test_operators_panel_and_modal_job_pieces(ext):
                                                        "cwf.keyframes_regenerate"}
     assert ("label", "3 generated keyframes") in log
     # the modal operator's job: gather on the main thread, compute in a JobRunner, apply
-    d, jobs = _deform(ext), ext.cwf_addon.jobs
+    d, jobs = _deform(ext), ext.cwf_addon.bake.jobs
     inputs = [d.gather(ob, s) for s in d.stored_runs(ob)]
     r = jobs.JobRunner(lambda p, c: d.compute(inputs, p, c)).start()
     assert r.wait(120) == jobs.DONE and r.fraction == 1.0

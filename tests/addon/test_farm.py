@@ -120,7 +120,7 @@ def test_template_yaml_round_trips_and_counts(ext, tmp_path):
     """The hand-written YAML reads back as the same data (PyYAML), and a 10-object,
     4-keyframe scene plans 30 Solve tasks and 10 Bake tasks."""
     yaml = pytest.importorskip("yaml")
-    farm = importlib.import_module(ext.cwf_addon.__name__ + ".farm")
+    farm = importlib.import_module(ext.cwf_addon.__name__ + ".farm.bundle")
     objects = [(f"Obj {i}: 'x'", 3) for i in range(10)]
     t, values = farm.job_template(objects, tmp_path / "s.blend", tmp_path / "o",
                                   tmp_path / "c", frames=(1, 30),

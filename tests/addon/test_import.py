@@ -16,7 +16,7 @@ def test_import_bunny_reference(ext):
     assert ob.cwf.displacement_scale == 1.0
     kfs = api.get_keyframes(ob)
     assert [(f, k) for f, k, _ in kfs] == [(1, 'IMPORTED'), (51, 'IMPORTED')]
-    mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
+    mesh = ext.cwf_addon.mesh.bridge.mesh_to_trimesh(ob)
     c0, c1 = kfs[0][2], kfs[1][2]
     z0 = io.read_zvals(BUNNY / "zvals.txt", mesh.n_vertices)
     assert np.array_equal(c0.omega, io.read_omega(BUNNY / "omega.txt", mesh.n_edges))
@@ -34,7 +34,7 @@ def test_import_bunny_reference(ext):
     assert (reg.vertex_group, reg.operation, reg.seed_face, reg.seed_rings,
             reg.interface_width) == ("cwf_region_0", 'ROTATE', 532, 7, 3)
     assert reg.rotate_angle == pytest.approx(np.pi / 2)
-    w = ext.cwf_addon.bridge.vertex_group_weights(ob, "cwf_region_0")
+    w = ext.cwf_addon.mesh.bridge.vertex_group_weights(ob, "cwf_region_0")
     labels, regions = ext.core.regions.labels_from_reference(mesh, ext.core.io.read_data_json(
         BUNNY / "data.json"))
     assert np.array_equal(w > 0, regions[0].vertices(mesh))

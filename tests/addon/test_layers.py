@@ -58,7 +58,7 @@ def _two_layers(ext):
 
 # ------------------------------------------------------------------ data model
 def test_plan_baked_follows_blenders_solo_and_mute_rule(ext):
-    plan = ext.cwf_addon.layers.plan_baked
+    plan = ext.cwf_addon.data.layers.plan_baked
     assert plan([(False, False)] * 3) == [0, 1, 2]
     assert plan([(True, False), (False, False), (False, False)]) == [1, 2]
     assert plan([(False, False), (False, True), (False, False)]) == [1]
@@ -90,8 +90,8 @@ def test_compat_properties_forward_to_the_active_layer(ext):
     # API writers on an object without a layer give it one (never the read-only defaults)
     other = grid_object(ext, name="Other")
     api.add_source(other, (0.5, 0.5, 0), (1, 0, 0), wavelength=0.2, amplitude=0.01)
-    mesh = ext.cwf_addon.bridge.mesh_to_trimesh(other)
-    api.add_keyframe(other, 3, ext.cwf_addon.keyframes.design_keyframe(other, mesh))
+    mesh = ext.cwf_addon.mesh.bridge.mesh_to_trimesh(other)
+    api.add_keyframe(other, 3, ext.cwf_addon.authoring.keyframes.design_keyframe(other, mesh))
     assert [(len(x.sources), len(x.keyframes)) for x in other.cwf.layers] == [(1, 1)]
     assert len(other.cwf.no_layer.sources) == 0 and len(other.cwf.no_layer.keyframes) == 0
 
@@ -108,7 +108,7 @@ def test_operators_act_on_the_active_layer_and_markers_per_layer(ext):
                                 (f"cwf:Grid#{fine.uid}:1", 2), (f"cwf:Grid#{fine.uid}:2", 6)])
     # a marker dragged in the timeline moves only its layer's keyframe
     bpy.context.scene.timeline_markers[f"cwf:Grid#{fine.uid}:1"].frame = 3
-    ext.cwf_addon.markers.sync_all(bpy.context.scene)
+    ext.cwf_addon.authoring.markers.sync_all(bpy.context.scene)
     assert [k.frame for k in fine.keyframes] == [3, 6]
     assert [k.frame for k in folds.keyframes] == [1, 5]
 
@@ -120,12 +120,12 @@ def test_layer_add_remove_move_keep_data_and_animation(ext):
         bpy.ops.cwf.region_add(vertex_group="R", operation='ROTATE', rotate_angle=0.0)
     r = ob.cwf.layers[1].regions[0]
     r.keyframe_insert("rotate_angle", frame=4)
-    fcs = ext.cwf_addon.fcurves
+    fcs = ext.cwf_addon.bake.fcurves
     paths = lambda: sorted(fc.data_path for _, fc in fcs.id_fcurve_owners(ob))  # noqa: E731
     assert paths() == ["cwf.layers[1].regions[0].rotate_angle"]
-    assert ext.cwf_addon.regions.param_key_frames(ob) == [4]      # the active layer's keys
-    with ext.cwf_addon.layers.active(ob, 0):
-        assert ext.cwf_addon.regions.param_key_frames(ob) == []
+    assert ext.cwf_addon.authoring.regions.param_key_frames(ob) == [4]      # the active layer's keys
+    with ext.cwf_addon.data.layers.active(ob, 0):
+        assert ext.cwf_addon.authoring.regions.param_key_frames(ob) == []
     with ctx(ob):
         assert bpy.ops.cwf.layer_move(direction='UP') == {'FINISHED'}
     assert [x.name for x in ob.cwf.layers] == ["Fine", "Folds"] and ob.cwf.active_layer == 0
@@ -210,7 +210,7 @@ def test_layer_errors_name_the_layer_and_the_cache_keeps_every_layer(ext):
         ext.cwf_addon.api.bake_object(ob)
     ob.cwf.layers[2].mute = True
     ext.cwf_addon.api.bake_object(ob)
-    seg = ext.cwf_addon.segments
+    seg = ext.cwf_addon.bake.segments
     keys = set(ext.core.interpolation.SegmentCache(seg.cache_folder(ob)).keys())
     assert len(keys) == 2                             # one segment per layer, both kept
     seg.forget()
@@ -221,12 +221,12 @@ def test_layer_errors_name_the_layer_and_the_cache_keeps_every_layer(ext):
 def test_preview_and_scrub_sum_the_layers(ext):
     ob = _two_layers(ext)
     api = ext.cwf_addon.api
-    mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
+    mesh = ext.cwf_addon.mesh.bridge.mesh_to_trimesh(ob)
     up = ext.core.subdivision.Upsampler(mesh, 1)
     want = np.array(up.V)
     for layer in ob.cwf.layers:
         k = layer.keyframes[layer.active_keyframe]
-        c = ext.cwf_addon.storage.read_arrays(k, mesh)
+        c = ext.cwf_addon.data.storage.read_arrays(k, mesh)
         want = want + (up(c.omega, c.amp, c.z).wrinkled(layer.displacement_scale) - up.V)
     pv = api.show_preview(ob, True)
     got = np.empty(3 * len(pv.data.vertices), np.float32)
@@ -235,7 +235,7 @@ def test_preview_and_scrub_sum_the_layers(ext):
     # the scrub after a bake: frame 4 equals the bake's shape key 4 to float32 precision
     res, _ = api.bake_object(ob)
     ob.cwf.preview_animation = True
-    pv = ext.cwf_addon.scrub.show_frame(ob, 4)
+    pv = ext.cwf_addon.viewport.scrub.show_frame(ob, 4)
     pv.data.vertices.foreach_get("co", got)
     np.testing.assert_allclose(got.reshape(-1, 3), _coords(res)["frame_0004"], atol=2e-6)
 
@@ -243,10 +243,10 @@ def test_preview_and_scrub_sum_the_layers(ext):
 def test_farm_tasks_are_object_by_layer_by_segment(ext):
     ob = _two_layers(ext)
     import importlib
-    farm_tasks = importlib.import_module(ext.__name__ + ".cwf_addon.farm_tasks")
+    farm_tasks = importlib.import_module(ext.__name__ + ".cwf_addon.farm.tasks")
     inp, mesh, tasks, keys = farm_tasks.object_segments(ob)
     assert len(tasks) == 2 and len(set(keys)) == 2
-    seg = ext.cwf_addon.segments
+    seg = ext.cwf_addon.bake.segments
     want = set()
     for x in inp.layers:
         want |= seg.layer_keys(mesh, x.keyframes, x.interp_options)
@@ -255,7 +255,7 @@ def test_farm_tasks_are_object_by_layer_by_segment(ext):
 
 # ------------------------------------------------------------------ migration (fixture)
 def test_fixture_opens_as_one_layer_with_nothing_lost(ext, tmp_path):
-    mig = ext.cwf_addon.migrate
+    mig = ext.cwf_addon.data.migrate
     fixture = tmp_path / "prelayers.blend"        # a copy: nothing is ever written beside
     shutil.copy(FIXTURE, fixture)                 # the repository's file
     handlers = bpy.app.handlers.load_post
@@ -270,7 +270,7 @@ def test_fixture_opens_as_one_layer_with_nothing_lost(ext, tmp_path):
     assert len(raw.layers) == 0 and "keyframes" in raw.keys()
     old = [{k: np.array(item[k]) for k in ("_omega", "_amp", "_z")} for item in raw["keyframes"]]
     old_sources = [tuple(src["direction"]) for src in raw["sources"]]
-    fc_before = [fc for _, fc in ext.cwf_addon.fcurves.id_fcurve_owners(ob)]
+    fc_before = [fc for _, fc in ext.cwf_addon.bake.fcurves.id_fcurve_owners(ob)]
     assert [fc.data_path for fc in fc_before] == ["cwf.regions[0].rotate_angle"]
     moved = mig.migrate_objects(bpy.data.objects)
     assert "keyframes" in moved["Base"] and "animation" in moved["Base"]
@@ -290,7 +290,7 @@ def _check_migrated(ext, ob, old, old_sources):
     s = ob.cwf
     assert [x.name for x in s.layers] == ["Wrinkles"] and s.layers[0].uid == 0
     layer = s.layers[0]
-    assert not set(s.keys()) & set(ext.cwf_addon.props.LAYER_SETTINGS)
+    assert not set(s.keys()) & set(ext.cwf_addon.data.props.LAYER_SETTINGS)
     assert [tuple(x.direction) for x in layer.sources] == old_sources
     assert [(k.frame, k.kind) for k in layer.keyframes] == [(1, 'DESIGNED'), (4, 'EDIT')]
     for item, arrays in zip(layer.keyframes, old):
@@ -300,7 +300,7 @@ def _check_migrated(ext, ob, old, old_sources):
     assert layer.displacement_scale == 1.5 and layer.profile == 'FOLD'
     assert layer.profile_sharpness == pytest.approx(0.7)
     assert (layer.regions[0].vertex_group, s.levels) == ("R", 1)
-    paths = [fc.data_path for _, fc in ext.cwf_addon.fcurves.id_fcurve_owners(ob)]
+    paths = [fc.data_path for _, fc in ext.cwf_addon.bake.fcurves.id_fcurve_owners(ob)]
     assert paths == ["cwf.layers[0].regions[0].rotate_angle"]
     bpy.context.scene.frame_set(6)
     assert layer.regions[0].rotate_angle == pytest.approx(math.radians(60), abs=1e-6)
@@ -308,7 +308,7 @@ def _check_migrated(ext, ob, old, old_sources):
     assert layer.regions[0].rotate_angle == pytest.approx(0.0, abs=1e-6)
     assert sorted(dict(ext.cwf_addon.api.collect_wrinkle_keyframes(ob))) == [1, 4, 6]
     assert markers() == [("cwf:Base:1", 1), ("cwf:Base:2", 4)]
-    ext.cwf_addon.markers.sync_all(bpy.context.scene)
+    ext.cwf_addon.authoring.markers.sync_all(bpy.context.scene)
     assert markers() == [("cwf:Base:1", 1), ("cwf:Base:2", 4)]
 
 
@@ -324,7 +324,7 @@ def test_fixture_rebakes_bit_for_bit(ext, tmp_path):
     bpy.ops.wm.open_mainfile(filepath=str(copy))
     ob = bpy.data.objects["Base"]
     stored = _coords(ob.cwf.result)
-    mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
+    mesh = ext.cwf_addon.mesh.bridge.mesh_to_trimesh(ob)
     before = {"resolution": False, "solver_options": None,
               "ratios": ext.core.interpolation.resolution_ratios(mesh, (1000.0, 1000.0))}
     res, _ = ext.cwf_addon.api.bake_object(ob, interp_options=before)
@@ -409,9 +409,9 @@ def test_cli_bakes_all_or_the_named_layers(ext, tmp_path):
 
 def test_layers_share_the_deforming_base(ext):
     """With a deforming base the layers' heights are summed along the normals of the one
-    evaluated fine surface per frame (cwf_addon.bake.compute, numpy only)."""
+    evaluated fine surface per frame (cwf_addon.bake.bake.compute, numpy only)."""
     from tests.core.fixtures import flat_grid
-    bake, core = ext.cwf_addon.bake, ext.core
+    bake, core = ext.cwf_addon.bake.bake, ext.core
     V, F = flat_grid(6, 1.0)
     mesh = core.TriMesh(V, F)
 
@@ -431,7 +431,7 @@ def test_layers_share_the_deforming_base(ext):
                              layers=list(layers))
         return bake.compute(inp, lambda f, m="": None, lambda: False).positions
     pa, pb, pab = run([A]), run([B]), run([A, B])
-    up = ext.cwf_addon.cache.upsampler(mesh, 1)
+    up = ext.cwf_addon.bake.cache.upsampler(mesh, 1)
     for i in range(frames.size):
         X = up.fine_positions(deformed[i])
         da, db = pa[i] - X, pb[i] - X
@@ -444,7 +444,7 @@ def test_layers_share_the_deforming_base(ext):
 def test_switching_layers_re_designs_nothing(ext):
     """The UI re-designs the active designed keyframe when its layer's sources change, never
     because another layer (with other sources) became active."""
-    ui = ext.cwf_addon.ui_state
+    ui = ext.cwf_addon.data.ui_state
     ob = _two_layers(ext)
     assert ui.object_changed(ob) is False            # first look at layer "Fine"
     ob.cwf.active_layer = 0

@@ -55,7 +55,7 @@ SCRIPT = textwrap.dedent('''
                   [8, 6, 7], [9, 8, 1]])
     api = mod.cwf_addon.api
     ob = api.object_from_arrays("Ico", V, F)
-    mesh = mod.cwf_addon.bridge.mesh_to_trimesh(ob)
+    mesh = mod.cwf_addon.mesh.bridge.mesh_to_trimesh(ob)
     k = np.array([3.0, 1.0, 0.0])
     omega = (mesh.V[mesh.E[:, 1]] - mesh.V[mesh.E[:, 0]]) @ k
     api.add_keyframe(ob, 1, omega=omega, amp=np.full(12, 0.05), z=np.exp(1j * mesh.V @ k))
@@ -74,7 +74,7 @@ def test_built_zip_installs_and_enables(tmp_path):
     assert [z.name for z in zips] == [f"complex_wrinkle_fields-0.1.0-{plat.replace('-', '_')}.zip"]
     import zipfile
     names = zipfile.ZipFile(zips[0]).namelist()
-    assert "blender_manifest.toml" in names and "cwf_addon/bake.py" in names
+    assert "blender_manifest.toml" in names and "cwf_addon/bake/bake.py" in names
     assert not any(n.startswith(("tests/", ".venv", ".git/", "bench/")) for n in names)
     assert any(n.startswith("wheels/scipy-") for n in names)
     assert not any(n.startswith("wheels/numpy") for n in names)

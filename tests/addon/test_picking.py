@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from cwf_addon.picking import (arrow_tip, closest_point, project_points, unproject_ray, barycentric, drag_to_arrow, face_normals_of,
+from cwf_addon.viewport.picking import (arrow_tip, closest_point, project_points, unproject_ray, barycentric, drag_to_arrow, face_normals_of,
                          frequency_vector, nearest_vertex, pick_arrow, ray_cast, ray_plane,
                          surface_point, tangent_direction, wavelength_of)
 from core.cwf import vector_field_to_omega

@@ -1,4 +1,4 @@
-"""The authoring decisions of cwf_addon.planners: plain functions, tested without bpy."""
+"""The authoring decisions of cwf_addon.authoring.planners: plain functions, tested without bpy."""
 import math
 import subprocess
 import sys
@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from core.errors import CWFError
-from cwf_addon.planners import (EDIT_PARAMS, KeyState, MarkerState, PlannedKeyframe,
+from cwf_addon.authoring.planners import (EDIT_PARAMS, KeyState, MarkerState, PlannedKeyframe,
                                 marker_name, marker_owner, parse_region_param_path,
                                 plan_marker_sync, plan_wrinkle_keyframes, region_edit_args,
                                 region_param_path)
@@ -115,8 +115,8 @@ def test_marker_owner():
 def test_planners_import_without_bpy():
     """With bpy made unimportable, the planners (and the F-curve reader) still import."""
     code = ("import sys; sys.modules['bpy'] = None; "
-            "import cwf_addon.planners, cwf_addon.fcurves; "
-            "print(cwf_addon.planners.plan_wrinkle_keyframes([(1, 'DESIGNED')], [4]))")
+            "import cwf_addon.authoring.planners, cwf_addon.bake.fcurves; "
+            "print(cwf_addon.authoring.planners.plan_wrinkle_keyframes([(1, 'DESIGNED')], [4]))")
     r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip() == ("[PlannedKeyframe(frame=1, base=None), "

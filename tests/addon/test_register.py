@@ -25,7 +25,7 @@ def test_unregister_register_twice(ext):
 
 
 def test_load_post_clears_the_cache(ext, tmp_path):
-    cache = ext.cwf_addon.cache
+    cache = ext.cwf_addon.bake.cache
     cache.get(("x", 0, ()), lambda: object())
     assert cache.size() == 1
     path = tmp_path / "empty.blend"

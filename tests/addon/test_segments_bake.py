@@ -17,7 +17,7 @@ FRAMES = (1, 5, 9, 13)
 def fresh_session_cache(ext, tmp_path, monkeypatch):
     """Each test starts with an empty session cache (entries are content-addressed, so an
     earlier test's identical scene would otherwise be read from the cache)."""
-    monkeypatch.setitem(ext.cwf_addon.segments._state, "session_root", tmp_path / "session")
+    monkeypatch.setitem(ext.cwf_addon.bake.segments._state, "session_root", tmp_path / "session")
 
 
 def _scene(ext, angles=(0.0, 0.6, 1.2, 1.8)):
@@ -34,7 +34,7 @@ def _scene(ext, angles=(0.0, 0.6, 1.2, 1.8)):
 
 def _bake(ext, ob, **kw):
     res, _ = ext.cwf_addon.api.bake_object(ob, **kw)
-    return res, ext.cwf_addon.segments.last_stats(ob.name)
+    return res, ext.cwf_addon.bake.segments.last_stats(ob.name)
 
 
 def _keys(res):
@@ -76,7 +76,7 @@ def test_changing_the_last_keyframe_resolves_one_segment_and_prunes(ext):
     for f in range(1, 10):                       # frames of the unchanged segments
         assert np.array_equal(after[f"frame_{f:04d}"], before[f"frame_{f:04d}"]), f
     assert np.abs(after["frame_0011"] - before["frame_0011"]).max() > 1e-4
-    folder = ext.cwf_addon.segments.cache_folder(ob)
+    folder = ext.cwf_addon.bake.segments.cache_folder(ob)
     assert len([n for n in os.listdir(folder) if n.endswith(".npz")]) == 3   # old one pruned
 
 
@@ -85,14 +85,14 @@ def test_save_reopen_rebake_reads_every_segment_bit_identical(ext, tmp_blend):
     first, st = _bake(ext, ob)                    # unsaved: the session's folder
     assert st["solved"] == 3
     before = _keys(first)
-    session = ext.cwf_addon.segments.cache_folder(ob)
+    session = ext.cwf_addon.bake.segments.cache_folder(ob)
     bpy.ops.wm.save_as_mainfile(filepath=str(tmp_blend))
     saved = tmp_blend.parent / "cwf_cache" / "Base"
     assert len(list(saved.glob("*.npz"))) == 3    # moved beside the file on the first save
     assert not list(Path(session).glob("*.npz"))
     bpy.ops.wm.open_mainfile(filepath=str(tmp_blend))
     ob = bpy.data.objects["Base"]
-    assert ext.cwf_addon.segments.cache_folder(ob) == str(saved)
+    assert ext.cwf_addon.bake.segments.cache_folder(ob) == str(saved)
     second, st = _bake(ext, ob)
     assert st["solved"] == 0 and all(s["cached"] for s in st["segments"])
     after = _keys(second)
@@ -105,7 +105,7 @@ def test_a_corrupt_cache_entry_is_resolved(ext):
     ob, _ = _scene(ext)
     first, _ = _bake(ext, ob)
     before = _keys(first)
-    folder = Path(ext.cwf_addon.segments.cache_folder(ob))
+    folder = Path(ext.cwf_addon.bake.segments.cache_folder(ob))
     entry = sorted(folder.glob("*.npz"))[0]
     data = entry.read_bytes()
     entry.write_bytes(data[: len(data) // 2])        # truncated
@@ -134,16 +134,16 @@ def test_segments_get_their_own_regions(ext):
     k1 = edit(base, va)
     k2 = edit(k1, vb)
     kfs = [core.cwf.Keyframe(f, c) for f, c in ((1, base), (5, k1), (9, k2))]
-    labels = ext.cwf_addon.segments.segment_regions(mesh, kfs, [ra, rb])
+    labels = ext.cwf_addon.bake.segments.segment_regions(mesh, kfs, [ra, rb])
     assert np.array_equal(labels[0].face_labels,
                           core.regions.labels_from_regions(mesh, [ra]).face_labels)
     assert np.array_equal(labels[1].face_labels,
                           core.regions.labels_from_regions(mesh, [rb]).face_labels)
-    assert ext.cwf_addon.segments.segment_regions(mesh, kfs, []) == [None, None]
+    assert ext.cwf_addon.bake.segments.segment_regions(mesh, kfs, []) == [None, None]
 
 
 def test_solve_every_n_frames_is_the_cores_guide_frames(ext):
-    seg = ext.cwf_addon.segments
+    seg = ext.cwf_addon.bake.segments
     assert seg.guide_count(4, 1) is None and seg.guide_count(4, 4) == 2
     assert seg.guide_count(12, 4) == 4 and seg.guide_count(2, 2) == 2
     assert seg.guide_count(3, 2) == 3 and seg.guide_count(1, 3) is None
@@ -177,7 +177,7 @@ def _scrub_equals_bake(ext, ob, frames):
     keys = _keys(_bake(ext, ob)[0])
     ext.cwf_addon.api.show_preview(ob, True)
     ob.cwf.preview_animation = True
-    prev = ext.cwf_addon.preview.find_preview(ob)
+    prev = ext.cwf_addon.viewport.preview.find_preview(ob)
     first = None
     for f in frames:
         bpy.context.scene.frame_set(f)
@@ -194,7 +194,7 @@ def test_scrubbing_shows_the_bakes_frames(ext):
     scene = bpy.context.scene
     scene.frame_set(3)
     a = positions(prev).copy()
-    with ext.cwf_addon.scrub.suspended():        # the bake's sampling of a deforming base
+    with ext.cwf_addon.viewport.scrub.suspended():        # the bake's sampling of a deforming base
         scene.frame_set(11)
     assert np.array_equal(positions(prev), a)
     ob.cwf.preview_animation = False             # off: scrubbing leaves the preview alone
@@ -224,16 +224,16 @@ def test_preview_solve_operator_reuses_the_cache(ext):
     ob, _ = _scene(ext)
     with ctx(ob):
         assert bpy.ops.cwf.preview_solve(solve_every=4) == {'FINISHED'}
-    st = ext.cwf_addon.segments.last_stats(ob.name)
+    st = ext.cwf_addon.bake.segments.last_stats(ob.name)
     assert st["solved"] == 3 and ob.cwf.show_preview and ob.cwf.preview_animation
     with ctx(ob):
         assert bpy.ops.cwf.preview_solve(solve_every=4) == {'FINISHED'}
-    assert ext.cwf_addon.segments.last_stats(ob.name)["solved"] == 0
+    assert ext.cwf_addon.bake.segments.last_stats(ob.name)["solved"] == 0
     # the bake at the object's exact setting is a different solve; then everything is cached
     _bake(ext, ob)
     with ctx(ob):
         assert bpy.ops.cwf.preview_solve() == {'FINISHED'}
-    assert ext.cwf_addon.segments.last_stats(ob.name)["solved"] == 0
+    assert ext.cwf_addon.bake.segments.last_stats(ob.name)["solved"] == 0
 
 
 def test_a_failed_bake_leaves_the_cache_as_it_was(ext, tmp_blend, monkeypatch):
@@ -247,7 +247,7 @@ def test_a_failed_bake_leaves_the_cache_as_it_was(ext, tmp_blend, monkeypatch):
 
     def fail(*a, **k):
         raise CWFError("the disk is full")
-    monkeypatch.setattr(ext.cwf_addon.bake, "write", fail)
+    monkeypatch.setattr(ext.cwf_addon.bake.bake, "write", fail)
     with pytest.raises(CWFError, match="disk is full"):
         ext.cwf_addon.api.bake_object(ob, frames=(FRAMES[0], FRAMES[1]))
     assert not root.exists()
@@ -255,7 +255,7 @@ def test_a_failed_bake_leaves_the_cache_as_it_was(ext, tmp_blend, monkeypatch):
     _bake(ext, ob, frames=(FRAMES[0], FRAMES[1]))          # succeeds: one segment kept
     kept = sorted(root.glob("*/*.npz"))
     assert len(kept) == 1
-    monkeypatch.setattr(ext.cwf_addon.bake, "write", fail)
+    monkeypatch.setattr(ext.cwf_addon.bake.bake, "write", fail)
     with pytest.raises(CWFError):
         ext.cwf_addon.api.bake_object(ob)                  # solves two more, then fails
     assert sorted(root.glob("*/*.npz")) == kept             # the earlier entry stays
@@ -270,10 +270,10 @@ def test_auto_parallel_picks_processes_for_big_segments_only(ext, monkeypatch):
     """segments.PARALLEL = 'auto' (the default): worker processes only when at least two
     segments to solve have AUTO_MIN_WORK vertex-frames and two cores are free; the result
     is bit-identical either way."""
-    segs, par = ext.cwf_addon.segments, ext.core.interpolation.parallel
+    segs, par = ext.cwf_addon.bake.segments, ext.core.interpolation.parallel
     assert segs.PARALLEL == "auto"
     ob, mesh = _scene(ext)
-    inp = ext.cwf_addon.bake.gather(ob)
+    inp = ext.cwf_addon.bake.bake.gather(ob)
     _, tasks, _ = segs.segment_tasks_of(inp)
     work = mesh.n_vertices * (FRAMES[1] - FRAMES[0] + 1)        # 5 frames per segment
     assert work < par.AUTO_MIN_WORK
@@ -299,7 +299,7 @@ def test_cancel_during_a_process_bake_leaves_no_worker_and_no_cache_entry(ext, m
     """Esc while worker processes solve: the bake raises Cancelled, every worker is gone,
     the cache folder is as before (no entry, no temporary file) and no result was made."""
     import multiprocessing
-    segs, par = ext.cwf_addon.segments, ext.core.interpolation.parallel
+    segs, par = ext.cwf_addon.bake.segments, ext.core.interpolation.parallel
     monkeypatch.setattr(par, "AUTO_MIN_WORK", 1)
     monkeypatch.setattr(par, "idle_cores", lambda: 2)
     ob, _ = _scene(ext)

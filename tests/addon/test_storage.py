@@ -116,7 +116,7 @@ def test_changed_topology_gives_the_clear_error(ext, tmp_blend):
     ob = _reload(tmp_blend)
     old = ob.data
     V, F = icosphere(2)
-    ob.data = ext.cwf_addon.bridge.new_mesh("other", V, F)   # same object, new topology
+    ob.data = ext.cwf_addon.mesh.bridge.new_mesh("other", V, F)   # same object, new topology
     n2 = len(V)
     msg = (rf"object 'Base': keyframe at frame 7 was made on a different mesh topology "
            rf"\({mesh.n_vertices} vertices, {mesh.n_edges} edges, fingerprint "
@@ -125,12 +125,12 @@ def test_changed_topology_gives_the_clear_error(ext, tmp_blend):
         api.get_keyframes(ob)
     with pytest.raises(ext.core.TopologyMismatchError, match="different mesh topology"):
         api.bake_object(ob, frames=(1, 2))
-    assert ext.cwf_addon.result.find_result(ob) is None
+    assert ext.cwf_addon.bake.result.find_result(ob) is None
     # Same vertices, faces in another order: still refused (faces are in the fingerprint).
     ob.data = old
-    Vo, Fo = ext.cwf_addon.bridge.mesh_to_arrays(ob)
+    Vo, Fo = ext.cwf_addon.mesh.bridge.mesh_to_arrays(ob)
     Fo = Fo[::-1].copy()
-    ob.data = ext.cwf_addon.bridge.new_mesh("flipped", Vo, Fo)
+    ob.data = ext.cwf_addon.mesh.bridge.new_mesh("flipped", Vo, Fo)
     with pytest.raises(ext.core.TopologyMismatchError, match="keyframe at frame 7"):
         api.get_keyframes(ob)
 
@@ -138,7 +138,7 @@ def test_changed_topology_gives_the_clear_error(ext, tmp_blend):
 def test_polygons_are_triangulated_as_the_core_does_with_the_polygon_map(ext):
     """Triangles stay, quads split along 0-2 (the triangles of files made before), n-gons are
     ear-clipped; the triangle -> polygon map is ascending and names Blender's polygons."""
-    bridge = ext.cwf_addon.bridge
+    bridge = ext.cwf_addon.mesh.bridge
     V, Fg = icosphere(1)
     ob = new_object(ext, V, Fg)
     V2, F2 = bridge.mesh_to_arrays(ob)
@@ -190,7 +190,7 @@ def test_displacement_scale_of_a_file_saved_before_the_rename_is_migrated(ext, t
     new = bpy.data.objects["New"]
     assert new.cwf.displacement_scale == 3.0 and "amplitude_scale" not in new.cwf.keys()
     assert bpy.data.objects["Plain"].cwf.displacement_scale == 1.0
-    assert ext.cwf_addon.migrate.migrate_objects(bpy.data.objects) == {}    # idempotent
+    assert ext.cwf_addon.data.migrate.migrate_objects(bpy.data.objects) == {}    # idempotent
 
 
 def test_rewriting_a_keyframe_on_a_new_topology_stores_the_new_lengths(ext):
@@ -200,8 +200,8 @@ def test_rewriting_a_keyframe_on_a_new_topology_stores_the_new_lengths(ext):
     ob, mesh = sphere_object(ext, level=0)
     api.add_keyframe(ob, 1, plane_wave(ext, mesh, (3, 0, 0)))
     V, F = icosphere(1)
-    ob.data = ext.cwf_addon.bridge.new_mesh("finer", V, F)
-    fine = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
+    ob.data = ext.cwf_addon.mesh.bridge.new_mesh("finer", V, F)
+    fine = ext.cwf_addon.mesh.bridge.mesh_to_trimesh(ob)
     api.add_keyframe(ob, 1, plane_wave(ext, fine, (3, 0, 0)), mesh=fine)
     c = api.get_keyframe(ob, 0)
     assert c.omega.shape == (fine.n_edges,) and c.z.shape == (fine.n_vertices,)

@@ -1,0 +1,267 @@
+"""Wrinkle keyframes: add, remove, duplicate and move them (always marker-synced), build
+designed (§6.1) and edited (§6.2) keyframes, and collect the wrinkle keyframes a bake uses.
+
+The arrays are stored by :mod:`cwf_addon.data.storage`; what a keyframe is made of follows
+:mod:`cwf_addon.authoring.planners` (a ``DESIGNED``/``IMPORTED`` keyframe is a base, an ``EDIT``
+keyframe the edit of the base before it with the regions' parameters at its frame). The
+sources belong to the object: editing them re-designs the *active* keyframe if it is a
+designed one (:func:`follow_sources`).
+
+An ``EDIT`` keyframe keeps what the artist set: when it is added, each region's edit values
+in force (rotate angle, frequency scale, amplitude scale) are recorded on the keyframe
+(``item.edit_values``), so moving a region slider later changes only keyframes added later.
+The recorded values are used unless the parameter is keyed (animated): a keyed parameter
+takes the F-curve's value at the keyframe's frame, as before (docs/authoring.md). Edit the
+active keyframe's values in the Keyframes panel, or re-record the current sliders with
+:func:`record_edit_values`. Keyframes saved before this version have no recorded values and
+use the regions' current values. Every function reads and computes first and writes
+after success, so an error leaves the scene untouched.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ... import core
+from . import regions, sources
+from ..mesh import bridge
+from ..data import storage
+from .markers import scene_or_context, sync_markers
+from .planners import EDIT_PARAMS, plan_wrinkle_keyframes
+
+
+# ---------------------------------------------------------------- the keyframe list
+def add_keyframe(obj, frame, cwf=None, kind=None, scene=None, mesh=None, replace=True):
+    """Add (or replace) the keyframe at ``frame`` and sync the markers.
+
+    Parameters
+    ----------
+    cwf : core.cwf.CWF or None   the arrays to store (kind defaults to 'IMPORTED'); None
+        computes them: kind 'DESIGNED' (the default) from ``obj.cwf.sources`` (§6.1),
+        'EDIT' the edit of the previous base keyframe by the regions at ``frame`` (§6.2)
+    kind : 'DESIGNED' | 'EDIT' | 'IMPORTED' or None
+    scene : the scene whose markers are synced (default: the context's)
+    mesh : core.TriMesh or None  the rest mesh (read from ``obj`` if None)
+    replace : bool               False refuses a frame that already has a keyframe
+
+    Returns
+    -------
+    int   the keyframe's index (the list stays sorted by frame)
+    """
+    mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
+    values = None
+    if cwf is None:
+        kind = 'DESIGNED' if kind is None else kind
+        if kind == 'DESIGNED':
+            cwf = design_keyframe(obj, mesh)
+        elif kind == 'EDIT':
+            values = regions.region_values_at(obj, frame)
+            cwf = edit_keyframe(obj, mesh, base_before(obj, frame, mesh), frame, values=values)
+        else:
+            raise core.CWFError(f"kind: expected 'DESIGNED' or 'EDIT' without arrays, "
+                                 f"got {kind!r}")
+    kind = 'IMPORTED' if kind is None else kind
+    i = storage.add_keyframe(obj, frame, cwf, kind=kind, mesh=mesh, replace=replace)
+    _store_edit_values(obj, storage.settings(obj).keyframes[i],
+                       values if kind == 'EDIT' and values is not None else None)
+    sync_markers(obj, scene)
+    return i
+
+
+# ---------------------------------------------------------------- recorded edit values
+def _store_edit_values(obj, item, values):
+    """Record ``values`` ([{param: float}] per region, :func:`regions.region_values_at`) on
+    ``item``; None clears them."""
+    item.edit_values.clear()
+    item.has_edit_values = values is not None
+    for r, vals in zip(storage.settings(obj).regions, values or ()):
+        e = item.edit_values.add()
+        e.name = r.name
+        for p in EDIT_PARAMS:
+            setattr(e, p, vals[p])
+
+
+def record_edit_values(obj, index, frame=None):
+    """Record the regions' current values (keyed ones at the keyframe's frame) on the EDIT
+    keyframe ``index``: what the artist sees on the sliders becomes this keyframe's edit."""
+    s = storage.settings(obj)
+    _check_index(s, index)
+    item = s.keyframes[index]
+    if item.kind != 'EDIT':
+        raise core.CWFError(f"keyframe at frame {item.frame}: only an Edit keyframe has edit "
+                             f"values (this one is {item.kind.title()})")
+    mesh = bridge.mesh_to_trimesh(obj)
+    values = regions.region_values_at(obj, item.frame)
+    cwf = edit_keyframe(obj, mesh, base_before(obj, item.frame, mesh), item.frame,
+                        values=values)
+    storage.set_keyframe_arrays(obj, item, cwf, mesh=mesh)
+    _store_edit_values(obj, item, values)
+
+
+def keyframe_edit_values(obj, item, curves=None):
+    """[{param: float}] per region for the EDIT keyframe ``item``: keyed parameters at its
+    frame, else the value recorded on the keyframe (matched by region name, in order), else
+    the region's current value (keyframes without recorded values)."""
+    curves = regions.edit_param_fcurves(obj) if curves is None else curves
+    values = regions.region_values_at(obj, item.frame, curves)
+    if not item.has_edit_values:
+        return values
+    recorded = {}
+    for e in item.edit_values:
+        recorded.setdefault(e.name, []).append(e)
+    seen = {}
+    for i, (r, vals) in enumerate(zip(storage.settings(obj).regions, values)):
+        j = seen.get(r.name, 0)
+        seen[r.name] = j + 1
+        entries = recorded.get(r.name, ())
+        if j >= len(entries):
+            continue
+        for p in EDIT_PARAMS:
+            if (i, p) not in curves:
+                vals[p] = float(getattr(entries[j], p))
+    return values
+
+
+def remove_keyframe(obj, index, scene=None):
+    """Remove keyframe ``index`` (or item) and its marker."""
+    storage.remove_keyframe(obj, index)
+    sync_markers(obj, scene)
+
+
+def duplicate_keyframe(obj, index, frame=None, scene=None):
+    """Copy keyframe ``index`` to ``frame`` (default: the first free frame after it);
+    returns the new keyframe's index."""
+    s = storage.settings(obj)
+    _check_index(s, index)
+    used = {k.frame for k in s.keyframes}
+    if frame is None:
+        frame = s.keyframes[index].frame + 1
+        while frame in used:
+            frame += 1
+    elif int(frame) in used:
+        raise core.CWFError(f"frame: object '{obj.name}' already has a keyframe at frame {frame}")
+    src = s.keyframes[index]
+    values = ([{p: float(getattr(e, p)) for p in EDIT_PARAMS} for e in src.edit_values]
+              if src.has_edit_values else None)
+    names = [e.name for e in src.edit_values]
+    i = storage.duplicate_keyframe(obj, index, int(frame))
+    new = storage.settings(obj).keyframes[i]
+    new.has_edit_values = values is not None
+    for name, vals in zip(names, values or ()):
+        e = new.edit_values.add()
+        e.name = name
+        for p, v in vals.items():
+            setattr(e, p, v)
+    sync_markers(obj, scene)
+    return i
+
+
+def move_keyframe(obj, index, frame, scene=None):
+    """Move keyframe ``index`` to ``frame`` (refused if another keyframe is there); returns
+    its new index."""
+    s = storage.settings(obj)
+    _check_index(s, index)
+    if any(k.frame == int(frame) for j, k in enumerate(s.keyframes) if j != index):
+        raise core.CWFError(f"frame: object '{obj.name}' already has a keyframe at frame {frame}")
+    uid = s.keyframes[index].uid
+    s.keyframes[index].frame = int(frame)
+    s.active_keyframe = index
+    storage.sort_keyframes(obj)
+    sync_markers(obj, scene)
+    return next(j for j, k in enumerate(s.keyframes) if k.uid == uid)
+
+
+def jump_to_keyframe(obj, index, scene=None):
+    """Make keyframe ``index`` active and set the scene's current frame to it."""
+    s = storage.settings(obj)
+    _check_index(s, index)
+    s.active_keyframe = index
+    scene_or_context(scene).frame_set(s.keyframes[index].frame)
+
+
+def sort_and_sync(obj, scene=None):
+    """Sort the keyframe list by frame and sync the markers (the ``keyframe_sync`` button)."""
+    storage.sort_keyframes(obj)
+    return sync_markers(obj, scene)
+
+
+def _check_index(s, index):
+    if not 0 <= index < len(s.keyframes):
+        raise core.CWFError(f"index: keyframe {index} out of range for "
+                             f"{len(s.keyframes)} keyframes")
+
+
+# ---------------------------------------------------------------- designed and edited
+def design_keyframe(obj, mesh):
+    """``core.cwf.CWF`` designed from ``obj.cwf.sources`` (paper §6.1)."""
+    srcs = sources.core_sources(obj, mesh)
+    if not srcs:
+        raise core.CWFError(f"object '{obj.name}': a designed keyframe needs at least one "
+                             "source (place a source first)")
+    return sources.design_from_sources(core.design, mesh, srcs)
+
+
+def edit_keyframe(obj, mesh, base, frame, curves=None, solver=None, values=None):
+    """``core.cwf.CWF``: the §6.2 edit of ``base`` (a CWF) by the regions at ``frame``
+    (``values``: [{param: float}] per region, default their values at ``frame``)."""
+    k = core.edit.edit_keyframe(mesh, base.omega, base.amp, base.z,
+                                 regions.region_edits(obj, mesh, frame, curves, values),
+                                 solver=solver)
+    return core.cwf.CWF(np.asarray(k.omega), np.asarray(k.amp), np.asarray(k.z))
+
+
+def base_before(obj, frame, mesh):
+    """The CWF of the last base (designed or imported) keyframe before ``frame``."""
+    bases = [(f, c) for f, kind, c in storage.get_keyframes(obj, mesh=mesh)
+             if kind != 'EDIT' and f < int(frame)]
+    if not bases:
+        raise core.CWFError(f"frame {frame}: an edit keyframe needs a designed or imported "
+                             "keyframe before it")
+    return bases[-1][1]
+
+
+def follow_sources(obj, mesh=None):
+    """Re-design the active keyframe from the current sources if it is a DESIGNED one.
+
+    Returns the keyframe's frame, or None if nothing was re-designed (no active designed
+    keyframe, or no source left)."""
+    s = storage.settings(obj)
+    if not 0 <= s.active_keyframe < len(s.keyframes) or not len(s.sources):
+        return None
+    item = s.keyframes[s.active_keyframe]
+    if item.kind != 'DESIGNED':
+        return None
+    mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
+    storage.set_keyframe_arrays(obj, item, design_keyframe(obj, mesh), mesh=mesh)
+    return item.frame
+
+
+# ---------------------------------------------------------------- what the bake uses
+def collect_wrinkle_keyframes(obj, mesh=None):
+    """All wrinkle keyframes of ``obj`` for a bake: list of (frame, core.cwf.CWF), by frame.
+
+    Base keyframes give their stored arrays; EDIT keyframes give the edit of the preceding
+    base keyframe with their recorded values (:func:`keyframe_edit_values`), and every
+    F-curve key on a region edit parameter the edit with the parameters at that frame
+    (:func:`cwf_addon.authoring.planners.plan_wrinkle_keyframes`). Reads only. Raises
+    TopologyMismatchError if a keyframe was made on another topology.
+    """
+    mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
+    stored = storage.get_keyframes(obj, mesh=mesh)
+    curves = regions.edit_param_fcurves(obj)
+    plan = plan_wrinkle_keyframes([(f, k) for f, k, _ in stored], regions.param_key_frames(obj))
+    by_frame = {f: c for f, _, c in stored}
+    edit_items = {k.frame: k for k in storage.settings(obj).keyframes if k.kind == 'EDIT'}
+    solver = None
+    out = []
+    for p in plan:
+        if p.base is None:
+            out.append((p.frame, by_frame[p.frame]))
+            continue
+        if solver is None:
+            solver = core.stripes.StripeSolver(mesh)
+        item = edit_items.get(p.frame)
+        values = None if item is None else keyframe_edit_values(obj, item, curves)
+        out.append((p.frame, edit_keyframe(obj, mesh, by_frame[p.base], p.frame, curves,
+                                           solver, values)))
+    return out
+

@@ -1,0 +1,208 @@
+"""Cost control before the work (issue 12 §5): memory and time of a bake or preview from its
+sizes, checked against the memory budget BEFORE anything is allocated.
+
+bpy-free except :func:`max_memory` (the add-on preference). The memory figures are
+``core.budget``'s (measured peaks, see there) plus what a bake keeps: the baked frames
+(positions float32 ×3, amplitude and phase float32: 20 bytes per fine vertex and frame), the
+same positions again as Blender shape keys (12 bytes), and the deformed base positions when
+the base is animated (float64 ×3 per coarse vertex and frame).
+
+Time is a rough guide (shown as "about"), from measurements on this project's 2-core
+machine (Python 3.13, numpy 2.x): building the Loop operators ≈ 8 µs and one frame's
+upsampling + displacement ≈ 1 µs per fine vertex (a 40×40 grid at 2–3 levels), writing shape
+keys ≈ 0.1 µs per fine vertex and frame (DESIGN.md: 100 keys × 100k vertices ≈ 1 s), the
+space-time interpolation ≈ 150 µs per coarse vertex and solved frame (the bunny: 502
+vertices × 51 frames in 3.85 s, docs/solver_notes.md).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ... import core
+
+BYTES_PER_BAKED_VALUE = 20 + 12       # BakeResult arrays + Blender's shape-key copy
+BYTES_PER_LAYER_VALUE = 4 + 4 + 8     # each layer's amplitude, phase (float32), height (f64)
+SECONDS_PER_FINE_VERTEX_BUILD = 8e-6
+SECONDS_PER_FINE_VERTEX_FRAME = 1.1e-6
+SECONDS_PER_VERTEX_SOLVED_FRAME = 1.5e-4
+ADVICE = "fewer Levels, a shorter frame range (Custom Range) or a larger Solve Every N Frames"
+BUDGET_ADVICE = "raise Max Memory in the add-on's preferences (--max-memory on the command line)"
+CLI_ADVICE = ("fewer --levels, a shorter --frames range or a larger Solve Every N Frames",
+              "a larger --max-memory")
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """Estimated peak memory (bytes) and time (s) of one job.
+
+    n_vertices, n_fine : coarse and fine (≈ n · 4^levels) vertex counts
+    n_frames : baked frames, n_solved : frames of the space-time solve (0: none)
+    """
+    n_vertices: int
+    n_fine: int
+    levels: int
+    n_frames: int
+    n_solved: int
+    bytes: float
+    seconds: float
+
+    def text(self):
+        """'about 1.2 GB, 40 s' (the Bake panel's line)."""
+        return f"about {core.budget.format_size(self.bytes)}, {format_seconds(self.seconds)}"
+
+
+def format_seconds(t):
+    if t < 1.0:
+        return "under 1 s"
+    if t < 90:
+        return f"{t:.0f} s"
+    if t < 5400:
+        return f"{t / 60:.0f} min"
+    return f"{t / 3600:.1f} h"
+
+
+def check_levels(levels, what="levels"):
+    """Refuse levels outside 0 .. core.budget.MAX_LEVELS (never clamp)."""
+    top = core.budget.MAX_LEVELS
+    if int(levels) < 0:
+        raise core.CWFError(f"{what}: expected an integer >= 0, got {int(levels)}")
+    if int(levels) > top:
+        raise core.CWFError(f"{what}: expected at most {top} subdivision levels (each level "
+                             f"has 4 times the vertices), got {int(levels)}: lower Levels")
+    return int(levels)
+
+
+def solved_frames(keyframe_frames, solve_every=1):
+    """Frames of the space-time solve: the span first..last keyframe, every ``solve_every``-th
+    one (guide frames, both ends kept); 0 with fewer than two keyframes."""
+    fr = sorted({int(f) for f in keyframe_frames})
+    if len(fr) < 2:
+        return 0
+    span = fr[-1] - fr[0] + 1
+    n = max(1, int(solve_every))
+    return span if n == 1 else min(span, math.ceil((span - 1) / n) + 1)
+
+
+def guide_frames(keyframe_frames, solve_every=1):
+    """``guide_frames`` option of ``core.interpolation.interpolate_keyframes`` for
+    Solve Every N Frames, or None (every frame solved)."""
+    n = solved_frames(keyframe_frames, solve_every)
+    fr = sorted({int(f) for f in keyframe_frames})
+    if n == 0 or n >= fr[-1] - fr[0] + 1:
+        return None
+    return max(n, len(fr))
+
+
+def estimate_bake(n_vertices, levels, n_frames, n_solved, deforming=False):
+    """:class:`Estimate` of a bake: interpolation, upsampler, the baked frames.
+
+    n_solved : int, or one int per baked wrinkle layer (issue 14). Layers are interpolated
+        one after the other (the peak is the largest layer's), each keeps its amplitudes,
+        phases and float64 heights of every baked frame until they are summed
+        (:data:`BYTES_PER_LAYER_VALUE`), and the times add up."""
+    b = core.budget
+    n, k = int(n_vertices), int(n_frames)
+    solved = [int(x) for x in np.atleast_1d(n_solved)] or [0]
+    nf = int(n * 4.0 ** int(levels))
+    mem = max(b.interpolate_bytes(n, m, levels) if m else b.upsample_bytes(n, levels)
+              for m in solved)
+    mem += BYTES_PER_BAKED_VALUE * float(nf) * k
+    if len(solved) > 1:
+        mem += BYTES_PER_LAYER_VALUE * float(nf) * k * len(solved)
+    if deforming:
+        mem += 24.0 * n * k
+    t = (SECONDS_PER_VERTEX_SOLVED_FRAME * n * sum(solved) + SECONDS_PER_FINE_VERTEX_BUILD * nf
+         + SECONDS_PER_FINE_VERTEX_FRAME * nf * k * len(solved))
+    return Estimate(n, nf, int(levels), k, sum(solved), mem, t)
+
+
+def estimate_preview(n_vertices, levels):
+    """:class:`Estimate` of a preview update (one frame, the operators built once)."""
+    b = core.budget
+    nf = int(int(n_vertices) * 4.0 ** int(levels))
+    t = SECONDS_PER_FINE_VERTEX_BUILD * nf + SECONDS_PER_FINE_VERTEX_FRAME * nf
+    return Estimate(int(n_vertices), nf, int(levels), 1, 0, b.upsample_bytes(n_vertices, levels)
+                    + 12.0 * nf, t)
+
+
+def estimate_object(obj, frames, levels=None, deform=None):
+    """:class:`Estimate` of baking ``frames`` ((k,) ints) of ``obj`` (cheap: the wrinkle
+    mesh's vertex count, the keyframe frames and F-curve keys; nothing is solved).
+
+    The vertex count is the wrinkle mesh's (:func:`cwf_addon.mesh.modifiers.wrinkle_counts`: the
+    base after its topology modifiers, e.g. Subdivision Surface), the mesh the bake
+    upsamples, not ``len(obj.data.vertices)``. The add-on's bake (``bake.gather``), the
+    Bake panel, the preview and the command line's preflight all use this one estimate.
+    Every baked wrinkle layer counts (:func:`estimate_bake`).
+    """
+    from ..data import layers
+    from ..mesh import modifiers
+    s = obj.cwf
+    levels = s.levels if levels is None else int(levels)
+    try:
+        baked = layers.baked_layers(obj)
+    except core.CWFError:
+        baked = [s.layer_index]                 # every layer muted: the bake refuses anyway
+    solved = []
+    for li in baked:
+        with layers.active(obj, li):
+            solved.append(solved_frames(_key_frames(obj), s.solve_every))
+    deform = s.deform if deform is None else deform
+    deforming = deform == 'ON' or (deform == 'AUTO' and modifiers.is_deforming(obj))
+    return estimate_bake(modifiers.wrinkle_counts(obj)[0], levels, len(frames), solved,
+                         deforming)
+
+
+def _key_frames(obj):
+    """Frames of the acting layer's wrinkle keyframes as the bake plans them (Edit
+    keyframes at keyed region values included)."""
+    from ..authoring import regions
+    from ..authoring.planners import plan_wrinkle_keyframes
+    s = obj.cwf
+    try:
+        plan = plan_wrinkle_keyframes([(k.frame, k.kind) for k in s.keyframes],
+                                      regions.param_key_frames(obj))
+        return [p.frame for p in plan]
+    except core.CWFError:
+        return [k.frame for k in s.keyframes]
+
+
+MAX_SHAPE_KEY_FRAMES = 100_000
+"""Most frames a bake writes as shape keys. Blender's ``shape_key_add`` costs time linear in
+the keys already there (0.016 ms per key at 1,000 keys, 0.17 ms at 8,000), so a million
+frames would take hours in key creation alone; PC2 (a Mesh Cache file) is linear."""
+
+
+def check_shape_keys(n_frames, what):
+    """Refuse a shape-key bake of more than :data:`MAX_SHAPE_KEY_FRAMES` frames."""
+    if int(n_frames) > MAX_SHAPE_KEY_FRAMES:
+        raise core.budget.BudgetError(
+            f"{what}: {int(n_frames)} frames as shape keys is more than "
+            f"{MAX_SHAPE_KEY_FRAMES} (Blender slows down with every shape key added): bake a "
+            f"shorter frame range, or turn on PC2 Cache")
+
+
+def check(est, limit, what, advice=(ADVICE, BUDGET_ADVICE)):
+    """Raise ``core.budget.BudgetError`` if ``est`` needs more than ``limit`` bytes; the
+    one-line message gives the sizes, the estimate and what to lower.
+
+    advice : (what to lower, how to raise the budget); the command line passes
+        :data:`CLI_ADVICE` (its flags) instead of the add-on's setting names.
+    """
+    if est.bytes > limit:
+        fs = core.budget.format_size
+        raise core.budget.BudgetError(
+            f"{what}: {est.n_vertices} vertices × {est.n_frames} frames at {est.levels} levels "
+            f"({est.n_fine} wrinkle vertices) needs {est.text()}, more than the memory budget "
+            f"{fs(limit)}: use {advice[0]}, or {advice[1]}")
+    return est
+
+
+def max_memory():
+    """The memory budget in bytes: the add-on preference ``max_memory`` (GB), else
+    ``core.budget.default_max_memory()`` (half the physical memory)."""
+    from .. import preferences
+    return preferences.max_memory_bytes()

@@ -1,0 +1,454 @@
+"""Segments in the add-on (issue 13): the bake's interpolation one segment at a time, cached.
+
+Between two consecutive wrinkle keyframes the space-time problem is one independent
+segment (core.interpolation.segments). :func:`interpolate_range` (numpy only, any thread)
+solves only the segments a frame range overlaps, each with its own edit region (the
+object's regions where its two keyframes differ, ``changed_region_labels``; before, every
+segment got the union of all regions) and its own guide-frame count (Solve Every N
+Frames), through the object's on-disk :class:`core.interpolation.SegmentCache`:
+
+* a saved file keeps its cache beside it in ``//cwf_cache/<object>/``; an unsaved file
+  uses a temporary folder of this session, and the first save **moves** its entries into
+  ``//cwf_cache/`` (a later "Save As" elsewhere copies them): nothing is re-solved;
+* after each interpolation the folder is pruned to the keys of the object's current
+  segments (a changed keyframe's old entries go, the others stay);
+* reopening the file and re-baking unchanged keyframes reads every segment from the cache.
+
+The interpolated frames of the last solve are also kept in memory per object
+(:func:`remember` / :func:`scrub_data`) for the timeline scrub (:mod:`cwf_addon.viewport.scrub`).
+"""
+from __future__ import annotations
+
+import atexit
+import contextlib
+import hashlib
+import math
+import os
+import shutil
+import tempfile
+import threading
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ... import core
+
+CACHE_DIR = "cwf_cache"
+PARALLEL = "auto"
+"""Default segment concurrency (core.interpolation.solve_segments mode): measured in
+bench/sleeve.py and docs/solver_notes.md; 'auto' uses worker processes."""
+
+SOLVER_OPTIONS = {"decrement_tol": 1e-3}
+"""The add-on's "artist" Newton preset (core.interpolation.NewtonOptions fields over its
+defaults), chosen here only: stop once two full Newton steps in a row predict the
+remaining decrease well and below 1e-3·|E| (the ``decrement_tol`` stop). On the issue-13
+sleeve it ends each segment 4–5 iterations earlier (106 → 93 Newton, 29 % fewer CG) with the
+objective within 3e-5 of the exact stop's (docs/solver_notes.md, "The artist stop"). The
+reference CLI and ``bake-data`` keep the exact stops (``solver_options=None``). Part of
+every segment key (core.interpolation.segment_key hashes every NewtonOptions field)."""
+
+_state = {"session_root": None, "blend_root": None}
+_LOCK = threading.Lock()
+_SCRUB: dict = {}
+_STATS: dict = {}
+
+
+# ------------------------------------------------------------------ cache placement
+def session_root():
+    """This session's temporary cache root (for unsaved files), created on first use."""
+    if _state["session_root"] is None:
+        root = Path(tempfile.mkdtemp(prefix="cwf-cache-"))
+        atexit.register(shutil.rmtree, root, True)     # an unsaved file's cache ends with it
+        _state["session_root"] = root
+    return _state["session_root"]
+
+
+def new_session():
+    """Drop the unsaved-file cache root (on file load): entries solved in one unsaved file
+    must not be carried beside another file when it is saved."""
+    old, _state["session_root"] = _state["session_root"], None
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)
+
+
+def cache_root(blend_path=None):
+    """``<folder of the .blend>/cwf_cache`` for a saved file, else :func:`session_root`."""
+    if blend_path is None:
+        import bpy
+        blend_path = bpy.data.filepath
+    if not blend_path:
+        return session_root()
+    return Path(os.path.dirname(os.path.abspath(blend_path))) / CACHE_DIR
+
+
+def folder_name(name):
+    """A file-system-safe folder name for an object name (a hash suffix keeps it unique)."""
+    safe = "".join(c if c.isalnum() or c in "-_." else "_" for c in name).strip(".") or "_"
+    if safe != name:
+        safe += "-" + hashlib.sha1(name.encode("utf-8")).hexdigest()[:8]
+    return safe
+
+
+def cache_folder(obj, blend_path=None):
+    """The segment-cache folder of ``obj`` (str; created on the first stored segment)."""
+    return str(cache_root(blend_path) / folder_name(obj.name))
+
+
+@contextlib.contextmanager
+def rollback(folder):
+    """On an exception in the body, remove the segment-cache entries the body added to
+    ``folder`` (and the folders it created), so a failed or cancelled bake changes nothing
+    on disk; entries that were there before are kept."""
+    if folder is None:
+        yield
+        return
+    folder = Path(folder)
+    made = [p for p in (folder, folder.parent) if not p.exists()]
+    before = set(folder.glob("*.npz")) if folder.is_dir() else set()
+    try:
+        yield
+    except BaseException:
+        for p in (set(folder.glob("*.npz")) if folder.is_dir() else set()) - before:
+            with contextlib.suppress(OSError):
+                p.unlink()
+        for p in made:                   # folder first, then cwf_cache/, only if empty now
+            with contextlib.suppress(OSError):
+                p.rmdir()
+        raise
+
+
+def carry_over(old_root, new_root, names, move):
+    """Put the cache entries of the objects ``names`` from ``old_root`` into ``new_root``
+    (entries already there are kept): moved when ``move`` (the session folder), else
+    copied. Each entry is written atomically; returns how many were carried."""
+    if old_root is None or Path(old_root) == Path(new_root):
+        return 0
+    count = 0
+    for name in names:
+        src = Path(old_root) / folder_name(name)
+        if not src.is_dir():
+            continue
+        dst = Path(new_root) / folder_name(name)
+        for key in core.interpolation.SegmentCache(src).keys():
+            a, b = src / f"{key}.npz", dst / f"{key}.npz"
+            try:
+                if not b.exists():
+                    dst.mkdir(parents=True, exist_ok=True)
+                    with open(a, "rb") as fh, \
+                            core.atomic.atomic_write(b, "wb") as out:
+                        shutil.copyfileobj(fh, out)
+                    count += 1
+                if move:
+                    os.unlink(a)
+            except OSError:
+                continue
+    return count
+
+
+def on_save_pre(*_args):
+    import bpy
+    _state["blend_root"] = cache_root(bpy.data.filepath) if bpy.data.filepath else None
+
+
+def on_save_post(*_args):
+    """After a save: the unsaved session's (or the previous location's) entries follow the
+    file to ``//cwf_cache/``."""
+    import bpy
+    names = [o.name for o in bpy.data.objects
+             if hasattr(o, "cwf") and any(len(x.keyframes) for x in o.cwf.layers)]
+    new = cache_root(bpy.data.filepath)
+    old = _state["blend_root"]
+    if old is None:
+        carry_over(session_root(), new, names, move=True)
+    else:
+        carry_over(old, new, names, move=False)
+
+
+def register():
+    import bpy
+    for lst, fn in ((bpy.app.handlers.save_pre, on_save_pre),
+                    (bpy.app.handlers.save_post, on_save_post)):
+        fn = bpy.app.handlers.persistent(fn)
+        if fn not in lst:
+            lst.append(fn)
+
+
+def unregister():
+    import bpy
+    for lst, fn in ((bpy.app.handlers.save_pre, on_save_pre),
+                    (bpy.app.handlers.save_post, on_save_post)):
+        if fn in lst:
+            lst.remove(fn)
+
+
+# ------------------------------------------------------------------ the plan of a range
+def guide_count(span, every):
+    """Guide frames of a segment of ``span`` + 1 frames solved every ``every`` frames:
+    None (exact) for every = 1 or when it would not save a frame, else ⌈span/every⌉ + 1."""
+    every = int(every)
+    if every < 1:
+        raise core.CWFError(f"solve_every: expected an integer >= 1, got {every}")
+    if every == 1:
+        return None
+    g = int(math.ceil(span / every)) + 1
+    return None if g >= span + 1 else max(g, 2)
+
+
+def overlapping(kf_frames, first, last):
+    """Indices s of the segments [f_s, f_s+1] that share more than a frame with
+    [first, last] (frames outside the keyframes clamp to the end keyframes)."""
+    a = max(int(first), int(kf_frames[0]))
+    b = min(int(last), int(kf_frames[-1]))
+    return [s for s in range(len(kf_frames) - 1)
+            if kf_frames[s] < b and kf_frames[s + 1] > a]
+
+
+def segment_regions(mesh, kfs, regions):
+    """One RegionLabels (or None: a global edit) per segment: the ``regions`` (list of
+    core.regions.Region) where the segment's two keyframes differ."""
+    if not regions:
+        return [None] * (len(kfs) - 1)
+    return [core.interpolation.changed_region_labels(mesh, kfs[s], kfs[s + 1], regions)
+            for s in range(len(kfs) - 1)]
+
+
+def segment_plan(mesh, keyframes, *, regions=None, every=1, **options):
+    """How the bake splits ``keyframes`` [(frame, CWF)] into segment solves (one place, so
+    the bake, the scrub and the farm's tasks agree on every segment key).
+
+    Returns (kfs, labels, guides, options): the core.cwf.Keyframe list, each segment's region
+    labels (its own edit's, or ``options['region']`` for every segment when given, e.g. the
+    reference data), each segment's guide-frame count (Solve Every N Frames) and the rest of
+    ``options`` for core.interpolation.interpolate_keyframes / segment_tasks.
+    """
+    options = dict(options)
+    kfs = [core.cwf.Keyframe(int(f), c) for f, c in keyframes]
+    if len(kfs) < 2:
+        return kfs, [], [], options
+    labels = ([options.pop("region")] * (len(kfs) - 1) if "region" in options
+              else segment_regions(mesh, kfs, regions))
+    guides = [guide_count(int(kfs[s + 1].frame - kfs[s].frame), every)
+              for s in range(len(kfs) - 1)]
+    return kfs, labels, guides, options
+
+
+def interpolate_range(mesh, keyframes, frames, progress, should_cancel, *, regions=None,
+                      every=1, cache=None, prune=True, name=None, **options):
+    """Per-frame CWFs of ``frames`` from ``keyframes`` [(frame, CWF)], solving only the
+    segments the frames overlap (cached).
+
+    Parameters
+    ----------
+    mesh : TriMesh;  keyframes : list of (int, core.cwf.CWF) sorted, distinct frames
+    frames : (k,) int frames to return (outside the keyframes: the end keyframes)
+    regions : list of core.regions.Region or None   per-segment regions are derived from
+        them (ignored when ``options`` has an explicit ``region``, e.g. the reference data)
+    every : int >= 1   Solve Every N Frames (core ``guide_frames``, one count per segment)
+    cache : folder path or None;  prune : bool   keep only the current segments' entries
+    name : object name or None   the result is remembered for the scrub and the stats
+    options : keyword arguments of core.interpolation.interpolate_keyframes
+
+    Returns
+    -------
+    list of k core.cwf.CWF
+    """
+    interp = core.interpolation
+    kf_frames = np.array([f for f, _ in keyframes], dtype=np.int64)
+    frames = np.asarray(frames, dtype=np.int64)
+    first, last = int(kf_frames[0]), int(kf_frames[-1])
+    by_frame = {int(f): c for f, c in keyframes}
+    stats = {"segments": [], "solved": 0}
+    kfs, labels, guides, options = segment_plan(mesh, keyframes, regions=regions, every=every,
+                                                **options)
+    if len(kfs) > 1:
+        options.setdefault("parallel", PARALLEL)
+        need = overlapping(kf_frames, frames.min(), frames.max())
+        if need:
+            i0, i1 = need[0], need[-1] + 1
+            seq = interp.interpolate_keyframes(
+                mesh, kfs[i0:i1 + 1], region=labels[i0:i1], guide_frames=guides[i0:i1],
+                cache=cache, progress=progress, should_cancel=should_cancel, **options)
+            CWF = core.cwf.CWF
+            for i, f in enumerate(seq.frames):
+                if int(f) not in by_frame:      # keyframes: their own arrays, exactly
+                    by_frame[int(f)] = CWF(seq.omega[i], seq.amp[i], seq.z[i])
+            stats["segments"] = seq.stats["segments"]
+            stats["solved"] = sum(not s.get("cached", False) for s in seq.stats["segments"])
+            if name is not None:
+                remember(name, mesh, seq)
+        if cache is not None and prune:
+            _prune(mesh, kfs, labels, guides, cache, options)
+    if progress is not None:
+        progress(1.0, f"{stats['solved']} segment(s) solved")
+    if name is not None:
+        with _LOCK:
+            _STATS[name] = stats
+    return [by_frame[min(max(int(f), first), last)] for f in frames]
+
+
+def _prune(mesh, kfs, labels, guides, cache, options):
+    keep = set()
+    for s in range(len(kfs) - 1):
+        keep.add(core.interpolation.segment_key(
+            mesh, kfs[s], kfs[s + 1], region=labels[s], guide_frames=guides[s],
+            **{k: options[k] for k in ("ratios", "method", "solver", "solver_options",
+                                       "resolution") if k in options}))
+    core.interpolation.SegmentCache(cache).prune(keep)
+
+
+def layer_keys(mesh, keyframes, options):
+    """The segment-cache keys of one layer's interpolation of ``keyframes`` [(frame, CWF)]
+    with its ``options`` (as :func:`bake_options` gives them), exactly as
+    :func:`interpolate_range` prunes to them."""
+    options = {k: v for k, v in options.items() if k not in _RUN_OPTIONS}
+    regions, every = options.pop("regions", None), options.pop("every", 1)
+    kfs, labels, guides, options = segment_plan(mesh, keyframes, regions=regions, every=every,
+                                                **options)
+    keys = set()
+    for s in range(len(kfs) - 1):
+        keys.add(core.interpolation.segment_key(
+            mesh, kfs[s], kfs[s + 1], region=labels[s], guide_frames=guides[s],
+            **{k: options[k] for k in ("ratios", "method", "solver", "solver_options",
+                                       "resolution") if k in options}))
+    return keys
+
+
+def prune_layers(mesh, layers):
+    """Prune each cache folder of ``layers`` [(keyframes, options)] (wrinkle layers of one
+    object share its folder) to the union of the layers' current segment keys, so that no
+    layer's bake drops another layer's entries."""
+    by_folder = {}
+    for keyframes, options in layers:
+        cache = options.get("cache")
+        if cache is None or options.get("prune") is False or len(keyframes) < 2:
+            continue
+        by_folder.setdefault(cache, set()).update(layer_keys(mesh, keyframes, options))
+    for cache, keep in by_folder.items():
+        core.interpolation.SegmentCache(cache).prune(keep)
+
+
+def last_stats(name):
+    """Stats of the object's last interpolation: ``segments`` (one dict per solved range
+    segment, ``cached`` True when read from the cache) and ``solved`` (count)."""
+    with _LOCK:
+        return _STATS.get(name)
+
+
+# ------------------------------------------------------------------ the scrub's data
+@dataclass
+class ScrubData:
+    """Interpolated frames of one object for the timeline scrub (coarse mesh).
+
+    frames : (K,) int64;  omega : (K, e) float64;  zfull : (K, n) complex128 (a·z̃)
+    mesh : the TriMesh they live on
+    """
+    frames: np.ndarray
+    omega: np.ndarray
+    zfull: np.ndarray
+    mesh: object
+
+    def at(self, frame):
+        """(omega (e,), a·z̃ (n,)) at ``frame`` (clamped to the solved frames)."""
+        i = int(np.clip(int(frame) - int(self.frames[0]), 0, self.frames.size - 1))
+        return self.omega[i], self.zfull[i]
+
+
+def remember(name, mesh, seq):
+    """Keep ``seq`` (core.interpolation.Sequence) as the scrub data of object ``name``."""
+    data = ScrubData(np.asarray(seq.frames, dtype=np.int64), np.asarray(seq.omega),
+                     np.asarray(seq.amp) * np.asarray(seq.z), mesh)
+    with _LOCK:
+        _SCRUB[name] = data
+
+
+def scrub_names():
+    """Names of the objects that have scrub data."""
+    with _LOCK:
+        return list(_SCRUB)
+
+
+def scrub_data(name):
+    with _LOCK:
+        return _SCRUB.get(name)
+
+
+def forget(name=None):
+    """Drop the scrub data and stats of one object (or of all, after a file load)."""
+    with _LOCK:
+        if name is None:
+            _SCRUB.clear()
+            _STATS.clear()
+        else:
+            _SCRUB.pop(name, None)
+            _STATS.pop(name, None)
+
+
+# ------------------------------------------------------------------ Blender side
+def bake_options(obj, mesh, options):
+    """The add-on's interpolation options for ``obj`` (main thread): the object's regions,
+    Solve Every N Frames, resolution-independent ratios (object setting, unless ``options``
+    says), the artist solver preset (:data:`SOLVER_OPTIONS`), its cache folder; ``options``
+    (explicit keyword arguments) win."""
+    from ..authoring import regions as _regions
+    s = obj.cwf
+    out = dict(options)
+    if "region" not in out:
+        out.setdefault("regions", [_regions.region_of(obj, r, mesh) for r in s.regions])
+    out.setdefault("every", int(getattr(s, "solve_every", 1)))
+    out.setdefault("resolution", bool(getattr(s, "use_resolution_ratios", True)))
+    out.setdefault("solver_options", dict(SOLVER_OPTIONS))
+    out.setdefault("cache", cache_folder(obj))
+    out.setdefault("name", layer_name(obj))
+    return out
+
+
+def layer_name(obj, layer=None):
+    """The name a layer's interpolation is remembered under (scrub data, stats): the
+    object's name for its first layer (uid 0; every one-layer object made before layers),
+    ``<object>#<uid>`` for the others. ``layer`` defaults to the active one."""
+    layer = obj.cwf.layer if layer is None else layer
+    return obj.name if int(layer.uid) == 0 else f"{obj.name}#{int(layer.uid)}"
+
+
+def object_name(name):
+    """The object name of a :func:`layer_name`."""
+    head, sep, uid = name.rpartition("#")
+    return head if sep and uid.isdigit() else name
+
+
+_RUN_OPTIONS = ("cache", "parallel", "workers", "progress", "should_cancel", "prune", "name")
+
+
+def segment_tasks_of(inp):
+    """The segment solves of ``inp``'s interpolation, exactly as :func:`compute` runs them.
+
+    Built on ``core.interpolation.segment_tasks`` with the keyframes and ``interp_options``
+    that :func:`cwf_addon.bake.bake.interpolate_sequence` hands to ``interpolate_keyframes``
+    (which derives its own tasks the same way), so a farm's per-segment solves and the bake
+    agree on every segment key.
+
+    Returns
+    -------
+    (mesh, tasks, keys) : TriMesh, list of S keyword dicts for
+        ``core.interpolation.solve_segment``, list of S hex keys
+        (``core.interpolation.segment_key``): every baked layer's segments, layer after
+        layer; a layer with fewer than two keyframes has none
+    """
+    mesh = core.TriMesh(inp.V, inp.F)
+    all_tasks, all_keys = [], []
+    # every baked layer in turn (issue 14): the farm's tasks are object × layer × segment
+    for keyframes, interp_options, sequence in (
+            [(x.keyframes, x.interp_options, x.sequence) for x in inp.layers]
+            or [(inp.keyframes, inp.interp_options, inp.sequence)]):
+        if sequence is not None or len(keyframes) < 2:
+            continue
+        options = {k: v for k, v in interp_options.items() if k not in _RUN_OPTIONS}
+        kfs, labels, guides, options = segment_plan(mesh, keyframes, **options)
+        interp = core.interpolation
+        _, tasks = interp.segment_tasks(mesh, kfs, region=labels, guide_frames=guides,
+                                        **options)
+        all_tasks += tasks
+        all_keys += [interp.segment_key(mesh, **{k: v for k, v in t.items() if k != "weights"})
+                     for t in tasks]
+    return mesh, all_tasks, all_keys

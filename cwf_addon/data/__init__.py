@@ -1,0 +1,2 @@
+"""Wrinkle data on objects: property groups, keyframe storage, migration of old files,
+wrinkle layers, profile settings, UI state."""

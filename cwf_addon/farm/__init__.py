@@ -1,0 +1,1 @@
+"""Render farms: the OpenJD job bundle, its tasks, the farm commands."""

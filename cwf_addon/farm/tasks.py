@@ -1,0 +1,165 @@
+"""The task entry points of a render-farm job (:mod:`cwf_addon.farm.bundle` writes the bundle).
+
+Each function is one OpenJD task, run on a worker as ``<worker command> farm-solve …`` /
+``farm-bake …`` / ``farm-render …`` (:mod:`cwf_addon.cli`):
+
+* :func:`solve_task` — one segment of one object: the object's segment tasks are listed by
+  :func:`cwf_addon.bake.segments.segment_tasks_of` (the bake's own list, so keys agree); a valid
+  cache entry means nothing to do (not even a rewrite: bytes and mtime stay); otherwise the
+  segment is solved and stored atomically (``SegmentCache.store`` → ``core.atomic``).
+* :func:`bake_task` — one object: every segment must already be in the cache (a missing
+  one is an error, never solved here); the bake then runs with the cache and writes
+  ``OUT/<object>.blend`` (shape keys), or ``OUT/<object>_wrinkles.pc2`` plus that .blend
+  whose Mesh Cache modifier reads it through the relative path ``//<object>_wrinkles.pc2``.
+* :func:`render_task` — a frame chunk of one baked file, rendered with the file's own
+  render settings into ``OUT/render/``.
+
+A task reads the shot .blend and writes only its own outputs, so a failing task (a missing
+object, a changed topology) leaves the cache and every other task's output as they were.
+"""
+from __future__ import annotations
+
+import re
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ... import core
+
+_UNSAFE = re.compile(r"[^A-Za-z0-9._-]")
+
+
+def safe_name(name):
+    """File-name stem for an object name: characters outside ``[A-Za-z0-9._-]`` become '_'."""
+    return _UNSAFE.sub("_", str(name))
+
+
+def output_paths(out, name, pc2=False):
+    """(blend, pc2 or None) that the Bake task of object ``name`` writes under ``out``."""
+    out = Path(out)
+    stem = safe_name(name)
+    return out / f"{stem}.blend", (out / f"{stem}_wrinkles.pc2") if pc2 else None
+
+
+def open_blend(blend):
+    """Open ``blend`` in Blender (CWFError naming --blend when missing)."""
+    import bpy
+    blend = Path(blend)
+    if not blend.is_file():
+        raise core.CWFError(f"--blend: no such file {blend}")
+    bpy.ops.wm.open_mainfile(filepath=str(blend))
+
+
+def find_object(name, option="--object"):
+    """The mesh object ``name`` of the open file, or CWFError listing the mesh objects."""
+    import bpy
+    obj = bpy.data.objects.get(name)
+    if obj is None or obj.type != 'MESH':
+        names = ", ".join(o.name for o in bpy.data.objects if o.type == 'MESH') or "none"
+        raise core.CWFError(f"{option}: no mesh object named '{name}' (mesh objects: {names})")
+    return obj
+
+
+def object_segments(obj, frames=None):
+    """(BakeInput, mesh, tasks, keys) of ``obj`` as its bake sees them (levels irrelevant)."""
+    from ..bake import bake, segments
+    inp = bake.gather(obj, frames=frames, deform='OFF', use_pc2=False)
+    mesh, tasks, keys = segments.segment_tasks_of(inp)
+    return inp, mesh, tasks, keys
+
+
+def _segment_frames(task):
+    return np.arange(task["kf_a"].frame, task["kf_b"].frame + 1, dtype=np.int64)
+
+
+def solve_task(blend, cache, name, segment, frames=None, log=print):
+    """Solve segment ``segment`` of object ``name`` into the cache folder; returns
+    'cached' (valid entry present: nothing written) or 'solved'."""
+    open_blend(blend)
+    obj = find_object(name)
+    _, mesh, tasks, keys = object_segments(obj, frames)
+    if not 0 <= int(segment) < len(tasks):
+        raise core.CWFError(f"--segment: object '{name}' has {len(tasks)} segments "
+                             f"(0 .. {len(tasks) - 1}), got {segment}; re-make the job "
+                             f"bundle after changing keyframes")
+    s = int(segment)
+    store = core.interpolation.SegmentCache(cache)
+    fr = _segment_frames(tasks[s])
+    label = f"object '{name}' segment {s} (frames {fr[0]}..{fr[-1]}, key {keys[s][:12]})"
+    if store.load(keys[s], fr, mesh.n_vertices) is not None:
+        log(f"{label}: already in the cache, nothing to do", flush=True)
+        return "cached"
+    t0 = time.perf_counter()
+    sol = core.interpolation.solve_segment(mesh, **tasks[s])
+    sol.stats["cached"] = False
+    store.store(keys[s], sol.frames, sol.z, sol.stats)
+    log(f"{label}: solved in {time.perf_counter() - t0:.2f} s, "
+        f"{sol.stats.get('iterations', 0)} Newton iterations", flush=True)
+    return "solved"
+
+
+def require_cached(name, mesh, tasks, keys, cache):
+    """CWFError naming the first segment of ``name`` that the cache lacks (or holds invalid)."""
+    store = core.interpolation.SegmentCache(cache)
+    for s, (t, k) in enumerate(zip(tasks, keys)):
+        if store.load(k, _segment_frames(t), mesh.n_vertices) is None:
+            fr = _segment_frames(t)
+            raise core.CWFError(f"--cache: segment {s} of object '{name}' (frames {fr[0]}.."
+                                 f"{fr[-1]}, key {k[:12]}) is not in {cache}; run its Solve "
+                                 f"task first")
+
+
+def bake_task(blend, cache, out, name, frames=None, levels=None, pc2=False, log=print,
+              progress=None):
+    """Bake object ``name`` from the cache (no solve) into ``out``; returns the .blend path."""
+    import bpy
+    from ..bake import bake, segments
+    from .. import cli
+    open_blend(blend)
+    obj = find_object(name)
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise core.CWFError(f"--out: {out} exists and is not a folder")
+    out.mkdir(parents=True, exist_ok=True)
+    blend_out, pc2_path = output_paths(out, name, pc2)
+    inp = bake.gather(obj, frames=frames, levels=levels,
+                      pc2_path=str(pc2_path) if pc2 else None, use_pc2=bool(pc2))
+    mesh, tasks, keys = segments.segment_tasks_of(inp)
+    require_cached(name, mesh, tasks, keys, cache)
+    if tasks:
+        # the farm's cache folder is shared by every object of the job: never prune it
+        for opts in [x.interp_options for x in inp.layers] or [inp.interp_options]:
+            opts.update(cache=str(cache), prune=False)
+    t0 = time.perf_counter()
+    progress = (lambda f, m="": None) if progress is None else progress
+    result = bake.compute(inp, progress, lambda: False)
+    ob = bake.write(obj, inp, result)
+    if pc2:
+        ob.modifiers[-1].filepath = "//" + pc2_path.name   # beside the .blend: relative
+    target = cli._save_blend(blend_out)
+    log(f"baked {ob.name}: {result.frames.size} frames {result.frames[0]}..{result.frames[-1]}"
+        f" from {len(tasks)} cached segments; saved {target} "
+        f"({time.perf_counter() - t0:.1f} s)", flush=True)
+    bpy.ops.wm.read_homefile(use_empty=True)
+    return target
+
+
+def render_task(baked, stem, frames, log=print):
+    """Render frames ``frames`` = (A, B) of the baked file ``baked``/``stem``.blend with its
+    own render settings into ``baked``/render/``stem``_NNNN.<ext>."""
+    import bpy
+    baked = Path(baked)
+    open_blend(baked / f"{safe_name(stem)}.blend")
+    scene = bpy.context.scene
+    folder = baked / "render"
+    folder.mkdir(parents=True, exist_ok=True)
+    ext = scene.render.file_extension
+    for f in range(int(frames[0]), int(frames[1]) + 1):
+        scene.frame_set(f)
+        target = folder / f"{safe_name(stem)}_{f:04d}{ext}"
+        bpy.ops.render.render()
+        # Blender's own image writer, onto a unique temporary name renamed once (atomic)
+        with core.atomic.atomic_path(target, suffix=ext) as tmp:
+            bpy.data.images["Render Result"].save_render(filepath=str(tmp), scene=scene)
+        log(f"rendered frame {f}: {target}", flush=True)

@@ -1,0 +1,1 @@
+"""Blender meshes <-> core.TriMesh: the bridge, modifier evaluation, mesh fixes."""

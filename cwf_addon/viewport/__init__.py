@@ -1,0 +1,1 @@
+"""Viewport: the live preview, the scrub store, the sources overlay, picking geometry."""
