@@ -18,6 +18,7 @@ are returned unchanged (the same array: bit-identical).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import scipy.sparse as sp
@@ -113,15 +114,23 @@ class FoldoverLimiter:
         self.threshold = float(threshold)
         self.spread = int(spread)
         self.max_iter = int(max_iter)
-        rows = np.concatenate([self.F[:, 0], self.F[:, 1], self.F[:, 2],
-                               self.F[:, 1], self.F[:, 2], self.F[:, 0]])
-        cols = np.concatenate([self.F[:, 1], self.F[:, 2], self.F[:, 0],
-                               self.F[:, 0], self.F[:, 1], self.F[:, 2]])
+
+    @cached_property
+    def adjacency(self):
+        """(n, n) CSR 0/1 vertex adjacency of the triangulation (built on first use)."""
+        F = self.F
+        rows = np.concatenate([F[:, 0], F[:, 1], F[:, 2], F[:, 1], F[:, 2], F[:, 0]])
+        cols = np.concatenate([F[:, 1], F[:, 2], F[:, 0], F[:, 0], F[:, 1], F[:, 2]])
         A = sp.csr_matrix((np.ones(rows.size), (rows, cols)), shape=(self.n, self.n))
         A.data[:] = 1.0
+        return A
+
+    @cached_property
+    def mean(self):
+        """(n, n) CSR: the mean over a vertex's neighbours."""
+        A = self.adjacency
         deg = np.asarray(A.sum(axis=1)).ravel()
-        self.mean = sp.diags(np.where(deg > 0, 1.0 / np.maximum(deg, 1), 0.0)) @ A
-        self.adjacency = A
+        return sp.diags(np.where(deg > 0, 1.0 / np.maximum(deg, 1), 0.0)) @ A
 
     def smooth_min(self, c, steps=None):
         """Min-preserving spread of a factor over ``steps`` rings: ``c ← min(c, min_nbr c + δ)``

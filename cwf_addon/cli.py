@@ -208,6 +208,8 @@ def _report(ob, res, target, pc2_path, t0):
     print(f"baked {ob.name}: {res.frames.size} frames {res.frames[0]}..{res.frames[-1]}, "
           f"{res.Vf.shape[0]} vertices, {'PC2 ' + str(pc2_path) if pc2_path else 'shape keys'}"
           f"; saved {target} ({time.perf_counter() - t0:.1f} s)", flush=True)
+    if res.report is not None:
+        print(f"quality: {res.report.line()}", flush=True)
 
 
 def _run_bake(args):

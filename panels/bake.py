@@ -2,7 +2,7 @@
 import bpy
 
 from .. import core
-from ..cwf_addon.bake import bake, cost
+from ..cwf_addon.bake import bake, cost, safety
 
 
 def estimate_text(ob, scene):
@@ -56,6 +56,10 @@ class CWF_PT_bake(bpy.types.Panel):
         row.active = s.use_pc2
         row.prop(s, "pc2_path")
         col.prop(s, "keep_base_visible")
+        col.prop(s, "limit_foldover")
+        col.prop(s, "collider")
+        if s.collider is not None:
+            col.prop(s, "collider_margin")
         n = sum(len(x.keyframes) for x in s.layers)
         col.label(text=f"{n} keyframe(s)" if len(s.layers) < 2 else
                   f"{n} keyframe(s) in {len(s.layers)} layers", icon='KEYFRAME')
@@ -66,6 +70,28 @@ class CWF_PT_bake(bpy.types.Panel):
         row.operator("cwf.bake_clear", text="", icon='TRASH')
         if s.result is not None:
             layout.label(text=f"Result: {s.result.name}", icon='OUTLINER_OB_MESH')
+        draw_report(layout, safety.last_report(context.object.name))
+
+
+def draw_report(layout, report):
+    """The last bake's quality figures, one line each (a warning icon where one reads bad)."""
+    if report is None or report.quality is None:
+        return
+    q = report.quality
+    box = layout.box()
+    box.label(text=f"Last bake: {report.frames} frames, {report.seconds:.1f} s, "
+                   f"{report.solved} solved, {report.cached} cached", icon='INFO')
+    bad = q.amplitude_wavelength > 0.25
+    box.label(text=f"Amplitude / wavelength: {q.amplitude_wavelength:.2f}",
+              icon='ERROR' if bad else 'CHECKMARK')
+    box.label(text=f"Flipped triangles: {q.flipped} ({q.fixed} fixed)",
+              icon='ERROR' if q.flipped else 'CHECKMARK')
+    at = "" if q.jump_frame is None else f" at frame {q.jump_frame}"
+    box.label(text=f"Largest frame jump: {q.jump:.2f}× amplitude{at}",
+              icon='ERROR' if q.jump > 0.5 else 'CHECKMARK')
+    if q.limited_vertices:
+        box.label(text=f"Lowered to avoid fold-over: {q.limited_regions} region(s), "
+                       f"{q.limited_vertices} vertices", icon='MOD_SMOOTH')
 
 
 CLASSES = (CWF_PT_bake,)

@@ -34,7 +34,8 @@ def import_reference(data_json, name=None, scene=None, allow_outside=False):
     tar_* files, or data.json's region edit, computed by core.edit) to frame ``num_frame``
     (scene frames 1..K = data frames 0..K−1). The edit's regions become vertex groups
     ``cwf_region_<i>`` and region items. Sets the scene range, levels = upsampled_times and
-    the displacement scale = wrinkle_amp_ratio. Returns the object.
+    the displacement scale = wrinkle_amp_ratio; Prevent Fold-Over off (the authors'
+    displacement, exactly). Returns the object.
 
     Every file and field is read and validated by ``core.io.load_reference`` (bounded,
     strict UTF-8, numbers checked, files inside data.json's folder unless
@@ -70,6 +71,7 @@ def import_reference(data_json, name=None, scene=None, allow_outside=False):
     s.levels = int(cfg["upsampled_times"])
     s.displacement_scale = float(cfg["wrinkle_amp_ratio"])
     s.use_resolution_ratios = False       # the authors' literal objective (reproduce them)
+    s.limit_foldover = False              # the authors' displacement, exactly
     storage.add_keyframe(ob, 1, kf0, kind='IMPORTED', mesh=mesh)
     storage.add_keyframe(ob, K, kf1, kind='IMPORTED', mesh=mesh)
     for i, (ent, reg) in enumerate(zip(cfg.get("region_local_details") or [], regions)):

@@ -32,7 +32,8 @@ import numpy as np
 
 from ... import core
 from ..mesh import bridge, modifiers
-from . import cache, cost, pc2, segments, shapekeys
+from . import cache, cost, pc2, safety, segments, shapekeys
+from .collider import collider_frames
 from ..data import layers, profile
 from ..authoring import regions
 from ..viewport import scrub
@@ -86,6 +87,9 @@ class BakeInput:
     precision: str = "double"
     profiles: list | None = None     # k core.profiles.Profile (per frame), None = Sine
     layers: list = field(default_factory=list)
+    foldover: bool = False           # limit the heights so no fine triangle flips
+    collider: list | None = None     # per frame (points (p, 3), normals (p, 3)) or None
+    collider_margin: float = 0.0     # scene units kept from the collider
 
     def layer_input(self, layer):
         """This input with ``layer``'s (a LayerInput) keyframes, options, scale, profiles."""
@@ -113,6 +117,9 @@ class BakeResult:
     profile_warning: str | None = None
     notes: list = field(default_factory=list)   # one-line remarks of write() for the user
     heights: np.ndarray | None = None   # (k, nf) float64 s·a·P(φ) of one layer (layered bake)
+    ratios: np.ndarray | None = None    # (k,) largest s·a/λ per frame (one layer)
+    segments: tuple = (0, 0)            # (solved, cached) segments of the interpolation
+    report: object = None               # cwf_addon.bake.safety.BakeReport of the bake
 
 
 # ---------------------------------------------------------------- plain logic
@@ -153,6 +160,7 @@ def interpolate_sequence(mesh, keyframes, frames, progress, should_cancel, **opt
     frames = np.asarray(frames, dtype=np.int64)
     if len(keyframes) == 1:
         progress(1.0, "one keyframe: constant")
+        options.pop("stats_out", None)
         return [keyframes[0][1]] * frames.size
     # Segment by segment, only those ``frames`` overlap, through the object's cache
     # (cwf_addon.bake.segments: per-segment regions, Solve Every N Frames).
@@ -163,10 +171,24 @@ def interpolate_sequence(mesh, keyframes, frames, progress, should_cancel, **opt
 def compute(inp: BakeInput, progress, should_cancel):
     """The bake job (numpy only). See the module docstring. A failed or cancelled job leaves
     the segment cache as it found it (:func:`cwf_addon.bake.segments.rollback`)."""
+    t0 = time.perf_counter()
     with segments.rollback(inp.interp_options.get("cache")):
         if len(inp.layers) > 1:
-            return _compute_layers(inp, progress, should_cancel)
-        return _compute(inp, progress, should_cancel)
+            res = _compute_layers(inp, progress, should_cancel)
+        else:
+            res = _compute(inp, progress, should_cancel)
+    res.report = safety.BakeReport(res.segments[0], res.segments[1],
+                                   time.perf_counter() - t0, int(res.frames.size),
+                                   res.report)
+    return res
+
+
+def _guard(inp, Ff, nf):
+    """The FrameGuard of a bake (fold-over limit when ``inp.foldover``, collider)."""
+    col = inp.collider
+    return safety.FrameGuard(Ff, nf, foldover=inp.foldover,
+                             collider=None if col is None else col.__getitem__,
+                             margin=inp.collider_margin)
 
 
 def _compute_layers(inp: BakeInput, progress, should_cancel):
@@ -200,20 +222,25 @@ def _compute_layers(inp: BakeInput, progress, should_cancel):
     up = cache.upsampler(mesh, inp.levels)
     k = first.frames.size
     positions = np.empty((k,) + np.asarray(up.V).shape, dtype=np.float32)
+    guard = _guard(inp, up.F, np.asarray(up.V).shape[0])
+    ratios = np.max([p.ratios for p in parts], axis=0)
     for i in range(k):
         if should_cancel():
             raise core.Cancelled()
         if inp.deformed is not None:
             X = up.fine_positions(inp.deformed[i])
-            positions[i] = X + H[i][:, None] * up.fine_normals(X)
+            N = up.fine_normals(X)
         else:
-            positions[i] = np.asarray(up.V) + H[i][:, None] * np.asarray(up.N)
+            X, N = np.asarray(up.V), np.asarray(up.N)
+        positions[i] = X + guard.heights(i, first.frames[i], X, N, H[i], ratios[i])[:, None] * N
     amp = np.sum([p.amp for p in parts], axis=0, dtype=np.float32)
     timings = {key: sum(p.timings.get(key, 0.0) for p in parts) for key in first.timings}
     warning = next((p.profile_warning for p in parts if p.profile_warning), None)
+    counts = tuple(int(sum(p.segments[j] for p in parts)) for j in (0, 1))
     return BakeResult(frames=first.frames, Vf=first.Vf, Ff=first.Ff, positions=positions,
                       amp=amp, phase=first.phase, core_seconds=time.perf_counter() - t0,
-                      timings=timings, profile_warning=warning)
+                      timings=timings, profile_warning=warning, segments=counts,
+                      report=guard.report())
 
 
 def _compute(inp: BakeInput, progress, should_cancel, heights=False):
@@ -231,13 +258,15 @@ def _compute(inp: BakeInput, progress, should_cancel, heights=False):
     def sub(a, b):
         return lambda f, msg="": progress(a + (b - a) * f, msg)
 
+    seg_stats = {}
     if inp.sequence is not None:
         seq = list(inp.sequence)
         if len(seq) != k:
             raise core.CWFError(f"sequence: expected {k} frames, got {len(seq)}")
     else:
+        seg_stats = {}
         seq = interpolate_sequence(mesh, inp.keyframes, frames, sub(0.0, 0.6),
-                                   should_cancel, **inp.interp_options)
+                                   should_cancel, stats_out=seg_stats, **inp.interp_options)
     timings["interpolate"] = time.perf_counter() - t0
     if should_cancel():
         raise core.Cancelled()
@@ -258,6 +287,8 @@ def _compute(inp: BakeInput, progress, should_cancel, heights=False):
     warning = None
     t2 = time.perf_counter()
     prev = prev_profile = None
+    guard = None if heights else _guard(inp, Ff, nf)
+    ratios = np.zeros(k)
     for i in range(k):
         if should_cancel():
             raise core.Cancelled()
@@ -271,16 +302,22 @@ def _compute(inp: BakeInput, progress, should_cancel, heights=False):
             r = up(c.omega, None, np.asarray(c.amp) * np.asarray(c.z), precision=inp.precision)
             amp[i] = r.amp
             phase[i] = np.angle(r.z)
+        ratios[i] = ratios[i - 1] if same else safety.amplitude_wavelength(mesh, c, s)
         if heights:
             H[i] = s * (r.z.real if prof is None or prof.is_sine else prof.height(r.z))
         elif inp.deformed is not None:
             X = up.fine_positions(inp.deformed[i])
+            N = up.fine_normals(X)
             h = r.z.real if prof is None else prof.height(r.z)   # a·P(φ); Sine: Re z'
-            positions[i] = X + (s * h)[:, None] * up.fine_normals(X)
+            positions[i] = X + guard.heights(i, frames[i], X, N, s * h, ratios[i])[:, None] * N
         elif same and prof is prev_profile:
             positions[i] = positions[i - 1]
+            guard.repeat(frames[i], ratios[i])
         else:
-            positions[i] = r.wrinkled(s, prof)   # V + s·a·P(φ)·N (Sine: bit for bit)
+            h = s * (r.z.real if prof is None or prof.is_sine else prof.height(r.z))
+            hl = guard.heights(i, frames[i], Vf, up.N, h, ratios[i])
+            # V + s·a·P(φ)·N (Sine: bit for bit); the limited heights where a triangle flips
+            positions[i] = r.wrinkled(s, prof) if hl is h else Vf + hl[:, None] * up.N
         if warning is None and prof is not None and not prof.is_sine:
             warning = profile.resolution_message(prof, r) or ""
         prev, prev_profile = c, prof
@@ -289,7 +326,9 @@ def _compute(inp: BakeInput, progress, should_cancel, heights=False):
     return BakeResult(frames=frames, Vf=Vf.astype(np.float32), Ff=Ff.astype(np.int32),
                       positions=positions, amp=amp, phase=phase,
                       core_seconds=time.perf_counter() - t0, timings=timings,
-                      profile_warning=warning or None, heights=H)
+                      profile_warning=warning or None, heights=H, ratios=ratios,
+                      segments=safety.segment_counts(seg_stats.get("segments")),
+                      report=None if guard is None else guard.report())
 
 
 # ---------------------------------------------------------------- Blender side
@@ -366,12 +405,16 @@ def gather(obj, scene=None, frames=None, levels=None, pc2_path=None, use_pc2=Non
     if deform == 'ON' or (deform == 'AUTO' and modifiers.is_deforming(obj)):
         deformed = _evaluated_frames(obj, scene, fr, wm)
     first = baked[0]
+    col = getattr(s, "collider", None)
     return BakeInput(name=obj.name, V=np.array(mesh.V), F=np.array(mesh.F),
                      keyframes=first.keyframes, frames=fr, levels=levels,
                      scale=first.scale, deformed=deformed, sequence=first.sequence,
                      pc2_path=path, frame_attributes=bool(s.store_frame_attributes),
                      attr_frame=int(scene.frame_current), interp_options=first.interp_options,
-                     precision=precision, profiles=first.profiles, layers=baked)
+                     precision=precision, profiles=first.profiles, layers=baked,
+                     foldover=bool(getattr(s, "limit_foldover", False)),
+                     collider=collider_frames(obj, col, scene, fr) if col else None,
+                     collider_margin=float(getattr(s, "collider_margin", 0.0)))
 
 
 def _gather_layer(obj, mesh, frames, sequence, interp_options, named):
@@ -509,6 +552,7 @@ def write(obj, inp: BakeInput, result: BakeResult, scene=None):
                             f"was left alone; the result is '{ob.name}'")
     result_mark.hide_base(obj)
     profile.remember_warning(obj.name, result.profile_warning)
+    safety.remember(obj.name, result.report)
     result.timings["write"] = time.perf_counter() - t0
     return ob
 
@@ -516,7 +560,8 @@ def write(obj, inp: BakeInput, result: BakeResult, scene=None):
 def bake_object(obj, frames=None, levels=None, pc2_path=None, use_pc2=None, sequence=None,
                 progress=None, should_cancel=None, scene=None, deform=None,
                 interp_options=None, precision=None, max_memory=None, layers=None):
-    """Gather, compute and write in this thread; returns (result object, BakeResult).
+    """Gather, compute and write in this thread; returns (result object, BakeResult), a
+    pair whose ``report`` is the bake's :class:`cwf_addon.bake.safety.BakeReport`.
 
     ``layers``: names of the layers to bake (None: the unmuted/soloed ones, :func:`gather`).
 
@@ -530,4 +575,4 @@ def bake_object(obj, frames=None, levels=None, pc2_path=None, use_pc2=None, sequ
     with segments.rollback(inp.interp_options.get("cache")):     # a failed write too
         result = compute(inp, progress, should_cancel)
         ob = write(obj, inp, result, scene=scene)
-    return ob, result
+    return safety.Baked(ob, result)

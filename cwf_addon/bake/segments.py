@@ -234,7 +234,7 @@ def segment_plan(mesh, keyframes, *, regions=None, every=1, **options):
 
 
 def interpolate_range(mesh, keyframes, frames, progress, should_cancel, *, regions=None,
-                      every=1, cache=None, prune=True, name=None, **options):
+                      every=1, cache=None, prune=True, name=None, stats_out=None, **options):
     """Per-frame CWFs of ``frames`` from ``keyframes`` [(frame, CWF)], solving only the
     segments the frames overlap (cached).
 
@@ -247,6 +247,8 @@ def interpolate_range(mesh, keyframes, frames, progress, should_cancel, *, regio
     every : int >= 1   Solve Every N Frames (core ``guide_frames``, one count per segment)
     cache : folder path or None;  prune : bool   keep only the current segments' entries
     name : object name or None   the result is remembered for the scrub and the stats
+    stats_out : dict or None   filled with ``segments`` (one stats dict per solved or cached
+        segment) and ``solved`` (count): this call's statistics
     options : keyword arguments of core.interpolation.interpolate_keyframes
 
     Returns
@@ -284,6 +286,8 @@ def interpolate_range(mesh, keyframes, frames, progress, should_cancel, *, regio
     if name is not None:
         with _LOCK:
             _STATS[name] = stats
+    if stats_out is not None:
+        stats_out.update(stats)
     return [by_frame[min(max(int(f), first), last)] for f in frames]
 
 

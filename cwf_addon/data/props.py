@@ -218,6 +218,11 @@ class CWFLayer(bpy.types.PropertyGroup):
                           description="Id given to the next new keyframe")
 
 
+def _is_other_mesh(settings, ob):
+    """Collider candidates: mesh objects other than the wrinkled one."""
+    return ob.type == 'MESH' and ob != settings.id_data
+
+
 class CWFObjectSettings(bpy.types.PropertyGroup):
     """The add-on's data on one base-mesh object (``Object.cwf``)."""
     # No hard max: a value above the maximum is refused with a message by the bake and the
@@ -279,6 +284,17 @@ class CWFObjectSettings(bpy.types.PropertyGroup):
     no_layer: PointerProperty(type=CWFLayer, name="No Layer", options={'HIDDEN'},
                               description="Defaults read while the object has no layer yet "
                                           "(never written)")
+    limit_foldover: BoolProperty(
+        name="Prevent Fold-Over", default=True, options=set(),
+        description="Lower the wrinkles locally and smoothly where they would turn the "
+                    "surface inside out (deep creases, where two parts of the mesh meet)")
+    collider: PointerProperty(
+        type=bpy.types.Object, name="Collider", options=set(), poll=_is_other_mesh,
+        description="A body the wrinkles must not push into (e.g. the character under a "
+                    "garment); its evaluated surface is read at every baked frame")
+    collider_margin: FloatProperty(
+        name="Collider Margin", default=0.0, min=0.0, subtype='DISTANCE', unit='LENGTH',
+        options=set(), description="Distance the wrinkles keep from the collider's surface")
     result: PointerProperty(type=bpy.types.Object, name="Result", options=set(),
                             description="The object written by the last bake")
 
