@@ -84,6 +84,18 @@ def amplitude_wavelength(mesh, cwf, scale):
                                                scale)
 
 
+def limited(mesh, up, X, N, h, enabled=True):
+    """Heights ``h`` (n_f,) on the fine surface (X, N) of ``up`` (a core Upsampler of
+    ``mesh``) limited so that no triangle flips (the preview's and the scrub's rule, as
+    the bake's); ``h`` itself when nothing flips or ``enabled`` is False."""
+    if not enabled:
+        return h
+    from . import cache
+    key = (mesh.fingerprint, int(up.levels), ("foldover",))
+    lim = cache.get(key, lambda: _foldover.FoldoverLimiter(up.F, np.asarray(up.V).shape[0]))
+    return lim.limit(X, N, h)[0]
+
+
 class FrameGuard:
     """Fold-over / collider limits and the quality meter of one bake (module docstring).
 

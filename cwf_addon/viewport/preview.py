@@ -23,6 +23,7 @@ import time
 import numpy as np
 
 from ... import core
+from ..bake import safety
 
 SUFFIX = "_cwf_preview"
 _last = {"seconds": None, "build_seconds": None}
@@ -132,14 +133,20 @@ def update_preview(obj, cwf=None, mesh=None):
     tb = time.perf_counter()
     up = cache.upsampler(mesh, levels)
     tb = time.perf_counter() - tb
-    X, warn = None, None
+    X, warn, H = None, None, None
     for c, prof, scale in shown:
         r = _upsampled(up, c)
+        h = float(scale) * (r.z.real if prof is None or prof.is_sine else prof.height(r.z))
+        H = h if H is None else H + h
         if X is None:                        # one layer: exactly the formula of before
             X = r.wrinkled(scale, prof)
         else:                                # the next layers add s·a·P(φ)·N
             X = X + (r.wrinkled(scale, prof) - np.asarray(up.V))
         warn = warn or profile.resolution_message(prof, r)
+    V, N = np.asarray(up.V), np.asarray(up.N)
+    Hl = safety.limited(mesh, up, V, N, H, bool(getattr(obj.cwf, "limit_foldover", False)))
+    if Hl is not H:                          # a triangle would flip: the limited heights
+        X = V + Hl[:, None] * N
     X = X.astype(np.float32)
     profile.remember_warning(obj.name, warn)
     ob = _ensure_object(obj, up)

@@ -22,7 +22,7 @@ import time
 import numpy as np
 
 from ... import core
-from ..bake import segments
+from ..bake import safety, segments
 
 _last = {"seconds": None, "suspended": 0}
 PRECISION = "single"
@@ -68,6 +68,7 @@ def show_frame(obj, frame, depsgraph=None):
         hl = scale * (r.z.real if prof.is_sine else prof.height(r.z))   # a·P(φ); Sine: Re z'
         h = hl if h is None else h + hl
     X, N = _surface(obj, mesh, up, depsgraph)
+    h = safety.limited(mesh, up, X, N, h, bool(getattr(s, "limit_foldover", False)))
     X = (X + h[:, None] * N).astype(np.float32)
     ob = preview._ensure_object(obj, up)
     ob.data.vertices.foreach_set("co", X.ravel())

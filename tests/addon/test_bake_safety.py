@@ -181,3 +181,49 @@ def test_cli_bake_prints_the_report_as_one_line(ext, tmp_path):
     lines = [x for x in r.stdout.splitlines() if x.startswith("quality:")]
     assert len(lines) == 1
     assert "segment(s) solved" in lines[0] and "flipped triangles 0" in lines[0]
+
+
+def test_a_collider_keeps_the_wrinkles_out_of_the_body(ext):
+    scene = bpy.context.scene
+    scene.frame_start, scene.frame_end = 1, 2
+    ob = new_object(ext, *flat_grid(10), name="Garment")
+    ob.cwf.levels = 1
+    api = _api(ext)
+    mesh = ext.cwf_addon.mesh.bridge.mesh_to_trimesh(ob)
+    for f in (1, 2):
+        api.add_keyframe(ob, f, plane_wave(ext, mesh, (2 * np.pi / 0.25, 0, 0), amp=0.05))
+    V, F = flat_grid(6, size=2.0)
+    body = new_object(ext, V - [0.5, 0.5, 0.02], F, name="Body")   # 0.02 below, facing up
+    body.modifiers.new("Collision", 'COLLISION')
+    _, free = api.bake_object(ob)
+    assert free.positions[..., 2].min() < -0.035
+    ob.cwf.collider = body
+    out = api.bake_object(ob)
+    res = out[1]
+    assert res.positions[..., 2].min() >= -0.02 - 1e-4
+    assert out.report.quality.collider_limited > 0
+    up = res.positions[..., 2] > 0.03                      # crests away from the body stay
+    assert np.abs(res.positions[up] - free.positions[up]).max() < 0.05 * 0.3
+    body.location.z = -1.0                                 # out of reach: the free bake
+    _, far = api.bake_object(ob)
+    assert np.array_equal(far.positions, free.positions)
+
+
+def test_preview_and_scrub_limit_fold_over(ext):
+    scene = bpy.context.scene
+    scene.frame_start, scene.frame_end = 1, 3
+    ob = _crease_object(ext)
+    ob.cwf.levels = 2
+    _wave_keyframes(ext, ob, 0.12)
+    api = _api(ext)
+    pv = api.update_preview(ob)
+    out = api.bake_object(ob)
+    res = out[1]
+    P = np.empty(3 * len(pv.data.vertices), np.float32)
+    pv.data.vertices.foreach_get("co", P)
+    fake = type("R", (), {"Vf": res.Vf, "Ff": res.Ff, "positions": P.reshape(1, -1, 3)})
+    assert _flipped(ext, fake) == [0]
+    ob.cwf.limit_foldover = False
+    api.update_preview(ob)
+    pv.data.vertices.foreach_get("co", P)
+    assert _flipped(ext, fake)[0] > 20
