@@ -41,6 +41,8 @@ class CWF_PT_bake(bpy.types.Panel):
         col = layout.column()
         col.prop(s, "levels")
         col.prop(layer, "displacement_scale")
+        if s.layer_index > 0:
+            col.prop(layer, "follow_below")
         col.prop(s, "deform")
         col.prop(layer, "solve_every")
         col.prop(layer, "use_resolution_ratios")

@@ -34,7 +34,7 @@ from ... import core
 from ..mesh import bridge, modifiers
 from . import cache, cost, pc2, safety, segments, shapekeys
 from .collider import collider_frames
-from ..data import layers, profile
+from ..data import layers, profile, strength
 from ..authoring import regions
 from ..viewport import scrub
 from . import result as result_mark
@@ -55,6 +55,7 @@ class LayerInput:
     interp_options: dict = field(default_factory=dict)
     profiles: list | None = None
     sequence: list | None = None
+    follow_below: bool = False     # heights × the lower layer's amplitude / its largest
 
 
 @dataclass
@@ -216,8 +217,13 @@ def _compute_layers(inp: BakeInput, progress, should_cancel):
                           [(x.keyframes, x.interp_options) for x in inp.layers])
     first = parts[0]
     H = first.heights
-    for p in parts[1:]:
-        H = H + p.heights
+    for j in range(1, n):
+        h = parts[j].heights
+        if inp.layers[j].follow_below:       # × a_{j−1} / max a_{j−1} (over the bake)
+            below = parts[j - 1].amp
+            top = float(below.max()) if below.size else 0.0
+            h = h * (below / top if top > 0 else 0.0)
+        H = H + h
     mesh = core.TriMesh(inp.V, inp.F)
     up = cache.upsampler(mesh, inp.levels)
     k = first.frames.size
@@ -280,7 +286,7 @@ def _compute(inp: BakeInput, progress, should_cancel, heights=False):
     H = np.empty((k, nf), dtype=np.float64) if heights else None
     amp = np.empty((k, nf), dtype=np.float32)
     phase = np.empty((k, nf), dtype=np.float32)
-    s = float(inp.scale)
+    scales = np.broadcast_to(np.asarray(inp.scale, dtype=np.float64), (k,))
     profiles = inp.profiles if inp.profiles is not None else [None] * k
     if len(profiles) != k:
         raise core.CWFError(f"profiles: expected {k} frames, got {len(profiles)}")
@@ -293,6 +299,7 @@ def _compute(inp: BakeInput, progress, should_cancel, heights=False):
         if should_cancel():
             raise core.Cancelled()
         c, prof = seq[i], profiles[i]
+        s = float(scales[i])                  # the layer's strength (animated or driven)
         same = prev is not None and c is prev
         if same:
             amp[i], phase[i] = amp[i - 1], phase[i - 1]
@@ -302,7 +309,7 @@ def _compute(inp: BakeInput, progress, should_cancel, heights=False):
             r = up(c.omega, None, np.asarray(c.amp) * np.asarray(c.z), precision=inp.precision)
             amp[i] = r.amp
             phase[i] = np.angle(r.z)
-        ratios[i] = ratios[i - 1] if same else safety.amplitude_wavelength(mesh, c, s)
+        ratios[i] = safety.amplitude_wavelength(mesh, c, s)
         if heights:
             H[i] = s * (r.z.real if prof is None or prof.is_sine else prof.height(r.z))
         elif inp.deformed is not None:
@@ -310,7 +317,7 @@ def _compute(inp: BakeInput, progress, should_cancel, heights=False):
             N = up.fine_normals(X)
             h = r.z.real if prof is None else prof.height(r.z)   # a·P(φ); Sine: Re z'
             positions[i] = X + guard.heights(i, frames[i], X, N, s * h, ratios[i])[:, None] * N
-        elif same and prof is prev_profile:
+        elif same and prof is prev_profile and s == scales[i - 1]:
             positions[i] = positions[i - 1]
             guard.repeat(frames[i], ratios[i])
         else:
@@ -429,9 +436,11 @@ def _gather_layer(obj, mesh, frames, sequence, interp_options, named):
     options = dict(interp_options or {})
     if sequence is None and len(keyframes) > 1:
         options = segments.bake_options(obj, mesh, options)
-    return LayerInput(name=layer.name, keyframes=keyframes, scale=float(layer.displacement_scale),
+    return LayerInput(name=layer.name, keyframes=keyframes,
+                      scale=strength.scales_at(obj, obj.cwf.layer_index, frames),
                       interp_options=options, profiles=profile.profiles_at(obj, frames),
-                      sequence=sequence)
+                      sequence=sequence, follow_below=bool(getattr(layer, "follow_below",
+                                                                   False)))
 
 
 def region_labels(obj, mesh):

@@ -178,9 +178,15 @@ class CWFLayer(bpy.types.PropertyGroup):
     amplitude: FloatProperty(name="Amplitude", default=0.005, subtype='DISTANCE',
                              unit='LENGTH', description="Default wrinkle amplitude, scene units")
     displacement_scale: FloatProperty(name="Displacement Scale", default=1.0, min=0.0,
-                                      soft_max=10.0, options=set(),
+                                      soft_max=10.0,
                                       description="Multiply the height of every wrinkle "
-                                                  "in the bake and the preview")
+                                                  "in the bake and the preview; can be "
+                                                  "keyframed or driven (e.g. by a bone's "
+                                                  "angle), the bake reads it per frame")
+    follow_below: BoolProperty(
+        name="Follow Layer Below", default=False, options=set(),
+        description="Scale this layer's wrinkles by the amplitude of the layer below "
+                    "(relative to its largest): they appear only where the broad folds are")
     solve_every: IntProperty(name="Solve Every N Frames", default=1, min=1, soft_max=8,
                              options=set(),
                              description="Work out the wrinkles' motion on every N-th frame "
