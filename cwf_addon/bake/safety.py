@@ -127,6 +127,9 @@ class FrameGuard:
                                                   limiter=self.limiter)
         if self.foldover:
             h, info = self.limiter.limit(X, N, h)
+        else:                                  # measured all the same (the report)
+            k = int(_foldover.flipped_faces(X, self.limiter.F, N, h).sum())
+            info = _foldover.LimitInfo(flipped_before=k, flipped_after=k)
         self._last = h[:, None] * N
         self.meter.add(frame, self._last, ratio, info, cinfo)
         return h

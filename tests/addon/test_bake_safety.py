@@ -58,8 +58,11 @@ def test_a_deep_crease_bakes_without_flipped_triangles(ext):
     _wave_keyframes(ext, ob, 0.12)
     assert ob.cwf.limit_foldover                             # on by default
     ob.cwf.limit_foldover = False
-    _, raw = _api(ext).bake_object(ob)
+    off = _api(ext).bake_object(ob)
+    raw = off[1]
     assert min(_flipped(ext, raw)) > 20                        # it does flip without
+    assert off.report.quality.flipped == sum(_flipped(ext, raw))      # and says so
+    assert off.report.quality.fixed == 0
     ob.cwf.limit_foldover = True
     out = _api(ext).bake_object(ob)
     res, report = out[1], out.report
