@@ -10,7 +10,7 @@ import pytest
 
 from tests.addon.helpers import ctx, new_object, plane_wave
 from tests.core.fixtures import flat_grid
-from tests.core.test_design_islands import _islands
+from tests.core.test_design_islands import _islands, island_polygons
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -113,7 +113,13 @@ def test_islands_without_a_source_do_not_move(ext):
     scene = bpy.context.scene
     scene.frame_start, scene.frame_end = 1, 1
     mesh = _islands()
-    ob = new_object(ext, mesh.V, mesh.F, name="Letters")
+    V, polys = island_polygons()                 # the n-gon as Blender holds it
+    me = bpy.data.meshes.new("Letters")
+    me.from_pydata(V.tolist(), [], polys)
+    ob = bpy.data.objects.new("Letters", me)
+    scene.collection.objects.link(ob)
+    assert max(len(p.vertices) for p in me.polygons) == 48
+    assert ext.cwf_addon.mesh.bridge.mesh_to_trimesh(ob).n_faces == mesh.n_faces
     ob.cwf.levels = 1
     with ctx(ob):
         bpy.ops.cwf.source_add(location=tuple(mesh.V[5]), direction=(0, 1, 0),

@@ -13,6 +13,13 @@ from core.subdivision import Upsampler
 def _islands():
     """A C-shaped band as ONE 48-gon (ear-clipped: long thin triangles, no inner vertex,
     like a text letter converted to mesh), a 6 × 6 quad grid and a cube, not connected."""
+    V, polys = island_polygons()
+    F, _ = triangulate(V, *polygons_from_lists(polys))
+    return TriMesh(V, F)
+
+
+def island_polygons():
+    """(V (n, 3), list of polygons) of :func:`_islands` before triangulation."""
     k = 24
     t = np.linspace(0.3 * np.pi, 1.7 * np.pi, k)
     outer = np.c_[0.5 * np.cos(t), 0.5 * np.sin(t), 0 * t]
@@ -34,9 +41,7 @@ def _islands():
     for q in [[0, 3, 2, 1], [4, 5, 6, 7], [0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6],
               [3, 0, 4, 7]]:
         polys.append([base + i for i in q])
-    V = np.array(V, dtype=np.float64)
-    F, _ = triangulate(V, *polygons_from_lists(polys))
-    return TriMesh(V, F)
+    return np.array(V, dtype=np.float64), polys
 
 
 @pytest.fixture(scope="module")
