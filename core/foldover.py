@@ -60,18 +60,38 @@ def _cross(a, b):
 
 
 def _face_cross(P, F):
-    a = P[F[:, 0]]
-    return _cross(P[F[:, 1]] - a, P[F[:, 2]] - a)
+    """(m, 3) ``(b − a) × (c − a)`` per triangle (np.take: faster than fancy indexing)."""
+    a, b, c = (np.take(P, F[:, k], axis=0) for k in range(3))
+    b -= a
+    c -= a
+    return _cross(b, c)
 
 
 def flipped_faces(V, F, N, h, threshold=FLIP_THRESHOLD, rest_normals=None):
     """(m,) bool: triangles of ``V + h·N`` whose unit normal · the rest unit normal ≤
-    ``threshold`` (degenerate rest triangles never count). Shapes as :func:`limit_heights`."""
+    ``threshold`` (degenerate rest triangles, normal 0, never count). Shapes as
+    :func:`limit_heights`; ``rest_normals`` (m, 3) unit rest normals if known."""
     n0 = _unit_rest_normals(V, F) if rest_normals is None else rest_normals
-    c1 = _face_cross(V + h[:, None] * N, F)
-    dot = np.einsum("ij,ij->i", c1, n0)
-    ok = np.any(n0 != 0, axis=1)
-    return ok & (dot <= threshold * np.linalg.norm(c1, axis=1))
+    return _flips(V, F, N, h, threshold, n0.T)
+
+
+def _flips(V, F, N, h, threshold, n0T):
+    """:func:`flipped_faces` with the rest normals as a (3, m) array (rows contiguous)."""
+    P = N * h[:, None]
+    P += V
+    PT = np.ascontiguousarray(P.T)                     # (3, n): rows contiguous
+    a, b, c = (np.take(PT, F[:, k], axis=1) for k in range(3))
+    b -= a
+    c -= a
+    x = b[1] * c[2] - b[2] * c[1]
+    y = b[2] * c[0] - b[0] * c[2]
+    z = b[0] * c[1] - b[1] * c[0]
+    dot = x * n0T[0] + y * n0T[1] + z * n0T[2]
+    # dot ≤ τ|c1|  ⇔  dot ≤ 0, or dot² ≤ τ²|c1|²  (no square root)
+    bad = dot * dot <= (threshold * threshold) * (x * x + y * y + z * z)
+    bad |= dot <= 0
+    bad &= (n0T[0] != 0) | (n0T[1] != 0) | (n0T[2] != 0)
+    return bad
 
 
 def _unit_rest_normals(V, F):
@@ -80,13 +100,14 @@ def _unit_rest_normals(V, F):
     return np.where(nrm > 0, c0 / np.where(nrm > 0, nrm, 1.0), 0.0)
 
 
-def _check(V, F, N, h):
+def _check(V, F, N, h, checked_faces=False):
     V = np.asarray(V, dtype=np.float64)
     F = np.asarray(F)
     if V.ndim != 2 or V.shape[1] != 3:
         raise CWFError(f"V: expected shape (n, 3), got {V.shape}")
     n = V.shape[0]
-    if F.ndim != 2 or F.shape[1] != 3 or (F.size and (F.min() < 0 or F.max() >= n)):
+    if not checked_faces and (F.ndim != 2 or F.shape[1] != 3
+                              or (F.size and (F.min() < 0 or F.max() >= n))):
         raise CWFError(f"F: expected (m, 3) vertex indices below {n}, got shape {F.shape}")
     N = np.asarray(N, dtype=np.float64)
     if N.shape != V.shape:
@@ -114,6 +135,11 @@ class FoldoverLimiter:
         self.threshold = float(threshold)
         self.spread = int(spread)
         self.max_iter = int(max_iter)
+        if self.F.ndim != 2 or self.F.shape[1] != 3 or (
+                self.F.size and (self.F.min() < 0 or self.F.max() >= self.n)):
+            raise CWFError(f"F: expected (m, 3) vertex indices below {self.n}, got shape "
+                           f"{self.F.shape}")
+        self._rest = None
 
     @cached_property
     def adjacency(self):
@@ -159,12 +185,30 @@ class FoldoverLimiter:
         k, _ = connected_components(self.adjacency[idx][:, idx], directed=False)
         return int(k)
 
+    def _screen(self, V, N, h):
+        """(m,) bool: :func:`flipped_faces` in float32 (half the memory traffic), a screen
+        that the float64 test confirms; the rest surface's arrays are kept while the same
+        V and N objects come back (a bake at rest)."""
+        r = self._rest
+        if r is None or r[0] is not V or r[1] is not N:
+            V32 = V.astype(np.float32)
+            r = self._rest = (V, N, V32, N.astype(np.float32),
+                              np.ascontiguousarray(_unit_rest_normals(V32, self.F).T))
+        # a margin of 1e-3 on the cosine: float32 round-off never hides a flip
+        return _flips(r[2], self.F, r[3], np.asarray(h, dtype=np.float32),
+                      self.threshold + 1e-3, r[4])
+
     def limit(self, V, N, h, rest_normals=None):
         """(h_limited (n,), LimitInfo) for the displaced surface ``V + h·N`` (module doc).
 
         V : (n, 3) undisplaced fine positions, N : (n, 3) unit normals, h : (n,) heights.
         Returns ``h`` itself when no triangle flips."""
-        V, F, N, h = _check(V, self.F, N, h)
+        V, F, N, h = _check(V, self.F, N, h, checked_faces=True)
+        if V.shape[0] != self.n:
+            raise CWFError(f"V: expected {self.n} vertices (the limiter's mesh), got "
+                           f"{V.shape[0]}")
+        if rest_normals is None and not self._screen(V, N, h).any():
+            return h, LimitInfo()
         n0 = _unit_rest_normals(V, F) if rest_normals is None else rest_normals
         flip = flipped_faces(V, F, N, h, self.threshold, n0)
         before = int(flip.sum())
