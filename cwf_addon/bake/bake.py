@@ -220,9 +220,7 @@ def _compute_layers(inp: BakeInput, progress, should_cancel):
     for j in range(1, n):
         h = parts[j].heights
         if inp.layers[j].follow_below:       # × a_{j−1} / max a_{j−1} (over the bake)
-            below = parts[j - 1].amp
-            top = float(below.max()) if below.size else 0.0
-            h = h * (below / top if top > 0 else 0.0)
+            h = h * safety.relative(parts[j - 1].amp)
         H = H + h
     mesh = core.TriMesh(inp.V, inp.F)
     up = cache.upsampler(mesh, inp.levels)

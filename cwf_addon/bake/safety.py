@@ -84,6 +84,13 @@ def amplitude_wavelength(mesh, cwf, scale):
                                                scale)
 
 
+def relative(amp):
+    """(n,) ``amp / max amp`` (0 where the largest is 0): the factor of Follow Layer Below."""
+    amp = np.asarray(amp, dtype=np.float64)
+    top = float(amp.max()) if amp.size else 0.0
+    return amp / top if top > 0 else np.zeros_like(amp)
+
+
 def limited(mesh, up, X, N, h, enabled=True):
     """Heights ``h`` (n_f,) on the fine surface (X, N) of ``up`` (a core Upsampler of
     ``mesh``) limited so that no triangle flips (the preview's and the scrub's rule, as

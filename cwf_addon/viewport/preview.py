@@ -62,18 +62,21 @@ def preview_cwf(obj, mesh, live=True):
 
 
 def _layer_cwfs(obj, mesh):
-    """[(CWF, Profile, displacement scale)] of every baked layer the preview shows
+    """[(CWF, Profile, displacement scale, Follow Layer Below)] of every baked layer the
+    preview shows
     (:func:`preview_cwf` of each; a layer with nothing to show is left out). CWFError when
     no layer has anything."""
     from ..data import layers, profile
     if len(obj.cwf.layers) <= 1:
-        return [(preview_cwf(obj, mesh), profile.profile_at(obj), obj.cwf.displacement_scale)]
+        return [(preview_cwf(obj, mesh), profile.profile_at(obj), obj.cwf.displacement_scale,
+                 False)]
     out, first_err = [], None
     for li in layers.baked_layers(obj):
         with layers.active(obj, li):
             try:
                 out.append((preview_cwf(obj, mesh), profile.profile_at(obj),
-                            obj.cwf.displacement_scale))
+                            obj.cwf.displacement_scale,
+                            bool(getattr(obj.cwf.layer, "follow_below", False))))
             except core.TopologyMismatchError:
                 raise
             except core.CWFError as err:
@@ -128,16 +131,19 @@ def update_preview(obj, cwf=None, mesh=None):
     levels = cost.check_levels(obj.cwf.levels)
     cost.check(cost.estimate_preview(mesh.n_vertices, levels), cost.max_memory(),
                f"preview of '{obj.name}'")
-    shown = [(cwf, profile.profile_at(obj), obj.cwf.displacement_scale)] \
+    shown = [(cwf, profile.profile_at(obj), obj.cwf.displacement_scale, False)] \
         if cwf is not None else _layer_cwfs(obj, mesh)
     tb = time.perf_counter()
     up = cache.upsampler(mesh, levels)
     tb = time.perf_counter() - tb
-    X, warn, H = None, None, None
-    for c, prof, scale in shown:
+    X, warn, H, below, followed = None, None, None, None, False
+    for c, prof, scale, follow in shown:
         r = _upsampled(up, c)
         h = float(scale) * (r.z.real if prof is None or prof.is_sine else prof.height(r.z))
+        if follow and below is not None:     # Follow Layer Below (this frame's largest)
+            h, followed = h * safety.relative(below), True
         H = h if H is None else H + h
+        below = r.amp
         if X is None:                        # one layer: exactly the formula of before
             X = r.wrinkled(scale, prof)
         else:                                # the next layers add s·a·P(φ)·N
@@ -145,7 +151,7 @@ def update_preview(obj, cwf=None, mesh=None):
         warn = warn or profile.resolution_message(prof, r)
     V, N = np.asarray(up.V), np.asarray(up.N)
     Hl = safety.limited(mesh, up, V, N, H, bool(getattr(obj.cwf, "limit_foldover", False)))
-    if Hl is not H:                          # a triangle would flip: the limited heights
+    if Hl is not H or followed:              # a triangle would flip: the limited heights
         X = V + Hl[:, None] * N
     X = X.astype(np.float32)
     profile.remember_warning(obj.name, warn)

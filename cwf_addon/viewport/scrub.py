@@ -51,7 +51,8 @@ def show_frame(obj, frame, depsgraph=None):
         if data is not None:
             with layers.active(obj, li):      # the layer's profile at this frame, as the bake
                 prof = profile.profile_at(obj, frame)
-            parts.append((data, float(layer.displacement_scale), prof))
+            parts.append((data, float(layer.displacement_scale), prof,
+                          bool(getattr(layer, "follow_below", False))))
     if not parts:
         return None
     mesh = parts[0][0].mesh
@@ -59,14 +60,17 @@ def show_frame(obj, frame, depsgraph=None):
     # Single precision always: ~1.7x faster, within 4e-7 of the amplitude of the double
     # bake (below Blender's float32 positions); the preview is a viewport aid.
     # Several layers: the sum of the layers' s·a·P(φ) (issue 14), one layer as before.
-    h = None
-    for data, scale, prof in parts:
+    h = below = None
+    for data, scale, prof, follow in parts:
         if data.mesh.fingerprint != mesh.fingerprint:
             continue                      # solved on another topology: the next solve fixes it
         omega, zfull = data.at(frame)
         r = up(omega, None, zfull, precision=PRECISION)
         hl = scale * (r.z.real if prof.is_sine else prof.height(r.z))   # a·P(φ); Sine: Re z'
+        if follow and below is not None:  # Follow Layer Below (this frame's largest)
+            hl = hl * safety.relative(below)
         h = hl if h is None else h + hl
+        below = r.amp
     X, N = _surface(obj, mesh, up, depsgraph)
     h = safety.limited(mesh, up, X, N, h, bool(getattr(s, "limit_foldover", False)))
     X = (X + h[:, None] * N).astype(np.float32)

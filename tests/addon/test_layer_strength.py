@@ -99,3 +99,26 @@ def test_follow_layer_below_puts_the_fine_wrinkles_where_the_broad_ones_are(ext)
     assert np.abs(d_follow[low]).max() == 0.0
     top = follow.Vf[:, 1] > 0.95
     assert np.abs(d_follow[top]).max() > 0.5 * np.abs(d_free[top]).max()
+
+
+def test_the_preview_follows_the_layer_below_too(ext):
+    scene = bpy.context.scene
+    scene.frame_start, scene.frame_end = 1, 1
+    ob = new_object(ext, *flat_grid(8), name="Sheet")
+    ob.cwf.levels = 1
+    mesh = ext.cwf_addon.mesh.bridge.mesh_to_trimesh(ob)
+    api = ext.cwf_addon.api
+    api.ensure_layer(ob)
+    broad = plane_wave(ext, mesh, (8.0, 0, 0), amp=0.01)
+    api.add_keyframe(ob, 1, ext.core.cwf.CWF(
+        broad.omega, 0.02 * np.clip(mesh.V[:, 1] - 0.5, 0, None), broad.z))
+    api.add_layer(ob, "Fine")
+    api.add_keyframe(ob, 1, plane_wave(ext, mesh, (0, 40.0, 0), amp=0.004))
+    ob.cwf.layers[1].follow_below = True
+    pv = api.update_preview(ob)
+    P = np.empty(3 * len(pv.data.vertices), np.float32)
+    pv.data.vertices.foreach_get("co", P)
+    _, res = api.bake_object(ob)
+    low = res.Vf[:, 1] < 0.45
+    np.testing.assert_array_equal(P.reshape(-1, 3)[low], res.Vf[low])   # nothing moves there
+    np.testing.assert_allclose(P.reshape(-1, 3), res.positions[0], atol=1e-6)
