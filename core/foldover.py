@@ -26,7 +26,7 @@ import scipy.sparse as sp
 from .errors import CWFError
 
 __all__ = ["FoldoverLimiter", "LimitInfo", "limit_heights", "limit_inward", "flipped_faces",
-           "FLIP_THRESHOLD"]
+           "points_sdf", "FLIP_THRESHOLD"]
 
 FLIP_THRESHOLD = 0.05
 """Default cosine below which a displaced triangle counts as flipped (≈ 87° of tilt)."""
@@ -311,7 +311,7 @@ def limit_inward(X, N, h, collider=None, *, normals=None, sdf=None, margin=0.0, 
     if sdf is None:
         if collider is None or normals is None:
             raise CWFError("collider: expected points and normals, or an sdf callback")
-        sdf = _points_sdf(collider, normals)
+        sdf = points_sdf(collider, normals)
     hf = np.asarray(h, dtype=np.float64)
     d = np.asarray(sdf(X + hf[:, None] * N), dtype=np.float64)
     bad = d < margin
@@ -338,7 +338,7 @@ def limit_inward(X, N, h, collider=None, *, normals=None, sdf=None, margin=0.0, 
             LimitInfo(int(bad.sum()), 0, int(limited.sum()), regions, float(c.min()), 12))
 
 
-def _points_sdf(points, normals):
+def points_sdf(points, normals):
     """Signed distance to a sampled surface: ``n_q·(y − q)`` for the nearest sample q."""
     from scipy.spatial import cKDTree
     P = np.asarray(points, dtype=np.float64)

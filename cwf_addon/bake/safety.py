@@ -121,6 +121,7 @@ class FrameGuard:
         self.limiter = _foldover.FoldoverLimiter(F, n)
         self.collider = collider
         self.meter = _quality.QualityMeter()
+        self._sdf = None
 
     def heights(self, i, frame, X, N, h, ratio=0.0):
         """The limited heights (n,) of baked frame ``i`` (scene ``frame``): ``h`` itself
@@ -129,9 +130,10 @@ class FrameGuard:
         if self.collider is not None:
             got = self.collider(i)
             if got is not None:
-                P, Nc = got
-                h, cinfo = _foldover.limit_inward(X, N, h, P, normals=Nc, margin=self.margin,
-                                                  limiter=self.limiter)
+                if self._sdf is None or self._sdf[0] is not got:   # a static collider:
+                    self._sdf = (got, _foldover.points_sdf(*got))  # one search tree
+                h, cinfo = _foldover.limit_inward(X, N, h, sdf=self._sdf[1],
+                                                  margin=self.margin, limiter=self.limiter)
         if self.foldover:
             h, info = self.limiter.limit(X, N, h)
         else:                                  # measured all the same (the report)
