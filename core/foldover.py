@@ -10,9 +10,9 @@ counts too). :func:`limit_inward` keeps the displaced points outside a collider.
 
 Both limit by a per-vertex factor c ∈ [0, 1] (``h ← c·h``): c is lowered at the vertices of
 the offending triangles and spread over a few rings by min-preserving smoothing
-(``c ← min(c, min of the neighbours' c + δ)``, a ramp over ``spread`` rings), so the displacement fades into the limit
-instead of stopping at a visible clamp line (neighbouring factors differ by at most
-1/(spread + 1)). Where nothing needs limiting the input heights
+(``c ← min(c, min of the neighbours' c + δ)``, a ramp over ``spread`` rings), so the
+displacement fades into the limit instead of stopping at a visible clamp line (neighbouring
+factors differ by at most 1/(spread + 1)). Where nothing needs limiting the input heights
 are returned unchanged (the same array: bit-identical).
 """
 from __future__ import annotations

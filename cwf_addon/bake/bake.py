@@ -236,7 +236,8 @@ def _compute_layers(inp: BakeInput, progress, should_cancel):
             N = up.fine_normals(X)
         else:
             X, N = np.asarray(up.V), np.asarray(up.N)
-        positions[i] = X + guard.heights(i, first.frames[i], X, N, H[i], ratios[i])[:, None] * N
+        h = guard.heights(i, first.frames[i], X, N, H[i], ratios[i])
+        positions[i] = X + h[:, None] * N
     amp = np.sum([p.amp for p in parts], axis=0, dtype=np.float32)
     timings = {key: sum(p.timings.get(key, 0.0) for p in parts) for key in first.timings}
     warning = next((p.profile_warning for p in parts if p.profile_warning), None)
@@ -268,7 +269,6 @@ def _compute(inp: BakeInput, progress, should_cancel, heights=False):
         if len(seq) != k:
             raise core.CWFError(f"sequence: expected {k} frames, got {len(seq)}")
     else:
-        seg_stats = {}
         seq = interpolate_sequence(mesh, inp.keyframes, frames, sub(0.0, 0.6),
                                    should_cancel, stats_out=seg_stats, **inp.interp_options)
     timings["interpolate"] = time.perf_counter() - t0
@@ -314,7 +314,8 @@ def _compute(inp: BakeInput, progress, should_cancel, heights=False):
             X = up.fine_positions(inp.deformed[i])
             N = up.fine_normals(X)
             h = r.z.real if prof is None else prof.height(r.z)   # a·P(φ); Sine: Re z'
-            positions[i] = X + guard.heights(i, frames[i], X, N, s * h, ratios[i])[:, None] * N
+            h = guard.heights(i, frames[i], X, N, s * h, ratios[i])
+            positions[i] = X + h[:, None] * N
         elif same and prof is prev_profile and s == scales[i - 1]:
             positions[i] = positions[i - 1]
             guard.repeat(frames[i], ratios[i])
