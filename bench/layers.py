@@ -56,29 +56,26 @@ def _wave(core, mesh, k, amp):
 
 
 def scene(core, bake, n, levels, n_frames):
-    """(one-layer BakeInput, two-layer BakeInput) of the same scene."""
+    """(one-layer WrinkleSpec, two-layer WrinkleSpec) of the same scene."""
     from core.profiles import Profile
     V, F = grid(n, 2.0)
     mesh = core.TriMesh(V, F)
     last = n_frames - 1
     broad = np.array([2 * np.pi * 1.5 / 2.0, 0.0, 0.0])
     fine = _turned(4 * broad, 75.0)
-    folds = bake.LayerInput(
+    folds = bake.LayerSpec(
         "Folds", [(0, _wave(core, mesh, broad, 0.1)), (last, _wave(core, mesh, _turned(broad, 40),
                                                                      0.1))],
         scale=1.0, interp_options={}, profiles=[Profile("FOLD", 0.8)] * n_frames)
-    fine_l = bake.LayerInput(
+    fine_l = bake.LayerSpec(
         "Fine", [(last // 4, _wave(core, mesh, fine, 0.02)),
                  (last, _wave(core, mesh, _turned(fine, -30), 0.02))],
         scale=1.0, interp_options={}, profiles=[Profile("CREASE", 0.6)] * n_frames)
     frames = np.arange(n_frames, dtype=np.int64)
 
     def inp(layers):
-        first = layers[0]
-        return bake.BakeInput(name="Grid", V=V, F=F, keyframes=first.keyframes, frames=frames,
-                              levels=levels, scale=first.scale,
-                              interp_options=first.interp_options, profiles=first.profiles,
-                              layers=list(layers))
+        return bake.WrinkleSpec(name="Grid", V=V, F=F, frames=frames, levels=levels,
+                                layers=tuple(layers))
     return inp([folds]), inp([folds, fine_l])
 
 

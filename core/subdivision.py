@@ -26,10 +26,10 @@ import numpy as np
 import scipy.sparse as sp
 
 from .cwf import unit_phase
+from .displace import displace, layer_heights
 from .errors import CWFError
 from .loop_stencils import LevelTopology, sec_edges
 from .mesh import TriMesh
-from .profiles import as_profile
 from .zstep import ZGeometry, ZPlan, _index_dtype, zstep
 
 __all__ = ["Upsampler", "UpsampleResult", "upsample", "vertex_normals", "vertex_face_incidence"]
@@ -112,14 +112,10 @@ class UpsampleResult:
 
         ``profile`` (a :class:`~core.profiles.Profile`, a preset name or None = SINE)
         generalises it to ``V + scale · a · P(φ) · N`` with ``a = |z'|``, ``φ = arg z'``
-        (issue 14); the sine (also any preset at sharpness 0) takes this same expression,
-        bit for bit.
+        (:func:`core.displace.displace`); the sine (also any preset at sharpness 0) is
+        ``Re z'``, bit for bit.
         """
-        if profile is not None:
-            profile = as_profile(profile)
-            if not profile.is_sine:
-                return self.V + (float(scale) * profile.height(self.z))[:, None] * self.N
-        return self.V + (float(scale) * self.z.real)[:, None] * self.N
+        return displace(self.V, self.N, layer_heights(self.z, profile, scale))
 
 
 class Upsampler:

@@ -24,9 +24,10 @@ Bake
     (memory and time before the work), clear_bake, is_our_result
 Edit keyframes
     record_edit_values, keyframe_edit_values
-Layers (issue 14; every function above acts on the active layer, ``obj.cwf.active_layer``)
+Layers (every function above acts on the active layer, ``obj.cwf.active_layer``, unless
+given ``layer=obj.cwf.layers[i]``)
     ensure_layer, add_layer, remove_layer, move_layer, set_layer_mute, set_layer_solo,
-    set_active_layer, find_layer, baked_layers, layer_active (a ``with`` block);
+    set_active_layer, find_layer, baked_layers;
     bake_object(obj, layers=[names]) bakes only those layers (default: all unmuted ones)
 """
 from __future__ import annotations
@@ -40,7 +41,6 @@ from .data import storage
 from .authoring.sources import add_source, remove_source, set_source  # noqa: F401  (re-exports)
 from .bake.bake import bake_object  # noqa: F401
 from .data.layers import add_layer, baked_layers, move_layer, remove_layer  # noqa: F401
-from .data.layers import active as layer_active  # noqa: F401
 from .data.layers import ensure as ensure_layer  # noqa: F401
 from .data.layers import find as find_layer  # noqa: F401
 from .data.layers import set_mute as set_layer_mute  # noqa: F401
@@ -80,7 +80,7 @@ def cwf_from_full_z(obj_or_mesh, omega, zfull):
 
 
 def add_keyframe(obj, frame, cwf=None, *, omega=None, amp=None, z=None, kind=None,
-                 mesh=None, replace=True, scene=None):
+                 mesh=None, replace=True, scene=None, layer=None):
     """Store a keyframe at ``frame`` and sync the markers; returns its index.
 
     Parameters
@@ -91,6 +91,7 @@ def add_keyframe(obj, frame, cwf=None, *, omega=None, amp=None, z=None, kind=Non
         the sources (§6.1), 'EDIT' the edit of the previous base keyframe (§6.2).
     kind : 'DESIGNED' | 'EDIT' | 'IMPORTED' or None
     replace : bool    False refuses a frame that already has a keyframe
+    layer : CWFLayer or None   the layer that gets it (None: the active one)
     """
     given = [x is not None for x in (omega, amp, z)]
     if any(given):
@@ -98,7 +99,7 @@ def add_keyframe(obj, frame, cwf=None, *, omega=None, amp=None, z=None, kind=Non
             raise core.CWFError("add_keyframe: give a CWF or all of omega, amp, z")
         cwf = make_cwf(omega, amp, z)
     return keyframes.add_keyframe(obj, frame, cwf, kind=kind, scene=scene, mesh=mesh,
-                                  replace=replace)
+                                  replace=replace, layer=layer)
 
 
 def set_active_layer(obj, layer):

@@ -175,12 +175,11 @@ def _preflight(obj, args, frames, limit, levels=None):
         or (scene.frame_start, scene.frame_end)
     from .data import layers
     names = getattr(args, "layer", None)
-    for li in layers.baked_layers(obj, names):
-        with layers.active(obj, li):
-            kf = [int(k.frame) for k in s.keyframes]
-            where = f"object '{obj.name}'" if len(s.layers) < 2 \
-                else f"object '{obj.name}': layer '{s.layer.name}'"
-            checks.check_settings(where, levels, float(s.displacement_scale), rng, kf)
+    for layer in layers.baked(obj, names):
+        kf = [int(k.frame) for k in layer.keyframes]
+        where = f"object '{obj.name}'" if len(s.layers) < 2 \
+            else f"object '{obj.name}': layer '{layer.name}'"
+        checks.check_settings(where, levels, float(layer.displacement_scale), rng, kf)
     fr = frames_to_bake(rng[:2], None, None)          # A <= B
     cost.check(cost.estimate_object(obj, fr, levels), limit, f"object '{obj.name}'",
                cost.CLI_ADVICE)

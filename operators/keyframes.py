@@ -14,7 +14,7 @@ KINDS = (('DESIGNED', "Designed", "Wrinkles made from the object's sources"),
 
 
 def _index(ob, index):
-    return pick(index, ob.cwf.active_keyframe)
+    return pick(index, ob.cwf.layer.active_keyframe)
 
 
 class CWF_OT_keyframe_add(CWFObjectOperator, bpy.types.Operator):

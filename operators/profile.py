@@ -11,7 +11,7 @@ class CWF_OT_profile_curve_reset(CWFObjectOperator, bpy.types.Operator):
     bl_label = "Reset Profile Curve"
 
     def run(self, context, ob):
-        profile.ensure_curve(ob.cwf, reset=True)
+        profile.ensure_curve(ob.cwf.layer, reset=True)
 
 
 CLASSES = (CWF_OT_profile_curve_reset,)

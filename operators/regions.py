@@ -22,7 +22,7 @@ def _selected_polygons(ob):
 
 def _region_for(ob, vg, add):
     """Add a region (default edit) for vertex group ``vg`` unless one uses it already."""
-    if add and not any(r.vertex_group == vg.name for r in ob.cwf.regions):
+    if add and not any(r.vertex_group == vg.name for r in ob.cwf.layer.regions):
         api.add_region(ob, vg.name)
 
 
@@ -113,7 +113,7 @@ class CWF_OT_region_remove(CWFObjectOperator, bpy.types.Operator):
     index: IntProperty(name="Index", default=-1, description="Region (-1: the active one)")
 
     def run(self, context, ob):
-        api.remove_region(ob, pick(self.index, ob.cwf.active_region))
+        api.remove_region(ob, pick(self.index, ob.cwf.layer.active_region))
 
 
 CLASSES = (CWF_OT_region_group_from_selection, CWF_OT_region_group_from_seed,

@@ -53,7 +53,7 @@ class CWF_OT_source_remove(CWFObjectOperator, bpy.types.Operator):
     index: IntProperty(name="Index", default=-1, description="Source (-1: the active one)")
 
     def run(self, context, ob):
-        frame = api.remove_source(ob, pick(self.index, ob.cwf.active_source))
+        frame = api.remove_source(ob, pick(self.index, ob.cwf.layer.active_source))
         return None if frame is None else f"Keyframe at frame {frame} re-designed"
 
 
@@ -64,8 +64,8 @@ class CWF_OT_source_snap(CWFObjectOperator, bpy.types.Operator):
     index: IntProperty(name="Index", default=-1, description="Source (-1: the active one)")
 
     def run(self, context, ob):
-        i = pick(self.index, ob.cwf.active_source)
-        src = ob.cwf.sources[i] if 0 <= i < len(ob.cwf.sources) else None
+        i = pick(self.index, ob.cwf.layer.active_source)
+        src = ob.cwf.layer.sources[i] if 0 <= i < len(ob.cwf.layer.sources) else None
         api.set_source(ob, i, location=None if src is None else tuple(src.location))
         return _followed(ob)
 

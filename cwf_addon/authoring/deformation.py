@@ -124,10 +124,10 @@ def resolve_settings(obj, scene, frame_start=None, frame_end=None, step=5, wavel
                      vertex_group="", vertex_group_mode='AMPLITUDE', wavelength_factor=2.0,
                      amplitude_mode='LENGTH', amplitude=None):
     """:class:`DeformationSettings` with the defaults filled in: frames None (or < 0 from
-    the operator) → the scene's range; wavelength None/0 → ``obj.cwf.wavelength``;
-    amplitude None → ``obj.cwf.amplitude`` for 'CONSTANT', no cap for 'LENGTH'; amplitude
+    the operator) → the scene's range; wavelength None/0 → the active layer's wavelength;
+    amplitude None → its amplitude for 'CONSTANT', no cap for 'LENGTH'; amplitude
     mode names are case-insensitive ('length' as in the core)."""
-    s = storage.settings(obj)
+    s = storage.layer_of(obj)
     fs = scene.frame_start if frame_start is None else int(frame_start)
     fe = scene.frame_end if frame_end is None else int(frame_end)
     mode = str(amplitude_mode).upper()
@@ -179,7 +179,7 @@ def sample_positions(obj, scene, frames, mesh):
 
 def _seed(obj, mesh, frame):
     """CWF of the last non-EDIT keyframe before ``frame`` on this topology, or None."""
-    items = sorted((k for k in storage.settings(obj).keyframes
+    items = sorted((k for k in storage.layer_of(obj).keyframes
                     if k.kind != 'EDIT' and k.frame < frame and storage.has_arrays(k)
                     and k.fingerprint == mesh.fingerprint), key=lambda k: k.frame)
     return storage.read_arrays(items[-1]) if items else None
@@ -191,7 +191,7 @@ def gather(obj, settings, scene=None, mesh=None, **core_options):
     ``core_options``: smoothing, critical_strain, seed_weight of
     :class:`core.deformation.DeformationKeyframer`."""
     scene = scene_or_context(scene)
-    storage.settings(obj)
+    storage.layer_of(obj)
     mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
     frames = settings.frames()
     weights = None
@@ -247,7 +247,7 @@ def apply(obj, inputs, results, scene=None):
     replaced (same frame: arrays replaced in place, the marker kept) or removed, and the
     markers synced. Returns :class:`Applied`."""
     mesh = bridge.mesh_to_trimesh(obj)
-    s = storage.settings(obj)
+    s = storage.layer_of(obj)
     CWF = core.cwf.CWF
     checked = []
     for inp, kfs in zip(inputs, results, strict=True):
@@ -290,7 +290,7 @@ def stored_runs(obj):
     keyframes, in order of first frame (keyframes without settings, e.g. duplicates, are
     not a run of their own)."""
     runs = []
-    for k in sorted(storage.settings(obj).keyframes, key=lambda k: k.frame):
+    for k in sorted(storage.layer_of(obj).keyframes, key=lambda k: k.frame):
         d = k.get(SETTINGS_KEY) if k.kind == KIND else None
         if d is None:
             continue

@@ -30,86 +30,92 @@ from .planners import EDIT_PARAMS, plan_wrinkle_keyframes
 
 
 # ---------------------------------------------------------------- the keyframe list
-def add_keyframe(obj, frame, cwf=None, kind=None, scene=None, mesh=None, replace=True):
+def add_keyframe(obj, frame, cwf=None, kind=None, scene=None, mesh=None, replace=True,
+                 layer=None):
     """Add (or replace) the keyframe at ``frame`` and sync the markers.
 
     Parameters
     ----------
     cwf : core.cwf.CWF or None   the arrays to store (kind defaults to 'IMPORTED'); None
-        computes them: kind 'DESIGNED' (the default) from ``obj.cwf.sources`` (§6.1),
+        computes them: kind 'DESIGNED' (the default) from the layer's sources (§6.1),
         'EDIT' the edit of the previous base keyframe by the regions at ``frame`` (§6.2)
     kind : 'DESIGNED' | 'EDIT' | 'IMPORTED' or None
     scene : the scene whose markers are synced (default: the context's)
     mesh : core.TriMesh or None  the rest mesh (read from ``obj`` if None)
     replace : bool               False refuses a frame that already has a keyframe
+    layer : CWFLayer or None     the layer that gets the keyframe (None: the active one)
 
     Returns
     -------
     int   the keyframe's index (the list stays sorted by frame)
     """
     mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
+    layer = storage.layer_of(obj, layer)
     values = None
     if cwf is None:
         kind = 'DESIGNED' if kind is None else kind
         if kind == 'DESIGNED':
-            cwf = design_keyframe(obj, mesh)
+            cwf = design_keyframe(obj, mesh, layer)
         elif kind == 'EDIT':
-            values = regions.region_values_at(obj, frame)
-            cwf = edit_keyframe(obj, mesh, base_before(obj, frame, mesh), frame, values=values)
+            values = regions.region_values_at(obj, frame, layer=layer)
+            cwf = edit_keyframe(obj, mesh, base_before(obj, frame, mesh, layer), frame,
+                                values=values, layer=layer)
         else:
             raise core.CWFError(f"kind: expected 'DESIGNED' or 'EDIT' without arrays, "
                                  f"got {kind!r}")
     kind = 'IMPORTED' if kind is None else kind
-    i = storage.add_keyframe(obj, frame, cwf, kind=kind, mesh=mesh, replace=replace)
-    _store_edit_values(obj, storage.settings(obj).keyframes[i],
+    i = storage.add_keyframe(obj, frame, cwf, kind=kind, mesh=mesh, replace=replace,
+                             layer=layer)
+    _store_edit_values(layer, layer.keyframes[i],
                        values if kind == 'EDIT' and values is not None else None)
     sync_markers(obj, scene)
     return i
 
 
 # ---------------------------------------------------------------- recorded edit values
-def _store_edit_values(obj, item, values):
-    """Record ``values`` ([{param: float}] per region, :func:`regions.region_values_at`) on
-    ``item``; None clears them."""
+def _store_edit_values(layer, item, values):
+    """Record ``values`` ([{param: float}] per region of ``layer``,
+    :func:`regions.region_values_at`) on ``item``; None clears them."""
     item.edit_values.clear()
     item.has_edit_values = values is not None
-    for r, vals in zip(storage.settings(obj).regions, values or ()):
+    for r, vals in zip(layer.regions, values or ()):
         e = item.edit_values.add()
         e.name = r.name
         for p in EDIT_PARAMS:
             setattr(e, p, vals[p])
 
 
-def record_edit_values(obj, index, frame=None):
+def record_edit_values(obj, index, frame=None, layer=None):
     """Record the regions' current values (keyed ones at the keyframe's frame) on the EDIT
     keyframe ``index``: what the artist sees on the sliders becomes this keyframe's edit."""
-    s = storage.settings(obj)
+    s = storage.layer_of(obj, layer)
     _check_index(s, index)
     item = s.keyframes[index]
     if item.kind != 'EDIT':
         raise core.CWFError(f"keyframe at frame {item.frame}: only an Edit keyframe has edit "
                              f"values (this one is {item.kind.title()})")
     mesh = bridge.mesh_to_trimesh(obj)
-    values = regions.region_values_at(obj, item.frame)
-    cwf = edit_keyframe(obj, mesh, base_before(obj, item.frame, mesh), item.frame,
-                        values=values)
+    values = regions.region_values_at(obj, item.frame, layer=s)
+    cwf = edit_keyframe(obj, mesh, base_before(obj, item.frame, mesh, s), item.frame,
+                        values=values, layer=s)
     storage.set_keyframe_arrays(obj, item, cwf, mesh=mesh)
-    _store_edit_values(obj, item, values)
+    _store_edit_values(s, item, values)
 
 
-def keyframe_edit_values(obj, item, curves=None):
-    """[{param: float}] per region for the EDIT keyframe ``item``: keyed parameters at its
-    frame, else the value recorded on the keyframe (matched by region name, in order), else
-    the region's current value (keyframes without recorded values)."""
-    curves = regions.edit_param_fcurves(obj) if curves is None else curves
-    values = regions.region_values_at(obj, item.frame, curves)
+def keyframe_edit_values(obj, item, curves=None, layer=None):
+    """[{param: float}] per region for the EDIT keyframe ``item`` of ``layer``: keyed
+    parameters at its frame, else the value recorded on the keyframe (matched by region name,
+    in order), else the region's current value (keyframes without recorded values)."""
+    layer = storage.layer_of(obj, layer)
+    curves = regions.edit_param_fcurves(obj, layer) if curves is None else curves
+    values = regions.region_values_at(obj, item.frame, curves, layer)
     if not item.has_edit_values:
         return values
     recorded = {}
     for e in item.edit_values:
         recorded.setdefault(e.name, []).append(e)
     seen = {}
-    for i, (r, vals) in enumerate(zip(storage.settings(obj).regions, values)):
+    for i, (r, vals) in enumerate(zip(layer.regions, values)):
         j = seen.get(r.name, 0)
         seen[r.name] = j + 1
         entries = recorded.get(r.name, ())
@@ -121,16 +127,16 @@ def keyframe_edit_values(obj, item, curves=None):
     return values
 
 
-def remove_keyframe(obj, index, scene=None):
+def remove_keyframe(obj, index, scene=None, layer=None):
     """Remove keyframe ``index`` (or item) and its marker."""
-    storage.remove_keyframe(obj, index)
+    storage.remove_keyframe(obj, index, layer)
     sync_markers(obj, scene)
 
 
-def duplicate_keyframe(obj, index, frame=None, scene=None):
+def duplicate_keyframe(obj, index, frame=None, scene=None, layer=None):
     """Copy keyframe ``index`` to ``frame`` (default: the first free frame after it);
     returns the new keyframe's index."""
-    s = storage.settings(obj)
+    s = storage.layer_of(obj, layer)
     _check_index(s, index)
     used = {k.frame for k in s.keyframes}
     if frame is None:
@@ -143,8 +149,8 @@ def duplicate_keyframe(obj, index, frame=None, scene=None):
     values = ([{p: float(getattr(e, p)) for p in EDIT_PARAMS} for e in src.edit_values]
               if src.has_edit_values else None)
     names = [e.name for e in src.edit_values]
-    i = storage.duplicate_keyframe(obj, index, int(frame))
-    new = storage.settings(obj).keyframes[i]
+    i = storage.duplicate_keyframe(obj, index, int(frame), s)
+    new = s.keyframes[i]
     new.has_edit_values = values is not None
     for name, vals in zip(names, values or ()):
         e = new.edit_values.add()
@@ -155,24 +161,24 @@ def duplicate_keyframe(obj, index, frame=None, scene=None):
     return i
 
 
-def move_keyframe(obj, index, frame, scene=None):
+def move_keyframe(obj, index, frame, scene=None, layer=None):
     """Move keyframe ``index`` to ``frame`` (refused if another keyframe is there); returns
     its new index."""
-    s = storage.settings(obj)
+    s = storage.layer_of(obj, layer)
     _check_index(s, index)
     if any(k.frame == int(frame) for j, k in enumerate(s.keyframes) if j != index):
         raise core.CWFError(f"frame: object '{obj.name}' already has a keyframe at frame {frame}")
     uid = s.keyframes[index].uid
     s.keyframes[index].frame = int(frame)
     s.active_keyframe = index
-    storage.sort_keyframes(obj)
+    storage.sort_keyframes(obj, s)
     sync_markers(obj, scene)
     return next(j for j, k in enumerate(s.keyframes) if k.uid == uid)
 
 
-def jump_to_keyframe(obj, index, scene=None):
+def jump_to_keyframe(obj, index, scene=None, layer=None):
     """Make keyframe ``index`` active and set the scene's current frame to it."""
-    s = storage.settings(obj)
+    s = storage.layer_of(obj, layer)
     _check_index(s, index)
     s.active_keyframe = index
     scene_or_context(scene).frame_set(s.keyframes[index].frame)
@@ -191,27 +197,27 @@ def _check_index(s, index):
 
 
 # ---------------------------------------------------------------- designed and edited
-def design_keyframe(obj, mesh):
-    """``core.cwf.CWF`` designed from ``obj.cwf.sources`` (paper §6.1)."""
-    srcs = sources.core_sources(obj, mesh)
+def design_keyframe(obj, mesh, layer=None):
+    """``core.cwf.CWF`` designed from the sources of ``layer`` (paper §6.1)."""
+    srcs = sources.core_sources(obj, mesh, layer)
     if not srcs:
         raise core.CWFError(f"object '{obj.name}': a designed keyframe needs at least one "
                              "source (place a source first)")
     return sources.design_from_sources(core.design, mesh, srcs)
 
 
-def edit_keyframe(obj, mesh, base, frame, curves=None, solver=None, values=None):
-    """``core.cwf.CWF``: the §6.2 edit of ``base`` (a CWF) by the regions at ``frame``
-    (``values``: [{param: float}] per region, default their values at ``frame``)."""
+def edit_keyframe(obj, mesh, base, frame, curves=None, solver=None, values=None, layer=None):
+    """``core.cwf.CWF``: the §6.2 edit of ``base`` (a CWF) by the regions of ``layer`` at
+    ``frame`` (``values``: [{param: float}] per region, default their values at ``frame``)."""
     k = core.edit.edit_keyframe(mesh, base.omega, base.amp, base.z,
-                                 regions.region_edits(obj, mesh, frame, curves, values),
+                                 regions.region_edits(obj, mesh, frame, curves, values, layer),
                                  solver=solver)
     return core.cwf.CWF(np.asarray(k.omega), np.asarray(k.amp), np.asarray(k.z))
 
 
-def base_before(obj, frame, mesh):
-    """The CWF of the last base (designed or imported) keyframe before ``frame``."""
-    bases = [(f, c) for f, kind, c in storage.get_keyframes(obj, mesh=mesh)
+def base_before(obj, frame, mesh, layer=None):
+    """The CWF of the last base (designed or imported) keyframe of ``layer`` before ``frame``."""
+    bases = [(f, c) for f, kind, c in storage.get_keyframes(obj, mesh=mesh, layer=layer)
              if kind != 'EDIT' and f < int(frame)]
     if not bases:
         raise core.CWFError(f"frame {frame}: an edit keyframe needs a designed or imported "
@@ -219,25 +225,26 @@ def base_before(obj, frame, mesh):
     return bases[-1][1]
 
 
-def follow_sources(obj, mesh=None):
-    """Re-design the active keyframe from the current sources if it is a DESIGNED one.
+def follow_sources(obj, mesh=None, layer=None):
+    """Re-design the active keyframe of ``layer`` from its sources if it is a DESIGNED one.
 
     Returns the keyframe's frame, or None if nothing was re-designed (no active designed
     keyframe, or no source left)."""
-    s = storage.settings(obj)
+    s = storage.layer_of(obj, layer)
     if not 0 <= s.active_keyframe < len(s.keyframes) or not len(s.sources):
         return None
     item = s.keyframes[s.active_keyframe]
     if item.kind != 'DESIGNED':
         return None
     mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
-    storage.set_keyframe_arrays(obj, item, design_keyframe(obj, mesh), mesh=mesh)
+    storage.set_keyframe_arrays(obj, item, design_keyframe(obj, mesh, s), mesh=mesh)
     return item.frame
 
 
 # ---------------------------------------------------------------- what the bake uses
-def collect_wrinkle_keyframes(obj, mesh=None):
-    """All wrinkle keyframes of ``obj`` for a bake: list of (frame, core.cwf.CWF), by frame.
+def collect_wrinkle_keyframes(obj, mesh=None, layer=None):
+    """All wrinkle keyframes of ``layer`` (default the active one) of ``obj`` for a bake:
+    list of (frame, core.cwf.CWF), by frame.
 
     Base keyframes give their stored arrays; EDIT keyframes give the edit of the preceding
     base keyframe with their recorded values (:func:`keyframe_edit_values`), and every
@@ -246,11 +253,13 @@ def collect_wrinkle_keyframes(obj, mesh=None):
     TopologyMismatchError if a keyframe was made on another topology.
     """
     mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
-    stored = storage.get_keyframes(obj, mesh=mesh)
-    curves = regions.edit_param_fcurves(obj)
-    plan = plan_wrinkle_keyframes([(f, k) for f, k, _ in stored], regions.param_key_frames(obj))
+    layer = storage.layer_of(obj, layer)
+    stored = storage.get_keyframes(obj, mesh=mesh, layer=layer)
+    curves = regions.edit_param_fcurves(obj, layer)
+    plan = plan_wrinkle_keyframes([(f, k) for f, k, _ in stored],
+                                  regions.param_key_frames(obj, layer))
     by_frame = {f: c for f, _, c in stored}
-    edit_items = {k.frame: k for k in storage.settings(obj).keyframes if k.kind == 'EDIT'}
+    edit_items = {k.frame: k for k in layer.keyframes if k.kind == 'EDIT'}
     solver = None
     out = []
     for p in plan:
@@ -260,8 +269,8 @@ def collect_wrinkle_keyframes(obj, mesh=None):
         if solver is None:
             solver = core.stripes.StripeSolver(mesh)
         item = edit_items.get(p.frame)
-        values = None if item is None else keyframe_edit_values(obj, item, curves)
+        values = None if item is None else keyframe_edit_values(obj, item, curves, layer)
         out.append((p.frame, edit_keyframe(obj, mesh, by_frame[p.base], p.frame, curves,
-                                           solver, values)))
+                                           solver, values, layer)))
     return out
 

@@ -66,10 +66,10 @@ def import_reference(data_json, name=None, scene=None, allow_outside=False):
     K = int(cfg["num_frame"])
     # Everything computed: now write.
     ob = object_from_arrays(name, ref.V, ref.F, scene.collection)
-    s = ob.cwf
-    s.levels = int(cfg["upsampled_times"])
-    s.displacement_scale = float(cfg["wrinkle_amp_ratio"])
-    s.use_resolution_ratios = False       # the authors' literal objective (reproduce them)
+    ob.cwf.levels = int(cfg["upsampled_times"])
+    layer = storage.layer_of(ob)          # the object's first layer
+    layer.displacement_scale = float(cfg["wrinkle_amp_ratio"])
+    layer.use_resolution_ratios = False   # the authors' literal objective (reproduce them)
     storage.add_keyframe(ob, 1, kf0, kind='IMPORTED', mesh=mesh)
     storage.add_keyframe(ob, K, kf1, kind='IMPORTED', mesh=mesh)
     for i, (ent, reg) in enumerate(zip(cfg.get("region_local_details") or [], regions)):
@@ -84,7 +84,7 @@ def import_reference(data_json, name=None, scene=None, allow_outside=False):
             amplitude_scale=float(ent.get("amp_operation_value", 1.0)),
             interface_width=int(ent.get("interface_dilation", 3)),
             coupled=bool(ent.get("amp_omega_coupling", False)))
-        item = s.regions[j]
+        item = layer.regions[j]
         item.seed_face = int(ent.get("face_id", -1))
         item.seed_rings = int(ent.get("effective_radius", 0))
     scene.frame_start, scene.frame_end = 1, K

@@ -77,7 +77,7 @@ def create_region_group(obj, name, faces=None, seed_face=-1, seed_rings=7, mesh=
 # ---------------------------------------------------------------- region items
 def add_region(obj, vertex_group, operation='ROTATE', rotate_angle=math.pi / 2,
                frequency_scale=1.0, amplitude_scale=1.0, interface_width=3, threshold=0.5,
-               coupled=False, mesh=None):
+               coupled=False, mesh=None, layer=None):
     """Append a region for an existing vertex group; returns its index.
 
     Refused (nothing added) when the group has no face whose corners all have a weight
@@ -94,8 +94,9 @@ def add_region(obj, vertex_group, operation='ROTATE', rotate_angle=math.pi / 2,
     interface_width : int       blend zone, face rings
     threshold : float           weight from which a vertex is in the region
     coupled : bool              divide the amplitude by the frequency scale
+    layer : CWFLayer or None    the layer that gets the region (None: the active one)
     """
-    s = storage.settings(obj)
+    s = storage.layer_of(obj, layer)
     if obj.vertex_groups.get(vertex_group) is None:
         raise core.CWFError(f"vertex_group: object '{obj.name}' has no vertex group "
                              f"'{vertex_group}'")
@@ -116,22 +117,22 @@ def add_region(obj, vertex_group, operation='ROTATE', rotate_angle=math.pi / 2,
     return s.active_region
 
 
-def remove_region(obj, index):
+def remove_region(obj, index, layer=None):
     """Remove region ``index`` (its vertex group stays) and keep the F-curves of the edit
     parameters pointing at the right regions: the removed region's curves are deleted, the
     later regions' curves are renumbered."""
-    s = storage.settings(obj)
+    s = storage.layer_of(obj, layer)
     _check_index(s, index)
-    layer = s.layer_index
+    li = storage.layer_index(s)
     for curves, fc in fcurves.id_fcurve_owners(obj):
-        key = parse_region_param_path(fc.data_path, layer)
+        key = parse_region_param_path(fc.data_path, li)
         if key is None:
             continue
         j, prop = key
         if j == index:
             curves.remove(fc)
         elif j > index:
-            fc.data_path = region_param_path(j - 1, prop, layer)
+            fc.data_path = region_param_path(j - 1, prop, li)
     s.regions.remove(index)
     s.active_region = min(s.active_region, max(len(s.regions) - 1, 0))
 
@@ -142,37 +143,37 @@ def _check_index(s, index):
 
 
 # ---------------------------------------------------------------- animated edit parameters
-def edit_param_fcurves(obj):
-    """{(region index, parameter): F-curve} of the animated region edit parameters of the
-    active layer (curves of removed regions are ignored)."""
-    s = storage.settings(obj)
-    n, layer = len(s.regions), s.layer_index
+def edit_param_fcurves(obj, layer=None):
+    """{(region index, parameter): F-curve} of the animated region edit parameters of
+    ``layer`` (default the active one; curves of removed regions are ignored)."""
+    s = storage.layer_of(obj, layer)
+    n, li = len(s.regions), storage.layer_index(s)
     out = {}
     for _, fc in fcurves.id_fcurve_owners(obj):
-        key = parse_region_param_path(fc.data_path, layer)
+        key = parse_region_param_path(fc.data_path, li)
         if key is not None and key[0] < n:
             out[key] = fc
     return out
 
 
-def param_key_frames(obj):
-    """Sorted frames (int, rounded) of every key on a region edit parameter."""
+def param_key_frames(obj, layer=None):
+    """Sorted frames (int, rounded) of every key on a region edit parameter of ``layer``."""
     frames = set()
-    for fc in edit_param_fcurves(obj).values():
+    for fc in edit_param_fcurves(obj, layer).values():
         frames.update(int(round(k.co[0])) for k in fc.keyframe_points)
     return sorted(frames)
 
 
-def region_values_at(obj, frame=None, curves=None):
+def region_values_at(obj, frame=None, curves=None, layer=None):
     """[{param: float}] per region: the F-curve's value at ``frame`` where the parameter is
     animated, else the property (always the property when ``frame`` is None).
 
     ``curves`` is :func:`edit_param_fcurves` (read here when None)."""
-    s = storage.settings(obj)
+    s = storage.layer_of(obj, layer)
     if frame is None:
         curves = {}
     elif curves is None:
-        curves = edit_param_fcurves(obj)
+        curves = edit_param_fcurves(obj, s)
     out = []
     for i, r in enumerate(s.regions):
         vals = {}
@@ -183,20 +184,21 @@ def region_values_at(obj, frame=None, curves=None):
     return out
 
 
-def region_parameters(obj, index, frame=None):
+def region_parameters(obj, index, frame=None, layer=None):
     """{rotate_angle (radians), frequency_scale, amplitude_scale} of region ``index`` at
     ``frame`` (:func:`region_values_at`)."""
-    _check_index(storage.settings(obj), index)
-    return region_values_at(obj, frame)[index]
+    s = storage.layer_of(obj, layer)
+    _check_index(s, index)
+    return region_values_at(obj, frame, layer=s)[index]
 
 
-def region_edits(obj, mesh, frame, curves=None, values=None):
+def region_edits(obj, mesh, frame, curves=None, values=None, layer=None):
     """``core.edit.RegionEdit`` list of all regions with their parameters at ``frame``
     (or ``values``, [{param: float}] per region, e.g. those recorded on an Edit keyframe)."""
-    s = storage.settings(obj)
+    s = storage.layer_of(obj, layer)
     if not len(s.regions):
         raise core.CWFError(f"object '{obj.name}': an edit keyframe needs at least one region")
-    values = region_values_at(obj, frame, curves) if values is None else values
+    values = region_values_at(obj, frame, curves, s) if values is None else values
     out = []
     for r, vals in zip(s.regions, values):
         args = region_edit_args(r.operation, vals["rotate_angle"], vals["frequency_scale"],
@@ -205,11 +207,11 @@ def region_edits(obj, mesh, frame, curves=None, values=None):
     return out
 
 
-def edit_region_labels(obj, mesh=None):
-    """``core.regions.RegionLabels`` of all the object's regions (selected / interface /
+def edit_region_labels(obj, mesh=None, layer=None):
+    """``core.regions.RegionLabels`` of all the regions of ``layer`` (selected / interface /
     fixed faces), or None without regions: the ``region`` argument of the interpolation
     (active set and kinetic weight, A §2.6–2.7)."""
-    s = storage.settings(obj)
+    s = storage.layer_of(obj, layer)
     if not len(s.regions):
         return None
     mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh

@@ -21,7 +21,7 @@ import math
 import numpy as np
 
 from ... import core
-
+from ..data import storage
 from ..viewport import picking as _arrows
 
 
@@ -81,7 +81,7 @@ def check_source_values(wavelength=None, amplitude=None, radius=None):
 
 
 def add_source(obj, location, direction, wavelength=None, amplitude=None, radius=None,
-               mesh=None):
+               mesh=None, layer=None):
     """Append a source at the surface point nearest to ``location`` (object space).
 
     Parameters
@@ -90,11 +90,11 @@ def add_source(obj, location, direction, wavelength=None, amplitude=None, radius
     direction : (3,)   object-space direction; projected onto the tangent plane there
     wavelength, amplitude, radius : float or None   scene units (None: object defaults;
                        radius defaults to 4 wavelengths)
+    layer : CWFLayer or None   the layer that gets the source (None: the active one)
 
     Returns the new source's index."""
     from ..mesh import bridge
-    from ..data import storage
-    s = storage.settings(obj)        # the active layer's (the first one is made on first use)
+    s = storage.layer_of(obj, layer)   # the active layer (the first one is made on first use)
     mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
     wavelength = s.wavelength if wavelength is None else float(wavelength)
     amplitude = s.amplitude if amplitude is None else float(amplitude)
@@ -111,10 +111,11 @@ def add_source(obj, location, direction, wavelength=None, amplitude=None, radius
 
 
 def set_source(obj, index, location=None, direction=None, wavelength=None, amplitude=None,
-               radius=None, mesh=None):
-    """Change source ``index``: any argument left None keeps its value."""
+               radius=None, mesh=None, layer=None):
+    """Change source ``index`` of ``layer`` (default the active one): any argument left None
+    keeps its value."""
     from ..mesh import bridge
-    s = obj.cwf
+    s = storage.layer_of(obj, layer)
     if not 0 <= index < len(s.sources):
         raise core.CWFError(f"index: source {index} out of range for {len(s.sources)} sources")
     src = s.sources[index]
@@ -131,7 +132,7 @@ def set_source(obj, index, location=None, direction=None, wavelength=None, ampli
            amplitude, radius)
 
 
-def remove_source(obj, index, follow=True, mesh=None):
+def remove_source(obj, index, follow=True, mesh=None, layer=None):
     """Remove source ``index``; with ``follow`` the active keyframe, if a designed one, is
     re-designed from the remaining sources. All or nothing: the new design is computed and
     stored before the source goes, so an error leaves sources and keyframe as they were.
@@ -139,8 +140,7 @@ def remove_source(obj, index, follow=True, mesh=None):
     Returns the re-designed keyframe's frame, or None (nothing re-designed: no active
     designed keyframe, or no source left, in which case the keyframe keeps its design)."""
     from ..mesh import bridge
-    from ..data import storage
-    s = obj.cwf
+    s = storage.layer_of(obj, layer)
     if not 0 <= index < len(s.sources):
         raise core.CWFError(f"index: source {index} out of range for {len(s.sources)} sources")
     item = None
@@ -148,7 +148,7 @@ def remove_source(obj, index, follow=True, mesh=None):
             and s.keyframes[s.active_keyframe].kind == 'DESIGNED':
         item = s.keyframes[s.active_keyframe]
         mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
-        rest = [d for j, d in enumerate(core_sources(obj, mesh)) if j != index]
+        rest = [d for j, d in enumerate(core_sources(obj, mesh, s)) if j != index]
         cwf = design_from_sources(core.design, mesh, rest)
         storage.set_keyframe_arrays(obj, item, cwf, mesh=mesh)
     s.sources.remove(index)
@@ -160,7 +160,7 @@ def sources_signature(obj):
     """Hashable summary of the object's sources (detects source edits made in the panel)."""
     return tuple((tuple(round(x, 7) for x in src.location), tuple(round(x, 7) for x in
                   src.direction), round(src.wavelength, 9), round(src.amplitude, 9),
-                  round(src.radius, 9)) for src in obj.cwf.sources)
+                  round(src.radius, 9)) for src in obj.cwf.layer.sources)
 
 
 def frequency_vector(src):
@@ -192,8 +192,7 @@ def place_from_hit(obj, hit, drag_direction, wavelength, index=None, mesh=None):
     from ..mesh import bridge
     mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
     tri, bary, _p, _n = hit
-    from ..data import storage
-    s = storage.settings(obj)        # the active layer's (the first one is made on first use)
+    s = storage.layer_of(obj)        # the active layer (the first one is made on first use)
     if index is None:
         src = s.sources.add()
         src.name = f"Source {len(s.sources)}"
@@ -228,7 +227,7 @@ class ArrowDrag:
 
     def press(self, ray, picked=-1):
         if picked >= 0:
-            src = self.obj.cwf.sources[picked]
+            src = self.obj.cwf.layer.sources[picked]
             tri, bary = src.triangle, np.array(src.barycentric)
             V, F = np.asarray(self.mesh.V), np.asarray(self.mesh.F)
             self.hit = (tri, bary, _arrows.surface_point(V, F, tri, bary),
@@ -253,8 +252,8 @@ class ArrowDrag:
 
 
 def arrow_segments(obj):
-    """World-space (base (k, 3), tip (k, 3)) of the object's arrows."""
-    s = obj.cwf
+    """World-space (base (k, 3), tip (k, 3)) of the active layer's arrows."""
+    s = obj.cwf.layer
     k = len(s.sources)
     P = np.empty((k, 3))
     D = np.empty((k, 3))
@@ -292,11 +291,12 @@ def pick(obj, region, rv3d, coord, radius=12.0):
 
 
 # ---------------------------------------------------------------- design input
-def core_sources(obj, mesh):
-    """The object's sources as plain dicts for the design: triangle, bary, vertex (nearest
-    corner), point (3,), vector (3,) frequency vector, amplitude, radius (scene units)."""
+def core_sources(obj, mesh, layer=None):
+    """The sources of ``layer`` (default the active one) as plain dicts for the design:
+    triangle, bary, vertex (nearest corner), point (3,), vector (3,) frequency vector,
+    amplitude, radius (scene units)."""
     out = []
-    for i, src in enumerate(obj.cwf.sources):
+    for i, src in enumerate(storage.layer_of(obj, layer).sources):
         tri, bary = src.triangle, np.array(src.barycentric)
         if not 0 <= tri < mesh.n_faces:
             tri, bary, _ = _arrows.closest_point(mesh.V, mesh.F, tuple(src.location))

@@ -2,7 +2,8 @@
 
 Three steps, so that a cancel or an error leaves the scene exactly as it was:
 
-1. :func:`gather` (main thread) reads everything from Blender into a :class:`BakeInput`
+1. :func:`gather` (main thread, :mod:`cwf_addon.bake.spec`) reads everything from Blender
+   into a frozen :class:`~cwf_addon.bake.spec.WrinkleSpec`
    (the wrinkle mesh: the base after its topology-changing modifiers; keyframes with the
    topology check; the evaluated positions of the whole stack per frame when the base
    deforms; the current frame is restored afterwards).
@@ -23,7 +24,6 @@ worker thread (:mod:`cwf_addon.bake.jobs`).
 from __future__ import annotations
 
 import contextlib
-import os
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -31,69 +31,18 @@ from pathlib import Path
 import numpy as np
 
 from ... import core
-from ..mesh import bridge, modifiers
-from . import cache, cost, pc2, segments, shapekeys
-from ..data import layers, profile
-from ..authoring import regions
-from ..viewport import scrub
+from ...core.displace import displace, layer_heights, shaped
+from ..data import profile
+from ..mesh import bridge
+from . import cache, pc2, segments, shapekeys
 from . import result as result_mark
-from ..authoring.keyframes import collect_wrinkle_keyframes
+from .spec import LayerSpec, WrinkleSpec, frames_to_bake, gather  # noqa: F401  (re-exports)
 
 RESULT_SUFFIX = "_wrinkles"
 AMP_ATTR, PHASE_ATTR = "cwf_amplitude", "cwf_phase"
 
 
 # ------------------------------------------------------------------------ data
-@dataclass
-class LayerInput:
-    """One baked wrinkle layer (issue 14), as plain data: what :class:`BakeInput` holds per
-    layer. keyframes : list of (frame, core.cwf.CWF); profiles : k Profiles or None (Sine)."""
-    name: str
-    keyframes: list
-    scale: float = 1.0
-    interp_options: dict = field(default_factory=dict)
-    profiles: list | None = None
-    sequence: list | None = None
-
-
-@dataclass
-class BakeInput:
-    """Everything the job needs, as plain arrays (no bpy).
-
-    V : (n, 3) float64 rest positions, F : (m, 3) int64 triangles of the wrinkle mesh
-    (:func:`cwf_addon.mesh.bridge.wrinkle_mesh`: the base after its topology modifiers)
-    keyframes : list of (frame, core.cwf.CWF), sorted by frame
-    frames : (k,) int64 scene frames to bake, increasing
-    deformed : (k, n, 3) float64 evaluated base positions per frame, or None (rest)
-    sequence : optional list of k CWFs that replaces the interpolation (precomputed)
-    layers : list of LayerInput, every baked layer (issue 14); the per-layer fields here
-        (keyframes, scale, interp_options, profiles, sequence) are those of layers[0], and
-        with one layer (or none listed) the bake is exactly the one-layer bake
-    """
-    name: str
-    V: np.ndarray
-    F: np.ndarray
-    keyframes: list
-    frames: np.ndarray
-    levels: int
-    scale: float = 1.0
-    deformed: np.ndarray | None = None
-    sequence: list | None = None
-    pc2_path: str | None = None
-    frame_attributes: bool = False
-    attr_frame: int | None = None
-    interp_options: dict = field(default_factory=dict)
-    precision: str = "double"
-    profiles: list | None = None     # k core.profiles.Profile (per frame), None = Sine
-    layers: list = field(default_factory=list)
-
-    def layer_input(self, layer):
-        """This input with ``layer``'s (a LayerInput) keyframes, options, scale, profiles."""
-        return replace(self, keyframes=layer.keyframes, scale=layer.scale,
-                       interp_options=layer.interp_options, profiles=layer.profiles,
-                       sequence=layer.sequence, layers=[layer])
-
-
 @dataclass
 class BakeResult:
     """Output of :func:`compute`.
@@ -129,15 +78,6 @@ def parse_frames(text):
     return parts[0], parts[1]
 
 
-def frames_to_bake(scene_range, settings_range=None, override=None):
-    """(k,) int64 frames: ``override`` (A, B) wins, then the object's custom range, then
-    the scene range; all inclusive."""
-    a, b = override or settings_range or scene_range
-    if b < a:
-        raise core.CWFError(f"frames: end {b} is before start {a}")
-    return np.arange(int(a), int(b) + 1, dtype=np.int64)
-
-
 # Keyword arguments of interpolate_keyframes that do not change a segment's result.
 def interpolate_sequence(mesh, keyframes, frames, progress, should_cancel, **options):
     """Per-frame CWFs for ``frames`` from ``keyframes`` [(frame, CWF)] (one space-time solve).
@@ -160,16 +100,23 @@ def interpolate_sequence(mesh, keyframes, frames, progress, should_cancel, **opt
                                       **options)
 
 
-def compute(inp: BakeInput, progress, should_cancel):
+def cache_folder(spec: WrinkleSpec):
+    """The segment cache folder of the object's interpolations (shared by its layers)."""
+    return spec.layers[0].interp_options.get("cache") if spec.layers else None
+
+
+def compute(inp: WrinkleSpec, progress, should_cancel):
     """The bake job (numpy only). See the module docstring. A failed or cancelled job leaves
     the segment cache as it found it (:func:`cwf_addon.bake.segments.rollback`)."""
-    with segments.rollback(inp.interp_options.get("cache")):
+    if not inp.layers:
+        raise core.CWFError(f"object '{inp.name}': no wrinkle layer to bake")
+    with segments.rollback(cache_folder(inp)):
         if len(inp.layers) > 1:
             return _compute_layers(inp, progress, should_cancel)
-        return _compute(inp, progress, should_cancel)
+        return _compute(inp, inp.layers[0], progress, should_cancel)
 
 
-def _compute_layers(inp: BakeInput, progress, should_cancel):
+def _compute_layers(inp: WrinkleSpec, progress, should_cancel):
     """Several layers: each one's interpolation and upsampling (:func:`_compute`, heights
     only), then the sum ``X + Σ_l s_l·a_l·P_l(φ_l)·N`` on the shared fine mesh (rest or
     deformed per frame). ``amp`` is the sum of the layers' amplitudes, ``phase`` the first
@@ -178,14 +125,13 @@ def _compute_layers(inp: BakeInput, progress, should_cancel):
     n = len(inp.layers)
     parts = []
     for j, layer in enumerate(inp.layers):
-        sub_inp = inp.layer_input(layer)
-        sub_inp.interp_options = dict(layer.interp_options, prune=False)
+        sub_layer = replace(layer, interp_options=dict(layer.interp_options, prune=False))
         a, b = j / n, (j + 1) / n
 
         def sub(f, msg="", a=a, b=b, name=layer.name):
             progress(a + (b - a) * f, f"layer '{name}': {msg}")
         try:
-            parts.append(_compute(sub_inp, sub, should_cancel, heights=True))
+            parts.append(_compute(inp, sub_layer, sub, should_cancel, heights=True))
         except core.Cancelled:
             raise
         except core.CWFError as err:
@@ -195,7 +141,7 @@ def _compute_layers(inp: BakeInput, progress, should_cancel):
     first = parts[0]
     H = first.heights
     for p in parts[1:]:
-        H = H + p.heights
+        H = H + p.heights                       # Σ_l s_l·a_l·P_l(φ_l), in layer order
     mesh = core.TriMesh(inp.V, inp.F)
     up = cache.upsampler(mesh, inp.levels)
     k = first.frames.size
@@ -203,11 +149,8 @@ def _compute_layers(inp: BakeInput, progress, should_cancel):
     for i in range(k):
         if should_cancel():
             raise core.Cancelled()
-        if inp.deformed is not None:
-            X = up.fine_positions(inp.deformed[i])
-            positions[i] = X + H[i][:, None] * up.fine_normals(X)
-        else:
-            positions[i] = np.asarray(up.V) + H[i][:, None] * np.asarray(up.N)
+        X, N = fine_surface(up, inp.deformed, i)
+        positions[i] = displace(X, N, H[i])
     amp = np.sum([p.amp for p in parts], axis=0, dtype=np.float32)
     timings = {key: sum(p.timings.get(key, 0.0) for p in parts) for key in first.timings}
     warning = next((p.profile_warning for p in parts if p.profile_warning), None)
@@ -216,9 +159,10 @@ def _compute_layers(inp: BakeInput, progress, should_cancel):
                       timings=timings, profile_warning=warning)
 
 
-def _compute(inp: BakeInput, progress, should_cancel, heights=False):
-    """One layer's bake (:func:`compute`); ``heights`` True returns the per-frame fine
-    heights ``s·a·P(φ)`` (k, nf) float64 in ``BakeResult.heights`` instead of positions."""
+def _compute(inp: WrinkleSpec, layer: LayerSpec, progress, should_cancel, heights=False):
+    """The bake of ``layer`` of ``inp`` (:func:`compute`); ``heights`` True returns the
+    per-frame fine heights ``s·a·P(φ)`` (k, nf) float64 in ``BakeResult.heights`` instead of
+    positions."""
     t0 = time.perf_counter()
     timings = {}
     mesh = core.TriMesh(inp.V, inp.F)
@@ -231,13 +175,13 @@ def _compute(inp: BakeInput, progress, should_cancel, heights=False):
     def sub(a, b):
         return lambda f, msg="": progress(a + (b - a) * f, msg)
 
-    if inp.sequence is not None:
-        seq = list(inp.sequence)
+    if layer.sequence is not None:
+        seq = list(layer.sequence)
         if len(seq) != k:
             raise core.CWFError(f"sequence: expected {k} frames, got {len(seq)}")
     else:
-        seq = interpolate_sequence(mesh, inp.keyframes, frames, sub(0.0, 0.6),
-                                   should_cancel, **inp.interp_options)
+        seq = interpolate_sequence(mesh, list(layer.keyframes), frames, sub(0.0, 0.6),
+                                   should_cancel, **layer.interp_options)
     timings["interpolate"] = time.perf_counter() - t0
     if should_cancel():
         raise core.Cancelled()
@@ -251,8 +195,8 @@ def _compute(inp: BakeInput, progress, should_cancel, heights=False):
     H = np.empty((k, nf), dtype=np.float64) if heights else None
     amp = np.empty((k, nf), dtype=np.float32)
     phase = np.empty((k, nf), dtype=np.float32)
-    s = float(inp.scale)
-    profiles = inp.profiles if inp.profiles is not None else [None] * k
+    s = float(layer.scale)
+    profiles = layer.profiles if layer.profiles is not None else [None] * k
     if len(profiles) != k:
         raise core.CWFError(f"profiles: expected {k} frames, got {len(profiles)}")
     warning = None
@@ -272,16 +216,13 @@ def _compute(inp: BakeInput, progress, should_cancel, heights=False):
             amp[i] = r.amp
             phase[i] = np.angle(r.z)
         if heights:
-            H[i] = s * (r.z.real if prof is None or prof.is_sine else prof.height(r.z))
-        elif inp.deformed is not None:
-            X = up.fine_positions(inp.deformed[i])
-            h = r.z.real if prof is None else prof.height(r.z)   # a·P(φ); Sine: Re z'
-            positions[i] = X + (s * h)[:, None] * up.fine_normals(X)
-        elif same and prof is prev_profile:
+            H[i] = layer_heights(r.z, prof, s)
+        elif same and prof is prev_profile and inp.deformed is None:
             positions[i] = positions[i - 1]
         else:
-            positions[i] = r.wrinkled(s, prof)   # V + s·a·P(φ)·N (Sine: bit for bit)
-        if warning is None and prof is not None and not prof.is_sine:
+            X, N = fine_surface(up, inp.deformed, i)
+            positions[i] = displace(X, N, layer_heights(r.z, prof, s))  # Sine: s·Re z'
+        if warning is None and shaped(prof):
             warning = profile.resolution_message(prof, r) or ""
         prev, prev_profile = c, prof
         progress(0.6 + 0.4 * (i + 1) / k, f"frame {frames[i]} ({i + 1}/{k})")
@@ -292,123 +233,19 @@ def _compute(inp: BakeInput, progress, should_cancel, heights=False):
                       profile_warning=warning or None, heights=H)
 
 
+def fine_surface(up, deformed, i):
+    """(X, N) fine positions and unit normals frame ``i`` displaces: the rest Loop surface
+    of the upsampler ``up``, or the fine surface of the deformed base ``deformed[i]``
+    (``X = S·P_i``, ``N = normals(X)``) when ``deformed`` (k, n, 3) is given."""
+    if deformed is None:
+        return up.V, up.N
+    X = up.fine_positions(deformed[i])
+    return X, up.fine_normals(X)
+
+
 # ---------------------------------------------------------------- Blender side
 def result_name(obj):
     return f"{obj.name}{RESULT_SUFFIX}"
-
-
-def gather(obj, scene=None, frames=None, levels=None, pc2_path=None, use_pc2=None,
-           sequence=None, deform=None, interp_options=None, precision=None, max_memory=None,
-           layer_names=None):
-    """Read a :class:`BakeInput` from ``obj`` (main thread; the scene is left unchanged).
-
-    Parameters
-    ----------
-    frames : (A, B) inclusive, or None for the object's custom range / the scene range
-    levels : int or None (object setting)
-    pc2_path : path or None; ``use_pc2`` None means the object's setting
-    sequence : optional list of per-frame CWFs replacing the interpolation
-    deform : 'AUTO' | 'ON' | 'OFF' or None (object setting)
-    interp_options : dict of keyword arguments for core.interpolation.interpolate_keyframes
-        (``ratios``, ``solver``, ``resolution``, ``region`` for one region on every
-        segment, …) and of :func:`cwf_addon.bake.segments.interpolate_range` (``every``,
-        ``cache``, ``regions``); the object's defaults from
-        :func:`cwf_addon.bake.segments.bake_options` (per-segment regions, its cache folder)
-    precision : 'double' | 'single' or None (object setting ``use_single_precision``):
-        arithmetic of the per-frame upsampling (core.subdivision.Upsampler)
-    max_memory : bytes or None (the add-on preference): the bake is refused before any
-        heavy work if its estimate (:mod:`cwf_addon.bake.cost`) is larger
-    layer_names : list of layer names or None: bake only these layers (mute and solo
-        ignored); None bakes every layer that is not muted (only the soloed ones while any
-        is soloed, :func:`cwf_addon.data.layers.baked_layers`)
-    """
-    import bpy
-    scene = bpy.context.scene if scene is None else scene
-    if obj is None or obj.type != 'MESH':
-        raise core.CWFError("object: expected a mesh object")
-    s = obj.cwf
-    settings_range = (s.frame_start, s.frame_end) if s.use_frame_range else None
-    fr = frames_to_bake((scene.frame_start, scene.frame_end), settings_range, frames)
-    # cost control first: nothing heavy (edit solves, frame evaluation) before the budget check
-    levels = cost.check_levels(s.levels if levels is None else int(levels))
-    cost.check(cost.estimate_object(obj, fr, levels, deform),
-               cost.max_memory() if max_memory is None else max_memory, f"object '{obj.name}'")
-    wm = bridge.wrinkle_mesh(obj)       # the mesh the artist sees (topology modifiers applied)
-    mesh = wm.mesh
-    order = layers.baked_layers(obj, layer_names)
-    if sequence is not None and len(order) > 1:
-        raise core.CWFError(f"sequence: object '{obj.name}' bakes {len(order)} layers; a "
-                             "precomputed sequence replaces one layer (give layers=[name])")
-    baked = []
-    for li in order:
-        with layers.active(obj, li):      # the per-layer readers act on the active layer
-            baked.append(_gather_layer(obj, mesh, fr, sequence, interp_options,
-                                       len(obj.cwf.layers) > 1))
-    use_pc2 = s.use_pc2 if use_pc2 is None else bool(use_pc2)
-    if pc2_path is not None:
-        use_pc2 = True
-    if not use_pc2:
-        cost.check_shape_keys(len(fr), f"object '{obj.name}'")
-    path = None
-    if use_pc2:
-        path = bpy.path.abspath(pc2_path if pc2_path is not None else s.pc2_path)
-        if not path or path.endswith(os.sep):
-            raise core.CWFError("pc2_path: expected a file path")
-        parent = Path(path).parent
-        if not parent.is_dir():
-            raise core.CWFError(f"pc2_path: folder {parent} does not exist")
-    if precision is None:
-        precision = "single" if s.use_single_precision else "double"
-    if precision not in ("double", "single"):
-        raise core.CWFError(f"precision: expected 'double' or 'single', got {precision!r}")
-    deform = s.deform if deform is None else deform
-    deformed = None
-    if deform == 'ON' or (deform == 'AUTO' and modifiers.is_deforming(obj)):
-        deformed = _evaluated_frames(obj, scene, fr, wm)
-    first = baked[0]
-    return BakeInput(name=obj.name, V=np.array(mesh.V), F=np.array(mesh.F),
-                     keyframes=first.keyframes, frames=fr, levels=levels,
-                     scale=first.scale, deformed=deformed, sequence=first.sequence,
-                     pc2_path=path, frame_attributes=bool(s.store_frame_attributes),
-                     attr_frame=int(scene.frame_current), interp_options=first.interp_options,
-                     precision=precision, profiles=first.profiles, layers=baked)
-
-
-def _gather_layer(obj, mesh, frames, sequence, interp_options, named):
-    """The :class:`LayerInput` of the active layer of ``obj`` (main thread); ``named``: the
-    object has several layers, so a missing keyframe names the layer."""
-    layer = obj.cwf.layer
-    keyframes = wrinkle_keyframes(obj, mesh) if sequence is None else []
-    if sequence is None and not keyframes:
-        where = f"object '{obj.name}': layer '{layer.name}'" if named else f"object '{obj.name}'"
-        raise core.CWFError(f"{where}: has no wrinkle keyframes (add one first"
-                             f"{', or mute the layer' if named else ''})")
-    options = dict(interp_options or {})
-    if sequence is None and len(keyframes) > 1:
-        options = segments.bake_options(obj, mesh, options)
-    return LayerInput(name=layer.name, keyframes=keyframes, scale=float(layer.displacement_scale),
-                      interp_options=options, profiles=profile.profiles_at(obj, frames),
-                      sequence=sequence)
-
-
-def region_labels(obj, mesh):
-    """The edit regions' labels (core.regions.RegionLabels) for the interpolation's active
-    set and kinetic weight, or None without regions."""
-    return regions.edit_region_labels(obj, mesh)
-
-
-def wrinkle_keyframes(obj, mesh):
-    """[(frame, CWF)] the bake interpolates: the stored keyframes plus the region edits
-    (:func:`cwf_addon.authoring.keyframes.collect_wrinkle_keyframes`)."""
-    return collect_wrinkle_keyframes(obj, mesh=mesh)
-
-
-def _evaluated_frames(obj, scene, frames, wm):
-    """(k, n, 3) evaluated positions of the wrinkle mesh ``wm`` at each frame, or None when
-    nothing moves (:func:`cwf_addon.mesh.bridge.deformed_frames`; the current frame is restored;
-    the timeline scrub is suspended meanwhile)."""
-    with scrub.suspended():
-        return bridge.deformed_frames(obj, scene, frames, wm)
 
 
 def _collections_of(obj, scene):
@@ -436,7 +273,7 @@ def check_result(name, result: BakeResult):
                                  "or keyframe values too large); nothing was written")
 
 
-def write(obj, inp: BakeInput, result: BakeResult, scene=None):
+def write(obj, inp: WrinkleSpec, result: BakeResult, scene=None):
     """Create ``<name>_wrinkles`` from ``result`` and replace the previous one (main thread).
 
     Only a previous result carrying ``obj``'s mark (:mod:`cwf_addon.bake.result`) is replaced;
@@ -527,7 +364,7 @@ def bake_object(obj, frames=None, levels=None, pc2_path=None, use_pc2=None, sequ
                  use_pc2=use_pc2, sequence=sequence, deform=deform,
                  interp_options=interp_options, precision=precision, max_memory=max_memory,
                  layer_names=layers)
-    with segments.rollback(inp.interp_options.get("cache")):     # a failed write too
+    with segments.rollback(cache_folder(inp)):     # a failed write too
         result = compute(inp, progress, should_cancel)
         ob = write(obj, inp, result, scene=scene)
     return ob, result

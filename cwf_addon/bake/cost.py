@@ -143,31 +143,25 @@ def estimate_object(obj, frames, levels=None, deform=None):
     s = obj.cwf
     levels = s.levels if levels is None else int(levels)
     try:
-        baked = layers.baked_layers(obj)
+        baked = layers.baked(obj)
     except core.CWFError:
-        baked = [s.layer_index]                 # every layer muted: the bake refuses anyway
-    solved = []
-    for li in baked:
-        with layers.active(obj, li):
-            solved.append(solved_frames(_key_frames(obj), s.solve_every))
-    deform = s.deform if deform is None else deform
-    deforming = deform == 'ON' or (deform == 'AUTO' and modifiers.is_deforming(obj))
+        baked = [s.layer]                       # every layer muted: the bake refuses anyway
+    solved = [solved_frames(_key_frames(obj, layer), layer.solve_every) for layer in baked]
     return estimate_bake(modifiers.wrinkle_counts(obj)[0], levels, len(frames), solved,
-                         deforming)
+                         modifiers.base_deforms(obj, deform))
 
 
-def _key_frames(obj):
-    """Frames of the acting layer's wrinkle keyframes as the bake plans them (Edit
-    keyframes at keyed region values included)."""
+def _key_frames(obj, layer):
+    """Frames of ``layer``'s wrinkle keyframes as the bake plans them (Edit keyframes at
+    keyed region values included)."""
     from ..authoring import regions
     from ..authoring.planners import plan_wrinkle_keyframes
-    s = obj.cwf
     try:
-        plan = plan_wrinkle_keyframes([(k.frame, k.kind) for k in s.keyframes],
-                                      regions.param_key_frames(obj))
+        plan = plan_wrinkle_keyframes([(k.frame, k.kind) for k in layer.keyframes],
+                                      regions.param_key_frames(obj, layer))
         return [p.frame for p in plan]
     except core.CWFError:
-        return [k.frame for k in s.keyframes]
+        return [k.frame for k in layer.keyframes]
 
 
 MAX_SHAPE_KEY_FRAMES = 100_000

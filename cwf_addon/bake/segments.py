@@ -385,13 +385,14 @@ def forget(name=None):
 
 
 # ------------------------------------------------------------------ Blender side
-def bake_options(obj, mesh, options):
-    """The add-on's interpolation options for ``obj`` (main thread): the object's regions,
-    Solve Every N Frames, resolution-independent ratios (object setting, unless ``options``
-    says), the artist solver preset (:data:`SOLVER_OPTIONS`), its cache folder; ``options``
-    (explicit keyword arguments) win."""
+def bake_options(obj, mesh, options, layer=None):
+    """The add-on's interpolation options for ``layer`` (default the active one) of ``obj``
+    (main thread): the layer's regions, Solve Every N Frames, resolution-independent ratios
+    (layer setting, unless ``options`` says), the artist solver preset
+    (:data:`SOLVER_OPTIONS`), the object's cache folder; ``options`` (explicit keyword
+    arguments) win."""
     from ..authoring import regions as _regions
-    s = obj.cwf
+    s = obj.cwf.layer if layer is None else layer
     out = dict(options)
     if "region" not in out:
         out.setdefault("regions", [_regions.region_of(obj, r, mesh) for r in s.regions])
@@ -399,7 +400,7 @@ def bake_options(obj, mesh, options):
     out.setdefault("resolution", bool(getattr(s, "use_resolution_ratios", True)))
     out.setdefault("solver_options", dict(SOLVER_OPTIONS))
     out.setdefault("cache", cache_folder(obj))
-    out.setdefault("name", layer_name(obj))
+    out.setdefault("name", layer_name(obj, s))
     return out
 
 
@@ -439,8 +440,7 @@ def segment_tasks_of(inp):
     all_tasks, all_keys = [], []
     # every baked layer in turn (issue 14): the farm's tasks are object × layer × segment
     for keyframes, interp_options, sequence in (
-            [(x.keyframes, x.interp_options, x.sequence) for x in inp.layers]
-            or [(inp.keyframes, inp.interp_options, inp.sequence)]):
+            (list(x.keyframes), x.interp_options, x.sequence) for x in inp.layers):
         if sequence is not None or len(keyframes) < 2:
             continue
         options = {k: v for k, v in interp_options.items() if k not in _RUN_OPTIONS}

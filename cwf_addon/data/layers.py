@@ -12,8 +12,6 @@ layers rewrites the F-curve paths ``cwf.layers[i].…`` here (:func:`repoint_fcu
 """
 from __future__ import annotations
 
-import contextlib
-
 from ... import core
 from ..bake import fcurves
 
@@ -167,23 +165,11 @@ def baked_layers(obj, names=None):
     return out
 
 
-@contextlib.contextmanager
-def active(obj, index):
-    """Inside the block, the functions that act on the active layer (``obj.cwf.sources`` …,
-    :attr:`~cwf_addon.data.props.CWFObjectSettings.layer`) act on layer ``index``. Nothing is
-    written to the object (``active_layer`` keeps its value), so this is safe in UI
-    handlers; main thread only."""
-    from .props import ACTING_LAYER
-    key = obj.cwf.as_pointer()
-    had, old = key in ACTING_LAYER, ACTING_LAYER.get(key)
-    ACTING_LAYER[key] = int(index)
-    try:
-        yield
-    finally:
-        if had:
-            ACTING_LAYER[key] = old
-        else:
-            ACTING_LAYER.pop(key, None)
+def baked(obj, names=None):
+    """The CWFLayers of :func:`baked_layers` (the read-only defaults of an object without
+    layers)."""
+    s = obj.cwf
+    return [s.layers[i] if len(s.layers) else s.layer for i in baked_layers(obj, names)]
 
 
 def repoint_fcurves(obj, mapping):

@@ -1,6 +1,7 @@
-"""The object's wrinkle profile (issue 14 §1) for the bake and the preview.
+"""The wrinkle profile of a layer for the bake and the preview.
 
-Settings on ``obj.cwf``: ``profile`` (SINE, FOLD, CREASE, RIDGE, CUSTOM), ``profile_sharpness``
+Settings of each wrinkle layer (``obj.cwf.layers[i]``, :class:`~cwf_addon.data.props.CWFLayer`):
+``profile`` (SINE, FOLD, CREASE, RIDGE, CUSTOM), ``profile_sharpness``
 (animatable: the bake evaluates it at every baked frame) and, for CUSTOM, ``profile_curve``: a
 node group the add-on owns (``CWF Profile <object>``, fake user) holding one *Float Curve*
 node. Its curve is one wave: x from 0 to 1 is the phase φ/2π from one crest to the next
@@ -8,7 +9,7 @@ node. Its curve is one wave: x from 0 to 1 is the phase φ/2π from one crest to
 sampled at :data:`CUSTOM_SAMPLES` points ``x = j/64`` for ``core.profiles.Profile.custom``.
 
 The displacement is ``s · a · P(φ) · n`` (``core.subdivision.UpsampleResult.wrinkled``);
-Sine, and any preset at sharpness 0, is today's ``s · Re(z') · n`` bit for bit.
+Sine, and any preset at sharpness 0, is ``s · Re(z') · n`` bit for bit.
 
 :func:`resolution_message` is the panel's warning when a sharp profile has fewer than ~8 fine
 vertices per wavelength (``core.profiles.resolution_warning``); the preview and the bake
@@ -21,6 +22,7 @@ import math
 import numpy as np
 
 from ... import core
+from ...core.displace import shaped
 from ..bake import fcurves
 
 CUSTOM_SAMPLES = 64
@@ -97,23 +99,26 @@ def sharpness_path(layer=0):
     return f"cwf.layers[{int(layer)}].profile_sharpness"
 
 
-def sharpness_at(obj, frames):
-    """(k,) float64 sharpness of the active layer at each frame: the F-curve's value where it is animated (clipped
-    to [0, 1]), else the property."""
+def sharpness_at(obj, frames, layer=None):
+    """(k,) float64 sharpness of ``layer`` (default the active one) at each frame: the
+    F-curve's value where it is animated (clipped to [0, 1]), else the property."""
+    from .storage import layer_index
+    layer = obj.cwf.layer if layer is None else layer
     frames = np.atleast_1d(np.asarray(frames, dtype=np.float64))
-    path = sharpness_path(obj.cwf.layer_index)
+    path = sharpness_path(layer_index(layer))
     fc = next((fc for _, fc in fcurves.id_fcurve_owners(obj) if fc.data_path == path), None)
     if fc is None:
-        return np.full(frames.shape, float(obj.cwf.profile_sharpness))
+        return np.full(frames.shape, float(layer.profile_sharpness))
     return np.clip([fc.evaluate(float(f)) for f in frames], 0.0, 1.0)
 
 
-def profiles_at(obj, frames):
-    """One ``core.profiles.Profile`` per frame (equal frames share one object).
+def profiles_at(obj, frames, layer=None):
+    """One ``core.profiles.Profile`` of ``layer`` (default the active one) per frame (equal
+    frames share one object).
 
     Sine (or no animation) gives the same Profile for every frame; the Custom curve is
     sampled once."""
-    s = obj.cwf
+    s = obj.cwf.layer if layer is None else layer
     Profile = core.profiles.Profile
     if s.profile == 'SINE':
         return [Profile("SINE")] * len(np.atleast_1d(frames))
@@ -121,25 +126,25 @@ def profiles_at(obj, frames):
         return [Profile.custom(custom_samples(s))] * len(np.atleast_1d(frames))
     made = {}
     out = []
-    for k in sharpness_at(obj, frames):
+    for k in sharpness_at(obj, frames, s):
         if k not in made:
             made[k] = Profile(s.profile, float(k))
         out.append(made[k])
     return out
 
 
-def profile_at(obj, frame=None):
-    """The Profile at ``frame`` (default: the scene's current frame)."""
+def profile_at(obj, frame=None, layer=None):
+    """The Profile of ``layer`` at ``frame`` (default: the scene's current frame)."""
     if frame is None:
         import bpy
         frame = bpy.context.scene.frame_current
-    return profiles_at(obj, [frame])[0]
+    return profiles_at(obj, [frame], layer)[0]
 
 
 def resolution_message(profile, upsample_result):
     """``core.profiles.resolution_warning`` for one upsampled frame (None when resolved)."""
     prof = core.profiles
-    if profile.is_sine:
+    if not shaped(profile):
         return None
     r = upsample_result
     q = prof.vertices_per_wavelength(r.E, r.omega, r.V.shape[0])

@@ -285,31 +285,26 @@ class CWFObjectSettings(bpy.types.PropertyGroup):
 
     @property
     def layer_index(self):
-        """Index of the layer the add-on's functions act on: ``active_layer``, or the one
-        :func:`cwf_addon.data.layers.active` selects for a block (clamped to the list)."""
-        i = ACTING_LAYER.get(self.as_pointer(), self.active_layer)
-        return min(max(int(i), 0), max(len(self.layers) - 1, 0))
+        """Index of the active layer (``active_layer`` clamped to the list)."""
+        return min(max(int(self.active_layer), 0), max(len(self.layers) - 1, 0))
 
     @property
     def layer(self):
-        """The acting :class:`CWFLayer` (:attr:`layer_index`), or the read-only defaults
-        ``no_layer`` while the object has none (:func:`cwf_addon.data.layers.ensure` gives it one
-        on first use)."""
+        """The active :class:`CWFLayer` (:attr:`layer_index`), or the read-only defaults
+        ``no_layer`` while the object has none (:func:`cwf_addon.data.layers.ensure` gives it
+        one on first use)."""
         layers = self.layers
         if not len(layers):
             return self.no_layer
         return layers[self.layer_index]
 
 
-#: {CWFObjectSettings pointer: layer index} set by :func:`cwf_addon.data.layers.active` for a
-#: block of main-thread code (no write to the object, so it is safe in UI handlers).
-ACTING_LAYER: dict = {}
-
 #: Settings of the active layer that stay reachable on the object (``ob.cwf.sources``,
-#: ``ob.cwf.displacement_scale = 2`` …) for scripts written before layers: Python
-#: properties on CWFObjectSettings that forward to ``ob.cwf.layer`` (issue 14; checked in
-#: bpy 4.5 and 5.3). They are not RNA properties: F-curves and ``ob.cwf["…"]`` use the
-#: layer paths ``cwf.layers[i].…``.
+#: ``ob.cwf.displacement_scale = 2`` …) for users' scripts written before layers: Python
+#: properties on CWFObjectSettings that forward to ``ob.cwf.layer`` (checked in bpy 4.5 and
+#: 5.3). They are not RNA properties: F-curves and ``ob.cwf["…"]`` use the layer paths
+#: ``cwf.layers[i].…``. The add-on itself never reads through them (it passes the layer;
+#: tests/addon/test_layers.py checks it).
 LAYER_SETTINGS = ("wavelength", "amplitude", "displacement_scale", "solve_every",
                   "use_resolution_ratios", "profile", "profile_sharpness", "profile_curve",
                   "sources", "active_source", "regions", "active_region", "keyframes",

@@ -42,10 +42,23 @@ def settings(obj):
     return obj.cwf
 
 
-def _resolve(obj, keyframe):
+def layer_of(obj, layer=None):
+    """The :class:`~cwf_addon.data.props.CWFLayer` a function acts on: ``layer`` when given
+    (a layer of ``obj``), else the active one (:func:`settings` gives the object its first)."""
+    return settings(obj).layer if layer is None else layer
+
+
+def layer_index(layer):
+    """Index of ``layer`` in its object's ``cwf.layers`` (0 for the read-only defaults of an
+    object without layers): the ``<i>`` of the F-curve paths ``cwf.layers[<i>].…``."""
+    head, sep, rest = layer.path_from_id().partition("layers[")
+    return int(rest.partition("]")[0]) if sep else 0
+
+
+def _resolve(obj, keyframe, layer=None):
     """A keyframe item from an item or an index (:func:`find_keyframe` gives the index of a
     frame)."""
-    kfs = settings(obj).keyframes
+    kfs = layer_of(obj, layer).keyframes
     if isinstance(keyframe, (int, np.integer)):
         if not 0 <= int(keyframe) < len(kfs):
             raise core.CWFError(f"keyframe: index {keyframe} out of range for "
@@ -144,7 +157,7 @@ def has_arrays(item):
 def sort_keyframes(obj, layer=None):
     """Reorder ``obj.cwf.keyframes`` (of ``layer``, default the active layer) by frame
     (stable), keeping the active one active."""
-    s = settings(obj) if layer is None else layer
+    s = layer_of(obj, layer)
     kfs = s.keyframes
     active_uid = kfs[s.active_keyframe].uid if 0 <= s.active_keyframe < len(kfs) else None
     frames = [k.frame for k in kfs]
@@ -160,15 +173,15 @@ def sort_keyframes(obj, layer=None):
         s.active_keyframe = next(i for i, k in enumerate(kfs) if k.uid == active_uid)
 
 
-def find_keyframe(obj, frame):
+def find_keyframe(obj, frame, layer=None):
     """Index of the keyframe at ``frame``, or -1."""
-    for i, k in enumerate(settings(obj).keyframes):
+    for i, k in enumerate(layer_of(obj, layer).keyframes):
         if k.frame == int(frame):
             return i
     return -1
 
 
-def add_keyframe(obj, frame, cwf, kind='IMPORTED', mesh=None, replace=True):
+def add_keyframe(obj, frame, cwf, kind='IMPORTED', mesh=None, replace=True, layer=None):
     """Store ``cwf`` as the keyframe at ``frame`` (replacing one there if ``replace``).
 
     Parameters
@@ -179,9 +192,9 @@ def add_keyframe(obj, frame, cwf, kind='IMPORTED', mesh=None, replace=True):
 
     Returns the index of the keyframe after sorting by frame.
     """
-    s = settings(obj)
+    s = layer_of(obj, layer)
     mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
-    i = find_keyframe(obj, frame)
+    i = find_keyframe(obj, frame, s)
     if i >= 0 and not replace:
         raise core.CWFError(f"frame: object '{obj.name}' already has a keyframe at frame {frame}")
     if i >= 0:
@@ -197,32 +210,33 @@ def add_keyframe(obj, frame, cwf, kind='IMPORTED', mesh=None, replace=True):
     item.kind = kind
     uid = item.uid
     s.active_keyframe = next(j for j, k in enumerate(s.keyframes) if k.uid == uid)
-    sort_keyframes(obj)
+    sort_keyframes(obj, s)
     return s.active_keyframe
 
 
-def set_keyframe_arrays(obj, keyframe, cwf, mesh=None):
+def set_keyframe_arrays(obj, keyframe, cwf, mesh=None, layer=None):
     """Replace the arrays of an existing keyframe (item or index)."""
-    item = _resolve(obj, keyframe)
+    item = _resolve(obj, keyframe, layer)
     mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
     write_arrays(item, mesh, cwf)
 
 
-def get_keyframe_arrays(obj, keyframe, mesh=None, check=True):
+def get_keyframe_arrays(obj, keyframe, mesh=None, check=True, layer=None):
     """The ``core.cwf.CWF`` of one keyframe; TopologyMismatchError if the mesh changed."""
-    item = _resolve(obj, keyframe)
+    item = _resolve(obj, keyframe, layer)
     if check:
         mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
         check_topology(obj, item, mesh)
     return read_arrays(item, mesh if check else None)
 
 
-def get_keyframes(obj, mesh=None, check=True):
-    """All keyframes, sorted by frame: list of (frame, kind, CWF).
+def get_keyframes(obj, mesh=None, check=True, layer=None):
+    """All keyframes of ``layer`` (default the active one), sorted by frame: list of
+    (frame, kind, CWF).
 
     Every keyframe is checked against the current topology first (all or nothing); a
     keyframe with a missing or bad array is refused (CWFError), never skipped."""
-    s = settings(obj)
+    s = layer_of(obj, layer)
     items = sorted(s.keyframes, key=lambda k: k.frame)
     if check and items:
         mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
@@ -231,21 +245,21 @@ def get_keyframes(obj, mesh=None, check=True):
     return [(it.frame, it.kind, read_arrays(it, mesh if check else None)) for it in items]
 
 
-def remove_keyframe(obj, keyframe):
+def remove_keyframe(obj, keyframe, layer=None):
     """Remove a keyframe (item or index)."""
-    s = settings(obj)
-    item = _resolve(obj, keyframe)
+    s = layer_of(obj, layer)
+    item = _resolve(obj, keyframe, s)
     idx = next(i for i, k in enumerate(s.keyframes) if k.uid == item.uid)
     s.keyframes.remove(idx)
     s.active_keyframe = min(s.active_keyframe, max(len(s.keyframes) - 1, 0))
 
 
-def duplicate_keyframe(obj, keyframe, frame):
+def duplicate_keyframe(obj, keyframe, frame, layer=None):
     """Copy a keyframe (arrays, kind) to ``frame``; returns the new index."""
-    item = _resolve(obj, keyframe)
+    s = layer_of(obj, layer)
+    item = _resolve(obj, keyframe, s)
     read_arrays(item)          # raises if the item has no arrays
     kind = item.kind
-    s = settings(obj)
     new = s.keyframes.add()
     new.uid = s.next_uid
     s.next_uid += 1
@@ -256,5 +270,5 @@ def duplicate_keyframe(obj, keyframe, frame):
     new.frame, new.kind = int(frame), kind
     uid = new.uid
     s.active_keyframe = next(j for j, k in enumerate(s.keyframes) if k.uid == uid)
-    sort_keyframes(obj)
+    sort_keyframes(obj, s)
     return s.active_keyframe

@@ -104,9 +104,8 @@ def plan_objects(names=None, frames=None):
         seen[stem] = name
         obj = farm_tasks.find_object(name)
         from ..data import layers
-        for li in layers.baked_layers(obj):
-            with layers.active(obj, li):
-                get_keyframes(obj)  # topology check of every baked layer's keyframes
+        for layer in layers.baked(obj):
+            get_keyframes(obj, layer=layer)  # topology check of every baked layer's keyframes
         _, _, tasks, _ = farm_tasks.object_segments(obj, frames)
         out.append((name, len(tasks)))
     return out

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import re
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -62,7 +63,7 @@ def find_object(name, option="--object"):
 
 
 def object_segments(obj, frames=None):
-    """(BakeInput, mesh, tasks, keys) of ``obj`` as its bake sees them (levels irrelevant)."""
+    """(WrinkleSpec, mesh, tasks, keys) of ``obj`` as its bake sees them (levels irrelevant)."""
     from ..bake import bake, segments
     inp = bake.gather(obj, frames=frames, deform='OFF', use_pc2=False)
     mesh, tasks, keys = segments.segment_tasks_of(inp)
@@ -129,8 +130,9 @@ def bake_task(blend, cache, out, name, frames=None, levels=None, pc2=False, log=
     require_cached(name, mesh, tasks, keys, cache)
     if tasks:
         # the farm's cache folder is shared by every object of the job: never prune it
-        for opts in [x.interp_options for x in inp.layers] or [inp.interp_options]:
-            opts.update(cache=str(cache), prune=False)
+        inp = replace(inp, layers=tuple(
+            replace(x, interp_options=dict(x.interp_options, cache=str(cache), prune=False))
+            for x in inp.layers))
     t0 = time.perf_counter()
     progress = (lambda f, m="": None) if progress is None else progress
     result = bake.compute(inp, progress, lambda: False)

@@ -104,6 +104,14 @@ def is_deforming(obj):
     return any(m.show_viewport and m.type in DEFORM_MODIFIERS for m in obj.modifiers)
 
 
+def base_deforms(obj, deform=None):
+    """Whether the wrinkles follow the evaluated base (the bake, the scrub, the estimate):
+    Deforming Base 'ON', or 'AUTO' with shape keys or deforming modifiers
+    (:func:`is_deforming`); ``deform`` overrides the object's setting."""
+    mode = obj.cwf.deform if deform is None else deform
+    return mode == 'ON' or (mode == 'AUTO' and is_deforming(obj))
+
+
 def blame(obj):
     """'modifier 'X' (TYPE) changes the mesh': the first modifier of the stack after which
     the evaluated corners differ from the wrinkle mesh's (error path only)."""

@@ -57,7 +57,7 @@ def _visible_object():
     ui = getattr(bpy.context.window_manager, "cwf_ui", None)
     ob = bpy.context.object
     if ui is None or not ui.show_overlay or ob is None or ob.type != 'MESH' \
-            or not hasattr(ob, "cwf") or not len(ob.cwf.sources):
+            or not hasattr(ob, "cwf") or not len(ob.cwf.layer.sources):
         return None
     return ob
 
@@ -77,7 +77,7 @@ def _draw_3d():
     for i in range(len(base)):
         pts = arrow_lines(base[i:i + 1], tip[i:i + 1])
         batch = batch_for_shader(shader, 'LINES', {"pos": pts.tolist()})
-        shader.uniform_float("color", ACTIVE if i == ob.cwf.active_source else COLOR)
+        shader.uniform_float("color", ACTIVE if i == ob.cwf.layer.active_source else COLOR)
         batch.draw(shader)
     gpu.state.line_width_set(1.0)
 
@@ -94,7 +94,7 @@ def _draw_2d():
     region, rv3d = bpy.context.region, bpy.context.region_data
     base, tip = sources.arrow_segments(ob)
     units = bpy.context.scene.unit_settings
-    for src, t in zip(ob.cwf.sources, tip):
+    for src, t in zip(ob.cwf.layer.sources, tip):
         p = view3d_utils.location_3d_to_region_2d(region, rv3d, Vector(t))
         if p is None:
             continue

@@ -23,6 +23,7 @@ import time
 import numpy as np
 
 from ... import core
+from ...core.displace import displace, sum_heights
 
 SUFFIX = "_cwf_preview"
 _last = {"seconds": None, "build_seconds": None}
@@ -41,51 +42,56 @@ def find_preview(obj):
     return bpy.data.objects.get(preview_name(obj))
 
 
-def preview_cwf(obj, mesh, live=True):
-    """The CWF the preview shows (see module doc); CWFError if there is nothing to show."""
+def preview_cwf(obj, mesh, live=True, layer=None):
+    """The CWF the preview shows of ``layer`` (default the active one; see module doc);
+    CWFError if there is nothing to show."""
     from ..authoring import keyframes
     from ..data import storage
-    s = obj.cwf
+    s = obj.cwf.layer if layer is None else layer
     kfs = s.keyframes
     if not len(kfs):
         if live and len(s.sources):
-            return keyframes.design_keyframe(obj, mesh)
+            return keyframes.design_keyframe(obj, mesh, s)
         raise core.CWFError(f"object '{obj.name}': nothing to preview (add a keyframe or a "
                              "source)")
     item = kfs[min(max(s.active_keyframe, 0), len(kfs) - 1)]
     if live and item.kind == 'EDIT' and len(s.regions):
-        base = keyframes.base_before(obj, item.frame, mesh)
+        base = keyframes.base_before(obj, item.frame, mesh, s)
         return keyframes.edit_keyframe(obj, mesh, base, item.frame,
-                                       values=keyframes.keyframe_edit_values(obj, item))
+                                       values=keyframes.keyframe_edit_values(obj, item, layer=s),
+                                       layer=s)
     return storage.get_keyframe_arrays(obj, item, mesh=mesh)
+
+
+def _layer_values(obj, layer, mesh):
+    """(displacement scale, Profile at the current frame) of ``layer``
+    (:func:`cwf_addon.bake.spec.read_layer`)."""
+    import bpy
+    from ..bake import spec
+    ls = spec.read_layer(obj, layer, mesh, [bpy.context.scene.frame_current], keyframes=False)
+    return ls.scale, ls.profiles[0]
 
 
 def _layer_cwfs(obj, mesh):
     """[(CWF, Profile, displacement scale)] of every baked layer the preview shows
     (:func:`preview_cwf` of each; a layer with nothing to show is left out). CWFError when
     no layer has anything."""
-    from ..data import layers, profile
+    from ..data import layers
     if len(obj.cwf.layers) <= 1:
-        return [(preview_cwf(obj, mesh), profile.profile_at(obj), obj.cwf.displacement_scale)]
+        scale, prof = _layer_values(obj, obj.cwf.layer, mesh)
+        return [(preview_cwf(obj, mesh), prof, scale)]
     out, first_err = [], None
-    for li in layers.baked_layers(obj):
-        with layers.active(obj, li):
-            try:
-                out.append((preview_cwf(obj, mesh), profile.profile_at(obj),
-                            obj.cwf.displacement_scale))
-            except core.TopologyMismatchError:
-                raise
-            except core.CWFError as err:
-                first_err = first_err or err
+    for layer in layers.baked(obj):
+        try:
+            scale, prof = _layer_values(obj, layer, mesh)
+            out.append((preview_cwf(obj, mesh, layer=layer), prof, scale))
+        except core.TopologyMismatchError:
+            raise
+        except core.CWFError as err:
+            first_err = first_err or err
     if not out:
         raise first_err or core.CWFError(f"object '{obj.name}': nothing to preview")
     return out
-
-
-def preview_positions(up, cwf, scale, profile=None):
-    """(n_f, 3) float64 displaced fine positions ``V_f + scale·a_f·P(φ_f)·N_f``
-    (``UpsampleResult.wrinkled``; the Sine profile, or None, is ``Re z_f``, as the bake)."""
-    return _upsampled(up, cwf).wrinkled(scale, profile)
 
 
 def _upsampled(up, cwf):
@@ -127,20 +133,20 @@ def update_preview(obj, cwf=None, mesh=None):
     levels = cost.check_levels(obj.cwf.levels)
     cost.check(cost.estimate_preview(mesh.n_vertices, levels), cost.max_memory(),
                f"preview of '{obj.name}'")
-    shown = [(cwf, profile.profile_at(obj), obj.cwf.displacement_scale)] \
-        if cwf is not None else _layer_cwfs(obj, mesh)
+    if cwf is not None:
+        scale, prof = _layer_values(obj, obj.cwf.layer, mesh)
+        shown = [(cwf, prof, scale)]
+    else:
+        shown = _layer_cwfs(obj, mesh)
     tb = time.perf_counter()
     up = cache.upsampler(mesh, levels)
     tb = time.perf_counter() - tb
-    X, warn = None, None
+    zs, warn = [], None
     for c, prof, scale in shown:
         r = _upsampled(up, c)
-        if X is None:                        # one layer: exactly the formula of before
-            X = r.wrinkled(scale, prof)
-        else:                                # the next layers add s·a·P(φ)·N
-            X = X + (r.wrinkled(scale, prof) - np.asarray(up.V))
+        zs.append((r.z, prof, scale))
         warn = warn or profile.resolution_message(prof, r)
-    X = X.astype(np.float32)
+    X = displace(up.V, up.N, sum_heights(zs)).astype(np.float32)   # the bake's rule
     profile.remember_warning(obj.name, warn)
     ob = _ensure_object(obj, up)
     ob.data.vertices.foreach_set("co", X.ravel())

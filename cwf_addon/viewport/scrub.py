@@ -22,6 +22,7 @@ import time
 import numpy as np
 
 from ... import core
+from ...core.displace import displace, sum_heights
 from ..bake import segments
 
 _last = {"seconds": None, "suspended": 0}
@@ -35,40 +36,38 @@ def show_frame(obj, frame, depsgraph=None):
 
     depsgraph : the evaluated depsgraph at ``frame`` (the handler's), or None for the
     context's; read only when the base deforms (:func:`_surface`)."""
-    from ..bake import cache
-    from ..data import layers, profile
+    from ..bake import cache, spec
+    from ..data import layers
     from . import preview
     t0 = time.perf_counter()
     s = obj.cwf
     parts = []          # (scrub data, displacement scale, profile) of every baked layer solved
     try:
-        order = layers.baked_layers(obj)
+        order = layers.baked(obj)
     except core.CWFError:
         order = []
-    for li in order:
-        layer = s.layers[li] if len(s.layers) else s.layer
+    for layer in order:
         data = segments.scrub_data(segments.layer_name(obj, layer))
-        if data is not None:
-            with layers.active(obj, li):      # the layer's profile at this frame, as the bake
-                prof = profile.profile_at(obj, frame)
-            parts.append((data, float(layer.displacement_scale), prof))
+        if data is not None:         # the layer's scale and profile at this frame, as the bake
+            ls = spec.read_layer(obj, layer, data.mesh, [frame], keyframes=False)
+            parts.append((data, ls.scale, ls.profiles[0]))
     if not parts:
         return None
     mesh = parts[0][0].mesh
     up = cache.upsampler(mesh, s.levels)
     # Single precision always: ~1.7x faster, within 4e-7 of the amplitude of the double
     # bake (below Blender's float32 positions); the preview is a viewport aid.
-    # Several layers: the sum of the layers' s·a·P(φ) (issue 14), one layer as before.
-    h = None
+    # The bake's rule (core.displace): X + Σ_l s_l·a_l·P_l(φ_l)·N over the layers solved.
+    zs = []
     for data, scale, prof in parts:
         if data.mesh.fingerprint != mesh.fingerprint:
             continue                      # solved on another topology: the next solve fixes it
         omega, zfull = data.at(frame)
-        r = up(omega, None, zfull, precision=PRECISION)
-        hl = scale * (r.z.real if prof.is_sine else prof.height(r.z))   # a·P(φ); Sine: Re z'
-        h = hl if h is None else h + hl
+        zs.append((up(omega, None, zfull, precision=PRECISION).z, prof, scale))
+    if not zs:
+        return None
     X, N = _surface(obj, mesh, up, depsgraph)
-    X = (X + h[:, None] * N).astype(np.float32)
+    X = displace(X, N, sum_heights(zs)).astype(np.float32)
     ob = preview._ensure_object(obj, up)
     ob.data.vertices.foreach_set("co", X.ravel())
     ob.data.update()
@@ -82,8 +81,7 @@ def _surface(obj, mesh, up, depsgraph):
     deforming modifiers), the fine surface of the evaluated base at the depsgraph's frame —
     the bake's ``X = S·P_f``, ``N = normals(X)`` (cwf_addon.bake.bake)."""
     from ..mesh import bridge, modifiers
-    mode = obj.cwf.deform
-    if mode == 'OFF' or (mode == 'AUTO' and not modifiers.is_deforming(obj)):
+    if not modifiers.base_deforms(obj):
         return np.asarray(up.V), np.asarray(up.N)
     import bpy
     dg = bpy.context.evaluated_depsgraph_get() if depsgraph is None else depsgraph
@@ -150,26 +148,21 @@ def gather_solve(obj, scene=None, every=None):
 
     every : int or None   Solve Every N Frames for this solve (None: each layer's)."""
     import bpy
-    from ..bake import bake
+    from ..bake import spec
     from ..mesh import bridge
     from ..data import layers
-    from ..authoring.keyframes import collect_wrinkle_keyframes
     scene = bpy.context.scene if scene is None else scene
     if obj is None or obj.type != 'MESH':
         raise core.CWFError("object: expected a mesh object")
     mesh = bridge.mesh_to_trimesh(obj)
-    s = obj.cwf
-    rng = (s.frame_start, s.frame_end) if s.use_frame_range else None
-    frames = bake.frames_to_bake((scene.frame_start, scene.frame_end), rng)
+    frames = spec.object_frames(obj, scene)
     out, counts = [], []
-    for li in layers.baked_layers(obj):
-        with layers.active(obj, li):
-            keyframes = collect_wrinkle_keyframes(obj, mesh=mesh)
-            counts.append(len(keyframes))
-            if len(keyframes) >= 2:
-                opts = segments.bake_options(obj, mesh,
-                                             {} if every is None else {"every": int(every)})
-                out.append((mesh, keyframes, frames, opts))
+    for layer in layers.baked(obj):
+        ls = spec.read_layer(obj, layer, mesh, frames, required=False,
+                             interp_options=None if every is None else {"every": int(every)})
+        counts.append(len(ls.keyframes))
+        if len(ls.keyframes) >= 2:
+            out.append((mesh, list(ls.keyframes), frames, ls.interp_options))
     if not out:
         raise core.CWFError(f"object '{obj.name}': needs two wrinkle keyframes to "
                              f"interpolate, has {max(counts, default=0)}")

@@ -82,8 +82,10 @@ def test_compat_properties_forward_to_the_active_layer(ext):
     assert ob.cwf.sources == ob.cwf.layers[1].sources
     api.set_active_layer(ob, "Wrinkles")
     assert ob.cwf.displacement_scale == 2.0 and ob.cwf.keyframes == ob.cwf.layers[0].keyframes
-    with api.layer_active(ob, 1):                    # a block acting on another layer
-        assert ob.cwf.profile == 'CREASE'
+    n_fine = len(ob.cwf.layers[1].sources)           # a function given another layer
+    api.add_source(ob, (0.5, 0.5, 0), (1, 0, 0), wavelength=0.2, amplitude=0.01,
+                   layer=ob.cwf.layers[1])
+    assert len(ob.cwf.layers[1].sources) == n_fine + 1 and len(ob.cwf.layers[0].sources) == 0
     assert ob.cwf.profile == 'SINE' and ob.cwf.active_layer == 0
     assert [ob.cwf.layers[api.add_layer(ob, "Fine")].name for _ in range(2)] == \
         ["Fine.001", "Fine.002"]
@@ -124,8 +126,7 @@ def test_layer_add_remove_move_keep_data_and_animation(ext):
     paths = lambda: sorted(fc.data_path for _, fc in fcs.id_fcurve_owners(ob))  # noqa: E731
     assert paths() == ["cwf.layers[1].regions[0].rotate_angle"]
     assert ext.cwf_addon.authoring.regions.param_key_frames(ob) == [4]      # the active layer's keys
-    with ext.cwf_addon.data.layers.active(ob, 0):
-        assert ext.cwf_addon.authoring.regions.param_key_frames(ob) == []
+    assert ext.cwf_addon.authoring.regions.param_key_frames(ob, ob.cwf.layers[0]) == []
     with ctx(ob):
         assert bpy.ops.cwf.layer_move(direction='UP') == {'FINISHED'}
     assert [x.name for x in ob.cwf.layers] == ["Fine", "Folds"] and ob.cwf.active_layer == 0
@@ -238,6 +239,40 @@ def test_preview_and_scrub_sum_the_layers(ext):
     pv = ext.cwf_addon.viewport.scrub.show_frame(ob, 4)
     pv.data.vertices.foreach_get("co", got)
     np.testing.assert_allclose(got.reshape(-1, 3), _coords(res)["frame_0004"], atol=2e-6)
+
+
+def test_the_add_on_reads_no_forwarding_property(ext, monkeypatch):
+    """The forwarding properties on ``ob.cwf`` are for users' scripts: authoring, the
+    preview, the preview solve and scrub, the estimate, the farm plan and a two-layer bake
+    read each layer through the layer they are given (a read of ``ob.cwf.sources`` … fails)."""
+    ob = _two_layers(ext)
+    painted_group(ob, "R")
+    cls = ext.cwf_addon.data.props.CWFObjectSettings
+    used = []
+    for name in ext.cwf_addon.data.props.LAYER_SETTINGS:
+        fwd = getattr(cls, name)
+
+        def get(self, fwd=fwd, name=name):
+            used.append(name)
+            return fwd.fget(self)
+        monkeypatch.setattr(cls, name, property(get, fwd.fset))
+    api = ext.cwf_addon.api
+    fine = ob.cwf.layers[1]
+    api.add_region(ob, "R", operation='ROTATE', rotate_angle=0.3)
+    api.add_keyframe(ob, 4, kind='EDIT')
+    api.add_source(ob, (0.2, 0.2, 0), (1, 0, 0), wavelength=0.3, amplitude=0.01,
+                   layer=ob.cwf.layers[0])
+    api.follow_sources(ob)
+    api.show_preview(ob, True)
+    api.estimate_bake(ob, np.arange(1, 7))
+    job = ext.cwf_addon.viewport.scrub.solve_job(ext.cwf_addon.viewport.scrub.gather_solve(ob))
+    job(lambda f, m="": None, lambda: False)
+    ext.cwf_addon.viewport.scrub.show_frame(ob, 3)
+    import importlib
+    importlib.import_module(ext.__name__ + ".cwf_addon.farm.tasks").object_segments(ob)
+    res, _ = api.bake_object(ob)
+    assert len(fine.keyframes) == 3 and res is not None
+    assert used == []
 
 
 def test_farm_tasks_are_object_by_layer_by_segment(ext):
@@ -422,13 +457,12 @@ def test_layers_share_the_deforming_base(ext):
     frames = np.arange(1, 5)
     deformed = np.stack([V + np.c_[0 * V[:, :2], 0.3 * t * (V[:, 0] - 0.5) ** 2]
                          for t in range(4)])
-    A = bake.LayerInput("A", [(1, wave((9, 0, 0), 0.05)), (4, wave((6, 6, 0), 0.05))])
-    B = bake.LayerInput("B", [(2, wave((0, 20, 0), 0.02))], scale=2.0)
+    A = bake.LayerSpec("A", ((1, wave((9, 0, 0), 0.05)), (4, wave((6, 6, 0), 0.05))))
+    B = bake.LayerSpec("B", ((2, wave((0, 20, 0), 0.02)),), scale=2.0)
 
     def run(layers):
-        inp = bake.BakeInput(name="G", V=V, F=F, keyframes=layers[0].keyframes, frames=frames,
-                             levels=1, scale=layers[0].scale, deformed=deformed,
-                             layers=list(layers))
+        inp = bake.WrinkleSpec(name="G", V=V, F=F, frames=frames, levels=1,
+                               layers=tuple(layers), deformed=deformed)
         return bake.compute(inp, lambda f, m="": None, lambda: False).positions
     pa, pb, pab = run([A]), run([B]), run([A, B])
     up = ext.cwf_addon.bake.cache.upsampler(mesh, 1)
