@@ -23,6 +23,7 @@ import time
 import numpy as np
 
 from ... import core
+from ...core.displace import displace, layer_heights
 from ..bake import safety
 
 SUFFIX = "_cwf_preview"
@@ -42,23 +43,34 @@ def find_preview(obj):
     return bpy.data.objects.get(preview_name(obj))
 
 
-def preview_cwf(obj, mesh, live=True):
-    """The CWF the preview shows (see module doc); CWFError if there is nothing to show."""
+def preview_cwf(obj, mesh, live=True, layer=None):
+    """The CWF the preview shows of ``layer`` (default the active one; see module doc);
+    CWFError if there is nothing to show."""
     from ..authoring import keyframes
     from ..data import storage
-    s = obj.cwf
+    s = obj.cwf.layer if layer is None else layer
     kfs = s.keyframes
     if not len(kfs):
         if live and len(s.sources):
-            return keyframes.design_keyframe(obj, mesh)
+            return keyframes.design_keyframe(obj, mesh, s)
         raise core.CWFError(f"object '{obj.name}': nothing to preview (add a keyframe or a "
                              "source)")
     item = kfs[min(max(s.active_keyframe, 0), len(kfs) - 1)]
     if live and item.kind == 'EDIT' and len(s.regions):
-        base = keyframes.base_before(obj, item.frame, mesh)
+        base = keyframes.base_before(obj, item.frame, mesh, s)
         return keyframes.edit_keyframe(obj, mesh, base, item.frame,
-                                       values=keyframes.keyframe_edit_values(obj, item))
+                                       values=keyframes.keyframe_edit_values(obj, item, layer=s),
+                                       layer=s)
     return storage.get_keyframe_arrays(obj, item, mesh=mesh)
+
+
+def _layer_values(obj, layer, mesh):
+    """(displacement scale, Profile at the current frame) of ``layer``
+    (:func:`cwf_addon.bake.spec.read_layer`)."""
+    import bpy
+    from ..bake import spec
+    ls = spec.read_layer(obj, layer, mesh, [bpy.context.scene.frame_current], keyframes=False)
+    return ls.scale, ls.profiles[0]
 
 
 def _layer_cwfs(obj, mesh):
@@ -66,30 +78,23 @@ def _layer_cwfs(obj, mesh):
     preview shows
     (:func:`preview_cwf` of each; a layer with nothing to show is left out). CWFError when
     no layer has anything."""
-    from ..data import layers, profile
+    from ..data import layers
     if len(obj.cwf.layers) <= 1:
-        return [(preview_cwf(obj, mesh), profile.profile_at(obj), obj.cwf.displacement_scale,
-                 False)]
+        scale, prof = _layer_values(obj, obj.cwf.layer, mesh)
+        return [(preview_cwf(obj, mesh), prof, scale, False)]
     out, first_err = [], None
-    for li in layers.baked_layers(obj):
-        with layers.active(obj, li):
-            try:
-                out.append((preview_cwf(obj, mesh), profile.profile_at(obj),
-                            obj.cwf.displacement_scale,
-                            bool(getattr(obj.cwf.layer, "follow_below", False))))
-            except core.TopologyMismatchError:
-                raise
-            except core.CWFError as err:
-                first_err = first_err or err
+    for layer in layers.baked(obj):
+        try:
+            scale, prof = _layer_values(obj, layer, mesh)
+            out.append((preview_cwf(obj, mesh, layer=layer), prof, scale,
+                        bool(getattr(layer, "follow_below", False))))
+        except core.TopologyMismatchError:
+            raise
+        except core.CWFError as err:
+            first_err = first_err or err
     if not out:
         raise first_err or core.CWFError(f"object '{obj.name}': nothing to preview")
     return out
-
-
-def preview_positions(up, cwf, scale, profile=None):
-    """(n_f, 3) float64 displaced fine positions ``V_f + scale·a_f·P(φ_f)·N_f``
-    (``UpsampleResult.wrinkled``; the Sine profile, or None, is ``Re z_f``, as the bake)."""
-    return _upsampled(up, cwf).wrinkled(scale, profile)
 
 
 def _upsampled(up, cwf):
@@ -131,29 +136,25 @@ def update_preview(obj, cwf=None, mesh=None):
     levels = cost.check_levels(obj.cwf.levels)
     cost.check(cost.estimate_preview(mesh.n_vertices, levels), cost.max_memory(),
                f"preview of '{obj.name}'")
-    shown = [(cwf, profile.profile_at(obj), obj.cwf.displacement_scale, False)] \
-        if cwf is not None else _layer_cwfs(obj, mesh)
+    if cwf is not None:
+        scale, prof = _layer_values(obj, obj.cwf.layer, mesh)
+        shown = [(cwf, prof, scale, False)]
+    else:
+        shown = _layer_cwfs(obj, mesh)
     tb = time.perf_counter()
     up = cache.upsampler(mesh, levels)
     tb = time.perf_counter() - tb
-    X, warn, H, below, followed = None, None, None, None, False
+    H, below, warn = None, None, None
     for c, prof, scale, follow in shown:
         r = _upsampled(up, c)
-        h = float(scale) * (r.z.real if prof is None or prof.is_sine else prof.height(r.z))
+        h = layer_heights(r.z, prof, scale)
         if follow and below is not None:     # Follow Layer Below (this frame's largest)
-            h, followed = h * safety.relative(below), True
-        H = h if H is None else H + h
+            h = h * safety.relative(below)
+        H = h if H is None else H + h        # Σ_l s_l·a_l·P_l(φ_l), in layer order
         below = r.amp
-        if X is None:                        # one layer: exactly the formula of before
-            X = r.wrinkled(scale, prof)
-        else:                                # the next layers add s·a·P(φ)·N
-            X = X + (r.wrinkled(scale, prof) - np.asarray(up.V))
         warn = warn or profile.resolution_message(prof, r)
-    V, N = np.asarray(up.V), np.asarray(up.N)
-    Hl = safety.limited(mesh, up, V, N, H, bool(getattr(obj.cwf, "limit_foldover", False)))
-    if Hl is not H or followed:              # a triangle would flip: the limited heights
-        X = V + Hl[:, None] * N
-    X = X.astype(np.float32)
+    H = safety.limited(mesh, up, up.V, up.N, H, bool(obj.cwf.limit_foldover))
+    X = displace(up.V, up.N, H).astype(np.float32)   # the bake's rule
     profile.remember_warning(obj.name, warn)
     ob = _ensure_object(obj, up)
     ob.data.vertices.foreach_set("co", X.ravel())
