@@ -436,7 +436,7 @@ def _gather_layer(obj, mesh, frames, sequence, interp_options, named):
     if sequence is None and len(keyframes) > 1:
         options = segments.bake_options(obj, mesh, options)
     return LayerInput(name=layer.name, keyframes=keyframes,
-                      scale=strength.scales_at(obj, obj.cwf.layer_index, frames),
+                      scale=strength.scales_at(obj, layer, frames),
                       interp_options=options, profiles=profile.profiles_at(obj, frames),
                       sequence=sequence, follow_below=bool(getattr(layer, "follow_below",
                                                                    False)))

@@ -14,11 +14,6 @@ from ..bake import fcurves
 MAX_SCALE = 1e6        # as cwf_addon.bake.checks.MAX_DISPLACEMENT_SCALE
 
 
-def scale_path(layer=0):
-    """The animation path of a layer's strength, ``cwf.layers[<layer>].displacement_scale``."""
-    return f"cwf.layers[{int(layer)}].displacement_scale"
-
-
 def _driver(obj, path):
     ad = obj.animation_data
     if ad is None:
@@ -26,16 +21,12 @@ def _driver(obj, path):
     return next((d for d in ad.drivers if d.data_path == path), None)
 
 
-def scales_at(obj, layer_index, frames, scene=None):
-    """The strength of layer ``layer_index`` of ``obj`` at each of ``frames``: a float when
+def scales_at(obj, layer, frames, scene=None):
+    """The strength of ``layer`` (a CWFLayer of ``obj``) at each of ``frames``: a float when
     it is neither keyframed nor driven (the property), else a (k,) float64 array.
 
     A value that is not finite or outside 0 .. 1e6 is refused naming the frame."""
-    layers = obj.cwf.layers
-    if not len(layers):
-        return float(obj.cwf.layer.displacement_scale)
-    layer = layers[int(layer_index)]
-    path = scale_path(layer_index)
+    path = layer.path_from_id("displacement_scale")      # cwf.layers[i].displacement_scale
     drv = _driver(obj, path)
     fc = None if drv is not None else next(
         (fc for _, fc in fcurves.id_fcurve_owners(obj) if fc.data_path == path), None)
