@@ -81,8 +81,8 @@ def draw_report(layout, report):
         return
     q = report.quality
     box = layout.box()
-    box.label(text=f"Last bake: {report.frames} frames, {report.seconds:.1f} s, "
-                   f"{report.solved} solved, {report.cached} cached", icon='INFO')
+    box.label(text=f"Last bake: {report.frames} frames, {report.solved} segment(s) solved, "
+                   f"{report.cached} cached", icon='INFO')
     bad = q.amplitude_wavelength > 0.25
     box.label(text=f"Amplitude / wavelength: {q.amplitude_wavelength:.2f}",
               icon='ERROR' if bad else 'CHECKMARK')
