@@ -44,6 +44,7 @@ import numpy as np
 from .. import core
 from ..core.cli import _common as common
 from .bake import checks, cost, pc2
+from .blendfile import open_blend, save_blend
 
 
 class _ArgError(Exception):
@@ -97,27 +98,6 @@ def _common(p):
                         "command line (PC2 cache, data files); refused by default")
 
 
-def _save_blend(path):
-    """Save a copy of the open file over ``path`` atomically (core.atomic.atomic_path: a
-    unique ``.<name>.cwf-tmp.<pid>.<random>`` beside it, renamed on success; leftovers of
-    killed runs are removed by the next save of the same target)."""
-    import bpy
-    path = Path(path).absolute()
-    with core.atomic.atomic_path(path) as tmp:
-        try:
-            bpy.ops.wm.save_as_mainfile(filepath=str(tmp), copy=True, check_existing=False)
-        except RuntimeError as err:
-            raise core.CWFError(f"{path}: Blender could not save the file "
-                                 f"({_bpy_message(err)})") from None
-    return path
-
-
-def _bpy_message(err):
-    """The first line of a bpy RuntimeError, without its 'Error: ' prefix."""
-    text = (str(err).strip().splitlines() or [""])[0]
-    return text[7:] if text.startswith("Error: ") else text
-
-
 def _check_out(out, what="--out"):
     if out is None:
         return None
@@ -150,16 +130,6 @@ def _frames(args):
 def _limit(args):
     return (core.budget.default_max_memory() if args.max_memory is None
             else core.budget.parse_size(args.max_memory))
-
-
-def _open_blend(blend):
-    import bpy
-    checks.check_blend_header(blend)
-    try:   # absolute: Blender resolves relative paths against $PWD, not the cwd
-        bpy.ops.wm.open_mainfile(filepath=os.path.abspath(blend), load_ui=False)
-    except RuntimeError as err:
-        raise core.CWFError(f"{blend}: --blend: Blender could not open it "
-                             f"({_bpy_message(err)})") from None
 
 
 def _preflight(obj, args, frames, limit, levels=None):
@@ -229,7 +199,7 @@ def _run_bake(args):
     # way to write over the .blend.
     common.check_paths([source], files=[("--out", out), ("--pc2", pc2_arg)])
     if blend is not None:
-        _open_blend(blend)
+        open_blend(blend)
     obj = bpy.data.objects.get(args.object)
     if obj is None or obj.type != 'MESH':
         names = ", ".join(o.name for o in bpy.data.objects if o.type == 'MESH') or "none"
@@ -256,7 +226,7 @@ def _run_bake(args):
                                    progress=progress,
                                    precision="single" if args.single else None,
                                    max_memory=limit, layers=args.layer)
-    target = _save_blend(target)
+    target = save_blend(target)
     _report(ob, res, target, pc2_path, t0)
     return 0
 
@@ -309,7 +279,7 @@ def _run_bake_data(args):
         for mod in ob.modifiers:
             if mod.type == 'MESH_CACHE':
                 mod.filepath = pc2.blend_relative(pc2_arg, out.absolute())
-    target = _save_blend(out)
+    target = save_blend(out)
     _report(ob, res, target, pc2_arg, t0)
     return 0
 

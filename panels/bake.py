@@ -2,17 +2,15 @@
 import bpy
 
 from .. import core
-from ..cwf_addon.bake import bake, cost
+from ..cwf_addon.bake import checks, cost, spec
 
 
 def estimate_text(ob, scene):
     """'Estimate: about 1.2 GB, 40 s (budget 8.0 GB)' for the Bake panel, or the reason
     there is none (a bad frame range or levels value)."""
-    s = ob.cwf
     try:
-        rng = (s.frame_start, s.frame_end) if s.use_frame_range else None
-        frames = bake.frames_to_bake((scene.frame_start, scene.frame_end), rng)
-        est = cost.estimate_object(ob, frames, cost.check_levels(s.levels))
+        frames = spec.object_frames(ob, scene)
+        est = cost.estimate_object(ob, frames, checks.check_levels(ob.cwf.levels))
     except core.CWFError as err:
         return str(err), False
     limit = cost.max_memory()

@@ -120,7 +120,7 @@ def main(argv=None):
                           tempfile.mkdtemp(prefix="cwf-demo-user-"))
     import bpy
     from cwf_addon import cli
-    from cwf_addon.cli import _save_blend
+    from cwf_addon.blendfile import save_blend
 
     args.out.parent.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
@@ -139,7 +139,7 @@ def main(argv=None):
     result = base.cwf.result
     base.rotation_euler = (math.radians(90), 0.0, 0.0)   # the OBJ is y-up
     setup_render(scene, base, result)
-    _save_blend(args.out)
+    save_blend(args.out)
     print(f"saved {_rel(args.out)} ({time.perf_counter() - t0:.1f} s)", flush=True)
     if args.no_render:
         return 0

@@ -3,6 +3,7 @@ memory budget is :mod:`cwf_addon.bake.cost`'s one estimate.
 
 * :func:`check_blend_header` — a file is a .blend (plain, zstd or gzip) before Blender
   opens it: an empty, truncated-to-nothing or foreign file is refused with one line.
+* :func:`check_levels` — the Loop levels, one rule and one message everywhere.
 * :func:`check_settings` — the numbers a .blend or data.json hands the bake (levels,
   displacement scale, frames) are finite and in range; nothing is clamped silently.
 * :func:`check_inside` — a path a .blend names lies inside the folders a command line
@@ -15,6 +16,8 @@ import os
 import re
 import stat
 from pathlib import Path
+
+import numpy as np
 
 from ... import core
 
@@ -49,6 +52,19 @@ def check_blend_header(path, what="--blend"):
                          f"{core.reading.excerpt(head[:12].decode('latin-1'))})")
 
 
+def check_levels(levels, where=None):
+    """``levels`` as an int; CWFError unless it is an integer 0 .. core.budget.MAX_LEVELS
+    (never clamped). The one check of the Loop levels of the bake, the preview, the scrub,
+    the command line and the farm; ``where`` names what the message is about."""
+    hi = core.budget.MAX_LEVELS
+    ok = isinstance(levels, (int, np.integer)) and not isinstance(levels, (bool, np.bool_))
+    if not ok or not 0 <= int(levels) <= hi:
+        raise core.CWFError(f"{where + ': ' if where else ''}levels: expected an integer "
+                             f"0 .. {hi}, got {core.reading.excerpt(levels)} (each level has "
+                             "4 times the vertices: lower Levels)")
+    return int(levels)
+
+
 def check_settings(where, levels, scale, frames, kf_frames):
     """Refuse non-finite or out-of-range numbers before a bake.
 
@@ -60,10 +76,7 @@ def check_settings(where, levels, scale, frames, kf_frames):
     frames : (A, B)       scene frames to bake, within ±MAX_FRAME
     kf_frames : list of int   the keyframes' frames, within ±MAX_FRAME
     """
-    hi = core.budget.MAX_LEVELS
-    if isinstance(levels, bool) or not isinstance(levels, int) or not 0 <= levels <= hi:
-        raise core.CWFError(f"{where}: levels: expected an integer 0 .. {hi}, got "
-                             f"{core.reading.excerpt(levels)}")
+    check_levels(levels, where)
     if not (isinstance(scale, (int, float)) and math.isfinite(scale)
             and 0 <= scale <= MAX_DISPLACEMENT_SCALE):
         raise core.CWFError(f"{where}: displacement scale: expected a number 0 .. "

@@ -64,17 +64,6 @@ def format_seconds(t):
     return f"{t / 3600:.1f} h"
 
 
-def check_levels(levels, what="levels"):
-    """Refuse levels outside 0 .. core.budget.MAX_LEVELS (never clamp)."""
-    top = core.budget.MAX_LEVELS
-    if int(levels) < 0:
-        raise core.CWFError(f"{what}: expected an integer >= 0, got {int(levels)}")
-    if int(levels) > top:
-        raise core.CWFError(f"{what}: expected at most {top} subdivision levels (each level "
-                             f"has 4 times the vertices), got {int(levels)}: lower Levels")
-    return int(levels)
-
-
 def solved_frames(keyframe_frames, solve_every=1):
     """Frames of the space-time solve: the span first..last keyframe, every ``solve_every``-th
     one (guide frames, both ends kept); 0 with fewer than two keyframes."""

@@ -20,7 +20,7 @@ from ... import core
 from ..authoring.keyframes import collect_wrinkle_keyframes
 from ..data import layers, profile
 from ..mesh import bridge, modifiers
-from . import cost, segments
+from . import checks, cost, segments
 
 
 @dataclass(frozen=True, eq=False)
@@ -149,7 +149,7 @@ def gather(obj, scene=None, frames=None, levels=None, pc2_path=None, use_pc2=Non
     s = obj.cwf
     fr = object_frames(obj, scene, frames)
     # cost control first: nothing heavy (edit solves, frame evaluation) before the budget check
-    levels = cost.check_levels(s.levels if levels is None else int(levels))
+    levels = checks.check_levels(s.levels if levels is None else levels, f"object '{obj.name}'")
     cost.check(cost.estimate_object(obj, fr, levels, deform),
                cost.max_memory() if max_memory is None else max_memory, f"object '{obj.name}'")
     wm = bridge.wrinkle_mesh(obj)       # the mesh the artist sees (topology modifiers applied)

@@ -15,6 +15,8 @@ from pathlib import Path
 
 from ... import core
 from ...core import atomic
+from ..bake import checks
+from ..blendfile import open_blend
 
 
 def add_commands(sub):
@@ -69,13 +71,13 @@ def run_job(args):
     from . import bundle as farm, tasks as farm_tasks
     if args.chunk < 1:
         raise core.CWFError(f"--chunk: expected an integer >= 1, got {args.chunk}")
-    if args.levels is not None and args.levels < 0:
-        raise core.CWFError(f"--levels: expected an integer >= 0, got {args.levels}")
+    if args.levels is not None:
+        checks.check_levels(args.levels, "--levels")
     frames = _frames(args.frames)
     blend = Path(args.blend).resolve()
     bundle = Path(args.out).resolve()
     atomic.check_output_folder(bundle, "--out")
-    farm_tasks.open_blend(blend)
+    open_blend(blend)
     objects = farm.plan_objects(args.object, frames)
     output = Path(args.output) if args.output else blend.parent / f"{blend.stem}_cwf_farm"
     cache = Path(args.cache) if args.cache else blend.parent / "cwf_cache"

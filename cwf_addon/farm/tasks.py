@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from ... import core
+from ..blendfile import open_blend, save_blend
 
 _UNSAFE = re.compile(r"[^A-Za-z0-9._-]")
 
@@ -41,15 +42,6 @@ def output_paths(out, name, pc2=False):
     out = Path(out)
     stem = safe_name(name)
     return out / f"{stem}.blend", (out / f"{stem}_wrinkles.pc2") if pc2 else None
-
-
-def open_blend(blend):
-    """Open ``blend`` in Blender (CWFError naming --blend when missing)."""
-    import bpy
-    blend = Path(blend)
-    if not blend.is_file():
-        raise core.CWFError(f"--blend: no such file {blend}")
-    bpy.ops.wm.open_mainfile(filepath=str(blend))
 
 
 def find_object(name, option="--object"):
@@ -116,7 +108,6 @@ def bake_task(blend, cache, out, name, frames=None, levels=None, pc2=False, log=
     """Bake object ``name`` from the cache (no solve) into ``out``; returns the .blend path."""
     import bpy
     from ..bake import bake, segments
-    from .. import cli
     open_blend(blend)
     obj = find_object(name)
     out = Path(out)
@@ -139,7 +130,7 @@ def bake_task(blend, cache, out, name, frames=None, levels=None, pc2=False, log=
     ob = bake.write(obj, inp, result)
     if pc2:
         ob.modifiers[-1].filepath = "//" + pc2_path.name   # beside the .blend: relative
-    target = cli._save_blend(blend_out)
+    target = save_blend(blend_out)
     log(f"baked {ob.name}: {result.frames.size} frames {result.frames[0]}..{result.frames[-1]}"
         f" from {len(tasks)} cached segments; saved {target} "
         f"({time.perf_counter() - t0:.1f} s)", flush=True)

@@ -120,19 +120,27 @@ def _ensure_object(obj, up):
     return ob
 
 
+def checked_levels(obj, mesh):
+    """The object's Levels for a preview or scrub frame of ``mesh``: checked
+    (:func:`cwf_addon.bake.checks.check_levels`) and within the memory budget
+    (:func:`cwf_addon.bake.cost.estimate_preview`), before any upsampler is built."""
+    from ..bake import checks, cost
+    levels = checks.check_levels(obj.cwf.levels, f"preview of '{obj.name}'")
+    cost.check(cost.estimate_preview(mesh.n_vertices, levels), cost.max_memory(),
+               f"preview of '{obj.name}'")
+    return levels
+
+
 def update_preview(obj, cwf=None, mesh=None):
     """Compute and write the preview of ``obj``; returns the preview object.
 
     Reads and computes everything first; the preview object is only touched afterwards."""
-    from ..mesh import bridge
     from ..bake import cache
+    from ..data import profile
+    from ..mesh import bridge
     t0 = time.perf_counter()
     mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
-    from ..bake import cost
-    from ..data import profile
-    levels = cost.check_levels(obj.cwf.levels)
-    cost.check(cost.estimate_preview(mesh.n_vertices, levels), cost.max_memory(),
-               f"preview of '{obj.name}'")
+    levels = checked_levels(obj, mesh)
     if cwf is not None:
         scale, prof = _layer_values(obj, obj.cwf.layer, mesh)
         shown = [(cwf, prof, scale)]

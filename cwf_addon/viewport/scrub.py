@@ -40,7 +40,6 @@ def show_frame(obj, frame, depsgraph=None):
     from ..data import layers
     from . import preview
     t0 = time.perf_counter()
-    s = obj.cwf
     parts = []          # (scrub data, displacement scale, profile) of every baked layer solved
     try:
         order = layers.baked(obj)
@@ -54,7 +53,7 @@ def show_frame(obj, frame, depsgraph=None):
     if not parts:
         return None
     mesh = parts[0][0].mesh
-    up = cache.upsampler(mesh, s.levels)
+    up = cache.upsampler(mesh, preview.checked_levels(obj, mesh))   # checked, budgeted
     # Single precision always: ~1.7x faster, within 4e-7 of the amplitude of the double
     # bake (below Blender's float32 positions); the preview is a viewport aid.
     # The bake's rule (core.displace): X + Σ_l s_l·a_l·P_l(φ_l)·N over the layers solved.

@@ -153,10 +153,10 @@ def test_levels_above_the_maximum_are_refused_not_clamped(ext):
     top = ext.core.budget.MAX_LEVELS
     ob.cwf.levels = top + 2
     assert ob.cwf.levels == top + 2                  # stored as typed, not clamped
-    with pytest.raises(ext.core.CWFError, match=f"at most {top} subdivision levels.*got "
-                                                f"{top + 2}: lower Levels"):
+    with pytest.raises(ext.core.CWFError, match=f"levels: expected an integer 0 .. {top}, got "
+                                                f"{top + 2} .*lower Levels"):
         ext.cwf_addon.api.bake_object(ob, frames=(1, 1))
-    with pytest.raises(ext.core.CWFError, match=f"at most {top}"):
+    with pytest.raises(ext.core.CWFError, match=f"0 .. {top}, got {top + 2}"):
         ext.cwf_addon.api.update_preview(ob)
     assert ob.cwf.result is None and ext.cwf_addon.viewport.preview.find_preview(ob) is None
 

@@ -202,6 +202,28 @@ def test_scrubbing_shows_the_bakes_frames(ext):
     assert np.array_equal(positions(prev), a)
 
 
+def test_scrub_checks_and_budgets_levels_raised_after_a_solve(ext, monkeypatch):
+    """Levels raised after the solve: a scrub frame refuses a value above the maximum and
+    one over the memory budget with the preview's messages, before building an upsampler;
+    the timeline handler stays quiet and the preview keeps its last frame."""
+    ob, _ = _scene(ext)
+    prev, _ = _scrub_equals_bake(ext, ob, (3,))
+    scrub, cache = ext.cwf_addon.viewport.scrub, ext.cwf_addon.bake.cache
+    a = positions(prev).copy()
+    top = ext.core.budget.MAX_LEVELS
+    ob.cwf.levels = top + 1
+    n = cache.size()
+    with pytest.raises(ext.core.CWFError, match=f"levels: expected an integer 0 .. {top}"):
+        scrub.show_frame(ob, 7)
+    ob.cwf.levels = 3
+    monkeypatch.setattr(ext.cwf_addon.bake.cost, "max_memory", lambda: 1 << 20)
+    with pytest.raises(ext.core.CWFError, match="more than the memory budget"):
+        scrub.show_frame(ob, 7)
+    assert cache.size() == n
+    bpy.context.scene.frame_set(7)               # the handler: no exception, nothing changed
+    assert np.array_equal(positions(prev), a)
+
+
 def test_scrubbing_follows_a_deforming_base_and_the_profile(ext):
     """The scrubbed frame is the bake's on a base moved by an animated shape key, with a
     sharp profile: the same fine surface S·P_f, its normals and a·P(φ)."""
