@@ -71,7 +71,7 @@ def show_frame(obj, frame, depsgraph=None):
     if H is None:
         return None
     X, N = _surface(obj, mesh, up, depsgraph)
-    H = safety.limited(mesh, up, X, N, H, bool(s.limit_foldover))
+    H = safety.limited(mesh, up, X, N, H, bool(obj.cwf.limit_foldover))
     X = displace(X, N, H).astype(np.float32)
     ob = preview._ensure_object(obj, up)
     ob.data.vertices.foreach_set("co", X.ravel())
