@@ -199,7 +199,7 @@ def test_parallel_results_equal_the_serial_ones(flat, mode):
 
 
 def test_process_cancel_terminates_the_workers(flat):
-    import multiprocessing as mp
+    from core.interpolation.processes import live_workers
     kfs = _keyframes(flat, ((0, 0.0), (30, 170.0), (60, 10.0)))
     t0 = time.perf_counter()
     calls = []
@@ -211,7 +211,41 @@ def test_process_cancel_terminates_the_workers(flat):
     _, tasks = segment_tasks(flat, kfs, solver_options={"grad_tol": 1e-14, "max_iter": 10000})
     with pytest.raises(Cancelled):
         solve_segments(flat, tasks, mode="process", workers=2, should_cancel=cancel)
-    assert not mp.active_children()
+    assert not live_workers()
+
+
+def test_no_worker_interpreter_solves_serially_and_says_so(flat, tmp_path, caplog):
+    """A missing or broken worker interpreter: the same result, serially, with a log line."""
+    kfs = _keyframes(flat)
+    serial = interpolate_keyframes(flat, kfs, solver_options=OPTS)
+    from core.interpolation.interpolate import segment_tasks
+    _, tasks = segment_tasks(flat, kfs, solver_options=OPTS)
+    broken = tmp_path / "python3"
+    broken.write_text("#!/bin/sh\necho 'no numpy here' >&2\nexit 3\n")
+    broken.chmod(0o755)
+    for exe, why in ((str(tmp_path / "missing"), "cannot start the worker interpreter"),
+                     (str(broken), "could not start: no numpy here")):
+        caplog.clear()
+        out = solve_segments(flat, tasks, mode="process", workers=2, python=exe)
+        assert np.array_equal(np.concatenate([out[0].z, out[1].z[1:]]), serial.z)
+        assert {r.stats["parallel"] for r in out} == {"serial"}
+        assert why in out[0].stats["parallel_note"] and why in caplog.text
+
+
+def test_a_failing_worker_solve_raises_the_serial_error(flat):
+    """An error inside a worker is raised in the parent as the same CWFError, message and
+    all, and no worker is left running."""
+    from core.interpolation.interpolate import segment_tasks
+    from core.interpolation.processes import live_workers
+    _, tasks = segment_tasks(flat, _keyframes(flat), solver_options=OPTS)
+    tasks = [dict(t, method="cwf", solver="nope") for t in tasks]
+    with pytest.raises(CWFError) as serial:
+        solve_segments(flat, tasks, mode="serial")
+    with pytest.raises(CWFError) as par:
+        solve_segments(flat, tasks, mode="process", workers=2)
+    assert type(par.value) is type(serial.value) and str(par.value) == str(serial.value)
+    assert "solver: expected 'pcg' or 'direct'" in str(par.value)
+    assert not live_workers()
 
 
 def test_changed_region_labels_pick_the_edited_regions(flat):
@@ -266,16 +300,11 @@ def test_resolution_factor_ignores_scale_and_compensates_refinement(flat):
     assert lit.stats["ratios"] == [1000.0, 1000.0]
 
 
-def test_idle_cores_and_the_auto_mode(monkeypatch):
-    """'auto' runs processes only with two idle cores and two segments big enough to repay
-    a worker's start-up; the load average beyond this process's own 1 takes cores away."""
+def test_the_auto_mode_ignores_the_load(monkeypatch):
+    """'auto' runs processes with two workers and two segments big enough to repay a
+    worker's start-up, whatever the machine's load average says."""
     from core.interpolation import parallel
-    monkeypatch.setattr(parallel, "default_workers", lambda: 4)
-    for load, idle in ((0.0, 4), (1.0, 4), (2.0, 3), (3.6, 1), (9.0, 1)):
-        monkeypatch.setattr(parallel.os, "getloadavg", lambda load=load: (load, 0.0, 0.0))
-        assert parallel.idle_cores() == idle, load
-    monkeypatch.delattr(parallel.os, "getloadavg")          # e.g. Windows: all cores
-    assert parallel.idle_cores() == 4
+    monkeypatch.setattr(parallel.os, "getloadavg", lambda: (9.0, 9.0, 9.0), raising=False)
     V, F = disc(rings=3, seed=1)
     mesh = TriMesh(V, F)
     z = np.ones(mesh.n_vertices, dtype=np.complex128)
