@@ -509,16 +509,29 @@ def write(obj, inp: BakeInput, result: BakeResult, scene=None):
     return ob
 
 
+def check_workers(n, what="workers"):
+    """``n`` as an int >= 1 (CWFError otherwise)."""
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+        raise _core.CWFError(f"{what}: expected an integer >= 1, got {n!r}")
+    return int(n)
+
+
 def bake_object(obj, frames=None, levels=None, pc2_path=None, use_pc2=None, sequence=None,
                 progress=None, should_cancel=None, scene=None, deform=None,
-                interp_options=None, precision=None, max_memory=None, layers=None):
+                interp_options=None, precision=None, max_memory=None, layers=None,
+                workers=None):
     """Gather, compute and write in this thread; returns (result object, BakeResult).
 
     ``layers``: names of the layers to bake (None: the unmuted/soloed ones, :func:`gather`).
+    ``workers``: worker processes solving segments at once, at most one per segment (1:
+    serial; None: the Worker Processes preference, else one per core); the result is the
+    same whichever number runs.
 
     ``progress(fraction, message)`` and ``should_cancel()`` as in :mod:`cwf_addon.jobs`."""
     progress = (lambda f, m="": None) if progress is None else progress
     should_cancel = (lambda: False) if should_cancel is None else should_cancel
+    if workers is not None:
+        interp_options = {**(interp_options or {}), "workers": check_workers(workers)}
     inp = gather(obj, scene=scene, frames=frames, levels=levels, pc2_path=pc2_path,
                  use_pc2=use_pc2, sequence=sequence, deform=deform,
                  interp_options=interp_options, precision=precision, max_memory=max_memory,

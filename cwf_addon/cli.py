@@ -90,6 +90,10 @@ def _common(p):
                    help="upsample in single precision (faster; default: the object's setting, "
                         "double for bake-data)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.add_argument("--workers", type=int, metavar="N",
+                   help="worker processes solving segments at once, at most one per segment "
+                        "(1: one after the other; default: one per core); the result is the "
+                        "same either way")
     p.add_argument("--max-memory", metavar="SIZE", default=None,
                    help="refuse bakes estimated to need more memory than this, e.g. 4G "
                         "(default: half the physical memory)")
@@ -117,6 +121,12 @@ def _bpy_message(err):
     """The first line of a bpy RuntimeError, without its 'Error: ' prefix."""
     text = (str(err).strip().splitlines() or [""])[0]
     return text[7:] if text.startswith("Error: ") else text
+
+
+def _check_workers(args):
+    if args.workers is not None:
+        from .bake import check_workers
+        check_workers(args.workers, "--workers")
 
 
 def _check_out(out, what="--out"):
@@ -214,6 +224,7 @@ def _report(ob, res, target, pc2_path, t0):
 def _run_bake(args):
     import bpy
     from . import bake, jobs
+    _check_workers(args)
     out = _check_out(args.out)
     pc2_arg = _check_pc2(args.pc2)
     frames = _frames(args)
@@ -257,7 +268,8 @@ def _run_bake(args):
                                    pc2_path=str(pc2_path) if pc2_path else None,
                                    progress=progress,
                                    precision="single" if args.single else None,
-                                   max_memory=limit, layers=args.layer)
+                                   max_memory=limit, layers=args.layer,
+                                   workers=args.workers)
     target = _save_blend(target)
     _report(ob, res, target, pc2_path, t0)
     return 0
@@ -277,6 +289,7 @@ def _data_inputs(data, allow_outside):
 def _run_bake_data(args):
     import bpy
     from . import api, bake, jobs
+    _check_workers(args)
     out = _check_out(args.out)
     pc2_arg = _check_pc2(args.pc2)
     frames = _frames(args)
@@ -306,7 +319,7 @@ def _run_bake_data(args):
                                    pc2_path=str(pc2_arg.absolute()) if pc2_arg else None,
                                    progress=progress, interp_options=options,
                                    precision="single" if args.single else None,
-                                   max_memory=limit)
+                                   max_memory=limit, workers=args.workers)
     if pc2_arg is not None:   # no file was open: store the cache path relative to OUT
         for mod in ob.modifiers:
             if mod.type == 'MESH_CACHE':

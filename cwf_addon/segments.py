@@ -400,6 +400,9 @@ def bake_options(obj, mesh, options):
     out.setdefault("solver_options", dict(SOLVER_OPTIONS))
     out.setdefault("cache", cache_folder(obj))
     out.setdefault("name", layer_name(obj))
+    if "workers" not in out:
+        from .preferences import segment_workers
+        out["workers"] = segment_workers()
     return out
 
 

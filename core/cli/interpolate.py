@@ -52,6 +52,9 @@ def add_parser(subparsers):
     p.add_argument("--solver", choices=("pcg", "direct"), default="pcg",
                    help="pcg: fast preconditioned solver (default); direct: the reference's "
                         "Newton with one sparse factorisation per iteration (slow)")
+    p.add_argument("--workers", type=int, default=1, metavar="N",
+                   help="worker processes solving segments at once (default 1; the reference "
+                        "data has one segment between its two keyframes)")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     add_outside_option(p)
     add_budget_option(p)
@@ -74,6 +77,8 @@ def upsampled_frames(mesh, omega, zfull, levels, scale, should_cancel=None):
 def run(args):
     """Handler of ``python -m core interpolate``; returns the exit code."""
     t0 = time.perf_counter()
+    if args.workers < 1:
+        raise CWFError(f"--workers: expected an integer >= 1, got {args.workers}")
     limit = max_memory(args)
     data = Path(args.data)
     check_paths((data,), folders=(("--out", args.out),))
@@ -99,7 +104,8 @@ def run(args):
     with naming(data, *ref.files):
         mesh, seq, ref = interpolate_reference(ref, method=args.method,
                                                guide_frames=args.guide_frames,
-                                               progress=progress, solver=args.solver)
+                                               progress=progress, solver=args.solver,
+                                               workers=args.workers)
     zfull = seq.full_z()
     zfull[0], zfull[-1] = ref.z0, ref.z1   # keyframes verbatim (z̃·a differs in the last bit)
     st = dict(seq.stats)

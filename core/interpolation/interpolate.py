@@ -272,8 +272,11 @@ def _sum_stats(per):
 
 
 def interpolate_reference(data_json, *, method="cwf", guide_frames=None, progress=None,
-                          should_cancel=None, solver="pcg", solver_options=None):
+                          should_cancel=None, solver="pcg", solver_options=None, workers=1):
     """The reference pipeline on a data.json folder (A §4.2), without writing anything.
+
+    ``workers``: segment solves at once (:func:`.parallel.solve_segments`; the reference
+    data has one segment, so more than one worker changes nothing there).
 
     ``data_json`` is a path or an already loaded :class:`core.io.ReferenceData`
     (:func:`core.io.load_reference` completes a missing zvals.txt by a stripe solve).
@@ -297,5 +300,6 @@ def interpolate_reference(data_json, *, method="cwf", guide_frames=None, progres
                                 ratios=(sr["amp_ratio"], sr["knoppel_ratio"]), method=method,
                                 guide_frames=guide_frames, progress=progress,
                                 should_cancel=should_cancel, solver=solver,
-                                solver_options=solver_options)
+                                solver_options=solver_options,
+                                parallel="serial" if workers == 1 else "auto", workers=workers)
     return mesh, seq, ref

@@ -268,10 +268,11 @@ def _folder_listing(root):
 
 def test_auto_parallel_picks_processes_for_big_segments_only(ext, monkeypatch):
     """segments.PARALLEL = 'auto' (the default): worker processes only when at least two
-    segments to solve have AUTO_MIN_WORK vertex-frames and two cores are free; the result
-    is bit-identical either way."""
+    segments to solve have AUTO_MIN_WORK vertex-frames and workers > 1 (whatever the load);
+    the result is bit-identical either way."""
     segs, par = ext.cwf_addon.segments, ext.core.interpolation.parallel
     assert segs.PARALLEL == "auto"
+    monkeypatch.setattr(par.os, "getloadavg", lambda: (50.0,) * 3, raising=False)
     ob, mesh = _scene(ext)
     inp = ext.cwf_addon.bake.gather(ob)
     _, tasks, _ = segs.segment_tasks_of(inp)
@@ -280,28 +281,29 @@ def test_auto_parallel_picks_processes_for_big_segments_only(ext, monkeypatch):
     assert par.auto_mode(mesh, tasks, 2) == "serial"            # too small to repay start-up
     monkeypatch.setattr(par, "AUTO_MIN_WORK", work)
     assert par.auto_mode(mesh, tasks, 2) == "process"
-    assert par.auto_mode(mesh, tasks, 1) == "serial"            # one free core
+    assert par.auto_mode(mesh, tasks, 1) == "serial"            # one worker
     assert par.auto_mode(mesh, tasks[:1], 2) == "serial"        # one segment to solve
-    monkeypatch.setattr(par, "idle_cores", lambda: 2)
-    res, st = _bake(ext, ob)
-    assert st["solved"] == 3 and {s["parallel"] for s in st["segments"]} == {"process"}
+    res, st = _bake(ext, ob, workers=2)
+    assert st["solved"] == 3 and {(s["parallel"], s["workers"]) for s in st["segments"]} \
+        == {("process", 2)}
     parallel_keys = _keys(res)
-    monkeypatch.setattr(par, "idle_cores", lambda: 1)           # a busy machine: serial
     monkeypatch.setitem(segs._state, "session_root", Path(str(segs.session_root()) + "-b"))
-    res, st = _bake(ext, ob)
+    res, st = _bake(ext, ob, workers=1)
     assert st["solved"] == 3 and {s["parallel"] for s in st["segments"]} == {"serial"}
     serial_keys = _keys(res)
     assert serial_keys.keys() == parallel_keys.keys()
     assert all(np.array_equal(serial_keys[k], parallel_keys[k]) for k in serial_keys)
+    for bad in (0, -1, 1.5, True, "2"):
+        with pytest.raises(ext.core.errors.CWFError, match="workers: expected an integer"):
+            ext.cwf_addon.api.bake_object(ob, workers=bad)
 
 
 def test_cancel_during_a_process_bake_leaves_no_worker_and_no_cache_entry(ext, monkeypatch):
     """Esc while worker processes solve: the bake raises Cancelled, every worker is gone,
     the cache folder is as before (no entry, no temporary file) and no result was made."""
-    import multiprocessing
     segs, par = ext.cwf_addon.segments, ext.core.interpolation.parallel
     monkeypatch.setattr(par, "AUTO_MIN_WORK", 1)
-    monkeypatch.setattr(par, "idle_cores", lambda: 2)
+    monkeypatch.setattr(par, "default_workers", lambda: 2)
     ob, _ = _scene(ext)
     _bake(ext, ob, frames=(FRAMES[0], FRAMES[1]))               # one entry already there
     root = segs.session_root()
@@ -315,7 +317,7 @@ def test_cancel_during_a_process_bake_leaves_no_worker_and_no_cache_entry(ext, m
 
     with pytest.raises(ext.core.errors.Cancelled):
         ext.cwf_addon.api.bake_object(ob, progress=progress, should_cancel=lambda: bool(seen))
-    assert seen and multiprocessing.active_children() == []
+    assert seen and ext.core.interpolation.processes.live_workers() == []
     assert _folder_listing(root) == before
     assert "Base_wrinkles" in bpy.data.objects                  # the first bake's result
     res, st = _bake(ext, ob)                                    # then it bakes as usual
