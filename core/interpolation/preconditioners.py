@@ -17,6 +17,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ..errors import SolverError
+from . import frame_factor
 
 __all__ = ["FrameOrdering", "frame_ordering", "FramePattern", "FrameLayout",
            "BlockTridiagonalPreconditioner", "ChainPreconditioner", "SpaceTimePreconditioner"]
@@ -131,6 +132,14 @@ class BlockTridiagonalPreconditioner:
              :class:`FramePattern` (all blocks with one symmetric pattern)
     diag2 : (P, n/2, 2, 2) float64   the 2×2 diagonal blocks of each D_p
     coupling : (P, n/2) float64      c_p ≥ 0 per vertex (row 0 unused)
+    probe : bool   the blocks may be indefinite and only a positive definite result is used
+        (the exact Hessian + shift): not factorised once the 2×2 pivots show it indefinite.
+        Each frame is factorised by SuperLU and, when clearly positive definite and
+        ``cholespy`` is installed, by CHOLMOD (:func:`_factor_frames`).
+
+    Attributes
+    ----------
+    positive_definite : bool   every frame factor and 2×2 pivot positive definite
 
     Notes
     -----
@@ -139,7 +148,7 @@ class BlockTridiagonalPreconditioner:
     BLAS on small operands stalls when the cores are shared.
     """
 
-    def __init__(self, blocks, diag2, coupling):
+    def __init__(self, blocks, diag2, coupling, probe=False):
         P = diag2.shape[0]
         q = diag2.shape[1]
         self.P, self.n = P, 2 * q
@@ -151,7 +160,6 @@ class BlockTridiagonalPreconditioner:
             inv = _inv2(Bt[p - 1])
             corr[p] = (coupling[p] ** 2)[:, None, None] * inv
             Bt[p] = diag2[p] - corr[p]
-        self._lus = []
         if isinstance(blocks, FramePattern):
             # all frames share one symmetric pattern: CSR arrays are CSC arrays; subtract the
             # 2×2 corrections from all frames at once
@@ -175,16 +183,9 @@ class BlockTridiagonalPreconditioner:
                     S = S - sp.csc_matrix(_blockdiag(corr[p], idx, self.n))
                 mats.append(S)
         spec = "MMD_AT_PLUS_A" if self.perm is None else "NATURAL"
-        for p, S in enumerate(mats):
-            try:
-                self._lus.append(spla.splu(S, permc_spec=spec, diag_pivot_thresh=0.0,
-                                           options={"SymmetricMode": True}))
-            except RuntimeError as err:
-                raise SolverError(f"preconditioner: frame block {p} is singular ({err})") from None
-        self._solvers = [lu.solve for lu in self._lus]
-        self.positive_definite = all(
-            np.array_equal(lu.perm_r, lu.perm_c) and bool(np.all(lu.U.diagonal() > 0))
-            for lu in self._lus) and bool(np.all(np.linalg.det(Bt) > 0) and np.all(Bt[..., 0, 0] > 0))
+        pivots_pd = bool(np.all(np.linalg.det(Bt) > 0) and np.all(Bt[..., 0, 0] > 0))
+        self._solvers, pd = _factor_frames(mats, spec, probe, pivots_pd)
+        self.positive_definite = pd and pivots_pd
 
     def solve(self, r):
         """Apply M⁻¹ to r (P·n,) (forward sweep in time, then backward)."""
@@ -204,6 +205,25 @@ class BlockTridiagonalPreconditioner:
             out[:, self.perm] = y
             y = out
         return y.reshape(-1)
+
+
+def _factor_frames(mats, spec, probe, pivots_pd):
+    """(per-frame solve functions, all positive definite) of the CSC frame blocks.
+
+    SuperLU first (it factorises any non-singular block and tells whether it is positive
+    definite); a block it finds clearly positive definite is refactorised by CHOLMOD when
+    that backend runs (:mod:`.frame_factor`: CHOLMOD is never given an indefinite block)."""
+    if probe and not pivots_pd:     # not used: the caller rebuilds from the projected blocks
+        return [], False
+    chol = frame_factor.backend() == "cholmod"
+    solvers, pd = [], True
+    for S in mats:
+        f, ok, margin = frame_factor.superlu(S, spec)
+        pd = pd and ok
+        if chol and margin:
+            f = frame_factor.cholmod(S) or f
+        solvers.append(f)
+    return solvers, pd
 
 
 def _inv2(B):
@@ -347,7 +367,8 @@ class SpaceTimePreconditioner:
         if self.A.size:
             fp = self.layout.pattern(hsA.matrix(Z, project, shift=shift), self.ordering)
             self.ordering = fp.ordering               # computed once, at the first update
-            precA = BlockTridiagonalPreconditioner(fp, d2[:, self.A], self.coupling[:, self.A])
+            precA = BlockTridiagonalPreconditioner(fp, d2[:, self.A], self.coupling[:, self.A],
+                                                   probe=not project)
             del fp
         chain = (ChainPreconditioner(d2[:, self.B], self.coupling[:, self.B])
                  if self.B.size else None)
