@@ -19,7 +19,9 @@ sys.path.insert(0, {root!r})
 import bpy
 import numpy as np
 import cwf_addon
-from cwf_addon import api, bridge, segments
+from cwf_addon import api
+from cwf_addon.bake import segments
+from cwf_addon.mesh import bridge
 
 print("top-level script ran", file=sys.stderr)     # a worker re-importing it would print too
 cwf_addon.register(cli=False)
@@ -89,10 +91,10 @@ def test_the_preference_and_the_cli_option_set_the_workers(ext, monkeypatch, cap
     for setting, want in ((0, 2), (1, 1), (2, 2)):       # two segments: at most 2 workers
         prefs.workers = setting
         ext.cwf_addon.api.bake_object(ob, interp_options={"cache": None})
-        st = ext.cwf_addon.segments.last_stats(ob.name)["segments"]
+        st = ext.cwf_addon.bake.segments.last_stats(ob.name)["segments"]
         assert {s["workers"] for s in st} == {want}, setting
     ext.cwf_addon.api.bake_object(ob, workers=1, interp_options={"cache": None})
-    st = ext.cwf_addon.segments.last_stats(ob.name)["segments"]
+    st = ext.cwf_addon.bake.segments.last_stats(ob.name)["segments"]
     assert {s["parallel"] for s in st} == {"serial"}      # the argument wins
     prefs.workers = 0
     for bad in ("0", "-2"):
