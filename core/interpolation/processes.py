@@ -9,8 +9,8 @@ arrays (each worker's BLAS/OpenMP pools limited to one thread, so k workers use 
 
 The interpreter (:func:`find_python`): ``CWF_PYTHON`` if set, ``sys.executable`` when it is
 a Python (a venv, the PyPI ``bpy`` module, Blender's ``sys.executable`` since 2.91), else
-the ``python3.X`` of the running version under ``sys.prefix`` and the given folders
-(Blender's bundled ``<version>/python/bin``). None found, or a worker that cannot start:
+the ``python3.X`` of the running version under ``sys.prefix`` (Blender's bundled
+``<version>/python/bin``). None found, or a worker that cannot start:
 :class:`WorkersUnavailable`, and the caller solves serially.
 """
 from __future__ import annotations
@@ -82,11 +82,11 @@ def _is_python(path):
     return name.startswith(("python", "pypy")) and os.path.isfile(path)
 
 
-def find_python(extra_dirs=()):
-    """A plain Python interpreter of the running version, or None.
-
-    ``extra_dirs``: folders to search besides ``sys.prefix`` / ``sys.exec_prefix`` /
-    ``sys.base_prefix`` (each as given and its ``bin``)."""
+def find_python():
+    """A plain Python interpreter of the running version, or None (``CWF_PYTHON`` if set;
+    a Python ``sys.executable``; else ``python3.X`` in ``sys.prefix`` / ``sys.exec_prefix``
+    / ``sys.base_prefix`` or their ``bin``: inside Blender ``sys.prefix`` is the bundled
+    ``<version>/python``)."""
     env = os.environ.get("CWF_PYTHON")
     if env:
         return env if os.path.isfile(env) else None
@@ -96,7 +96,7 @@ def find_python(extra_dirs=()):
     names = [f"python{v.major}.{v.minor}", f"python{v.major}", "python"]
     if os.name == "nt":
         names = [f"python{v.major}{v.minor}.exe", "python.exe"]
-    for base in (*extra_dirs, sys.prefix, sys.exec_prefix, sys.base_prefix):
+    for base in (sys.prefix, sys.exec_prefix, sys.base_prefix):
         for sub in ("bin", ""):
             for n in names:
                 p = os.path.join(str(base), sub, n)
