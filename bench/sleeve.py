@@ -13,6 +13,7 @@ Ratios are against ``full`` of the same run.
     .venv/bin/python bench/sleeve.py [--nu 48 --nv 33] [--cases full,range,tweak,reopen]
         [--parallel serial|auto|process|thread] [--every N]
     .venv/bin/python bench/sleeve.py --stops     # exact vs artist Newton stops per segment
+    .venv/bin/python bench/sleeve.py --schedules # exact vs candidate artist schedules
 
 Each row also gives the segments solved and read from the cache (cwf_addon.bake.segments) and
 the Newton iterations of the solved ones.
@@ -20,6 +21,7 @@ the Newton iterations of the solved ones.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import os
@@ -29,6 +31,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -175,6 +179,66 @@ def run_stops(nu, nv, workdir):
     return 0
 
 
+SCHEDULES = {
+    "artist": {},
+    "switch3e-3": {"switch_tol": 3e-3},
+    "exact-chains": {"exact_block": False},
+    "both": {"switch_tol": 3e-3, "exact_block": False},
+}
+"""Artist schedules compared by ``--schedules`` (NewtonOptions fields over the add-on's
+preset)."""
+
+
+def _max_jump(z):
+    """Largest per-frame step max_v |z̃(t+1) − z̃(t)| over the frames, (K, n) -> float."""
+    return float(abs(np.diff(z, axis=0)).max()) if len(z) > 1 else 0.0
+
+
+def run_schedules(nu, nv, workdir):
+    """Each sleeve segment solved with the exact stops and each of :data:`SCHEDULES`, in
+    this process: Newton / CG, seconds, energy against the exact solve's (accepted within
+    0.5 %) and the largest per-frame step of z̃ (accepted when not larger than the exact
+    solve's)."""
+    from bench import scenes
+
+    bpy, _ext = scenes.enable_extension(workdir)
+    core, addon = _ext.core, _ext.cwf_addon
+    bpy.ops.wm.read_homefile(use_empty=True)
+    ob = scenes.sleeve(bpy, nu, nv)
+    mesh, tasks, _ = addon.bake.segments.segment_tasks_of(addon.bake.bake.gather(ob))
+    print(f"sleeve {nu} x {nv}, load {os.getloadavg()[0]:.2f}; preset "
+          f"{addon.bake.segments.SOLVER_OPTIONS}")
+    print(f"{'segment':9s} {'schedule':13s} {'Newton':>6s} {'CG':>5s} {'s':>7s} {'/exact':>7s} "
+          f"{'E':>13s} {'dE/E':>9s} {'max jump':>9s} {'ok':>3s}")
+    total = {}
+    for t in tasks:
+        seg = f"{t['kf_a'].frame}-{t['kf_b'].frame}"
+        base = None
+        for name, extra in [("exact", None)] + list(SCHEDULES.items()):
+            opts = (core.interpolation.NewtonOptions() if extra is None
+                    else dataclasses.replace(t["solver_options"], **extra))
+            t0 = time.perf_counter()
+            r = core.interpolation.solve_segment(mesh, **{**t, "solver_options": opts})
+            sec = time.perf_counter() - t0
+            e, jump = r.stats["energy"], _max_jump(r.z)
+            if base is None:
+                base = (e, jump, sec)
+            ok = (e - base[0]) / base[0] <= 5e-3 and jump <= base[1] * (1 + 1e-9)
+            total.setdefault(name, [0.0, True])
+            total[name][0] += sec
+            total[name][1] = total[name][1] and ok
+            print(f"{seg:9s} {name:13s} {r.stats['iterations']:6d} "
+                  f"{r.stats['linear_iterations']:5d} {sec:7.2f} {sec / base[2]:7.3f} "
+                  f"{e:13.6f} {(e - base[0]) / base[0]:9.2e} {jump:9.4f} "
+                  f"{'yes' if ok else 'no':>3s}", flush=True)
+    ex = total["exact"][0]
+    for name, (sec, ok) in total.items():
+        print(f"all       {name:13s} {sec:7.2f} s, {sec / ex:.3f} of exact, "
+              f"{'accepted' if ok else 'rejected'} on every segment" if ok else
+              f"all       {name:13s} {sec:7.2f} s, {sec / ex:.3f} of exact, rejected")
+    return 0
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--nu", type=int, default=48)
@@ -187,12 +251,14 @@ def main(argv=None):
                     help="resolution-independent ratios off (the paper's literal objective)")
     ap.add_argument("--stops", action="store_true",
                     help="per segment: the exact Newton stops vs the add-on's artist preset")
+    ap.add_argument("--schedules", action="store_true",
+                    help="per segment: the exact stops vs the artist schedules (SCHEDULES)")
     ap.add_argument("--one", help=argparse.SUPPRESS)
     ap.add_argument("--workdir", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
-    if args.stops:
+    if args.stops or args.schedules:
         with tempfile.TemporaryDirectory(prefix="cwf-sleeve-") as wd:
-            return run_stops(args.nu, args.nv, wd)
+            return (run_stops if args.stops else run_schedules)(args.nu, args.nv, wd)
     if args.one:
         print("RESULT " + json.dumps(run_case(args.one, args.nu, args.nv, args.workdir,
                                               args.parallel, args.every, args.literal)))
