@@ -187,6 +187,9 @@ SCHEDULES = {
 }
 """Artist schedules compared by ``--schedules`` (NewtonOptions fields over the add-on's
 preset)."""
+JUMP_TOL = 0.01
+"""A schedule's largest per-frame step of z̃ may exceed the exact solve's by this fraction
+(|Δz̃| ≤ 2: 1 % is 0.01–0.02, well below a visible change)."""
 
 
 def _max_jump(z):
@@ -194,46 +197,54 @@ def _max_jump(z):
     return float(abs(np.diff(z, axis=0)).max()) if len(z) > 1 else 0.0
 
 
-def run_schedules(nu, nv, workdir):
+def run_schedules(nu, nv, workdir, blend=None, obj="Sleeve", segments=None, names=None):
     """Each sleeve segment solved with the exact stops and each of :data:`SCHEDULES`, in
-    this process: Newton / CG, seconds, energy against the exact solve's (accepted within
-    0.5 %) and the largest per-frame step of z̃ (accepted when not larger than the exact
-    solve's)."""
+    this process: Newton / CG, CPU and wall seconds, energy against the exact solve's
+    (accepted within 0.5 %) and the largest per-frame step of z̃ (accepted when at most
+    :data:`JUMP_TOL` above the exact solve's)."""
     from bench import scenes
 
     bpy, _ext = scenes.enable_extension(workdir)
     core, addon = _ext.core, _ext.cwf_addon
-    bpy.ops.wm.read_homefile(use_empty=True)
-    ob = scenes.sleeve(bpy, nu, nv)
+    if blend is None:
+        bpy.ops.wm.read_homefile(use_empty=True)
+        ob = scenes.sleeve(bpy, nu, nv)
+    else:
+        bpy.ops.wm.open_mainfile(filepath=str(blend))
+        ob = bpy.data.objects[obj]
     mesh, tasks, _ = addon.bake.segments.segment_tasks_of(addon.bake.bake.gather(ob))
-    print(f"sleeve {nu} x {nv}, load {os.getloadavg()[0]:.2f}; preset "
+    tasks = tasks[:segments]
+    print(f"{blend or f'sleeve {nu} x {nv}'}: {mesh.n_vertices} vertices, load "
+          f"{os.getloadavg()[0]:.2f}; preset "
           f"{addon.bake.segments.SOLVER_OPTIONS}")
-    print(f"{'segment':9s} {'schedule':13s} {'Newton':>6s} {'CG':>5s} {'s':>7s} {'/exact':>7s} "
+    print(f"{'segment':9s} {'schedule':13s} {'Newton':>6s} {'CG':>5s} {'CPU s':>7s} "
+          f"{'/exact':>7s} {'wall s':>7s} "
           f"{'E':>13s} {'dE/E':>9s} {'max jump':>9s} {'ok':>3s}")
     total = {}
     for t in tasks:
         seg = f"{t['kf_a'].frame}-{t['kf_b'].frame}"
         base = None
-        for name, extra in [("exact", None)] + list(SCHEDULES.items()):
+        for name, extra in [("exact", None)] + [(k, v) for k, v in SCHEDULES.items()
+                                                 if names is None or k in names]:
             opts = (core.interpolation.NewtonOptions() if extra is None
                     else dataclasses.replace(t["solver_options"], **extra))
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             r = core.interpolation.solve_segment(mesh, **{**t, "solver_options": opts})
-            sec = time.perf_counter() - t0
+            wall, sec = time.perf_counter() - t0, time.process_time() - c0
             e, jump = r.stats["energy"], _max_jump(r.z)
             if base is None:
                 base = (e, jump, sec)
-            ok = (e - base[0]) / base[0] <= 5e-3 and jump <= base[1] * (1 + 1e-9)
+            ok = (e - base[0]) / base[0] <= 5e-3 and jump <= base[1] * (1 + JUMP_TOL)
             total.setdefault(name, [0.0, True])
             total[name][0] += sec
             total[name][1] = total[name][1] and ok
             print(f"{seg:9s} {name:13s} {r.stats['iterations']:6d} "
-                  f"{r.stats['linear_iterations']:5d} {sec:7.2f} {sec / base[2]:7.3f} "
+                  f"{r.stats['linear_iterations']:5d} {sec:7.2f} {sec / base[2]:7.3f} {wall:7.2f} "
                   f"{e:13.6f} {(e - base[0]) / base[0]:9.2e} {jump:9.4f} "
                   f"{'yes' if ok else 'no':>3s}", flush=True)
     ex = total["exact"][0]
     for name, (sec, ok) in total.items():
-        print(f"all       {name:13s} {sec:7.2f} s, {sec / ex:.3f} of exact, "
+        print(f"all       {name:13s} {sec:7.2f} CPU s, {sec / ex:.3f} of exact, "
               f"{'accepted' if ok else 'rejected'} on every segment" if ok else
               f"all       {name:13s} {sec:7.2f} s, {sec / ex:.3f} of exact, rejected")
     return 0
@@ -253,12 +264,19 @@ def main(argv=None):
                     help="per segment: the exact Newton stops vs the add-on's artist preset")
     ap.add_argument("--schedules", action="store_true",
                     help="per segment: the exact stops vs the artist schedules (SCHEDULES)")
+    ap.add_argument("--blend", help="--schedules on this .blend's --object instead")
+    ap.add_argument("--object", default="Sleeve")
+    ap.add_argument("--segments", type=int, help="--schedules: only the first N segments")
+    ap.add_argument("--names", help="--schedules: only these schedules (comma-separated)")
     ap.add_argument("--one", help=argparse.SUPPRESS)
     ap.add_argument("--workdir", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.stops or args.schedules:
         with tempfile.TemporaryDirectory(prefix="cwf-sleeve-") as wd:
-            return (run_stops if args.stops else run_schedules)(args.nu, args.nv, wd)
+            if args.stops:
+                return run_stops(args.nu, args.nv, wd)
+            return run_schedules(args.nu, args.nv, wd, args.blend, args.object, args.segments,
+                                 args.names.split(",") if args.names else None)
     if args.one:
         print("RESULT " + json.dumps(run_case(args.one, args.nu, args.nv, args.workdir,
                                               args.parallel, args.every, args.literal)))
