@@ -5,12 +5,14 @@ Modules, in dependency order:
 * :mod:`.omega_interp` — the explicit ω(t), a(t), δω(t) track through the keyframes;
 * :mod:`.weights` — the kinetic vertex weight w_v (A §2.7);
 * :mod:`.hessian`, :mod:`.objective` — the space-time objective and its sparse Hessian;
-* :mod:`.preconditioners` — block-tridiagonal and time-chain preconditioners;
+* :mod:`.frame_factor`, :mod:`.preconditioners` — the frame blocks' factorisations, the
+  block-tridiagonal and time-chain preconditioners;
 * :mod:`.options`, :mod:`.newton` — the frozen solver settings and the Newton solvers;
 * :mod:`.resolution` — the resolution- and scale-independent Knöppel ratio;
 * :mod:`.segments` — one segment between two keyframes: :func:`solve_segment`,
   :func:`segment_key`, :func:`changed_region_labels`;
-* :mod:`.segment_cache`, :mod:`.parallel` — the on-disk segment cache and concurrent solves;
+* :mod:`.segment_cache`, :mod:`.parallel` — the on-disk segment cache and concurrent solves
+  (worker processes: :mod:`.processes` in the parent, :mod:`.worker` in the child);
 * :mod:`.interpolate` — the entry points :func:`interpolate_keyframes` and
   :func:`interpolate_reference`.
 """
