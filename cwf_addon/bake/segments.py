@@ -39,13 +39,16 @@ PARALLEL = "auto"
 """Default segment concurrency (core.interpolation.solve_segments mode): measured in
 bench/sleeve.py and docs/solver_notes.md; 'auto' uses worker processes."""
 
-SOLVER_OPTIONS = {"decrement_tol": 1e-3}
+SOLVER_OPTIONS = {"decrement_tol": 1e-3, "exact_block": False}
 """The add-on's "artist" Newton preset (core.interpolation.NewtonOptions fields over its
 defaults), chosen here only: stop once two full Newton steps in a row predict the
-remaining decrease well and below 1e-3·|E| (the ``decrement_tol`` stop). On the issue-13
-sleeve it ends each segment 4–5 iterations earlier (106 → 93 Newton, 29 % fewer CG) with the
-objective within 3e-5 of the exact stop's (docs/solver_notes.md, "The artist stop"). The
-reference CLI and ``bake-data`` keep the exact stops (``solver_options=None``). Part of
+remaining decrease well and below 1e-3·|E| (the ``decrement_tol`` stop), and precondition
+the exact phase by per-vertex time chains always (``exact_block=False``). On the issue-13
+sleeve the stop ends each segment 4–5 iterations earlier with the objective within 3e-5 of
+the exact stop's (docs/solver_notes.md, "The artist stop"); the chains then bring the
+sleeve's three segments from 0.82 to 0.63 of the exact solve's CPU time and an arm segment
+of 3,888 vertices from 1.11 to 0.53, each within 0.5 % of the exact energy and 1 % of its
+largest per-frame step ("Artist schedules against the exact solve"). The reference CLI and ``bake-data`` keep the exact stops (``solver_options=None``). Part of
 every segment key (core.interpolation.segment_key hashes every NewtonOptions field)."""
 
 _state = {"session_root": None, "blend_root": None}
