@@ -3,8 +3,8 @@
 Started by :mod:`.processes` as ``<python> -c BOOT <folders as JSON>``, where BOOT puts
 the first folder (the one holding ``core``) first on ``sys.path``, the parent's other
 folders (e.g. Blender's extension wheels) after the child's own, and calls :func:`main`.
-The child imports only this ``core`` package, numpy and scipy: a parent running inside Blender, or a top-level script
-without ``if __name__ == "__main__"``, is never re-imported.
+The child imports only this ``core`` package, numpy and scipy: a parent running inside
+Blender, or a top-level script without ``if __name__ == "__main__"``, is never re-imported.
 
 Protocol (:func:`.processes.send` / :func:`.processes.recv`: an 8-byte little-endian length,
 then a pickle of plain values and numpy arrays): the child sends ``("ready", pid, None)``

@@ -48,7 +48,8 @@ sleeve the stop ends each segment 4–5 iterations earlier with the objective wi
 the exact stop's (docs/solver_notes.md, "The artist stop"); the chains then bring the
 sleeve's three segments from 0.82 to 0.63 of the exact solve's CPU time and an arm segment
 of 3,888 vertices from 1.11 to 0.53, each within 0.5 % of the exact energy and 1 % of its
-largest per-frame step ("Artist schedules against the exact solve"). The reference CLI and ``bake-data`` keep the exact stops (``solver_options=None``). Part of
+largest per-frame step ("Artist schedules against the exact solve"). The reference CLI
+and ``bake-data`` keep the exact stops (``solver_options=None``). Part of
 every segment key (core.interpolation.segment_key hashes every NewtonOptions field)."""
 
 _state = {"session_root": None, "blend_root": None}
