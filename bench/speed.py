@@ -21,7 +21,9 @@ Cases (the issue's targets on a quiet 2-core machine):
 
 Prints one row per figure: baseline seconds, this tree's, the ratio, the target, and the
 1-minute load average before each run (figures taken at a load above ≈ 0.3 are not the
-quiet machine's).
+quiet machine's); then the Bake panel's time estimate over the measured full bakes. An
+existing ``--base`` is used as it is (``git -C /tmp/main-base checkout --detach main``
+updates it).
 """
 from __future__ import annotations
 
@@ -70,6 +72,12 @@ def child(kind, tree, blend):
             api.regenerate_deformation_keyframes(bpy.data.objects["Arm"])
         else:
             raise SystemExit(f"unknown child {kind}")
+    if kind in ("sleeve", "arm"):
+        ob = bpy.data.objects["Sleeve" if kind == "sleeve" else "Arm"]
+        sc = bpy.context.scene
+        est = api.estimate_bake(ob, list(range(sc.frame_start, sc.frame_end + 1)))
+        Path(blend).with_suffix(".estimate.json").write_text(
+            json.dumps({"seconds": float(est.seconds)}))
     bpy.ops.wm.save_as_mainfile(filepath=str(blend))
     return 0
 
@@ -155,6 +163,12 @@ def _bake(tree, blend, obj, *extra):
                  obj, "--out", str(out), "--quiet", *extra], tree, f"bake {obj} ({tree})")
 
 
+def _estimate(blend):
+    """The Bake panel's time estimate (seconds) written by the build child."""
+    p = Path(blend).with_suffix(".estimate.json")
+    return json.loads(p.read_text())["seconds"] if p.exists() else None
+
+
 def sleeve_case(tree, work):
     d = work / "sleeve"
     d.mkdir()
@@ -165,6 +179,7 @@ def sleeve_case(tree, work):
     clean = d.parent / "sleeve-clean.blend"
     shutil.copy2(blend, clean)
     rows["sleeve full"] = _bake(tree, blend, "Sleeve")[:2]
+    rows["_est sleeve full"] = _estimate(blend)
     rows["sleeve unchanged"] = _bake(tree, blend, "Sleeve")[:2]
     if _child(tree, "sleeve-mid", blend):
         rows["sleeve middle keyframe changed"] = _bake(tree, blend, "Sleeve")[:2]
@@ -186,6 +201,7 @@ def arm_case(tree, work):
     if not _child(tree, "arm", blend):
         return rows
     rows["arm full"] = _bake(tree, blend, "Arm")[:2]
+    rows["_est arm full"] = _estimate(blend)
     if _child(tree, "arm-change", blend):
         rows["arm one keyframe changed"] = _bake(tree, blend, "Arm")[:2]
     if _child(tree, "arm-undo", blend):
@@ -272,6 +288,12 @@ def main(argv=None):
         if "_bunny" in got[label]:
             e, n = got[label]["_bunny"]
             print(f"bunny ({label}): E = {e!r}, {n} Newton")
+    for label in ("base", "this"):
+        for k in ("sleeve full", "arm full"):
+            est, meas = got[label].get("_est " + k), got[label].get(k, (None,))[0]
+            if est and meas:
+                print(f"estimate / measured ({label}, {k}): {est:.1f} / {meas:.1f} s = "
+                      f"{est / meas:.2f} (target 1/1.5 .. 1.5)")
     w1 = got["this"].get("sleeve full, --workers 1", (None,))[0]
     w2 = got["this"].get("sleeve full, --workers 2", (None,))[0]
     if w1 and w2:
