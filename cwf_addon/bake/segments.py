@@ -46,8 +46,8 @@ remaining decrease well and below 1e-3·|E| (the ``decrement_tol`` stop), and pr
 the exact phase by per-vertex time chains always (``exact_block=False``). On the issue-13
 sleeve the stop ends each segment 4–5 iterations earlier with the objective within 3e-5 of
 the exact stop's (docs/solver_notes.md, "The artist stop"); the chains then bring the
-sleeve's three segments from 0.82 to 0.63 of the exact solve's CPU time and an arm segment
-of 3,888 vertices from 1.11 to 0.53, each within 0.5 % of the exact energy and 1 % of its
+sleeve's three segments from 0.82 to 0.63 of the exact solve's CPU time and three
+11-frame segments of a 3,888-vertex arm from 1.06 to 0.45, each within 0.5 % of the exact energy and 1 % of its
 largest per-frame step ("Artist schedules against the exact solve"). The reference CLI
 and ``bake-data`` keep the exact stops (``solver_options=None``). Part of
 every segment key (core.interpolation.segment_key hashes every NewtonOptions field)."""
