@@ -20,19 +20,20 @@ From rest positions V0 and deformed positions V (same triangles F) to a CWF keyf
    the wavelength λ_v = λ·scale_v *on the deformed surface* (𝐅 maps d_v to a vector of length
    s_v, so the deformed phase gradient is 2π/λ_v along 𝐅d_v);
 4. amplitude: ``"length"`` — the exact arc-length relation of a sinusoid,
-   g(2πa/λ) = (1 − ε_c)/s (:func:`core.wrinkle_amplitude.length_preserving_amplitude`), or
-   ``"constant"`` — the artist's amplitude where the compression exceeds ε_c (a linear ramp
-   from ε_c to 2ε_c); ε_c = ``critical_strain`` keeps round-off and discretisation noise of
-   unstrained surfaces (rigid motions, isometric bending) at exactly zero amplitude;
-5. z̃: the whole-mesh Knöppel solve (:class:`core.stripes.StripeSolver`) for the first
-   keyframe. Later keyframes are seeded from the previous one: ω's global sign is chosen to
-   agree with the previous ω (the orientation solve fixes it only up to sign), and z̃ is
-   rotated by the global phase that best matches the previous z̃ where both keyframes have
-   wrinkles (weights A_v·√(a_prev a)). Optionally (``seed_weight`` μ > 0) z̃ first comes
-   from the warm-started solve (A + μW) z = μ W z̃_prev (A the Knöppel matrix of the new ω):
-   the previous pattern projected on the new one's low-energy modes. It measured worse on
-   the bending sleeve (docs/deformation.md, bench/deformation.py: max per-frame jump /
-   amplitude 1.41 against 0.43 for the global alignment, 1.63 unseeded), hence μ = 0.
+   g(2πa/λ) = (1 − ε_c)/s (:func:`core.wrinkle_amplitude.length_preserving_amplitude`) of
+   the stretch with its compression saturated, or ``"constant"`` — the artist's amplitude
+   where the compression exceeds ε_c (a linear ramp from ε_c to 2ε_c); ε_c =
+   ``critical_strain`` keeps round-off of unstrained surfaces (rigid motions, isometric
+   bending) at exactly zero. Then bounded smoothly by the wavelength and the deformed
+   base's curvature (:mod:`core.amplitude_bound`, ``max_fold_height`` c: a ≤ c·λ_v);
+   vertices of collapsed deformed faces (a point or a line) get a = 0;
+5. z̃: the whole-mesh Knöppel solve (:class:`core.stripes.StripeSolver`), started from the
+   previous keyframe's z̃ when there is one. Each wrinkled patch is then aligned to the
+   previous keyframe on its own (:mod:`core.phase_alignment`: ω's sign, z̃'s phase).
+   Optionally (``seed_weight`` μ > 0) z̃ first comes from the warm-started solve
+   (A + μW) z = μ W z̃_prev (A the Knöppel matrix of the new ω): the previous pattern
+   projected on the new one's low-energy modes (measured worse on the bending sleeve,
+   docs/deformation.md, hence μ = 0).
 
 Everything is on the rest mesh, built once per :class:`DeformationKeyframer`; only the
 per-frame strain, one smoothing solve, one orientation eigen-solve and one stripe solve
@@ -40,25 +41,29 @@ are computed per keyframe.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field as _field
 from typing import Optional
 
 import numpy as np
 import scipy.sparse as sp
 
 from .cwf import CWF, Keyframe, validate_cwf
-from .errors import Cancelled, CWFError
+from .errors import CWFError
 from .fields import omega_from_vectors
 from .line_field import VertexConnection
 from .mesh import TriMesh
 from .strain import FaceStrain, face_strain, rest_frames, validate_positions
-from .hermitian import solve_hermitian
+from .amplitude_bound import (MAX_FOLD_HEIGHT, BoundedAmplitude, bound_amplitude,
+                              collapsed_faces, saturate_stretch)
+from .hermitian import smallest_per_component, solve_hermitian
+from .phase_alignment import align_to_previous
 from .stripes import StripeSolver
 from .wrinkle_amplitude import AMPLITUDE_MODES, wrinkle_amplitude
 
 __all__ = ["DeformationKeyframer", "DeformationKeyframe", "CompressionField",
            "keyframe_from_deformation", "keyframes_from_deformation", "AMPLITUDE_MODES",
-           "ANISOTROPY", "CRITICAL_STRAIN", "SEED_WEIGHT", "SMOOTHING", "CONFIDENCE"]
+           "ANISOTROPY", "CRITICAL_STRAIN", "SEED_WEIGHT", "SMOOTHING", "CONFIDENCE",
+           "MAX_FOLD_HEIGHT"]
 
 CRITICAL_STRAIN = 1e-3
 """Default ε_c: compression (1 − s) taken up in plane before wrinkles form."""
@@ -86,6 +91,7 @@ class CompressionField:
     wave_vector : (n, 3) float64 K_v = (2π s_v / λ_v) d_v, radians per rest unit
     omega : (e,) float64         ½(K_a + K_b)·(X_b − X_a)
     strain : FaceStrain          the per-face strain it came from
+    collapsed : (m,) bool or None   deformed faces collapsed to a point or a line
     """
     direction: np.ndarray
     stretch: np.ndarray
@@ -93,13 +99,16 @@ class CompressionField:
     wave_vector: np.ndarray
     omega: np.ndarray
     strain: FaceStrain
+    collapsed: Optional[np.ndarray] = None
 
 
 @dataclass(frozen=True)
 class DeformationKeyframe(Keyframe):
     """A generated :class:`core.cwf.Keyframe` (frame, cwf) that also keeps the
-    :class:`CompressionField` it came from; ``omega``/``amp``/``z`` read its CWF."""
-    field: Optional[CompressionField] = field(default=None, compare=False, repr=False)
+    :class:`CompressionField` it came from and the amplitude bound's
+    :class:`core.amplitude_bound.BoundedAmplitude`; ``omega``/``amp``/``z`` read its CWF."""
+    field: Optional[CompressionField] = _field(default=None, compare=False, repr=False)
+    bound: Optional[BoundedAmplitude] = _field(default=None, compare=False, repr=False)
 
     omega = property(lambda self: self.cwf.omega)
     amp = property(lambda self: self.cwf.amp)
@@ -143,6 +152,8 @@ class DeformationKeyframer:
     smoothing : float >= 0   τ of the line-field smoothing (:data:`SMOOTHING`)
     critical_strain : float in [0, 1)   ε_c (:data:`CRITICAL_STRAIN`)
     seed_weight : float >= 0   μ of the warm-started stripe solve (:data:`SEED_WEIGHT`)
+    max_fold_height : float >= 0   c of the bound a ≤ c·λ (:data:`MAX_FOLD_HEIGHT`; 0: none)
+    curvature_fraction : float >= 0   ρ of a ≤ ρ/κ (0: no curvature bound)
 
     Notes
     -----
@@ -151,7 +162,8 @@ class DeformationKeyframer:
     """
 
     def __init__(self, V0, F, *, smoothing=SMOOTHING, critical_strain=CRITICAL_STRAIN,
-                 seed_weight=SEED_WEIGHT):
+                 seed_weight=SEED_WEIGHT, max_fold_height=MAX_FOLD_HEIGHT,
+                 curvature_fraction=0.5):
         self.mesh = TriMesh(V0, F)
         if not np.isfinite(smoothing) or smoothing < 0:
             raise CWFError(f"smoothing: expected a number >= 0, got {smoothing}")
@@ -162,6 +174,12 @@ class DeformationKeyframer:
         self.smoothing = float(smoothing)
         self.critical_strain = float(critical_strain)
         self.seed_weight = float(seed_weight)
+        for name, v in (("max_fold_height", max_fold_height),
+                        ("curvature_fraction", curvature_fraction)):
+            if isinstance(v, bool) or not np.isfinite(v) or v < 0:
+                raise CWFError(f"{name}: expected a number >= 0 (0: no bound), got {v!r}")
+        self.max_fold_height = float(max_fold_height)
+        self.curvature_fraction = float(curvature_fraction)
         self._frames = rest_frames(self.mesh.V, self.mesh.F)
         self.connection = VertexConnection(self.mesh)
         self.stripes = StripeSolver(self.mesh)
@@ -191,10 +209,12 @@ class DeformationKeyframer:
         scale = _per_vertex(wavelength_scale, n, "wavelength_scale", 0.0, True)
         lam_v = lam if scale is None else lam * scale
         st = self.strain(V)
-        comp = st.compression
+        collapsed = collapsed_faces(mesh.V, np.asarray(V, np.float64), F)
+        comp = np.where(collapsed, 0.0, st.compression)    # a collapsed face has no direction
         if comp.max() <= self.critical_strain:
             z3 = np.zeros((n, 3))
-            return CompressionField(z3, np.ones(n), np.zeros(n), z3, np.zeros(mesh.n_edges), st)
+            return CompressionField(z3, np.ones(n), np.zeros(n), z3, np.zeros(mesh.n_edges), st,
+                                    collapsed)
         # face directions squared, in each corner's vertex frame, weighted by
         # A_f (1 − s₁)₊ · min(1, (s₂ − s₁)/δ): an isotropic compression has no direction
         aniso = np.minimum((st.stretch[:, 1] - st.stretch[:, 0]) / ANISOTROPY, 1.0)
@@ -223,12 +243,12 @@ class DeformationKeyframer:
         d = sign[:, None] * conn.vectors(phi)
         alpha = conn.agreement(phi, sign, We)
         conf = np.minimum(coh / CONFIDENCE, 1.0) * np.clip(2.0 * alpha - 1.0, 0.0, 1.0)
-        sv = self._stretch_along(st, d)
+        sv = self._stretch_along(st, d, collapsed)
         K = (2 * np.pi * sv / lam_v)[:, None] * d
         omega = omega_from_vectors(mesh, K)
-        return CompressionField(d, sv, conf, K, omega, st)
+        return CompressionField(d, sv, conf, K, omega, st, collapsed)
 
-    def _stretch_along(self, st, d):
+    def _stretch_along(self, st, d, collapsed=None):
         """s_v = √(Σ_f A_f d̂_fᵀ C_f d̂_f / Σ_f A_f), d̂_f = d_v carried into face f's plane
         (normalised projection), C_f as the tangent tensor T C Tᵀ."""
         mesh = self.mesh
@@ -240,24 +260,43 @@ class DeformationKeyframer:
         dp = dp / np.where(nrm > 0, nrm, 1.0)[:, None]
         Ct = np.repeat(st.tensor3(), 3, axis=0)
         val = np.einsum("ka,kab,kb->k", dp, Ct, dp)
-        w = np.repeat(mesh.face_areas, 3)
-        s2 = np.bincount(F.ravel(), w * val, n) / np.bincount(F.ravel(), w, n)
+        fa = mesh.face_areas if collapsed is None else np.where(collapsed, 0.0, mesh.face_areas)
+        w = np.repeat(fa, 3)
+        den = np.bincount(F.ravel(), w, n)
+        s2 = np.where(den > 0, np.bincount(F.ravel(), w * val, n) / np.where(den > 0, den, 1.0),
+                      1.0)                       # every face collapsed: no stretch data
         return np.sqrt(np.maximum(s2, 0.0))
 
     # ----------------------------------------------------------------- keyframe
     def amplitude(self, fld, wavelength, *, wavelength_scale=None, mask=None,
-                  amplitude_mode="length", amplitude=None):
-        """Step 4: (n,) amplitude of a :class:`CompressionField`, scene units
-        (:func:`core.wrinkle_amplitude.wrinkle_amplitude` of its stretch) × confidence ×
-        ``mask``."""
-        n = self.mesh.n_vertices
+                  amplitude_mode="length", amplitude=None, positions=None):
+        """Step 4: the bounded amplitude of a :class:`CompressionField`.
+
+        :func:`core.wrinkle_amplitude.wrinkle_amplitude` of its stretch (compression
+        saturated, :func:`core.amplitude_bound.saturate_stretch`) × confidence × ``mask``,
+        0 at the vertices of collapsed faces, then :func:`core.amplitude_bound.bound_amplitude`
+        with λ_v and the curvature of ``positions`` (n, 3) (None: the rest mesh).
+
+        Returns
+        -------
+        BoundedAmplitude (amp (n,) scene units, cap (n,), limited (n,) bool)
+        """
+        mesh = self.mesh
+        n = mesh.n_vertices
         lam = _positive(wavelength, "wavelength")
         scale = _per_vertex(wavelength_scale, n, "wavelength_scale", 0.0, True)
         m = _per_vertex(mask, n, "mask", 0.0, False, 1.0)
-        a = wrinkle_amplitude(fld.stretch, lam if scale is None else lam * scale,
-                              amplitude_mode, amplitude, self.critical_strain)
+        lam_v = lam if scale is None else lam * scale
+        a = wrinkle_amplitude(saturate_stretch(fld.stretch), lam_v, amplitude_mode, amplitude,
+                              self.critical_strain)
         a = a * fld.confidence
-        return a if m is None else a * m
+        if m is not None:
+            a = a * m
+        if fld.collapsed is not None and fld.collapsed.any():
+            a[np.unique(mesh.F[fld.collapsed])] = 0.0
+        return bound_amplitude(mesh, a, fld.omega, wavelength=lam_v, positions=positions,
+                               max_fold_height=self.max_fold_height,
+                               curvature_fraction=self.curvature_fraction)
 
     def keyframe(self, V, wavelength, *, frame=0, wavelength_scale=None, mask=None,
                  amplitude_mode="length", amplitude=None, previous=None):
@@ -272,17 +311,20 @@ class DeformationKeyframer:
         mask : (n,) float in [0, 1] or None   per-vertex factor on the amplitude
         amplitude_mode : "length" | "constant"
         amplitude : float >= 0 or None   the constant amplitude, or the cap of "length"
-        previous : core.cwf.Keyframe or CWF (omega (e,), amp (n,), z (n,) unit) or None   the previous
-            generated keyframe, to seed the orientation and the phase
+        previous : core.cwf.Keyframe or CWF (omega (e,), amp (n,), z (n,) unit) or None
+            the previous generated keyframe, to seed the orientation and the phase
 
         Returns
         -------
-        DeformationKeyframe(frame, CWF(omega (e,), amp (n,), z (n,) unit), field)
+        DeformationKeyframe(frame, CWF(omega (e,), amp (n,), z (n,) unit), field, bound).
+        Nothing compressed: a = 0 and the previous keyframe's ω and z̃ (a zero keyframe).
         """
         mesh = self.mesh
+        V = validate_positions(V, mesh.n_vertices, "V")
         fld = self.fields(V, wavelength, wavelength_scale)
-        amp = self.amplitude(fld, wavelength, wavelength_scale=wavelength_scale, mask=mask,
-                             amplitude_mode=amplitude_mode, amplitude=amplitude)
+        bnd = self.amplitude(fld, wavelength, wavelength_scale=wavelength_scale, mask=mask,
+                             amplitude_mode=amplitude_mode, amplitude=amplitude, positions=V)
+        amp = bnd.amp
         prev = None
         if previous is not None:
             try:
@@ -294,107 +336,45 @@ class DeformationKeyframer:
                 raise CWFError(f"previous: expected a keyframe with omega, amp and z, got "
                                f"{type(previous).__name__}") from None
         omega = fld.omega
-        if not np.any(omega):
+        if not np.any(omega) or not np.any(amp):
+            amp = np.zeros_like(amp)
             if prev is not None:                   # nothing compressed: keep the pattern
-                return DeformationKeyframe(int(frame), CWF(prev[0].copy(), amp, prev[2].copy()), fld)
-            return DeformationKeyframe(
-                int(frame), CWF(omega, amp, np.ones(mesh.n_vertices, np.complex128)), fld)
-        if prev is not None:
-            w = mesh.edge_areas * (0.5 * (prev[1][mesh.E].sum(1) + amp[mesh.E].sum(1)) + 1e-12)
-            if np.sum(w * omega * prev[0]) < 0:
-                omega = -omega
-                fld = CompressionField(-fld.direction, fld.stretch, fld.confidence,
-                                       -fld.wave_vector, omega, fld.strain)
-        if prev is None:
+                c = CWF(prev[0].copy(), amp, prev[2].copy())
+            else:
+                c = CWF(omega, amp, np.ones(mesh.n_vertices, np.complex128))
+            return DeformationKeyframe(int(frame), c, fld, bnd)
+        if prev is None or not np.any(prev[2]):
             z = self.phase(omega)
         else:
-            top = max(prev[1].max(), amp.max())
-            overlap = np.sqrt(prev[1] * amp) / top if top > 0 else np.zeros_like(amp)
-            z = self.phase(omega, prev[2], overlap + _SEAM_FLOOR)
-
-        return DeformationKeyframe(int(frame), CWF(omega, amp, z), fld)
+            z = self.phase(omega, prev[2])
+            omega, z, d, flip, _ = align_to_previous(mesh, omega, z, amp, prev,
+                                                     direction=fld.direction)
+            if flip.any():
+                K = np.where(flip[:, None], -fld.wave_vector, fld.wave_vector)
+                fld = CompressionField(d, fld.stretch, fld.confidence, K, omega, fld.strain,
+                                       fld.collapsed)
+        return DeformationKeyframe(int(frame), CWF(omega, amp, z), fld, bnd)
 
     def phase(self, omega, z_previous=None, weight=None):
-        """Step 5: unit z̃ (n,) for ω.
+        """Step 5: unit z̃ (n,) for ω, before the per-patch alignment.
 
         Without a previous z̃ (or an all-zero one): e^{i arg x}, x the Knöppel eigenvector.
-        With one: the warm-started solve (A + μW) z = μ W z̃_prev, W = diag(A_v w_v), then
-        rotated by the global phase that best matches z̃_prev under W (μ = 0: the
-        eigenvector so rotated). ``weight`` (n,) >= 0 is w_v (None: 1), e.g. the amplitude
-        overlap of the two keyframes, so the phase is matched where wrinkles are visible.
+        With one: the eigen-solve started from z̃_prev (μ = 0), or the warm-started solve
+        (A + μW) z = μ W z̃_prev, W = diag(A_v w_v) (``weight`` (n,) >= 0 is w_v, None: 1).
         """
         mesh = self.mesh
         if z_previous is None or not np.any(z_previous):
             return np.exp(1j * np.angle(self.stripes.eigenvector(omega)))
         zp = np.asarray(z_previous, dtype=np.complex128)
-        wv = mesh.vertex_areas * (1.0 if weight is None else np.asarray(weight, np.float64))
+        A = self.stripes.matrix(omega)
         if self.seed_weight == 0:
-            x = self.stripes.eigenvector(omega)
+            x, _ = smallest_per_component(A, self.stripes.mass, zp)
         else:
+            wv = mesh.vertex_areas * (1.0 if weight is None else np.asarray(weight, np.float64))
             Mw = self.seed_weight * wv
-            x = solve_hermitian(self.stripes.matrix(omega) + sp.diags(Mw.astype(np.complex128)),
-                                Mw * zp)
-        x = np.exp(1j * np.angle(x))
-        rot = np.vdot(x, wv * zp)
-        return x * np.exp(1j * np.angle(rot)) if rot != 0 else x
+            x = solve_hermitian(A + sp.diags(Mw.astype(np.complex128)), Mw * zp)
+        return np.exp(1j * np.angle(x))
 
 
-def keyframe_from_deformation(V0, F, V, wavelength, *, previous=None, frame=0,
-                              wavelength_scale=None, mask=None, amplitude_mode="length",
-                              amplitude=None, **options):
-    """One-off form of :meth:`DeformationKeyframer.keyframe` (``options``: smoothing,
-    critical_strain, seed_weight)."""
-    return DeformationKeyframer(V0, F, **options).keyframe(
-        V, wavelength, frame=frame, wavelength_scale=wavelength_scale, mask=mask,
-        amplitude_mode=amplitude_mode, amplitude=amplitude, previous=previous)
-
-
-def keyframes_from_deformation(V0, F, frames, positions, wavelength, *, wavelength_scale=None,
-                               mask=None, amplitude_mode="length", amplitude=None,
-                               previous=None, progress=None, should_cancel=None, **options):
-    """Keyframes at the given frames, each seeded from the one before (the API of
-    ``keyframes_from_deformation`` in the add-on).
-
-    Parameters
-    ----------
-    V0 : (n, 3) float, F : (m, 3) int   rest mesh
-    frames : (K,) int   strictly increasing frame numbers
-    positions : (K, n, 3) float or sequence of (n, 3)   deformed positions per frame
-    wavelength, wavelength_scale, mask, amplitude_mode, amplitude : as
-        :meth:`DeformationKeyframer.keyframe`
-    previous : keyframe-like or None   seed of the first generated keyframe (e.g. the
-        existing keyframe before ``frames[0]``)
-    progress : callable(fraction, message) or None;  should_cancel : callable() -> bool
-        (True raises :class:`core.errors.Cancelled`, nothing is returned)
-    options : smoothing, critical_strain, seed_weight
-
-    Returns
-    -------
-    list of DeformationKeyframe (core.cwf.Keyframe), ready for
-    :func:`core.interpolation.interpolate_keyframes`.
-    """
-    fr = np.asarray(frames)
-    if fr.ndim != 1 or fr.size == 0 or fr.dtype.kind not in "iu":
-        raise CWFError(f"frames: expected a non-empty 1D array of integers, got shape "
-                       f"{fr.shape} dtype {fr.dtype}")
-    bad = np.flatnonzero(np.diff(fr) <= 0)
-    if bad.size:
-        raise CWFError(f"frames: expected strictly increasing frames, got {fr[bad[0]]} then "
-                       f"{fr[bad[0] + 1]} (index {bad[0] + 1})")
-    if len(positions) != fr.size:
-        raise CWFError(f"positions: expected {fr.size} frames of positions, got {len(positions)}")
-    maker = DeformationKeyframer(V0, F, **options)
-    n = maker.mesh.n_vertices
-    out = []
-    for i, f in enumerate(fr):
-        if should_cancel is not None and should_cancel():
-            raise Cancelled("keyframes from deformation cancelled")
-        V = validate_positions(positions[i], n, f"positions[{i}]")
-        kf = maker.keyframe(V, wavelength, frame=int(f), wavelength_scale=wavelength_scale,
-                            mask=mask, amplitude_mode=amplitude_mode, amplitude=amplitude,
-                            previous=previous)
-        out.append(kf)
-        previous = kf
-        if progress is not None:
-            progress((i + 1) / fr.size, f"keyframe from deformation at frame {int(f)}")
-    return out
+from .deformation_sequence import (keyframe_from_deformation,  # noqa: E402
+                                   keyframes_from_deformation)

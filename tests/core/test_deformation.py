@@ -10,11 +10,19 @@ from core.fields import vectors_from_omega
 from core.interpolation import interpolate_keyframes
 from core.mesh import TriMesh
 from core.subdivision import Upsampler
+from core.amplitude_bound import saturate_stretch, soft_min
 from core.wrinkle_amplitude import length_preserving_amplitude
 
 from .fixtures import cylinder, flat_grid
 
 LAM = 0.25
+
+
+def _bounded(stretch, lam=LAM, eps=1e-3, c=0.2):
+    """The default amplitude of a uniform stretch on a flat mesh: the length-preserving
+    amplitude of the saturated stretch, soft-bounded by c·λ (no curvature on a plane)."""
+    a = length_preserving_amplitude(saturate_stretch(np.array([stretch])), lam, eps)[0]
+    return float(soft_min(a, c * lam))
 
 
 @pytest.fixture(scope="module")
@@ -53,13 +61,16 @@ def _rotation(seed):
 def test_uniform_compression_along_x(rectangle, critical_strain):
     V0, F, _ = rectangle
     V = V0 * [0.9, 1.0, 1.0]
-    kf = DeformationKeyframer(V0, F, critical_strain=critical_strain).keyframe(V, LAM)
+    kf = DeformationKeyframer(V0, F, critical_strain=critical_strain,
+                              max_fold_height=0.0).keyframe(V, LAM)
     K = vectors_from_omega(TriMesh(V, F), kf.omega)               # on the deformed surface
     k = np.linalg.norm(K, axis=1)
     angle = np.degrees(np.arccos(np.minimum(np.abs(K[:, 0]) / k, 1.0)))
     assert angle.max() < 2.0
     np.testing.assert_allclose(2 * np.pi / k, LAM, rtol=1e-2)
-    exact = length_preserving_amplitude(np.array([0.9]), LAM)[0]  # ℓ(a) = λ / 0.9
+    # ℓ(a) = λ / s of the saturated s = 1 − ½ tanh(0.2) (bound off)
+    exact = length_preserving_amplitude(saturate_stretch(np.array([0.9])), LAM,
+                                        critical_strain)[0]
     np.testing.assert_allclose(kf.amp, exact, rtol=2e-2)
     assert np.all(kf.field.confidence == 1.0)
     # z̃ is the stripe pattern of ω: unit modulus, phase increments ≈ ω
@@ -84,7 +95,7 @@ def test_isotropic_compression_wrinkles_along_the_neighbours_direction(rectangle
     """Both stretches 0.9: no direction of its own; with nothing else it takes the smoothest
     line field (coherent, full amplitude); beside an x-compression it takes x."""
     V0, F, maker = rectangle
-    exact = length_preserving_amplitude(np.array([0.9]), LAM, 1e-3)[0]
+    exact = _bounded(0.9)
     kf = maker.keyframe(V0 * [0.9, 0.9, 1.0], LAM)
     np.testing.assert_allclose(kf.amp, exact, rtol=1e-9)
     np.testing.assert_allclose(np.linalg.norm(kf.field.wave_vector, axis=1),
@@ -103,8 +114,7 @@ def test_disconnected_pieces_are_oriented_separately():
     F = np.vstack([F1, F1 + len(V1)])
     kf = keyframe_from_deformation(V0, F, V0 * [0.9, 1.0, 1.0], LAM)
     assert np.all(kf.field.confidence == 1.0)
-    exact = length_preserving_amplitude(np.array([0.9]), LAM, 1e-3)[0]
-    np.testing.assert_allclose(kf.amp, exact, rtol=2e-2)
+    np.testing.assert_allclose(kf.amp, _bounded(0.9), rtol=2e-2)
 
 
 @pytest.mark.parametrize("mode", ["length", "constant"])
@@ -122,12 +132,13 @@ def test_constant_amplitude_masked_by_compression(rectangle):
     V[:, 0] = np.where(V0[:, 0] < 1.0, 0.9 * V0[:, 0], 0.9 + 1.1 * (V0[:, 0] - 1.0))
     kf = maker.keyframe(V, LAM, amplitude_mode="constant", amplitude=0.02)
     left, right = V0[:, 0] < 0.7, V0[:, 0] > 1.3
-    np.testing.assert_allclose(kf.amp[left], 0.02, rtol=1e-12)
+    np.testing.assert_allclose(kf.amp[left], soft_min(0.02, 0.2 * LAM), rtol=1e-12)
     assert np.all(kf.amp[right] == 0.0)
 
 
 def test_wavelength_scale_and_mask(rectangle):
-    V0, F, maker = rectangle
+    V0, F, _ = rectangle
+    maker = DeformationKeyframer(V0, F, max_fold_height=0.0)      # linear in λ and the mask
     V = V0 * [0.9, 1.0, 1.0]
     scale = np.where(V0[:, 1] < 1.0, 1.0, 2.0)
     mask = np.clip(V0[:, 0] / 2.0, 0.0, 1.0)
