@@ -63,7 +63,8 @@ from .wrinkle_amplitude import AMPLITUDE_MODES, wrinkle_amplitude
 __all__ = ["DeformationKeyframer", "DeformationKeyframe", "CompressionField",
            "keyframe_from_deformation", "keyframes_from_deformation", "AMPLITUDE_MODES",
            "ANISOTROPY", "CRITICAL_STRAIN", "SEED_WEIGHT", "SMOOTHING", "CONFIDENCE",
-           "MAX_FOLD_HEIGHT"]
+           "MAX_FOLD_HEIGHT", "adaptive_frames", "bound_report", "check_storable",
+           "check_deformation_budget"]
 
 CRITICAL_STRAIN = 1e-3
 """Default ε_c: compression (1 − s) taken up in plane before wrinkles form."""
@@ -376,5 +377,7 @@ class DeformationKeyframer:
         return np.exp(1j * np.angle(x))
 
 
-from .deformation_sequence import (keyframe_from_deformation,  # noqa: E402
-                                   keyframes_from_deformation)
+from .deformation_sequence import (adaptive_frames, bound_report,  # noqa: E402
+                                   keyframe_from_deformation, keyframes_from_deformation)
+from .keyframe_checks import check_storable  # noqa: E402
+from .keyframe_placement import check_deformation_budget  # noqa: E402

@@ -17,7 +17,9 @@ nothing:
 
 1. :func:`gather` (main thread): rest mesh, the evaluated positions at the sampled frames
    (current frame restored), vertex-group factors, the seed keyframe before the range;
-2. :func:`compute` (any thread, numpy only): :func:`core.deformation.keyframes_from_deformation`;
+2. :func:`compute` (any thread, numpy only): the keyframe frames placed where the strain
+   changes (``adaptive``: every frame is sampled, ``step`` is the largest gap), then
+   :func:`core.deformation.keyframes_from_deformation`;
 3. :func:`apply` (main thread): validates every result first, then replaces only the
    DEFORMATION keyframes inside each run's range; keyframes of other kinds are kept (a
    sampled frame that holds one is skipped), markers are synced.
@@ -30,6 +32,9 @@ import numpy as np
 
 from . import _core, bridge, storage
 from .markers import scene_or_context, sync_markers
+
+MAX_FOLD_HEIGHT = _core.deformation.MAX_FOLD_HEIGHT
+"""Default largest fold height, × the wavelength (:mod:`core.amplitude_bound`)."""
 
 KIND = 'DEFORMATION'
 SETTINGS_KEY = "_deformation"
@@ -50,6 +55,10 @@ class DeformationSettings:
     wavelength_factor : float > 0  f of the wavelength mode
     amplitude_mode : 'LENGTH' (length-preserving, :mod:`core.wrinkle_amplitude`) | 'CONSTANT'
     amplitude : float >= 0         the constant amplitude; the cap of 'LENGTH' (0: none)
+    max_fold_height : float >= 0   the largest fold, × the wavelength, applied smoothly
+                                   (:mod:`core.amplitude_bound`; 0: unbounded)
+    adaptive : bool                keyframes where the strain changes (``step`` the largest
+                                   gap) instead of every ``step`` frames
     """
     frame_start: int
     frame_end: int
@@ -60,6 +69,8 @@ class DeformationSettings:
     wavelength_factor: float = 2.0
     amplitude_mode: str = 'LENGTH'
     amplitude: float = 0.0
+    max_fold_height: float = MAX_FOLD_HEIGHT
+    adaptive: bool = True
 
     def __post_init__(self):
         for name in ("frame_start", "frame_end", "step"):
@@ -72,13 +83,18 @@ class DeformationSettings:
         if self.step < 1:
             raise _core.CWFError(f"step: expected an integer >= 1, got {self.step}")
         for name, lo_open in (("wavelength", True), ("wavelength_factor", True),
-                              ("amplitude", False)):
+                              ("amplitude", False), ("max_fold_height", False)):
             v = getattr(self, name)
             ok = isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool) \
                 and np.isfinite(v) and (v > 0 if lo_open else v >= 0)
             if not ok:
                 raise _core.CWFError(f"{name}: expected a finite number {'>' if lo_open else '>='}"
                                      f" 0, got {v!r}")
+        if self.amplitude > _core.io.MAX_AMPLITUDE:
+            raise _core.CWFError(f"amplitude: {self.amplitude:.3g} is more than the largest "
+                                 f"amplitude a keyframe can store ({_core.io.MAX_AMPLITUDE:g})")
+        if not isinstance(self.adaptive, (bool, np.bool_)):
+            raise _core.CWFError(f"adaptive: expected True or False, got {self.adaptive!r}")
         if self.vertex_group_mode not in VERTEX_GROUP_MODES:
             raise _core.CWFError(f"vertex_group_mode: expected one of "
                                  f"{', '.join(VERTEX_GROUP_MODES)}, got {self.vertex_group_mode!r}")
@@ -89,9 +105,16 @@ class DeformationSettings:
             raise _core.CWFError(f"amplitude: expected > 0 for amplitude_mode 'CONSTANT', "
                                  f"got {self.amplitude!r}")
 
+    def n_sampled(self):
+        """Number of frames :meth:`frames` returns (computed without allocating them)."""
+        span = self.frame_end - self.frame_start
+        return span + 1 if self.adaptive else span // self.step + 1 + (span % self.step > 0)
+
     def frames(self):
-        """(k,) int64 sampled frames: frame_start, frame_start + step, …, and frame_end."""
-        fr = np.arange(self.frame_start, self.frame_end + 1, self.step, dtype=np.int64)
+        """(k,) int64 sampled frames: every frame of the range (adaptive), or frame_start,
+        frame_start + step, …, and frame_end."""
+        fr = np.arange(self.frame_start, self.frame_end + 1, 1 if self.adaptive else self.step,
+                       dtype=np.int64)
         return fr if fr[-1] == self.frame_end else np.append(fr, np.int64(self.frame_end))
 
     def as_dict(self):
@@ -100,8 +123,13 @@ class DeformationSettings:
     @classmethod
     def from_dict(cls, d):
         names = cls.__dataclass_fields__
-        return cls(**{k: (str(v) if isinstance(v, str) else v.item() if hasattr(v, "item")
-                          else v) for k, v in dict(d).items() if k in names})
+        kw = {k: (str(v) if isinstance(v, str) else v.item() if hasattr(v, "item") else v)
+              for k, v in dict(d).items() if k in names}
+        if "adaptive" in kw:                 # ID properties store booleans as integers
+            kw["adaptive"] = bool(kw["adaptive"])
+        else:                                # a run stored before the option: every step
+            kw["adaptive"] = False
+        return cls(**kw)
 
 
 def vertex_group_factors(weights, mode, factor):
@@ -119,7 +147,8 @@ def vertex_group_factors(weights, mode, factor):
 
 def resolve_settings(obj, scene, frame_start=None, frame_end=None, step=5, wavelength=None,
                      vertex_group="", vertex_group_mode='AMPLITUDE', wavelength_factor=2.0,
-                     amplitude_mode='LENGTH', amplitude=None):
+                     amplitude_mode='LENGTH', amplitude=None, max_fold_height=MAX_FOLD_HEIGHT,
+                     adaptive=True):
     """:class:`DeformationSettings` with the defaults filled in: frames None (or < 0 from
     the operator) → the scene's range; wavelength None/0 → ``obj.cwf.wavelength``;
     amplitude None → ``obj.cwf.amplitude`` for 'CONSTANT', no cap for 'LENGTH'; amplitude
@@ -136,7 +165,7 @@ def resolve_settings(obj, scene, frame_start=None, frame_end=None, step=5, wavel
                              f"'{vertex_group}'")
     return DeformationSettings(fs, fe, int(step), lam, str(vertex_group or ""),
                                str(vertex_group_mode).upper(), wavelength_factor, mode,
-                               amplitude)
+                               amplitude, max_fold_height, bool(adaptive))
 
 
 # ---------------------------------------------------------------- step 1: gather
@@ -190,6 +219,9 @@ def gather(obj, settings, scene=None, mesh=None, **core_options):
     scene = scene_or_context(scene)
     storage.settings(obj)
     mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
+    k = settings.n_sampled()
+    _core.deformation.check_deformation_budget(
+        mesh.n_vertices, mesh.n_faces, k, k)         # before anything is sampled
     frames = settings.frames()
     weights = None
     if settings.vertex_group:
@@ -217,13 +249,21 @@ def compute(inputs, progress=None, should_cancel=None):
 
         def sub(f, msg="", offset=offset, k=inp.frames.size):
             progress((offset + f * k) / total, msg)
+        options = dict(inp.core_options)
+        options.setdefault("max_fold_height", st.max_fold_height)
+        frames, positions = inp.frames, inp.positions
+        if st.adaptive and frames.size > 2:
+            idx = _core.deformation.adaptive_frames(
+                inp.V0, inp.F, frames, positions, st.step, should_cancel=should_cancel,
+                critical_strain=options.get("critical_strain", 1e-3),
+                max_fold_height=options["max_fold_height"])
+            frames, positions = frames[idx], positions[idx]
         out.append(_core.deformation.keyframes_from_deformation(
-            inp.V0, inp.F, inp.frames, inp.positions, st.wavelength,
+            inp.V0, inp.F, frames, positions, st.wavelength,
             wavelength_scale=inp.wavelength_scale, mask=inp.mask,
             amplitude_mode=st.amplitude_mode.lower(),
             amplitude=st.amplitude if st.amplitude > 0 else None,
-            previous=inp.previous, progress=sub, should_cancel=should_cancel,
-            **inp.core_options))
+            previous=inp.previous, progress=sub, should_cancel=should_cancel, **options))
         done += inp.frames.size
     return out
 
@@ -232,10 +272,14 @@ def compute(inputs, progress=None, should_cancel=None):
 @dataclass
 class Applied:
     """What :func:`apply` changed: frames written (new or replaced), frames of earlier
-    DEFORMATION keyframes removed, sampled frames skipped (another kind's keyframe there)."""
+    DEFORMATION keyframes removed, sampled frames skipped (another kind's keyframe there);
+    ``bounded``: (frame, vertices) where the fold-height bound took effect; ``zero``:
+    frames written without wrinkles (nothing compressed)."""
     written: list = field(default_factory=list)
     removed: list = field(default_factory=list)
     skipped: list = field(default_factory=list)
+    bounded: list = field(default_factory=list)
+    zero: list = field(default_factory=list)
 
 
 def apply(obj, inputs, results, scene=None):
@@ -254,6 +298,9 @@ def apply(obj, inputs, results, scene=None):
                 "generated; run again")
         checked.append([(int(k.frame), CWF(*_core.cwf.validate_cwf(mesh, k.omega, k.amp, k.z)))
                         for k in kfs])
+        for k in kfs:                       # the stored ranges, as on reading back
+            _core.deformation.check_storable(k.cwf, int(k.frame))
+    bounded = {f: n for kfs in results for f, n in _core.deformation.bound_report(kfs)}
     active_uid = s.keyframes[s.active_keyframe].uid \
         if 0 <= s.active_keyframe < len(s.keyframes) else None
     done = Applied()
@@ -274,6 +321,10 @@ def apply(obj, inputs, results, scene=None):
             i = storage.add_keyframe(obj, f, c, kind=KIND, mesh=mesh)
             s.keyframes[i][SETTINGS_KEY] = st.as_dict()
             done.written.append(f)
+            if f in bounded:
+                done.bounded.append((f, bounded[f]))
+            if not np.any(c.amp):
+                done.zero.append(f)
     if active_uid is not None:
         s.active_keyframe = next((i for i, k in enumerate(s.keyframes) if k.uid == active_uid),
                                  min(s.active_keyframe, max(len(s.keyframes) - 1, 0)))
@@ -308,15 +359,19 @@ def run(obj, runs, scene=None, progress=None, should_cancel=None, **core_options
 def keyframes_from_deformation(obj, frame_start=None, frame_end=None, step=5, wavelength=None,
                                vertex_group="", amplitude_mode='LENGTH', amplitude=None, *,
                                vertex_group_mode='AMPLITUDE', wavelength_factor=2.0,
+                               max_fold_height=MAX_FOLD_HEIGHT, adaptive=True,
                                scene=None, progress=None, should_cancel=None, **core_options):
-    """Generate DEFORMATION keyframes every ``step`` frames of [frame_start, frame_end]
-    from the evaluated base against its rest shape (issue 15); see
+    """Generate DEFORMATION keyframes in [frame_start, frame_end] from the evaluated base
+    against its rest shape: where the strain changes, at most ``step`` frames apart
+    (``adaptive``), or every ``step`` frames; folds at most ``max_fold_height`` × the
+    wavelength high (smoothly; 0: unbounded); see
     :func:`resolve_settings` for the defaults and :class:`DeformationSettings` for the
     parameters. Replaces only the DEFORMATION keyframes in the range; a failure or a
     cancel changes nothing. Returns :class:`Applied`."""
     scene = scene_or_context(scene)
     st = resolve_settings(obj, scene, frame_start, frame_end, step, wavelength, vertex_group,
-                          vertex_group_mode, wavelength_factor, amplitude_mode, amplitude)
+                          vertex_group_mode, wavelength_factor, amplitude_mode, amplitude,
+                          max_fold_height, adaptive)
     return run(obj, [st], scene, progress, should_cancel, **core_options)
 
 

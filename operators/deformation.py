@@ -7,7 +7,7 @@ cancels. Scripts (``execute``) and the bpy module run synchronously. Either way 
 keyframes are written only after the whole job succeeded.
 """
 import bpy
-from bpy.props import EnumProperty, FloatProperty, IntProperty, StringProperty
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
 
 from ..cwf_addon import _core, deformation
 from ._base import CWFObjectOperator, ModalJob
@@ -22,10 +22,25 @@ VERTEX_GROUP_MODES = (
     ('BOTH', "Both", "The weights mask the amplitude and scale the wavelength"))
 
 
+def _frames_text(frames):
+    """'3, 5, 9' or '3 … 40 (12 frames)' for a long list."""
+    frames = sorted(frames)
+    if len(frames) <= 6:
+        return ", ".join(map(str, frames))
+    return f"{frames[0]} … {frames[-1]} ({len(frames)} frames)"
+
+
 def _report(applied):
     msg = f"{len(applied.written)} deformation keyframes"
     if applied.removed:
         msg += f", {len(applied.removed)} old ones removed"
+    if applied.zero:
+        msg += f"; no wrinkles (nothing compressed) at frames {_frames_text(applied.zero)}"
+    if applied.bounded:
+        most = max(applied.bounded, key=lambda fn: fn[1])
+        msg += (f"; Max Fold Height lowered the folds at frames "
+                f"{_frames_text([f for f, _ in applied.bounded])} (up to {most[1]} vertices, "
+                f"frame {most[0]})")
     if applied.skipped:
         msg += f"; frames {', '.join(map(str, applied.skipped))} kept their own keyframes"
     return msg
@@ -65,7 +80,12 @@ class CWF_OT_keyframes_from_deformation(_DeformationJob, bpy.types.Operator):
     bl_label = "Keyframes from Deformation"
     frame_start: IntProperty(name="Start", default=-1, description="First frame (-1: scene start)")
     frame_end: IntProperty(name="End", default=-1, description="Last frame (-1: scene end)")
-    step: IntProperty(name="Step", default=5, min=1, description="Frames between keyframes")
+    step: IntProperty(name="Step", default=5, min=1,
+                      description="Frames between keyframes; with Follow the Strain, the "
+                                  "largest gap")
+    adaptive: BoolProperty(name="Follow the Strain", default=True,
+                           description="Keyframes where the deformation changes: denser "
+                                       "through fast changes (contact), sparser where still")
     wavelength: FloatProperty(name="Wavelength", default=0.0, min=0.0, subtype='DISTANCE',
                               description="On the deformed surface, scene units (0: the "
                                           "object's default)")
@@ -83,6 +103,11 @@ class CWF_OT_keyframes_from_deformation(_DeformationJob, bpy.types.Operator):
     amplitude: FloatProperty(name="Amplitude Value", default=0.0, min=0.0, subtype='DISTANCE',
                              description="Constant: the amplitude (0: the object's default); "
                                          "Keep Length: the cap (0: none)")
+    max_fold_height: FloatProperty(
+        name="Max Fold Height", default=deformation.MAX_FOLD_HEIGHT, min=0.0, soft_max=1.0,
+        description="The tallest fold, × the wavelength (0.2: folds at most a fifth of the "
+                    "wavelength high; also limited by how tightly the surface curves). "
+                    "Approached smoothly; 0: no limit")
 
     def runs(self, context, ob):
         sc = context.scene
@@ -90,13 +115,13 @@ class CWF_OT_keyframes_from_deformation(_DeformationJob, bpy.types.Operator):
             ob, sc, None if self.frame_start < 0 else self.frame_start,
             None if self.frame_end < 0 else self.frame_end, self.step, self.wavelength or None,
             self.vertex_group, self.vertex_group_mode, self.wavelength_factor,
-            self.amplitude_mode, self.amplitude or None)]
+            self.amplitude_mode, self.amplitude or None, self.max_fold_height, self.adaptive)]
 
     def draw(self, context):
         col = self.layout.column()
         col.use_property_split = True
-        for name in ("frame_start", "frame_end", "step", "wavelength", "amplitude_mode",
-                     "amplitude"):
+        for name in ("frame_start", "frame_end", "step", "adaptive", "wavelength",
+                     "amplitude_mode", "amplitude", "max_fold_height"):
             col.prop(self, name)
         col.prop_search(self, "vertex_group", context.object, "vertex_groups")
         col.prop(self, "vertex_group_mode")

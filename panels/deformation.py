@@ -23,8 +23,16 @@ class CWF_PT_deformation(bpy.types.Panel):
         n = sum(1 for k in s.keyframes if k.kind == deformation.KIND)
         layout.label(text=f"{n} generated keyframes" if n else "Wrinkles where the animated "
                      "base compresses", icon='MOD_SIMPLEDEFORM')
+        runs = deformation.stored_runs(context.object) if n else []
+        fold = runs[-1].max_fold_height if runs else deformation.MAX_FOLD_HEIGHT
+        col = layout.column(align=True)
+        col.label(text=(f"Max Fold Height: {fold:g} × wavelength" if fold > 0
+                        else "Max Fold Height: no limit"), icon='MOD_WAVE')
         row = layout.row(align=True)
-        row.operator("cwf.keyframes_from_deformation", text="Generate", icon='ANIM')
+        op = row.operator("cwf.keyframes_from_deformation", text="Generate", icon='ANIM')
+        op.max_fold_height = fold
+        if runs:
+            op.adaptive = runs[-1].adaptive
         row.operator("cwf.keyframes_regenerate", text="Regenerate", icon='FILE_REFRESH')
 
 

@@ -74,6 +74,14 @@ def _lattice_squash(ob, factor):
     return cage
 
 
+def _bounded(ext, stretch, lam=LAM):
+    """The default amplitude of a uniform stretch of a flat mesh (core.amplitude_bound)."""
+    b = ext.core.amplitude_bound
+    a = ext.core.wrinkle_amplitude.length_preserving_amplitude(
+        b.saturate_stretch(np.array([stretch])), lam, ext.core.deformation.CRITICAL_STRAIN)
+    return float(b.soft_min(a, b.MAX_FOLD_HEIGHT * lam)[0])
+
+
 def _kf(ext, ob, frame):
     api = ext.cwf_addon.api
     return api.get_keyframe(ob, api.find_keyframe(ob, frame))
@@ -97,9 +105,7 @@ def test_uniform_compression_gives_the_analytic_keyframe(ext, how):
     k = np.linalg.norm(K, axis=1)
     assert np.degrees(np.arccos(np.minimum(np.abs(K[:, 0]) / k, 1.0))).max() < 2.0
     np.testing.assert_allclose(2 * np.pi / k, LAM, rtol=1e-2)
-    exact = ext.core.wrinkle_amplitude.length_preserving_amplitude(
-        np.array([0.9]), LAM, ext.core.deformation.CRITICAL_STRAIN)[0]
-    np.testing.assert_allclose(c.amp, exact, rtol=2e-2)
+    np.testing.assert_allclose(c.amp, _bounded(ext, 0.9), rtol=2e-2)
     assert markers() == [(f"cwf:Rect:{ob.cwf.keyframes[0].uid}", 11)]
 
 
@@ -116,7 +122,7 @@ def test_stretch_or_rigid_motion_gives_no_wrinkles(ext, how):
     assert np.abs(_evaluated(ext, ob, 11) - V).max() < 1e-5
     # frames 1 and 11 only: the shape key's blend halfway is no rigid motion
     ext.cwf_addon.api.keyframes_from_deformation(ob, 1, 11, 10, LAM, amplitude_mode='CONSTANT',
-                                                 amplitude=0.01)
+                                                 amplitude=0.01, adaptive=False)
     assert [f for f, _ in _keys(ob)] == [1, 11]
     for f in (1, 11):
         assert np.all(_kf(ext, ob, f).amp == 0.0)
@@ -212,7 +218,7 @@ def test_generated_keyframes_bake_without_jumps(ext):
         for kp in fc.keyframe_points:
             kp.interpolation = 'LINEAR'
     api = ext.cwf_addon.api
-    api.keyframes_from_deformation(ob, 1, 21, 5, 0.2)
+    api.keyframes_from_deformation(ob, 1, 21, 5, 0.2, adaptive=False)
     assert _keys(ob) == [(f, 'DEFORMATION') for f in (1, 6, 11, 16, 21)]
     _, res = api.bake_object(ob, frames=(1, 21), levels=1)
     D = res.amp.astype(np.float64) * np.cos(res.phase)
@@ -227,7 +233,7 @@ def test_edit_keyframe_after_a_deformation_keyframe_edits_it(ext):
     ob, V0, F = _rectangle(ext)
     _shape_key(ob, V0 * [0.9, 1.0, 1.0])
     api = ext.cwf_addon.api
-    api.keyframes_from_deformation(ob, 1, 11, 10, LAM)
+    api.keyframes_from_deformation(ob, 1, 11, 10, LAM, adaptive=False)
     ext.cwf_addon.bridge.set_vertex_group(ob, "Left", (V0[:, 0] < 1.0).astype(float))
     api.add_region(ob, "Left", 'ROTATE', math.pi / 2)
     api.add_keyframe(ob, 14, kind='EDIT')
@@ -251,7 +257,7 @@ def test_regenerate_follows_the_animation_and_keeps_other_keyframes(ext):
     mesh = ext.cwf_addon.bridge.mesh_to_trimesh(ob)
     api.add_keyframe(ob, 6, plane_wave(ext, mesh, (0, 9, 0)))          # the artist's
     api.add_keyframe(ob, 30, plane_wave(ext, mesh, (9, 0, 0)))
-    applied = api.keyframes_from_deformation(ob, 1, 11, 5, LAM)
+    applied = api.keyframes_from_deformation(ob, 1, 11, 5, LAM, adaptive=False)
     assert (applied.written, applied.skipped) == ([1, 11], [6])
     assert _keys(ob) == [(1, 'DEFORMATION'), (6, 'IMPORTED'), (11, 'DEFORMATION'),
                          (30, 'IMPORTED')]
@@ -262,16 +268,14 @@ def test_regenerate_follows_the_animation_and_keeps_other_keyframes(ext):
     applied = api.regenerate_deformation_keyframes(ob)
     assert applied.written == [1, 11] and applied.removed == []
     assert [k.uid for k in ob.cwf.keyframes] == uids and len(markers()) == 4
-    exact = ext.core.wrinkle_amplitude.length_preserving_amplitude(
-        np.array([0.8]), LAM, ext.core.deformation.CRITICAL_STRAIN)[0]
-    np.testing.assert_allclose(_kf(ext, ob, 11).amp, exact, rtol=2e-2)
+    np.testing.assert_allclose(_kf(ext, ob, 11).amp, _bounded(ext, 0.8), rtol=2e-2)
     for i, c in zip((1, 3), kept):
         got = st.read_arrays(ob.cwf.keyframes[i])
         assert np.array_equal(got.omega, c.omega) and np.array_equal(got.z, c.z)
     # a re-run with another step replaces only the DEFORMATION keyframes of its range
-    api.keyframes_from_deformation(ob, 1, 11, 2, LAM)
+    api.keyframes_from_deformation(ob, 1, 11, 2, LAM, adaptive=False)
     assert [f for f, k in _keys(ob) if k == 'DEFORMATION'] == [1, 3, 5, 7, 9, 11]
-    applied = api.keyframes_from_deformation(ob, 3, 11, 8, LAM)
+    applied = api.keyframes_from_deformation(ob, 3, 11, 8, LAM, adaptive=False)
     assert applied.written == [3, 11] and applied.removed == [5, 7, 9]
     assert [f for f, _ in _keys(ob)] == [1, 3, 6, 11, 30]
     assert sorted(f for _, f in markers()) == [1, 3, 6, 11, 30]
@@ -323,7 +327,10 @@ def test_vertex_group_masks_the_amplitude_or_scales_the_wavelength(ext):
         assert bpy.ops.cwf.keyframes_from_deformation(
             frame_start=11, frame_end=11, wavelength=LAM, vertex_group="W",
             amplitude_mode='CONSTANT', amplitude=0.01) == {'FINISHED'}
-    np.testing.assert_allclose(_kf(ext, ob, 11).amp, 0.01 * w, rtol=1e-6, atol=1e-12)
+    bound = ext.core.amplitude_bound
+    np.testing.assert_allclose(_kf(ext, ob, 11).amp,
+                               bound.soft_min(0.01 * w, bound.MAX_FOLD_HEIGHT * LAM),
+                               rtol=1e-6, atol=1e-12)
     api.keyframes_from_deformation(ob, 11, 11, 1, LAM, "W", vertex_group_mode='WAVELENGTH',
                                    wavelength_factor=2.0)
     Vd = _evaluated(ext, ob, 11)
@@ -339,7 +346,8 @@ def test_operators_panel_and_modal_job_pieces(ext):
     _shape_key(ob, V0 * [0.9, 1.0, 1.0])
     bpy.context.scene.frame_start, bpy.context.scene.frame_end = 1, 11
     with ctx(ob):
-        assert bpy.ops.cwf.keyframes_from_deformation(step=5, wavelength=LAM) == {'FINISHED'}
+        assert bpy.ops.cwf.keyframes_from_deformation(step=5, wavelength=LAM,
+                                                      adaptive=False) == {'FINISHED'}
         assert _keys(ob) == [(1, 'DEFORMATION'), (6, 'DEFORMATION'), (11, 'DEFORMATION')]
         assert bpy.ops.cwf.keyframes_regenerate() == {'FINISHED'}
         with pytest.raises(RuntimeError, match="no vertex group named 'nope'"):
