@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import CWFError
+from .fields import vectors_from_omega
 
 __all__ = ["MAX_FOLD_HEIGHT", "CURVATURE_FRACTION", "COMPRESSION_SATURATION", "KNEE",
            "COLLAPSED_AREA", "BoundedAmplitude", "soft_min", "saturate_stretch",
@@ -70,8 +71,10 @@ def soft_min(a, cap, p=KNEE):
     cap = np.broadcast_to(np.asarray(cap, dtype=np.float64), a.shape)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         r = np.where(cap > 0, a / np.where(cap > 0, cap, 1.0), np.inf)
-        out = np.where(np.isinf(cap), a, a / (1.0 + r ** p) ** (1.0 / p))
-    return np.where((cap <= 0) | (a <= 0), 0.0, np.where(np.isfinite(out), out, cap))
+        small = a / (1.0 + r ** p) ** (1.0 / p)                # r <= 1
+        large = cap / (1.0 + r ** -p) ** (1.0 / p)              # r > 1: no overflow of r^p
+        out = np.where(np.isinf(cap), a, np.where(r <= 1.0, small, large))
+    return np.where((cap <= 0) | (a <= 0), 0.0, out)
 
 
 def saturate_stretch(stretch, saturation=COMPRESSION_SATURATION):
@@ -118,15 +121,10 @@ def collapsed_faces(V0, V, F, threshold=COLLAPSED_AREA):
 
 
 def wavelength_from_omega(mesh, omega):
-    """(n,) float64 local wavelength 2π/|ω_v| of a one-form on ``mesh`` (scene units of the
-    mesh's positions; inf where ω vanishes), |ω_v| the largest |ω_e|/|e| over v's edges."""
-    E = mesh.E
-    omega = np.asarray(omega, dtype=np.float64)
-    L = np.linalg.norm(mesh.V[E[:, 1]] - mesh.V[E[:, 0]], axis=1)
-    k = np.abs(omega) / np.where(L > 0, L, np.inf)
-    kv = np.zeros(mesh.n_vertices)
-    np.maximum.at(kv, E[:, 0], k)
-    np.maximum.at(kv, E[:, 1], k)
+    """(n,) float64 local wavelength 2π/|K_v| of a one-form on ``mesh`` (scene units of the
+    mesh's positions; inf where ω vanishes), K_v its vertex vector
+    (:func:`core.fields.vectors_from_omega`: exact for a plane wave on a flat mesh)."""
+    kv = np.linalg.norm(vectors_from_omega(mesh, np.asarray(omega, dtype=np.float64)), axis=1)
     with np.errstate(divide="ignore"):
         return np.where(kv > 0, 2.0 * np.pi / kv, np.inf)
 

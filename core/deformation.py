@@ -56,7 +56,7 @@ from .strain import FaceStrain, face_strain, rest_frames, validate_positions
 from .amplitude_bound import (MAX_FOLD_HEIGHT, BoundedAmplitude, bound_amplitude,
                               collapsed_faces, saturate_stretch)
 from .hermitian import smallest_per_component, solve_hermitian
-from .phase_alignment import align_to_previous
+from .phase_alignment import align_to_previous, singularity_fade
 from .stripes import StripeSolver
 from .wrinkle_amplitude import AMPLITUDE_MODES, wrinkle_amplitude
 
@@ -344,10 +344,10 @@ class DeformationKeyframer:
             else:
                 c = CWF(omega, amp, np.ones(mesh.n_vertices, np.complex128))
             return DeformationKeyframe(int(frame), c, fld, bnd)
-        if prev is None or not np.any(prev[2]):
-            z = self.phase(omega)
-        else:
-            z = self.phase(omega, prev[2])
+        x = self.phase(omega, None if prev is None else prev[2], raw=True)
+        z = np.exp(1j * np.angle(x))
+        amp = amp * singularity_fade(mesh.vertex_areas, x)
+        if prev is not None and np.any(prev[2]):
             omega, z, d, flip, _ = align_to_previous(mesh, omega, z, amp, prev,
                                                      direction=fld.direction)
             if flip.any():
@@ -356,16 +356,18 @@ class DeformationKeyframer:
                                        fld.collapsed)
         return DeformationKeyframe(int(frame), CWF(omega, amp, z), fld, bnd)
 
-    def phase(self, omega, z_previous=None, weight=None):
+    def phase(self, omega, z_previous=None, weight=None, raw=False):
         """Step 5: unit z̃ (n,) for ω, before the per-patch alignment.
 
         Without a previous z̃ (or an all-zero one): e^{i arg x}, x the Knöppel eigenvector.
         With one: the eigen-solve started from z̃_prev (μ = 0), or the warm-started solve
         (A + μW) z = μ W z̃_prev, W = diag(A_v w_v) (``weight`` (n,) >= 0 is w_v, None: 1).
+        ``raw``: the solution x itself (its modulus vanishes at the singularities).
         """
         mesh = self.mesh
         if z_previous is None or not np.any(z_previous):
-            return np.exp(1j * np.angle(self.stripes.eigenvector(omega)))
+            x = self.stripes.eigenvector(omega)
+            return x if raw else np.exp(1j * np.angle(x))
         zp = np.asarray(z_previous, dtype=np.complex128)
         A = self.stripes.matrix(omega)
         if self.seed_weight == 0:
@@ -374,7 +376,7 @@ class DeformationKeyframer:
             wv = mesh.vertex_areas * (1.0 if weight is None else np.asarray(weight, np.float64))
             Mw = self.seed_weight * wv
             x = solve_hermitian(A + sp.diags(Mw.astype(np.complex128)), Mw * zp)
-        return np.exp(1j * np.angle(x))
+        return x if raw else np.exp(1j * np.angle(x))
 
 
 from .deformation_sequence import (adaptive_frames, bound_report,  # noqa: E402

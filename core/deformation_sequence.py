@@ -48,8 +48,8 @@ def adaptive_frames(V0, F, frames, positions, max_gap, *, tolerance=TOLERANCE,
     for i, f in enumerate(fr):
         if should_cancel is not None and should_cancel():
             raise Cancelled("keyframes from deformation cancelled")
+        check_positions(positions[i], int(f))
         V = validate_positions(positions[i], V0.shape[0], f"positions[{i}]")
-        check_positions(V, int(f))
         sig.append(strain_signature(V0, F, V, 1.0, frames=rf, critical_strain=critical_strain,
                                     max_fold_height=max_fold_height))
     return place_keyframes(sig, max_gap, tolerance)
@@ -91,8 +91,8 @@ def keyframes_from_deformation(V0, F, frames, positions, wavelength, *, waveleng
     for i, f in enumerate(fr):
         if should_cancel is not None and should_cancel():
             raise Cancelled("keyframes from deformation cancelled")
+        check_positions(positions[i], int(f))
         V = validate_positions(positions[i], n, f"positions[{i}]")
-        check_positions(V, int(f))
         kf = maker.keyframe(V, wavelength, frame=int(f), wavelength_scale=wavelength_scale,
                             mask=mask, amplitude_mode=amplitude_mode, amplitude=amplitude,
                             previous=previous)

@@ -59,7 +59,12 @@ def check_storable(cwf, frame, wavelength=None):
 def check_positions(V, frame):
     """Raise CWFError naming ``frame`` if a deformed position (n, 3) is not finite or beyond
     ``MAX_COORDINATE`` (e.g. a shape key with an infinite coordinate)."""
-    V = np.asarray(V, np.float64)
+    try:
+        V = np.asarray(V, np.float64)
+    except (TypeError, ValueError):
+        return                            # not numbers: validate_positions says so
+    if V.ndim != 2 or V.shape[1] != 3:
+        return
     with np.errstate(invalid="ignore"):
         bad = np.flatnonzero(~np.all(np.isfinite(V) & (np.abs(V) <= MAX_COORDINATE), axis=1))
     if bad.size:

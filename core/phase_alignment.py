@@ -22,10 +22,30 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components, dijkstra
 
-__all__ = ["wrinkled_patches", "nearest_patch", "align_to_previous", "PATCH_THRESHOLD"]
+__all__ = ["wrinkled_patches", "nearest_patch", "align_to_previous", "singularity_fade",
+           "PATCH_THRESHOLD", "SINGULARITY_FADE"]
 
 PATCH_THRESHOLD = 1e-3
 """Relative amplitude above which a vertex belongs to the wrinkled region."""
+SINGULARITY_FADE = 0.3
+"""κ_s: the amplitude fades where the stripe eigenvector's modulus is below κ_s × its RMS."""
+
+
+def singularity_fade(vertex_areas, x, kappa=SINGULARITY_FADE):
+    """(n,) factor in [0, 1]: smoothstep(|x_v| / (κ_s · rms)), rms the area-weighted RMS of
+    the stripe eigenvector x (n,) over the mesh.
+
+    The Knöppel eigenvector x vanishes at the stripe pattern's singularities (where ω has
+    curl and crests must branch); its phase turns by 2π around them, which a wrinkle of
+    full amplitude shows as a torn notch. Fading the amplitude with |x| there keeps the
+    surface smooth, and the dip moves with the singularity instead of popping."""
+    w = np.asarray(vertex_areas, np.float64)
+    m = np.abs(np.asarray(x))
+    rms = np.sqrt(np.sum(w * m * m) / np.sum(w)) if m.size else 0.0
+    if rms <= 0:
+        return np.ones(m.shape)
+    t = np.clip(m / (kappa * rms), 0.0, 1.0)
+    return t * t * (3.0 - 2.0 * t)
 
 
 def wrinkled_patches(E, amp, threshold=PATCH_THRESHOLD):

@@ -24,6 +24,7 @@ import numpy as np
 from scipy.special import ellipe, ellipk
 
 from .errors import CWFError, SolverError
+from .io import MAX_AMPLITUDE
 
 __all__ = ["sinusoid_length_ratio", "length_preserving_amplitude", "wrinkle_amplitude",
            "AMPLITUDE_MODES"]
@@ -133,6 +134,9 @@ def wrinkle_amplitude(stretch, wavelength, mode="length", amplitude=None, critic
     if amplitude is not None:
         if isinstance(amplitude, bool) or not np.isfinite(amplitude) or amplitude < 0:
             raise CWFError(f"amplitude: expected a number >= 0, got {amplitude!r}")
+        if amplitude > MAX_AMPLITUDE:
+            raise CWFError(f"amplitude: {amplitude:.3g} is more than the largest amplitude a "
+                           f"keyframe can store ({MAX_AMPLITUDE:g})")
         amplitude = float(amplitude)
     s = np.asarray(stretch, dtype=np.float64)
     if mode == "length":
