@@ -62,7 +62,8 @@ def _dilate(mask, F, rings):
 
 def measure(ext, ob, res, wavelength, scene):
     """The four figures of a bake ``res`` (BakeResult) of ``ob``."""
-    bridge = ext.cwf_addon.bridge
+    pkg = ext.cwf_addon
+    bridge = pkg.mesh.bridge if hasattr(pkg, "mesh") else pkg.bridge      # either layout
     wm = bridge.wrinkle_mesh(ob)
     frames = np.asarray(res.frames)
     D = bridge.deformed_frames(ob, scene, frames, wm)

@@ -175,8 +175,9 @@ def sheet(bpy, n=49, size=2.0, frames=(1, 60), cloth=True, wavelength=0.2, level
 
 def islands(bpy, text="WRINKLE", frames=(1, 40), squash=0.75, wavelength=0.1, levels=1,
             primitives=6):
-    """Text converted to mesh joined with primitives; a 3-point lattice squashes the part
-    right of x = 0 along x from 1 to ``squash`` over ``frames``. Returns (ob, info)."""
+    """Text converted to mesh joined with primitives; a 3-point lattice squashes the right
+    half (of the bounding box) along x from 1 to ``squash`` over ``frames``. Returns
+    (ob, info)."""
     scene = bpy.context.scene
     scene.frame_start, scene.frame_end = frames
     bpy.ops.object.text_add(location=(-2.0, 0, 0))
@@ -212,11 +213,11 @@ def islands(bpy, text="WRINKLE", frames=(1, 40), squash=0.75, wavelength=0.1, le
     cage = bpy.data.objects.new("Squash", lat)
     V = np.array([v.co[:] for v in ob.data.vertices])
     lo, hi = V.min(0) - 0.05, V.max(0) + 0.05
-    cage.location = (0.0, (lo[1] + hi[1]) / 2, 0.0)
-    cage.scale = (2 * max(-lo[0], hi[0]), hi[1] - lo[1], 1.0)
+    cage.location = ((lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, 0.0)
+    cage.scale = (hi[0] - lo[0], hi[1] - lo[1], 1.0)
     scene.collection.objects.link(cage)
     ob.modifiers.new("Lattice", 'LATTICE').object = cage
-    # the right-hand lattice points move inward: x ∈ [0, 0.5] (cage space) squashes
+    # the right-hand lattice points move inward: u ∈ [0, 0.5] (cage space) squashes
     right = [p for p in lat.points if p.co[0] > 0.25]
     cage.shape_key_add(name="Basis")
     kb = cage.shape_key_add(name="Squash")

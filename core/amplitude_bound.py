@@ -12,9 +12,11 @@ Three limits, each smooth (no visible clamp line):
   at the vertex, estimated as max over its edges of |n_a − n_b| / |x_a − x_b|.
 * **compression**: the compression 1 − s saturates as σ·tanh((1 − s)/σ)
   (:data:`COMPRESSION_SATURATION` σ = 0.5), so a face collapsing in a crease (s → 0)
-  asks for the wrinkle of s = 1 − σ·tanh(1/σ) ≈ 0.52, not an unbounded one; faces whose
-  deformed area is below :data:`COLLAPSED_AREA` of their rest area (or not finite) have
-  no wrinkle at all (their vertices get a = 0).
+  asks for the wrinkle of s = 1 − σ·tanh(1/σ) ≈ 0.52, not an unbounded one; the
+  amplitude fades to 0 (smoothstep) as a face's deformed / rest area ratio falls from
+  :data:`COLLAPSE_RAMP` to 0 or the face turns inside out (:func:`collapse_factor`), so a
+  face collapsing to a point or a line has no wrinkle and its corners lose theirs
+  continuously, frame by frame.
 
 The two amplitude caps combine into cap_v = min(cλ_v, ρ/κ_v) and are applied as the soft
 minimum ``a / (1 + (a/cap)^p)^(1/p)`` (p = :data:`KNEE` = 4): monotone and C∞ in a,
@@ -30,7 +32,7 @@ from .errors import CWFError
 from .fields import vectors_from_omega
 
 __all__ = ["MAX_FOLD_HEIGHT", "CURVATURE_FRACTION", "COMPRESSION_SATURATION", "KNEE",
-           "COLLAPSED_AREA", "BoundedAmplitude", "soft_min", "saturate_stretch",
+           "COLLAPSED_AREA", "COLLAPSE_RAMP", "BoundedAmplitude", "collapse_factor", "soft_min", "saturate_stretch",
            "vertex_curvature", "collapsed_faces", "wavelength_from_omega", "bound_amplitude"]
 
 MAX_FOLD_HEIGHT = 0.2
@@ -42,7 +44,9 @@ COMPRESSION_SATURATION = 0.5
 KNEE = 4.0
 """p of the soft minimum: larger is closer to a hard clamp."""
 COLLAPSED_AREA = 1e-6
-"""Deformed / rest face area below which a face counts as collapsed (no wrinkle)."""
+"""Deformed / rest face area below which a face counts as collapsed (no direction data)."""
+COLLAPSE_RAMP = 0.1
+"""The amplitude fades to 0 as a face's deformed / rest area ratio falls from this to 0."""
 _REDUCED = 0.01            # a vertex counts as limited where the bound took > 1 % off
 
 
@@ -118,6 +122,28 @@ def collapsed_faces(V0, V, F, threshold=COLLAPSED_AREA):
     with np.errstate(invalid="ignore", over="ignore"):
         a = np.linalg.norm(np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]), axis=1)
         return ~np.isfinite(a) | (a < threshold * a0)
+
+
+def collapse_factor(V0, V, F, ramp=COLLAPSE_RAMP):
+    """(n,) float64 in [0, 1]: per vertex the smallest smoothstep(r_f / ``ramp``) of its
+    faces, r_f the signed deformed / rest area ratio of face f (sign: its deformed normal
+    against the deformed vertex normals of its corners, so a face turned inside out in a
+    pinch counts as fully collapsed). 1 wherever no face shrinks below ``ramp`` of its
+    area; 0 at the corners of collapsed or inverted faces, continuously in between."""
+    V0 = np.asarray(V0, np.float64)
+    V = np.asarray(V, np.float64)
+    n = V.shape[0]
+    a0 = np.linalg.norm(np.cross(V0[F[:, 1]] - V0[F[:, 0]], V0[F[:, 2]] - V0[F[:, 0]]), axis=1)
+    with np.errstate(invalid="ignore", over="ignore"):
+        N, cr = _normals(V, F)
+        ref = N[F].sum(axis=1)
+        r = np.einsum("mk,mk->m", cr, ref) / np.maximum(np.linalg.norm(ref, axis=1), 1e-300)
+        r = np.where(np.isfinite(r), r / a0, 0.0)
+    t = np.clip(r / ramp, 0.0, 1.0)
+    f = t * t * (3.0 - 2.0 * t)
+    out = np.ones(n)
+    np.minimum.at(out, F.ravel(), np.repeat(f, 3))
+    return out
 
 
 def wavelength_from_omega(mesh, omega):

@@ -25,8 +25,8 @@ From rest positions V0 and deformed positions V (same triangles F) to a CWF keyf
    where the compression exceeds ε_c (a linear ramp from ε_c to 2ε_c); ε_c =
    ``critical_strain`` keeps round-off of unstrained surfaces (rigid motions, isometric
    bending) at exactly zero. Then bounded smoothly by the wavelength and the deformed
-   base's curvature (:mod:`core.amplitude_bound`, ``max_fold_height`` c: a ≤ c·λ_v);
-   vertices of collapsed deformed faces (a point or a line) get a = 0;
+   base's curvature (:mod:`core.amplitude_bound`, ``max_fold_height`` c: a ≤ c·λ_v),
+   faded to 0 where deformed faces collapse (a point, a line) or turn inside out;
 5. z̃: the whole-mesh Knöppel solve (:class:`core.stripes.StripeSolver`), started from the
    previous keyframe's z̃ when there is one. Each wrinkled patch is then aligned to the
    previous keyframe on its own (:mod:`core.phase_alignment`: ω's sign, z̃'s phase).
@@ -54,7 +54,7 @@ from .line_field import VertexConnection
 from .mesh import TriMesh
 from .strain import FaceStrain, face_strain, rest_frames, validate_positions
 from .amplitude_bound import (MAX_FOLD_HEIGHT, BoundedAmplitude, bound_amplitude,
-                              collapsed_faces, saturate_stretch)
+                              collapse_factor, collapsed_faces, saturate_stretch)
 from .hermitian import smallest_per_component, solve_hermitian
 from .phase_alignment import align_to_previous, singularity_fade
 from .stripes import StripeSolver
@@ -293,6 +293,8 @@ class DeformationKeyframer:
         a = a * fld.confidence
         if m is not None:
             a = a * m
+        if positions is not None:
+            a = a * collapse_factor(mesh.V, positions, mesh.F)
         if fld.collapsed is not None and fld.collapsed.any():
             a[np.unique(mesh.F[fld.collapsed])] = 0.0
         return bound_amplitude(mesh, a, fld.omega, wavelength=lam_v, positions=positions,

@@ -25,7 +25,7 @@ from .wrinkle_amplitude import length_preserving_amplitude
 __all__ = ["TOLERANCE", "strain_signature", "place_keyframes", "deformation_bytes",
            "check_deformation_budget", "MAX_SAMPLED_FRAMES"]
 
-TOLERANCE = 0.15
+TOLERANCE = 0.3
 """Default largest change of the strain signature between consecutive keyframes."""
 MAX_SAMPLED_FRAMES = 100_000
 """More sampled frames than this are refused (each one is a depsgraph evaluation)."""

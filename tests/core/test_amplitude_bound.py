@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from core.amplitude_bound import (MAX_FOLD_HEIGHT, bound_amplitude, collapsed_faces,
+from core.amplitude_bound import (COLLAPSE_RAMP, MAX_FOLD_HEIGHT, bound_amplitude, collapsed_faces,
                                   saturate_stretch, soft_min, vertex_curvature)
 from core.deformation import DeformationKeyframer
 from core.errors import CWFError
@@ -48,11 +48,14 @@ def test_uniform_compression_of_a_flat_strip_is_bounded_analytically(stretch):
     V = V0 * [stretch, 1.0, 1.0]
     kf = DeformationKeyframer(V0, F).keyframe(V, LAM)
     raw = length_preserving_amplitude(saturate_stretch(np.array([stretch])), LAM, 1e-3)[0]
-    np.testing.assert_allclose(kf.amp, soft_min(raw, MAX_FOLD_HEIGHT * LAM), rtol=1e-9)
+    t = min(stretch / COLLAPSE_RAMP, 1.0)                          # area ratio = s
+    collapse = t * t * (3 - 2 * t)                                 # 1 unless nearly collapsed
+    np.testing.assert_allclose(kf.amp, soft_min(collapse * raw, MAX_FOLD_HEIGHT * LAM),
+                               rtol=1e-9)
     assert kf.amp.max() < MAX_FOLD_HEIGHT * LAM
     unbounded = DeformationKeyframer(V0, F, max_fold_height=0.0).keyframe(V, LAM)
-    np.testing.assert_allclose(unbounded.amp, raw, rtol=1e-9)
-    assert kf.bound.limited.all() == (raw > MAX_FOLD_HEIGHT * LAM / 2.2)
+    np.testing.assert_allclose(unbounded.amp, collapse * raw, rtol=1e-9)
+    assert kf.bound.limited.all() == (collapse * raw > MAX_FOLD_HEIGHT * LAM / 2.2)
 
 
 @pytest.mark.parametrize("preset", [p for p in PRESETS if p != "CUSTOM"])
