@@ -7,7 +7,8 @@ a multi-island n-gon text mesh. Per scene, after ``keyframes_from_deformation(ob
 * largest displacement / wavelength,
 * largest per-frame jump / largest amplitude (:func:`core.jump.largest_jump`),
 * displacement where nothing compresses (fine vertices more than one wavelength from any
-  compressed face) / largest displacement (max over frames).
+  face compressed by more than 1e-3, the generator's critical strain) / largest
+  displacement (max over frames).
 
     .venv/bin/python bench/looks.py [--scenes arm,sheet,islands] [--small] [--no-cloth]
         [--tree DIR] [--baseline DIR] [--render DIR] [--json FILE]
@@ -35,6 +36,8 @@ from core.jump import largest_jump  # noqa: E402
 from core.strain import face_strain  # noqa: E402
 
 FIGURES = ("flipped", "disp_over_lambda", "jump", "uncompressed")
+COMPRESSED = 1e-3
+"""A fine face counts as compressed beyond this 1 − s₁ (the generator's critical strain)."""
 
 
 def _enable(tree, workdir):
@@ -87,7 +90,7 @@ def measure(ext, ob, res, wavelength, scene):
         dmax.append(mag.max())
         st = face_strain(Xr, F, X)
         comp = np.zeros(Xr.shape[0], bool)
-        comp[F[st.compression > 5e-3].ravel()] = True
+        comp[F[st.compression > COMPRESSED].ravel()] = True
         far = ~_dilate(comp, F, rings)
         unc.append(mag[far].max() if far.any() else 0.0)
     H = np.array(heights)
