@@ -7,8 +7,9 @@ build small versions.
 * :func:`sheet`   a square sheet falling onto a sphere: Blender cloth (point cache, baked
                   headless) or, ``cloth=False``, an animated shape key with a contact-like
                   onset (at rest for the first frames, then gathered around the sphere);
-* :func:`islands` a text converted to mesh (n-gons) joined with primitives, the right half
-                  squashed by an animated 3-point lattice (the left half never compresses).
+* :func:`islands` a text converted to mesh (n-gons) joined with primitives, simply
+                  subdivided, the right half squashed by an animated 3-point lattice (the
+                  left half never compresses).
 
 Each returns (object, info dict): ``wavelength`` set on the object, ``frames`` (start, end).
 """
@@ -173,8 +174,8 @@ def sheet(bpy, n=49, size=2.0, frames=(1, 60), cloth=True, wavelength=0.2, level
     return ob, info
 
 
-def islands(bpy, text="WRINKLE", frames=(1, 40), squash=0.75, wavelength=0.1, levels=1,
-            primitives=6):
+def islands(bpy, text="WRINKLE", frames=(1, 40), squash=0.75, wavelength=0.25, levels=1,
+            primitives=6, subdivide=2):
     """Text converted to mesh joined with primitives; a 3-point lattice squashes the right
     half (of the bounding box) along x from 1 to ``squash`` over ``frames``. Returns
     (ob, info)."""
@@ -216,6 +217,10 @@ def islands(bpy, text="WRINKLE", frames=(1, 40), squash=0.75, wavelength=0.1, le
     cage.location = ((lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, 0.0)
     cage.scale = (hi[0] - lo[0], hi[1] - lo[1], 1.0)
     scene.collection.objects.link(cage)
+    if subdivide:            # the letters' n-gons have edges as long as a stroke
+        sub = ob.modifiers.new("Subdivision", 'SUBSURF')
+        sub.subdivision_type = 'SIMPLE'
+        sub.levels = sub.render_levels = subdivide
     ob.modifiers.new("Lattice", 'LATTICE').object = cage
     # the right-hand lattice points move inward: u ∈ [0, 0.5] (cage space) squashes
     right = [p for p in lat.points if p.co[0] > 0.25]
