@@ -32,7 +32,8 @@ from .errors import CWFError
 from .fields import vectors_from_omega
 
 __all__ = ["MAX_FOLD_HEIGHT", "CURVATURE_FRACTION", "COMPRESSION_SATURATION", "KNEE",
-           "COLLAPSED_AREA", "COLLAPSE_RAMP", "BoundedAmplitude", "collapse_factor", "soft_min", "saturate_stretch",
+           "COLLAPSED_AREA", "COLLAPSE_RAMP", "BoundedAmplitude", "collapse_factor", "soft_min",
+           "saturate_stretch",
            "vertex_curvature", "collapsed_faces", "wavelength_from_omega", "bound_amplitude"]
 
 MAX_FOLD_HEIGHT = 0.2
