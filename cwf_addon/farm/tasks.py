@@ -21,11 +21,13 @@ from __future__ import annotations
 
 import re
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from ... import core
+from ..blendfile import open_blend, save_blend
 
 _UNSAFE = re.compile(r"[^A-Za-z0-9._-]")
 
@@ -42,15 +44,6 @@ def output_paths(out, name, pc2=False):
     return out / f"{stem}.blend", (out / f"{stem}_wrinkles.pc2") if pc2 else None
 
 
-def open_blend(blend):
-    """Open ``blend`` in Blender (CWFError naming --blend when missing)."""
-    import bpy
-    blend = Path(blend)
-    if not blend.is_file():
-        raise core.CWFError(f"--blend: no such file {blend}")
-    bpy.ops.wm.open_mainfile(filepath=str(blend))
-
-
 def find_object(name, option="--object"):
     """The mesh object ``name`` of the open file, or CWFError listing the mesh objects."""
     import bpy
@@ -62,7 +55,7 @@ def find_object(name, option="--object"):
 
 
 def object_segments(obj, frames=None):
-    """(BakeInput, mesh, tasks, keys) of ``obj`` as its bake sees them (levels irrelevant)."""
+    """(WrinkleSpec, mesh, tasks, keys) of ``obj`` as its bake sees them (levels irrelevant)."""
     from ..bake import bake, segments
     inp = bake.gather(obj, frames=frames, deform='OFF', use_pc2=False)
     mesh, tasks, keys = segments.segment_tasks_of(inp)
@@ -115,7 +108,6 @@ def bake_task(blend, cache, out, name, frames=None, levels=None, pc2=False, log=
     """Bake object ``name`` from the cache (no solve) into ``out``; returns the .blend path."""
     import bpy
     from ..bake import bake, segments
-    from .. import cli
     open_blend(blend)
     obj = find_object(name)
     out = Path(out)
@@ -129,15 +121,16 @@ def bake_task(blend, cache, out, name, frames=None, levels=None, pc2=False, log=
     require_cached(name, mesh, tasks, keys, cache)
     if tasks:
         # the farm's cache folder is shared by every object of the job: never prune it
-        for opts in [x.interp_options for x in inp.layers] or [inp.interp_options]:
-            opts.update(cache=str(cache), prune=False)
+        inp = replace(inp, layers=tuple(
+            replace(x, interp_options=dict(x.interp_options, cache=str(cache), prune=False))
+            for x in inp.layers))
     t0 = time.perf_counter()
     progress = (lambda f, m="": None) if progress is None else progress
     result = bake.compute(inp, progress, lambda: False)
     ob = bake.write(obj, inp, result)
     if pc2:
         ob.modifiers[-1].filepath = "//" + pc2_path.name   # beside the .blend: relative
-    target = cli._save_blend(blend_out)
+    target = save_blend(blend_out)
     log(f"baked {ob.name}: {result.frames.size} frames {result.frames[0]}..{result.frames[-1]}"
         f" from {len(tasks)} cached segments; saved {target} "
         f"({time.perf_counter() - t0:.1f} s)", flush=True)
