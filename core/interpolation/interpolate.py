@@ -238,6 +238,9 @@ def interpolate_keyframes(mesh, keyframes, *, region=None, ratios=(1000.0, 1000.
     ref = track.ref_omega                       # computed on first access (Sequence)
     stats = {"method": method, "frames": int(track.n_frames), "keyframes": frames.tolist()}
     stats.update(_sum_stats([r.stats for r in sols]))
+    if cache is not None:
+        stats["cache"] = {"folder": str(cache.folder), "rejected": list(cache.rejected),
+                          "errors": list(cache.errors)}
     if guide_frames is not None and method == "cwf":
         stats["guide_frames"] = (list(guide_frames) if isinstance(guide_frames, (list, tuple))
                                  else int(guide_frames))

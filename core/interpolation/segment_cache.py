@@ -1,27 +1,35 @@
 """On-disk cache of solved segments: a folder of ``<segment_key>.npz`` files.
 
-Each entry holds its own key, the segment's frames and z̃ (K_s, n) complex128 and its
-statistics as JSON. Writes are atomic (:func:`core.atomic.atomic_write`: a temporary name
-unique to the process in the same folder, then ``os.replace``), so a reader sees a complete
-old entry, a complete new one, or none. Reads validate everything (the stored key, the
-shapes, dtypes and finiteness); a corrupt, truncated or mismatching entry is ignored and the
-segment re-solved, never trusted. Nothing outside the folder is touched.
+Each entry holds its own key, the segment's frames and z̃ (K_s, n) complex128, its
+statistics as JSON and a checksum (:mod:`.cache_entry`). Writes are atomic
+(:func:`core.atomic.atomic_write`: a temporary name unique to the process in the same
+folder, then ``os.replace``), so a reader sees a complete old entry, a complete new one, or
+none. Reads validate everything before inflating (declared sizes, the stored key, shapes,
+dtypes, checksum, finite and plausible values); a failing entry is ignored (its reason in
+:attr:`SegmentCache.rejected`) and the segment re-solved, never trusted.
+
+Entries are kept up to a size budget (:meth:`SegmentCache.trim`): a read or a write marks an
+entry as recently used (its modification time); the least recently used entries go first,
+never those the current bake uses. A cache that cannot be written (a read-only folder) only
+costs the re-solve: :meth:`SegmentCache.store` reports it in :attr:`SegmentCache.errors`.
+Nothing outside the folder is touched.
 """
 from __future__ import annotations
 
 import json
 import os
-import zipfile
 from pathlib import Path
 
 import numpy as np
 
 from ..atomic import atomic_write
 from ..errors import CWFError
+from .cache_entry import EntryRejected, read_entry, write_entry
 
-__all__ = ["SegmentCache"]
+__all__ = ["SegmentCache", "DEFAULT_BUDGET"]
 
-_FORMAT = "cwf-segment-cache-1"
+DEFAULT_BUDGET = 2 << 30
+"""Bytes of entries one cache folder keeps (:meth:`SegmentCache.trim`)."""
 
 
 class SegmentCache:
@@ -34,6 +42,8 @@ class SegmentCache:
     Attributes
     ----------
     hits, misses : int   :meth:`load` outcomes since construction
+    rejected : list of (key, reason)   entries present but refused by :meth:`load`
+    errors : list of str   writes that failed (:meth:`store` went on without the cache)
     """
 
     def __init__(self, folder):
@@ -43,6 +53,8 @@ class SegmentCache:
         if self.folder.exists() and not self.folder.is_dir():
             raise CWFError(f"cache folder {self.folder}: exists and is not a folder")
         self.hits = self.misses = 0
+        self.rejected = []
+        self.errors = []
 
     def path(self, key):
         """Path of the entry for ``key`` (64 hex digits)."""
@@ -51,34 +63,33 @@ class SegmentCache:
             raise CWFError(f"cache key: expected 64 lowercase hex digits, got {key!r}")
         return self.folder / f"{key}.npz"
 
-    def load(self, key, frames, n_vertices):
+    def load(self, key, frames, n_vertices, touch=True):
         """(z (K_s, n) complex128, stats dict) for ``key``, or None when absent or invalid.
 
         frames : (K_s,) int   the segment's expected frames; n_vertices : int
+        touch : bool   mark a valid entry as recently used (its modification time)
         """
         p = self.path(key)
-        frames = np.asarray(frames, dtype=np.int64)
-        try:
-            with np.load(p, allow_pickle=False) as d:
-                ok = (str(d["format"]) == _FORMAT and str(d["key"]) == key
-                      and d["frames"].dtype == np.int64 and np.array_equal(d["frames"], frames)
-                      and d["z"].dtype == np.complex128
-                      and d["z"].shape == (frames.size, int(n_vertices)))
-                if ok:
-                    z = np.array(d["z"])
-                    stats = json.loads(str(d["stats"]))
-                    ok = bool(np.all(np.isfinite(z))) and isinstance(stats, dict)
-        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile,
-                json.JSONDecodeError, TypeError):
-            ok = False
-        if not ok:
+        if not os.path.lexists(p):
             self.misses += 1
             return None
+        try:
+            z, stats = read_entry(p, key, frames, n_vertices)
+        except EntryRejected as err:
+            self.rejected.append((key, str(err)))
+            self.misses += 1
+            return None
+        if touch:
+            try:
+                os.utime(p)
+            except OSError:
+                pass
         self.hits += 1
         return z, stats
 
     def store(self, key, frames, z, stats):
-        """Write the entry for ``key`` atomically (replacing an older one)."""
+        """Write the entry for ``key`` atomically (replacing an older one); False (and a
+        line in :attr:`errors`) when the folder cannot be written."""
         p = self.path(key)
         z = np.asarray(z, dtype=np.complex128)
         frames = np.asarray(frames, dtype=np.int64)
@@ -86,9 +97,13 @@ class SegmentCache:
             raise CWFError(f"cache entry {key[:12]}: expected z of shape ({frames.size}, n), "
                            f"got {z.shape}")
         text = json.dumps(stats, default=_jsonable)
-        with atomic_write(p, "wb") as fh:
-            np.savez(fh, format=np.array(_FORMAT), key=np.array(key), frames=frames, z=z,
-                     stats=np.array(text))
+        try:
+            with atomic_write(p, "wb") as fh:
+                write_entry(fh, key, frames, z, text)
+        except (OSError, CWFError) as err:
+            self.errors.append(f"{self.folder}: {getattr(err, 'strerror', None) or err}")
+            return False
+        return True
 
     def keys(self):
         """Keys of the entries present (not validated)."""
@@ -109,6 +124,34 @@ class SegmentCache:
                     count += 1
                 except OSError:
                     pass
+        return count
+
+
+    def trim(self, budget=DEFAULT_BUDGET, protect=()):
+        """Delete the least recently used entries (oldest modification time first), except
+        those in ``protect``, until the entries take at most ``budget`` bytes; returns how
+        many were deleted. Files that are not entries are never touched."""
+        protect = set(protect)
+        rows = []
+        for k in self.keys():
+            try:
+                st = os.lstat(self.path(k))
+            except OSError:
+                continue
+            rows.append((st.st_mtime_ns, k, st.st_size))
+        total = sum(r[2] for r in rows)
+        count = 0
+        for _, k, size in sorted(rows):
+            if total <= budget:
+                break
+            if k in protect:
+                continue
+            try:
+                os.unlink(self.path(k))
+            except OSError:
+                continue
+            total -= size
+            count += 1
         return count
 
 
