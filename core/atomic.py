@@ -30,7 +30,7 @@ from pathlib import Path
 from .errors import CWFError
 
 __all__ = ["atomic_write", "atomic_path", "atomic_folder", "check_output_folder", "clean_leftovers",
-           "MARKER", "TMP_TAG", "OLD_TAG"]
+           "marker_command", "MARKER", "TMP_TAG", "OLD_TAG"]
 
 MARKER = ".cwf-output"
 TMP_TAG = ".cwf-tmp."
@@ -161,8 +161,20 @@ def atomic_path(path, suffix=""):
         raise
 
 
-def check_output_folder(path, what="--out"):
-    """Refuse a target that is not a folder, a symlink, or a non-empty folder not ours."""
+def marker_command(path):
+    """The command named in the marker file of folder ``path`` (None: no marker, or one
+    that names no command)."""
+    try:
+        note = json.loads((Path(path) / MARKER).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    return note.get("command") if isinstance(note, dict) else None
+
+
+def check_output_folder(path, what="--out", command=None):
+    """Refuse a target that is not a folder, a symlink, a non-empty folder not ours, or
+    (given ``command``) one whose marker names another command: a folder is replaced only
+    by a run of the command that wrote it."""
     path = Path(path)
     if path.is_symlink():
         raise CWFError(f"{path}: {what} is a symbolic link; give the real folder")
@@ -177,6 +189,10 @@ def check_output_folder(path, what="--out"):
     if names and MARKER not in names:
         raise CWFError(f"{path}: {what} is a non-empty folder this program did not write; "
                        f"choose a new folder or empty it")
+    other = marker_command(path) if names else None
+    if command is not None and other is not None and other != command:
+        raise CWFError(f"{path}: {what} holds the output of '{other}', not of '{command}'; "
+                       f"choose a new folder")
 
 
 def _exchange(a, b):
@@ -199,14 +215,14 @@ def _exchange(a, b):
     raise OSError(err, os.strerror(err), str(b))
 
 
-def _install(tmp, target, what):
+def _install(tmp, target, what, command=None):
     try:
         os.rename(tmp, target)          # target absent (or an empty folder on POSIX)
         return
     except OSError as err:
         if err.errno not in (errno.EEXIST, errno.ENOTEMPTY):
             raise
-    check_output_folder(target, what)   # another run may have filled it meanwhile
+    check_output_folder(target, what, command)   # another run may have filled it meanwhile
     if _exchange(tmp, target):
         shutil.rmtree(tmp, ignore_errors=True)      # tmp now holds the old output
         return
@@ -224,13 +240,15 @@ def atomic_folder(path, what="--out", note=None):
     ----------
     path : str or Path   target folder; refused by :func:`check_output_folder` first
     what : str           how messages name the target (the option)
-    note : dict or None  JSON written to the marker file (command, inputs)
+    note : dict or None  JSON written to the marker file (command, inputs); a target whose
+                         marker names another ``command`` is refused
 
     Yields the temporary folder (a Path) to write into. On any exception, including
     KeyboardInterrupt, the temporary folder is removed and the target is untouched.
     """
     path = Path(path)
-    check_output_folder(path, what)
+    command = (note or {}).get("command") if isinstance(note, dict) else None
+    check_output_folder(path, what, command)
     path.parent.mkdir(parents=True, exist_ok=True)
     clean_leftovers(path)
     tmp = _temp_name(path, TMP_TAG)
@@ -238,7 +256,7 @@ def atomic_folder(path, what="--out", note=None):
     try:
         yield tmp
         (tmp / MARKER).write_text(json.dumps(note or {}, default=str) + "\n", encoding="utf-8")
-        _install(tmp, path, what)
+        _install(tmp, path, what, command)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise

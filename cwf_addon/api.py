@@ -61,8 +61,23 @@ from .regions import (add_region, create_region_group, region_parameters,  # noq
 find_keyframe = storage.find_keyframe
 get_keyframes = storage.get_keyframes
 get_keyframe = storage.get_keyframe_arrays
-set_keyframe_arrays = storage.set_keyframe_arrays
 sync_keyframes = keyframes.sort_and_sync
+
+
+def set_keyframe_arrays(obj, index, cwf, mesh=None):
+    """Replace the arrays of keyframe ``index`` of the active layer (an index, as
+    :func:`get_keyframe` and :func:`remove_keyframe` take; :func:`find_keyframe` gives the
+    index of a frame) by the ``core.cwf.CWF`` ``cwf``. The keyframe item itself is still
+    accepted but deprecated (DeprecationWarning)."""
+    if not isinstance(index, (int, np.integer)) or isinstance(index, bool):
+        if not hasattr(index, "frame"):
+            raise _core.CWFError(f"set_keyframe_arrays: expected a keyframe index, got "
+                                 f"{type(index).__name__}")
+        import warnings
+        warnings.warn("set_keyframe_arrays(obj, item, cwf): pass the keyframe's index "
+                      "(api.find_keyframe(obj, frame) gives it); the item form is "
+                      "deprecated", DeprecationWarning, stacklevel=2)
+    storage.set_keyframe_arrays(obj, index, cwf, mesh=mesh)
 
 
 def make_cwf(omega, amp, z):

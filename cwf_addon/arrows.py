@@ -80,6 +80,26 @@ def check_source_values(wavelength=None, amplitude=None, radius=None):
             _check_positive(value, name)
 
 
+SNAP_FRACTION = 0.25
+"""A scripted location farther from the surface than this fraction of the object's size
+(its rest bounding-box diagonal) is refused: it is most likely a world-space point."""
+
+
+def snap_location(obj, mesh, location):
+    """(triangle, barycentric) of the surface point nearest to the object-space
+    ``location``; CWFError naming the distance when it is farther than
+    :data:`SNAP_FRACTION` of the object's size from the surface."""
+    tri, bary, dist = _arrows.closest_point(mesh.V, mesh.F, location)
+    size = float(np.linalg.norm(np.ptp(np.asarray(mesh.V), axis=0)))
+    if dist > SNAP_FRACTION * size:
+        loc = ", ".join(f"{float(x):.3g}" for x in location)
+        raise _core.CWFError(
+            f"location: ({loc}) is {dist:.3g} from the surface of '{obj.name}' (its size is "
+            f"{size:.3g}; at most {SNAP_FRACTION * size:.3g} is snapped). Locations are in "
+            f"object space: for a world-space point p give obj.matrix_world.inverted() @ p")
+    return tri, bary
+
+
 def add_source(obj, location, direction, wavelength=None, amplitude=None, radius=None,
                mesh=None):
     """Append a source at the surface point nearest to ``location`` (object space).
@@ -99,7 +119,7 @@ def add_source(obj, location, direction, wavelength=None, amplitude=None, radius
     amplitude = s.amplitude if amplitude is None else float(amplitude)
     radius = 4.0 * wavelength if radius is None else float(radius)
     check_source_values(wavelength, amplitude, radius)
-    tri, bary, _ = _arrows.closest_point(mesh.V, mesh.F, location)
+    tri, bary = snap_location(obj, mesh, location)
     p, d = _place(obj, tri, bary, direction, mesh)
     tri_poly = bridge.triangle_polygons(obj, mesh)
     src = s.sources.add()
@@ -124,7 +144,7 @@ def set_source(obj, index, location=None, direction=None, wavelength=None, ampli
         if not 0 <= tri < mesh.n_faces:
             tri, bary, _ = _arrows.closest_point(mesh.V, mesh.F, tuple(src.location))
     else:
-        tri, bary, _ = _arrows.closest_point(mesh.V, mesh.F, location)
+        tri, bary = snap_location(obj, mesh, location)
     p, d = _place(obj, tri, bary, src.direction if direction is None else direction, mesh)
     _write(src, tri, bridge.triangle_polygons(obj, mesh)[tri], bary, p, d, wavelength,
            amplitude, radius)

@@ -7,7 +7,10 @@ One handler, :func:`main` (``argv -> int``), serves both: Blender calls
 Commands
 --------
 ``bake --object NAME [--blend FILE] [--frames A:B] [--levels N] [--pc2 PATH] [--single] [--out OUT.blend]``
+``[--cache DIR | --no-cache]``
     Bake the object's wrinkle keyframes. Without ``--out`` the open file is saved in place.
+    The segment cache goes beside the file saved (``cwf_cache/<file name>/``), never beside
+    an input that is not written; a cache that cannot be written only costs the re-solve.
 ``bake-data DATA.json --out OUT.blend [--frames A:B] [--levels N] [--pc2 PATH] [--single] [--name NAME]``
     Import a reference-format data set into an empty file (mesh, keyframe 0, data.json's
     edit as the target keyframe; scene frames 1..num_frame = data frames 0..num_frame−1),
@@ -41,7 +44,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import _core, cost, pc2
+from . import _core, cache_rules, cost, pc2
 from . import bake_checks as checks
 
 common = _core.cli_common
@@ -70,6 +73,11 @@ def build_parser(prog="cwf"):
     _common(b)
     b.add_argument("--out", metavar="OUT.blend",
                    help="save the result here (default: save the open file in place)")
+    from .cache_rules import HELP as cache_help
+    where = b.add_mutually_exclusive_group()
+    where.add_argument("--cache", metavar="DIR", help=cache_help)
+    where.add_argument("--no-cache", action="store_true",
+                       help="solve every segment, read and write no segment cache")
     d = sub.add_parser("bake-data", help="import a reference data set (data.json) and bake it")
     d.add_argument("data_json", metavar="DATA.json")
     d.add_argument("--out", required=True, metavar="OUT.blend")
@@ -104,9 +112,12 @@ def _save_blend(path):
     killed runs are removed by the next save of the same target)."""
     import bpy
     path = Path(path).absolute()
+    from .interrupts import deferred
     with _core.atomic.atomic_path(path) as tmp:
         try:
-            bpy.ops.wm.save_as_mainfile(filepath=str(tmp), copy=True, check_existing=False)
+            with deferred():      # Ctrl-C in a save handler: raised after the save, tmp removed
+                bpy.ops.wm.save_as_mainfile(filepath=str(tmp), copy=True,
+                                            check_existing=False)
         except RuntimeError as err:
             raise _core.CWFError(f"{path}: Blender could not save the file "
                                  f"({_bpy_message(err)})") from None
@@ -153,14 +164,19 @@ def _limit(args):
             else _core.budget.parse_size(args.max_memory))
 
 
-def _open_blend(blend):
+def open_blend(blend, what="--blend"):
+    """Open ``blend`` after the header check (CWFError naming it and ``what`` when it is
+    damaged or not a .blend): the one hardened opener of the commands."""
     import bpy
-    checks.check_blend_header(blend)
+    checks.check_blend_header(blend, what)
     try:   # absolute: Blender resolves relative paths against $PWD, not the cwd
         bpy.ops.wm.open_mainfile(filepath=os.path.abspath(blend), load_ui=False)
     except RuntimeError as err:
-        raise _core.CWFError(f"{blend}: --blend: Blender could not open it "
+        raise _core.CWFError(f"{blend}: {what}: Blender could not open it "
                              f"({_bpy_message(err)})") from None
+
+
+_open_blend = open_blend
 
 
 def _preflight(obj, args, frames, limit, levels=None):
@@ -253,14 +269,27 @@ def _run_bake(args):
                 raise _core.CWFError(f"{pc2_path}: pc2_path: folder does not exist")
         progress = (lambda f, m="": None) if args.quiet else jobs.print_progress()
         t0 = time.perf_counter()
-        ob, res = bake.bake_object(obj, frames=frames, levels=levels,
-                                   pc2_path=str(pc2_path) if pc2_path else None,
-                                   progress=progress,
-                                   precision="single" if args.single else None,
-                                   max_memory=limit, layers=args.layer)
+        root = cache_rules.cli_root(args.cache, args.no_cache, target)
+        with cache_rules.placed(root):
+            ob, res = bake.bake_object(obj, frames=frames, levels=levels,
+                                       pc2_path=str(pc2_path) if pc2_path else None,
+                                       progress=progress,
+                                       precision="single" if args.single else None,
+                                       max_memory=limit, layers=args.layer)
     target = _save_blend(target)
+    for line in cache_rules.cli_notes(root, _layer_stats(obj, args.layer)):
+        print(f"note: {line}", flush=True)
     _report(ob, res, target, pc2_path, t0)
     return 0
+
+
+def _layer_stats(obj, names):
+    """The segment stats of each layer the bake of ``obj`` interpolated."""
+    from . import layers, segments
+    if not len(obj.cwf.layers):
+        return [segments.last_stats(obj.name)]
+    return [segments.last_stats(segments.layer_name(obj, obj.cwf.layers[i]))
+            for i in layers.baked_layers(obj, names)]
 
 
 def _data_inputs(data, allow_outside):
@@ -332,7 +361,9 @@ def main(argv=None, standalone=False):
     try:
         parser = build_parser(prog)
         if not argv:
-            parser.print_help()
+            parser.print_usage(sys.stderr)
+            print(f"error: {prog}: expected a command (bake, bake-data, farm-job, …); "
+                  f"--help lists them", file=sys.stderr)
             return 2
         try:
             args = parser.parse_args(argv)

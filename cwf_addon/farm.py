@@ -24,11 +24,20 @@ for Bake (a farm still runs its tasks in parallel).
 
 Tasks run through ``bash -c 'exec <WorkerCommand> "$@"'`` with every path passed as its
 own argument, so paths with spaces or quotes arrive verbatim; only the worker command is
-split into words (Linux and macOS workers; see the README for Windows).
+split into words (Linux and macOS workers; see the README for Windows). Values go as
+``--object=<value>`` (a name beginning with ``-`` stays a value). The job parameter
+``AddonPath`` (default: the folder holding this ``cwf_addon``) is put in front of
+``PYTHONPATH``, so a ``python -m cwf_addon`` worker command runs without a hand-set
+environment.
+
+OpenJD reads ``{{ … }}`` in template strings as expressions, so an object name with a
+brace is written as ``cwf-hex:<hex of its UTF-8 bytes>`` (:func:`encode_name`; so is a name
+that begins with that prefix) and the tasks decode it (:func:`decode_name`).
 """
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 from . import _core
@@ -36,6 +45,29 @@ from . import _core
 SPEC = "jobtemplate-2023-09"
 DEFAULT_WORKER = "blender -b --factory-startup -c cwf"
 DEFAULT_CHUNK = 10
+HEX = "cwf-hex:"
+ADDON_PATH = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+"""The folder that holds this ``cwf_addon`` package (AddonPath's default)."""
+
+
+def encode_name(name):
+    """An object name as a template may hold it: as it is, or ``cwf-hex:…`` when it has a
+    brace (OpenJD's ``{{ }}``) or begins with the prefix."""
+    name = str(name)
+    if "{" in name or "}" in name or name.startswith(HEX):
+        return HEX + name.encode("utf-8").hex()
+    return name
+
+
+def decode_name(value):
+    """The object name of an :func:`encode_name` value (CWFError when malformed)."""
+    value = str(value)
+    if not value.startswith(HEX):
+        return value
+    try:
+        return bytes.fromhex(value[len(HEX):]).decode("utf-8")
+    except ValueError:
+        raise _core.CWFError(f"--object: {value[:60]!r} is not a valid encoded name") from None
 
 
 # ------------------------------------------------------------------ YAML (no PyYAML in Blender)
@@ -136,10 +168,13 @@ def _path_param(name, kind, flow, description):
 
 
 def _action(subcommand, args):
-    """An onRun action: bash runs ``<WorkerCommand> subcommand args…`` (args verbatim)."""
+    """An onRun action: bash runs ``<WorkerCommand> subcommand args…`` (args verbatim) with
+    AddonPath in front of PYTHONPATH."""
+    script = ('PYTHONPATH="$1${PYTHONPATH:+:$PYTHONPATH}"; export PYTHONPATH; shift; '
+              'exec {{Param.WorkerCommand}} "$@"')
     return {"actions": {"onRun": {
         "command": "bash",
-        "args": ["-c", 'exec {{Param.WorkerCommand}} "$@"', "cwf", subcommand, *args]}}}
+        "args": ["-c", script, "cwf", "{{Param.AddonPath}}", subcommand, *args]}}}
 
 
 def job_template(objects, blend, output, cache, *, frames=None, levels=None,
@@ -170,9 +205,12 @@ def job_template(objects, blend, output, cache, *, frames=None, levels=None,
         {"name": "WorkerCommand", "type": "STRING", "default": worker_command,
          "description": "command that runs the cwf CLI on a worker, e.g. "
                         f"'{DEFAULT_WORKER}' or '/path/to/python -m cwf_addon'"},
+        {"name": "AddonPath", "type": "STRING", "default": ADDON_PATH,
+         "description": "folder holding the cwf_addon package on the workers (put in "
+                        "front of PYTHONPATH for a 'python -m cwf_addon' worker command)"},
     ]
     steps = []
-    solve_obj = [n for n, s in objects for _ in range(s)]
+    solve_obj = [encode_name(n) for n, s in objects for _ in range(s)]
     solve_seg = [i for _, s in objects for i in range(s)]
     if solve_obj:
         steps.append({
@@ -183,17 +221,18 @@ def job_template(objects, blend, output, cache, *, frames=None, levels=None,
                     {"name": "Segment", "type": "INT", "range": solve_seg}],
                 "combination": "(Object, Segment)"},
             "script": _action("farm-solve", base + [
-                "--cache", "{{Param.CacheDir}}", "--object", "{{Task.Param.Object}}",
+                "--cache", "{{Param.CacheDir}}", "--object={{Task.Param.Object}}",
                 "--segment", "{{Task.Param.Segment}}", *extra])})
     bake_args = base + ["--cache", "{{Param.CacheDir}}", "--out", "{{Param.OutputDir}}",
-                        "--object", "{{Task.Param.Object}}", *extra]
+                        "--object={{Task.Param.Object}}", *extra]
     if levels is not None:
         bake_args += ["--levels", str(int(levels))]
     if pc2:
         bake_args.append("--pc2")
     bake = {"name": "Bake",
             "parameterSpace": {"taskParameterDefinitions": [
-                {"name": "Object", "type": "STRING", "range": [n for n, _ in objects]}]},
+                {"name": "Object", "type": "STRING",
+                 "range": [encode_name(n) for n, _ in objects]}]},
             "script": _action("farm-bake", bake_args)}
     if solve_obj:
         bake["dependencies"] = [{"dependsOn": "Solve"}]
@@ -214,7 +253,8 @@ def job_template(objects, blend, output, cache, *, frames=None, levels=None,
             "script": _action("farm-render", [
                 "--baked", "{{Param.OutputDir}}", "--file", "{{Task.Param.File}}",
                 "--frames", "{{Task.Param.Frames}}"])})
-    template = {"specificationVersion": SPEC, "name": f"CWF bake {name}",
+    title = name.replace("{", "(").replace("}", ")")     # no OpenJD expression
+    template = {"specificationVersion": SPEC, "name": f"CWF bake {title}",
                 "description": "Complex Wrinkle Fields bake: per-segment solves, then one "
                                "bake per object (cwf_addon farm-job)",
                 "parameterDefinitions": params, "steps": steps}
@@ -227,7 +267,7 @@ def openjd_run_args(values):
     """``-p NAME=VALUE`` arguments of ``openjd run`` for the PATH parameters' values."""
     out = []
     for k, v in values.items():
-        if k != "WorkerCommand":
+        if k not in ("WorkerCommand", "AddonPath"):
             out += ["-p", f"{k}={v}"]
     return out
 

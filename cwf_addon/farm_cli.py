@@ -73,12 +73,19 @@ def run_job(args):
     frames = _frames(args.frames)
     blend = Path(args.blend).resolve()
     bundle = Path(args.out).resolve()
-    from importlib import import_module
-    import_module(".atomic", _core.core.__name__).check_output_folder(bundle, "--out")
-    farm_tasks.open_blend(blend)
-    objects = farm.plan_objects(args.object, frames)
     output = Path(args.output) if args.output else blend.parent / f"{blend.stem}_cwf_farm"
     cache = Path(args.cache) if args.cache else blend.parent / "cwf_cache"
+    atomic = _core.atomic
+    # ownership before anything: the bundle folder is replaced only when farm-job wrote it,
+    # the results folder written into only when a Bake task made it (or it is new/empty)
+    atomic.check_output_folder(bundle, "--out", command="farm-job")
+    _core.cli_common.check_paths([blend], folders=[("--out", bundle)])
+    atomic.check_output_folder(output, "--output", command=farm_tasks.BAKE_COMMAND)
+    farm_tasks.open_blend(blend)
+    objects = farm.plan_objects(args.object, frames)
+    farm_tasks.check_outputs(blend, output, [n for n, _ in objects], args.pc2)
+    if args.render:
+        farm_tasks.check_camera("--render")
     render = farm.bake_frame_range([n for n, _ in objects], frames) if args.render else None
     worker = args.worker_command or farm.DEFAULT_WORKER
     template, values = farm.job_template(objects, blend, output.resolve(), cache.resolve(),
@@ -99,7 +106,8 @@ def run_job(args):
 
 def run_solve(args):
     from . import farm_tasks
-    farm_tasks.solve_task(args.blend, args.cache, args.object, args.segment,
+    from .farm import decode_name
+    farm_tasks.solve_task(args.blend, args.cache, decode_name(args.object), args.segment,
                           frames=_frames(args.frames))
     return 0
 
@@ -107,7 +115,8 @@ def run_solve(args):
 def run_bake(args):
     from . import farm_tasks, jobs
     progress = (lambda f, m="": None) if args.quiet else jobs.print_progress()
-    farm_tasks.bake_task(args.blend, args.cache, args.out, args.object,
+    from .farm import decode_name
+    farm_tasks.bake_task(args.blend, args.cache, args.out, decode_name(args.object),
                          frames=_frames(args.frames), levels=args.levels, pc2=args.pc2,
                          progress=progress)
     return 0

@@ -8,9 +8,12 @@ Each function is one OpenJD task, run on a worker as ``<worker command> farm-sol
   cache entry means nothing to do (not even a rewrite: bytes and mtime stay); otherwise the
   segment is solved and stored atomically (``SegmentCache.store`` → ``core.atomic``).
 * :func:`bake_task` — one object: every segment must already be in the cache (a missing
-  one is an error, never solved here); the bake then runs with the cache and writes
-  ``OUT/<object>.blend`` (shape keys), or ``OUT/<object>_wrinkles.pc2`` plus that .blend
-  whose Mesh Cache modifier reads it through the relative path ``//<object>_wrinkles.pc2``.
+  one is an error, never solved here, and nothing is created); the bake then runs with the
+  cache and writes ``OUT/<object>.blend`` (shape keys), or ``OUT/<object>_wrinkles.pc2`` plus
+  that .blend whose Mesh Cache modifier reads it through the relative path
+  ``//<object>_wrinkles.pc2``. ``OUT`` is made by the first Bake task and carries the marker
+  of :mod:`core.atomic` (command ``farm-bake``); a folder with other files and no such
+  marker (the shot's own folder) is refused, and no output ever replaces the shot.
 * :func:`render_task` — a frame chunk of one baked file, rendered with the file's own
   render settings into ``OUT/render/``.
 
@@ -19,6 +22,7 @@ object, a changed topology) leaves the cache and every other task's output as th
 """
 from __future__ import annotations
 
+import json
 import re
 import time
 from pathlib import Path
@@ -42,13 +46,46 @@ def output_paths(out, name, pc2=False):
     return out / f"{stem}.blend", (out / f"{stem}_wrinkles.pc2") if pc2 else None
 
 
-def open_blend(blend):
-    """Open ``blend`` in Blender (CWFError naming --blend when missing)."""
-    import bpy
+BAKE_COMMAND = "farm-bake"
+
+
+def open_blend(blend, what="--blend"):
+    """Open ``blend`` in Blender: CWFError naming ``what`` when missing, damaged or not a
+    .blend (the header check and opener of the ``bake`` command, :func:`cwf_addon.cli.open_blend`)."""
+    from .cli import open_blend as open_checked
     blend = Path(blend)
     if not blend.is_file():
-        raise _core.CWFError(f"--blend: no such file {blend}")
-    bpy.ops.wm.open_mainfile(filepath=str(blend))
+        raise _core.CWFError(f"{what}: no such file {blend}")
+    open_checked(blend, what)
+
+
+def check_camera(what):
+    """CWFError when the open file's scene has no camera (a render would fail)."""
+    import bpy
+    scene = bpy.context.scene
+    if scene.camera is None:
+        raise _core.CWFError(f"{what}: the scene '{scene.name}' has no camera; add one "
+                             f"(or leave out the render)")
+
+
+def check_outputs(blend, out, names, pc2=False):
+    """CWFError when an output of the Bake tasks of ``names`` under ``out`` would replace the
+    shot ``blend`` or another task's output."""
+    files = []
+    for name in names:
+        b, p = output_paths(out, name, pc2)
+        files += [(f"--output (object '{name}')", b), (f"--output (object '{name}' PC2)", p)]
+    _core.cli_common.check_paths([blend], files=files)
+
+
+def _make_output_folder(out, blend):
+    """Create ``out`` (ours: the marker file) or accept it when a Bake task made it."""
+    atomic = _core.atomic
+    atomic.check_output_folder(out, "--out", command=BAKE_COMMAND)
+    out.mkdir(parents=True, exist_ok=True)
+    if atomic.marker_command(out) != BAKE_COMMAND:
+        with atomic.atomic_write(out / atomic.MARKER) as fh:
+            fh.write(json.dumps({"command": BAKE_COMMAND, "blend": str(blend)}) + "\n")
 
 
 def find_object(name, option="--object"):
@@ -93,7 +130,8 @@ def solve_task(blend, cache, name, segment, frames=None, log=print):
     t0 = time.perf_counter()
     sol = _core.interpolation.solve_segment(mesh, **tasks[s])
     sol.stats["cached"] = False
-    store.store(keys[s], sol.frames, sol.z, sol.stats)
+    if not store.store(keys[s], sol.frames, sol.z, sol.stats):
+        raise _core.CWFError(f"--cache: {store.errors[-1]}")
     log(f"{label}: solved in {time.perf_counter() - t0:.2f} s, "
         f"{sol.stats.get('iterations', 0)} Newton iterations", flush=True)
     return "solved"
@@ -114,18 +152,22 @@ def bake_task(blend, cache, out, name, frames=None, levels=None, pc2=False, log=
               progress=None):
     """Bake object ``name`` from the cache (no solve) into ``out``; returns the .blend path."""
     import bpy
-    from . import bake, cli, segments
-    open_blend(blend)
-    obj = find_object(name)
-    out = Path(out)
+    from . import bake, cli, pc2 as pc2_files, segments
+    blend = Path(blend).absolute()
+    out = Path(out).absolute()
     if out.exists() and not out.is_dir():
         raise _core.CWFError(f"--out: {out} exists and is not a folder")
-    out.mkdir(parents=True, exist_ok=True)
+    _core.atomic.check_output_folder(out, "--out", command=BAKE_COMMAND)
     blend_out, pc2_path = output_paths(out, name, pc2)
+    check_outputs(blend, out, [name], pc2)           # never the shot itself
+    open_blend(blend)
+    obj = find_object(name)
+    _, mesh, tasks, keys = object_segments(obj, frames)   # before anything is created
+    require_cached(name, mesh, tasks, keys, cache)
+    _make_output_folder(out, blend)
     inp = bake.gather(obj, frames=frames, levels=levels,
                       pc2_path=str(pc2_path) if pc2 else None, use_pc2=bool(pc2))
     mesh, tasks, keys = segments.segment_tasks_of(inp)
-    require_cached(name, mesh, tasks, keys, cache)
     if tasks:
         # the farm's cache folder is shared by every object of the job: never prune it
         for opts in [x.interp_options for x in inp.layers] or [inp.interp_options]:
@@ -134,8 +176,8 @@ def bake_task(blend, cache, out, name, frames=None, levels=None, pc2=False, log=
     progress = (lambda f, m="": None) if progress is None else progress
     result = bake.compute(inp, progress, lambda: False)
     ob = bake.write(obj, inp, result)
-    if pc2:
-        ob.modifiers[-1].filepath = "//" + pc2_path.name   # beside the .blend: relative
+    if pc2:   # relative to the open shot; the save remaps it to //<object>_wrinkles.pc2
+        ob.modifiers[-1].filepath = pc2_files.blend_relative(pc2_path)
     target = cli._save_blend(blend_out)
     log(f"baked {ob.name}: {result.frames.size} frames {result.frames[0]}..{result.frames[-1]}"
         f" from {len(tasks)} cached segments; saved {target} "
@@ -149,7 +191,8 @@ def render_task(baked, stem, frames, log=print):
     own render settings into ``baked``/render/``stem``_NNNN.<ext>."""
     import bpy
     baked = Path(baked)
-    open_blend(baked / f"{safe_name(stem)}.blend")
+    open_blend(baked / f"{safe_name(stem)}.blend", "--file")
+    check_camera("farm-render")
     scene = bpy.context.scene
     folder = baked / "render"
     folder.mkdir(parents=True, exist_ok=True)

@@ -62,10 +62,14 @@ def _check_index(obj, index):
 
 
 def find(obj, name):
-    """Index of the layer called ``name``; CWFError naming the object's layers otherwise."""
-    for i, item in enumerate(obj.cwf.layers):
-        if item.name == name:
-            return i
+    """Index of the layer called ``name``; CWFError naming the object's layers otherwise,
+    or when several layers have that name (a file from before names were unique)."""
+    hits = [i for i, item in enumerate(obj.cwf.layers) if item.name == name]
+    if len(hits) > 1:
+        raise _core.CWFError(f"layer: object '{obj.name}' has {len(hits)} layers named "
+                             f"{name!r}; rename all but one in the Layers panel")
+    if hits:
+        return hits[0]
     have = ", ".join(repr(x.name) for x in obj.cwf.layers) or "none"
     raise _core.CWFError(f"layer: object '{obj.name}' has no layer {name!r} (layers: {have})")
 
@@ -78,6 +82,19 @@ def unique_name(names, name):
     while f"{name}.{i:03d}" in names:
         i += 1
     return f"{name}.{i:03d}"
+
+
+def make_name_unique(item, _context=None):
+    """Give layer ``item`` Blender's ``.001`` form of its name when another layer of its
+    object has that name (the update of the name property: UI and script renames)."""
+    owner = getattr(item, "id_data", None)
+    settings = getattr(owner, "cwf", None)
+    if settings is None:
+        return
+    me = item.as_pointer()
+    others = [x.name for x in settings.layers if x.as_pointer() != me]
+    if item.name in others:
+        item.name = unique_name(others, item.name)
 
 
 def add_layer(obj, name="Layer"):

@@ -160,12 +160,19 @@ class CWFKeyframe(bpy.types.PropertyGroup):
                      description="Stable id of the keyframe (for markers and undo)")
 
 
+def _layer_name_update(item, context):
+    from .layers import make_name_unique
+    make_name_unique(item, context)
+
+
 class CWFLayer(bpy.types.PropertyGroup):
     """One wrinkle layer (issue 14): its own sources, regions, keyframes, interpolation and
     look. The bake sums the layers' displacements ``s_l·a_l·P_l(φ_l)·n`` on the object's one
     Loop mesh (the layers share the levels, the frame range and the deforming base)."""
     name: StringProperty(name="Name", default="Wrinkles",
-                         description="Name of the wrinkle layer (the CLI's --layer)")
+                         description="Name of the wrinkle layer (the CLI's --layer; unique "
+                                     "per object)",
+                         update=lambda self, ctx: _layer_name_update(self, ctx))
     uid: IntProperty(name="Layer ID", default=0, options={'HIDDEN'},
                      description="Stable id of the layer (its keyframes' timeline markers)")
     mute: BoolProperty(name="Mute", default=False, options=set(),

@@ -7,11 +7,13 @@ object's regions where its two keyframes differ, ``changed_region_labels``; befo
 segment got the union of all regions) and its own guide-frame count (Solve Every N
 Frames), through the object's on-disk :class:`core.interpolation.SegmentCache`:
 
-* a saved file keeps its cache beside it in ``//cwf_cache/<object>/``; an unsaved file
-  uses a temporary folder of this session, and the first save **moves** its entries into
-  ``//cwf_cache/`` (a later "Save As" elsewhere copies them): nothing is re-solved;
-* after each interpolation the folder is pruned to the keys of the object's current
-  segments (a changed keyframe's old entries go, the others stay);
+* a saved file keeps its cache beside it in ``//cwf_cache/<file name>/<object>/``
+  (:mod:`cwf_addon.cache_rules`); an unsaved file uses a temporary folder of this session,
+  and the first save **moves** its entries beside the file (a later "Save As" elsewhere
+  copies them): nothing is re-solved;
+* after each interpolation the folder keeps every entry up to a size budget, least
+  recently used first, never the current segments' (:func:`cwf_addon.cache_rules.keep`):
+  other layers' and a changed keyframe's old entries stay, so undo re-bakes from the cache;
 * reopening the file and re-baking unchanged keyframes reads every segment from the cache.
 
 The interpolated frames of the last solve are also kept in memory per object
@@ -32,9 +34,9 @@ from pathlib import Path
 
 import numpy as np
 
-from . import _core
+from . import _core, cache_rules
 
-CACHE_DIR = "cwf_cache"
+CACHE_DIR = cache_rules.CACHE_DIR
 PARALLEL = "auto"
 """Default segment concurrency (core.interpolation.solve_segments mode): measured in
 bench/sleeve.py and docs/solver_notes.md; 'auto' uses worker processes."""
@@ -73,13 +75,14 @@ def new_session():
 
 
 def cache_root(blend_path=None):
-    """``<folder of the .blend>/cwf_cache`` for a saved file, else :func:`session_root`."""
+    """``<folder of the .blend>/cwf_cache/<file name>`` for a saved file
+    (:func:`cwf_addon.cache_rules.root_for`), else :func:`session_root`."""
     if blend_path is None:
         import bpy
         blend_path = bpy.data.filepath
     if not blend_path:
         return session_root()
-    return Path(os.path.dirname(os.path.abspath(blend_path))) / CACHE_DIR
+    return cache_rules.root_for(blend_path)
 
 
 def folder_name(name):
@@ -91,7 +94,11 @@ def folder_name(name):
 
 
 def cache_folder(obj, blend_path=None):
-    """The segment-cache folder of ``obj`` (str; created on the first stored segment)."""
+    """The segment-cache folder of ``obj`` (str; created on the first stored segment), or
+    None inside ``cache_rules.placed(None)`` (no cache)."""
+    placed, root = cache_rules.override()
+    if placed:
+        return None if root is None else str(root / folder_name(obj.name))
     return str(cache_root(blend_path) / folder_name(obj.name))
 
 
@@ -104,7 +111,7 @@ def rollback(folder):
         yield
         return
     folder = Path(folder)
-    made = [p for p in (folder, folder.parent) if not p.exists()]
+    made = [p for p in (folder, folder.parent, folder.parent.parent) if not p.exists()]
     before = set(folder.glob("*.npz")) if folder.is_dir() else set()
     try:
         yield
@@ -112,7 +119,7 @@ def rollback(folder):
         for p in (set(folder.glob("*.npz")) if folder.is_dir() else set()) - before:
             with contextlib.suppress(OSError):
                 p.unlink()
-        for p in made:                   # folder first, then cwf_cache/, only if empty now
+        for p in made:           # folder first, then its parents, each only if empty now
             with contextlib.suppress(OSError):
                 p.rmdir()
         raise
@@ -245,7 +252,8 @@ def interpolate_range(mesh, keyframes, frames, progress, should_cancel, *, regio
     regions : list of core.regions.Region or None   per-segment regions are derived from
         them (ignored when ``options`` has an explicit ``region``, e.g. the reference data)
     every : int >= 1   Solve Every N Frames (core ``guide_frames``, one count per segment)
-    cache : folder path or None;  prune : bool   keep only the current segments' entries
+    cache : folder path or None;  prune : bool   trim the folder to its budget afterwards
+        (least recently used first, never the current segments')
     name : object name or None   the result is remembered for the scrub and the stats
     options : keyword arguments of core.interpolation.interpolate_keyframes
 
@@ -258,7 +266,7 @@ def interpolate_range(mesh, keyframes, frames, progress, should_cancel, *, regio
     frames = np.asarray(frames, dtype=np.int64)
     first, last = int(kf_frames[0]), int(kf_frames[-1])
     by_frame = {int(f): c for f, c in keyframes}
-    stats = {"segments": [], "solved": 0}
+    stats = {"segments": [], "solved": 0, "cached": 0, "cache": None}
     kfs, labels, guides, options = segment_plan(mesh, keyframes, regions=regions, every=every,
                                                 **options)
     if len(kfs) > 1:
@@ -275,6 +283,8 @@ def interpolate_range(mesh, keyframes, frames, progress, should_cancel, *, regio
                     by_frame[int(f)] = CWF(seq.omega[i], seq.amp[i], seq.z[i])
             stats["segments"] = seq.stats["segments"]
             stats["solved"] = sum(not s.get("cached", False) for s in seq.stats["segments"])
+            stats["cached"] = len(stats["segments"]) - stats["solved"]
+            stats["cache"] = seq.stats.get("cache")
             if name is not None:
                 remember(name, mesh, seq)
         if cache is not None and prune:
@@ -294,7 +304,7 @@ def _prune(mesh, kfs, labels, guides, cache, options):
             mesh, kfs[s], kfs[s + 1], region=labels[s], guide_frames=guides[s],
             **{k: options[k] for k in ("ratios", "method", "solver", "solver_options",
                                        "resolution") if k in options}))
-    _core.interpolation.SegmentCache(cache).prune(keep)
+    cache_rules.keep(cache, keep)
 
 
 def layer_keys(mesh, keyframes, options):
@@ -315,9 +325,9 @@ def layer_keys(mesh, keyframes, options):
 
 
 def prune_layers(mesh, layers):
-    """Prune each cache folder of ``layers`` [(keyframes, options)] (wrinkle layers of one
-    object share its folder) to the union of the layers' current segment keys, so that no
-    layer's bake drops another layer's entries."""
+    """Trim each cache folder of ``layers`` [(keyframes, options)] (wrinkle layers of one
+    object share its folder) to its budget, never an entry of the layers' current segments
+    (:func:`cwf_addon.cache_rules.keep`)."""
     by_folder = {}
     for keyframes, options in layers:
         cache = options.get("cache")
@@ -325,12 +335,13 @@ def prune_layers(mesh, layers):
             continue
         by_folder.setdefault(cache, set()).update(layer_keys(mesh, keyframes, options))
     for cache, keep in by_folder.items():
-        _core.interpolation.SegmentCache(cache).prune(keep)
+        cache_rules.keep(cache, keep)
 
 
 def last_stats(name):
     """Stats of the object's last interpolation: ``segments`` (one dict per solved range
-    segment, ``cached`` True when read from the cache) and ``solved`` (count)."""
+    segment, ``cached`` True when read from the cache), the counts ``solved`` and
+    ``cached``, and ``cache`` (folder, rejected entries, failed writes; None without one)."""
     with _LOCK:
         return _STATS.get(name)
 
@@ -432,8 +443,8 @@ def segment_tasks_of(inp):
     -------
     (mesh, tasks, keys) : TriMesh, list of S keyword dicts for
         ``core.interpolation.solve_segment``, list of S hex keys
-        (``core.interpolation.segment_key``): every baked layer's segments, layer after
-        layer; a layer with fewer than two keyframes has none
+        (``core.interpolation.segment_key``): every baked layer's segments that the bake's
+        frames overlap, layer after layer; a layer with fewer than two keyframes has none
     """
     mesh = _core.TriMesh(inp.V, inp.F)
     all_tasks, all_keys = [], []
@@ -445,6 +456,13 @@ def segment_tasks_of(inp):
             continue
         options = {k: v for k, v in interp_options.items() if k not in _RUN_OPTIONS}
         kfs, labels, guides, options = segment_plan(mesh, keyframes, **options)
+        # only the segments the bake's frames overlap, sliced as interpolate_range does
+        kf_frames = np.array([f for f, _ in keyframes], dtype=np.int64)
+        need = overlapping(kf_frames, np.min(inp.frames), np.max(inp.frames))
+        if not need:
+            continue
+        i0, i1 = need[0], need[-1] + 1
+        kfs, labels, guides = kfs[i0:i1 + 1], labels[i0:i1], guides[i0:i1]
         interp = _core.interpolation
         _, tasks = interp.segment_tasks(mesh, kfs, region=labels, guide_frames=guides,
                                         **options)

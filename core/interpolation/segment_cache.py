@@ -8,9 +8,9 @@ none. Reads validate everything before inflating (declared sizes, the stored key
 dtypes, checksum, finite and plausible values); a failing entry is ignored (its reason in
 :attr:`SegmentCache.rejected`) and the segment re-solved, never trusted.
 
-Entries are kept up to a size budget (:meth:`SegmentCache.trim`): a read or a write marks an
-entry as recently used (its modification time); the least recently used entries go first,
-never those the current bake uses. A cache that cannot be written (a read-only folder) only
+Entries are kept up to a size budget (:meth:`SegmentCache.trim`): a write, or a trim that
+names the entries a bake used, marks an entry as recently used (its modification time); the
+least recently used entries go first, never those the current bake uses. A cache that cannot be written (a read-only folder) only
 costs the re-solve: :meth:`SegmentCache.store` reports it in :attr:`SegmentCache.errors`.
 Nothing outside the folder is touched.
 """
@@ -63,11 +63,12 @@ class SegmentCache:
             raise CWFError(f"cache key: expected 64 lowercase hex digits, got {key!r}")
         return self.folder / f"{key}.npz"
 
-    def load(self, key, frames, n_vertices, touch=True):
+    def load(self, key, frames, n_vertices, touch=False):
         """(z (K_s, n) complex128, stats dict) for ``key``, or None when absent or invalid.
 
         frames : (K_s,) int   the segment's expected frames; n_vertices : int
-        touch : bool   mark a valid entry as recently used (its modification time)
+        touch : bool   mark a valid entry as recently used (its modification time; a
+            read leaves the entry as it is by default, :meth:`trim` marks what a bake used)
         """
         p = self.path(key)
         if not os.path.lexists(p):
@@ -128,10 +129,16 @@ class SegmentCache:
 
 
     def trim(self, budget=DEFAULT_BUDGET, protect=()):
-        """Delete the least recently used entries (oldest modification time first), except
-        those in ``protect``, until the entries take at most ``budget`` bytes; returns how
-        many were deleted. Files that are not entries are never touched."""
+        """Mark the entries in ``protect`` as used now, then delete the least recently used
+        entries (oldest modification time first), never one in ``protect``, until the
+        entries take at most ``budget`` bytes; returns how many were deleted. Files that are
+        not entries are never touched."""
         protect = set(protect)
+        for k in protect:
+            try:
+                os.utime(self.path(k))
+            except (OSError, CWFError):
+                pass
         rows = []
         for k in self.keys():
             try:

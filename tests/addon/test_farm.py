@@ -131,7 +131,7 @@ def test_template_yaml_round_trips_and_counts(ext, tmp_path):
     assert farm.count_tasks(t) == {"Solve": 30, "Bake": 10, "Render": 40}
     flows = {p["name"]: p.get("dataFlow") for p in t["parameterDefinitions"]}
     assert flows == {"BlendFile": "IN", "OutputDir": "OUT", "CacheDir": "INOUT",
-                     "WorkerCommand": None}
+                     "WorkerCommand": None, "AddonPath": None}
     assert values["BlendFile"] == str((tmp_path / "s.blend").resolve())
 
 

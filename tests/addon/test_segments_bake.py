@@ -63,11 +63,12 @@ def test_range_bake_solves_only_the_segments_it_overlaps(ext):
     assert st["segments"] == [] and st["solved"] == 0
 
 
-def test_changing_the_last_keyframe_resolves_one_segment_and_prunes(ext):
+def test_changing_the_last_keyframe_resolves_one_segment_and_undo_reads_the_cache(ext):
     ob, mesh = _scene(ext)
     first, st = _bake(ext, ob)
     assert st["solved"] == 3
     before = _keys(first)
+    old_last = ext.cwf_addon.api.get_keyframe(ob, 3)
     k = 4.0 * np.array([0.0, -1.0, 0.5])
     ext.cwf_addon.api.set_keyframe_arrays(ob, 3, plane_wave(ext, mesh, k, amp=0.02), mesh=mesh)
     second, st = _bake(ext, ob)
@@ -77,7 +78,11 @@ def test_changing_the_last_keyframe_resolves_one_segment_and_prunes(ext):
         assert np.array_equal(after[f"frame_{f:04d}"], before[f"frame_{f:04d}"]), f
     assert np.abs(after["frame_0011"] - before["frame_0011"]).max() > 1e-4
     folder = ext.cwf_addon.segments.cache_folder(ob)
-    assert len([n for n in os.listdir(folder) if n.endswith(".npz")]) == 3   # old one pruned
+    assert len([n for n in os.listdir(folder) if n.endswith(".npz")]) == 4   # old one kept
+    ext.cwf_addon.api.set_keyframe_arrays(ob, 3, old_last, mesh=mesh)       # "undo"
+    third, st = _bake(ext, ob)
+    assert st["solved"] == 0 and st["cached"] == 3
+    assert all(np.array_equal(v, before[k]) for k, v in _keys(third).items())
 
 
 def test_save_reopen_rebake_reads_every_segment_bit_identical(ext, tmp_blend):
@@ -87,7 +92,7 @@ def test_save_reopen_rebake_reads_every_segment_bit_identical(ext, tmp_blend):
     before = _keys(first)
     session = ext.cwf_addon.segments.cache_folder(ob)
     bpy.ops.wm.save_as_mainfile(filepath=str(tmp_blend))
-    saved = tmp_blend.parent / "cwf_cache" / "Base"
+    saved = tmp_blend.parent / "cwf_cache" / tmp_blend.name / "Base"   # keyed by file
     assert len(list(saved.glob("*.npz"))) == 3    # moved beside the file on the first save
     assert not list(Path(session).glob("*.npz"))
     bpy.ops.wm.open_mainfile(filepath=str(tmp_blend))
@@ -253,7 +258,7 @@ def test_a_failed_bake_leaves_the_cache_as_it_was(ext, tmp_blend, monkeypatch):
     assert not root.exists()
     monkeypatch.undo()
     _bake(ext, ob, frames=(FRAMES[0], FRAMES[1]))          # succeeds: one segment kept
-    kept = sorted(root.glob("*/*.npz"))
+    kept = sorted(root.glob("*/*/*.npz"))
     assert len(kept) == 1
     monkeypatch.setattr(ext.cwf_addon.bake, "write", fail)
     with pytest.raises(CWFError):

@@ -175,6 +175,23 @@ def test_outputs_never_replace_inputs(tmp_path, pristine, capsys):
         assert_refused(rc, err, [named], [(ds, before), (other, before_other)])
 
 
+def test_an_output_folder_is_replaced_only_by_the_command_that_wrote_it(tmp_path, pristine,
+                                                                        capsys):
+    """``interpolate`` into ``edit``'s output folder (and back) is refused, nothing changed;
+    the same command may replace its own output."""
+    work, ds = fresh(tmp_path, pristine)
+    out = work / "out"
+    edit = ["edit", ds / "data.json", "--out", out]
+    interp = ["interpolate", ds / "data.json", "--out", out, "--method", "linear", "--quiet"]
+    assert run(edit, capsys)[0] == 0
+    before = tree_hash(out)
+    rc, err = run(interp, capsys)
+    assert_refused(rc, err, [out], [(out, before)])
+    assert "holds the output of 'edit'" in err
+    assert run(edit, capsys)[0] == 0                      # its own command: replaced
+    assert tree_hash(out) == before
+
+
 def test_files_outside_the_data_folder(tmp_path, pristine, capsys):
     work, ds = fresh(tmp_path, pristine)
     shutil.copy(ds / "omega.txt", work / "secret.txt")

@@ -156,21 +156,25 @@ def test_trim_keeps_a_budget_least_recently_used_first(tmp_path):
     for i, k in enumerate(keys):                      # k0 oldest … k4 newest
         os.utime(cache.path(k), ns=(10**18 + i * 10**9,) * 2)
     size = cache.path(keys[0]).stat().st_size
-    assert cache.load(keys[0], np.arange(4), 50) is not None     # a read: k0 most recent
+    assert cache.load(keys[0], np.arange(4), 50, touch=True) is not None   # k0 now recent
     (tmp_path / "notes.txt").write_text("not ours")
-    assert cache.trim(budget=3 * size, protect={keys[1]}) == 2
+    assert cache.trim(budget=3 * size, protect={keys[1]}) == 2    # k1 used by this bake
     assert set(cache.keys()) == {keys[0], keys[1], keys[4]}       # k2, k3 were the LRU
+    assert cache.trim(budget=2 * size, protect={keys[4]}) == 1    # k0 (oldest mark) goes
+    assert set(cache.keys()) == {keys[1], keys[4]}
     assert (tmp_path / "notes.txt").read_text() == "not ours"
     assert cache.trim(budget=0, protect=set(cache.keys())) == 0   # protected: never deleted
     assert cache.trim(budget=10 * size) == 0
 
 
-def test_load_without_touch_keeps_the_mtime(tmp_path):
+def test_a_read_keeps_the_entry_as_it_is(tmp_path):
+    """A read (a farm's shared cache) changes neither bytes nor modification time."""
     cache = SegmentCache(tmp_path)
     k = _entry(cache, 1)
     os.utime(cache.path(k), ns=(10**18, 10**18))
-    assert cache.load(k, np.arange(4), 50, touch=False) is not None
-    assert cache.path(k).stat().st_mtime_ns == 10**18
+    data = cache.path(k).read_bytes()
+    assert cache.load(k, np.arange(4), 50) is not None
+    assert cache.path(k).stat().st_mtime_ns == 10**18 and cache.path(k).read_bytes() == data
 
 
 def test_a_cache_folder_that_cannot_be_written_costs_only_the_resolve(flat, tmp_path):

@@ -1,0 +1,34 @@
+"""Ctrl-C held back while Blender saves: the interrupt is raised after the save returns.
+
+Blender runs the ``save_pre`` / ``save_post`` handlers (ours and other add-ons') inside
+``save_as_mainfile`` and prints, then swallows, any exception they raise: a Ctrl-C landing
+in a handler would print a ``KeyboardInterrupt`` traceback and the command would go on as if
+nothing happened. :func:`deferred` records SIGINT instead and raises ``KeyboardInterrupt``
+once the block's save is over (the caller then discards the temporary file).
+"""
+from __future__ import annotations
+
+import contextlib
+import signal
+import threading
+
+
+@contextlib.contextmanager
+def deferred():
+    """Inside the block, SIGINT is recorded, not raised; KeyboardInterrupt after the block
+    if one came. Outside the main thread (signals cannot be handled there) a no-op."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    got = []
+    try:
+        old = signal.signal(signal.SIGINT, lambda *_: got.append(True))
+    except (ValueError, OSError):
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)
+    if got:
+        raise KeyboardInterrupt
