@@ -263,7 +263,7 @@ def test_a_failed_bake_leaves_the_cache_as_it_was(ext, tmp_blend, monkeypatch):
     monkeypatch.setattr(ext.cwf_addon.bake, "write", fail)
     with pytest.raises(CWFError):
         ext.cwf_addon.api.bake_object(ob)                  # solves two more, then fails
-    assert sorted(root.glob("*/*.npz")) == kept             # the earlier entry stays
+    assert sorted(root.glob("*/*/*.npz")) == kept           # the earlier entry stays
 
 
 def _folder_listing(root):
