@@ -15,11 +15,11 @@ from tests.addon.hostile_cli import run_cli, scene_blend, snapshot
 
 @pytest.fixture(autouse=True)
 def fresh_session_cache(ext, tmp_path, monkeypatch):
-    monkeypatch.setitem(ext.cwf_addon.segments._state, "session_root", tmp_path / "session")
+    monkeypatch.setitem(ext.cwf_addon.bake.segments._state, "session_root", tmp_path / "session")
 
 
 def _stats(ext, ob, layer=None):
-    seg = ext.cwf_addon.segments
+    seg = ext.cwf_addon.bake.segments
     return seg.last_stats(seg.layer_name(ob, layer))
 
 
@@ -45,7 +45,7 @@ def test_two_files_in_one_folder_keep_their_own_entries(ext, tmp_path):
         scene_blend(ext, tmp_path / f"{name}.blend", keyframes=((1, k), (3, (-6, 5, 2))))
         ob = bpy.data.objects["Base"]
         ext.cwf_addon.api.bake_object(ob)
-        folders[name] = ext.cwf_addon.segments.cache_folder(ob)
+        folders[name] = ext.cwf_addon.bake.segments.cache_folder(ob)
         assert _stats(ext, ob)["solved"] == 1
     assert folders["a"] != folders["b"]
     assert Path(folders["a"]) == tmp_path / "cwf_cache" / "a.blend" / "Base"
@@ -74,7 +74,7 @@ def test_a_solo_or_named_layer_bake_keeps_the_other_layers_entries(ext):
     api = ext.cwf_addon.api
     full, _ = api.bake_object(ob)
     before = _shape(full)
-    folder = ext.cwf_addon.segments.cache_folder(ob)
+    folder = ext.cwf_addon.bake.segments.cache_folder(ob)
     both = _entries(folder)
     assert len(both) == 2
     api.set_layer_solo(ob, 1, True)
@@ -98,7 +98,7 @@ def test_the_budget_evicts_least_recently_used_entries_first(ext, monkeypatch):
     api = ext.cwf_addon.api
     api.add_keyframe(ob, 1, plane_wave(ext, mesh, (8, 3, 0)), mesh=mesh)
     api.add_keyframe(ob, 3, plane_wave(ext, mesh, (3, 8, 0)), mesh=mesh)
-    folder = ext.cwf_addon.segments.cache_folder(ob)
+    folder = ext.cwf_addon.bake.segments.cache_folder(ob)
     waves = {"v1": (3, 8, 0), "v2": (-6, 5, 2), "v3": (5, -6, 1)}
     entry = {}
 
@@ -111,7 +111,7 @@ def test_the_budget_evicts_least_recently_used_entries_first(ext, monkeypatch):
 
     assert bake("v1") == 1 and bake("v2") == 1
     size = max(p.stat().st_size for p in Path(folder).glob("*.npz"))
-    monkeypatch.setattr(ext.cwf_addon.cache_rules, "BUDGET", 2 * size + size // 2)
+    monkeypatch.setattr(ext.cwf_addon.bake.cache_rules, "BUDGET", 2 * size + size // 2)
     assert bake("v3") == 1
     assert set(_entries(folder)) == {entry["v2"], entry["v3"]}
     assert bake("v2") == 0

@@ -184,7 +184,7 @@ def test_odd_names_pass_openjd_check_and_the_printed_line_runs_as_printed(ext, t
 
 
 def test_encoded_names_round_trip(ext):
-    farm = importlib.import_module(ext.cwf_addon.__name__ + ".farm")
+    farm = importlib.import_module(ext.cwf_addon.__name__ + ".farm.bundle")
     for name in ["A", "-Dash", "{{x}}", "}", "cwf-hex:41", "ü {{ Task.Param.Object }}"]:
         enc = farm.encode_name(name)
         assert "{" not in enc and "}" not in enc
