@@ -164,8 +164,7 @@ def _limit(args):
 
 
 def open_blend(blend, what="--blend"):
-    """Open ``blend`` after the header check (CWFError naming it and ``what`` when it is
-    damaged or not a .blend): the one hardened opener of the commands."""
+    """Open ``blend`` after the header check (CWFError naming it and ``what`` if damaged)."""
     import bpy
     checks.check_blend_header(blend, what)
     try:   # absolute: Blender resolves relative paths against $PWD, not the cwd
@@ -276,20 +275,11 @@ def _run_bake(args):
                                        precision="single" if args.single else None,
                                        max_memory=limit, layers=args.layer)
     target = _save_blend(target)
-    for line in cache_rules.cli_notes(root, _layer_stats(obj, args.layer)):
+    for line in cache_rules.cli_notes(root, cache_rules.layer_stats(obj, args.layer)):
         print(f"note: {line}", flush=True)
     _report(ob, res, target, pc2_path, t0)
     return 0
 
-
-def _layer_stats(obj, names):
-    """The segment stats of each layer the bake of ``obj`` interpolated."""
-    from .bake import segments
-    from .data import layers
-    if not len(obj.cwf.layers):
-        return [segments.last_stats(obj.name)]
-    return [segments.last_stats(segments.layer_name(obj, obj.cwf.layers[i]))
-            for i in layers.baked_layers(obj, names)]
 
 
 def _data_inputs(data, allow_outside):
@@ -362,9 +352,8 @@ def main(argv=None, standalone=False):
         parser = build_parser(prog)
         if not argv:
             parser.print_usage(sys.stderr)
-            print(f"error: {prog}: expected a command (bake, bake-data, farm-job, …); "
-                  f"--help lists them", file=sys.stderr)
-            return 2
+            raise _ArgError(f"{prog}: expected a command (bake, bake-data, farm-job, …); "
+                            f"--help lists them")
         try:
             args = parser.parse_args(argv)
         except SystemExit as done:  # --help

@@ -3,9 +3,11 @@
     python tools/catalogue.py [--repo PATH] [--python EXE] [--timeout S] [--only core|addon]
 
 Runs ``python -m core upsample|stripes|edit|interpolate`` and ``python -m cwf_addon
-bake|bake-data`` of the checkout ``--repo`` (default: this one) on generated bad inputs,
-each in a fresh folder and a subprocess (address space limited to 6 GB so a runaway
-allocation ends in MemoryError, not the OOM killer), and classifies every run:
+bake|bake-data|farm-job|farm-solve|farm-bake`` of the checkout ``--repo`` (default: this one)
+on generated bad inputs (damaged files and settings, tampered segment-cache entries, foreign
+output folders, duplicate layer names), each in a fresh folder and a subprocess (address
+space limited to 6 GB so a runaway allocation ends in MemoryError, not the OOM killer), and
+classifies every run:
 
 traceback      "Traceback" on stderr (or a crash by signal)
 hang           still running after ``--timeout`` seconds
@@ -62,6 +64,8 @@ elif kind == "foreign":
     bpy.context.scene.collection.objects.link(mine); ob.cwf.result = mine
 elif kind == "pc2_outside":
     ob.cwf.use_pc2 = True; ob.cwf.pc2_path = "//../outside.pc2"
+elif kind == "dup_layer":       # a file from before layer names were unique
+    ob.cwf.layers.add(); assert ob.cwf.layers[0].name == ob.cwf.layers[1].name
 bpy.ops.wm.save_as_mainfile(filepath=dst)
 """
 
@@ -108,6 +112,79 @@ def corrupt(path, kind):
         parts[-1] = kind.encode()
         lines[i] = b" ".join(parts)
     path.write_bytes(b"\n".join(lines))
+
+
+CACHE_TAMPER = r"""
+import io, os, sys, zipfile, numpy as np
+path, kind = sys.argv[1:3]
+with np.load(path) as d:
+    arrays = {k: np.array(d[k]) for k in d.files}
+if kind == "z_scaled":
+    arrays["z"] = arrays["z"] * 1e6
+elif kind == "pickled":
+    arrays["z"] = np.array([object()] * 3, dtype=object)
+if kind in ("z_scaled", "pickled"):
+    with open(path, "wb") as fh:
+        np.savez(fh, **arrays)
+elif kind == "garbage":
+    open(path, "wb").write(os.urandom(4000))
+elif kind == "symlink":
+    os.replace(path, path + ".real"); os.symlink(path + ".real", path)
+elif kind == "zip_bomb":
+    with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as zf:
+        for k, a in arrays.items():
+            if k != "z":
+                b = io.BytesIO(); np.save(b, a); zf.writestr(k + ".npy", b.getvalue())
+        n = (1 << 30) // 16
+        with zf.open("z.npy", "w", force_zip64=True) as fh:
+            h = io.BytesIO()
+            np.lib.format.write_array_header_1_0(
+                h, {"descr": "<c16", "fortran_order": False, "shape": (1, n)})
+            fh.write(h.getvalue())
+            for _ in range(16 * n >> 20):
+                fh.write(bytes(1 << 20))
+"""
+
+
+def special_setup(kind, work, blend, python, env):
+    """argv of the cache / farm / layer cases (``kind`` 'cache:…' or 'farm:…') after
+    preparing ``work`` (the shot ``in.blend``, a first bake, a tampered entry, a foreign
+    folder); None when the preparation failed."""
+    shutil.copyfile(blend, work / "in.blend")
+    bake = ["-m", "cwf_addon", "bake", "--blend", "in.blend", "--object", "ds", "--out",
+            "out.blend", "--quiet"]
+    fam, what = kind.split(":", 1)
+    if fam == "cache":
+        if what == "unwritable":
+            (work / "afile").write_text("in the way")
+            return bake + ["--cache", "afile/cache"]
+        subprocess.run([python] + bake, cwd=work, env=env, capture_output=True, timeout=300)
+        entries = sorted((work / "cwf_cache").rglob("*.npz"))
+        if not entries:
+            return None
+        subprocess.run([python, "-c", CACHE_TAMPER, str(entries[0]), what], env=env,
+                       capture_output=True, timeout=300)
+        return bake
+    job = ["-m", "cwf_addon", "farm-job", "--blend", "in.blend", "--out", "bundle"]
+    if what == "foreign-out":           # another command's output folder
+        (work / "bundle").mkdir()
+        (work / "bundle" / ".cwf-output").write_text('{"command": "interpolate"}\n')
+        (work / "bundle" / "zvals_0.txt").write_text("1 0\n")
+        return job
+    if what == "output-is-shot-folder":
+        return job + ["--output", "."]
+    if what == "no-camera":
+        return job + ["--render"]
+    if what in ("damaged-job", "damaged-solve"):
+        data = (work / "in.blend").read_bytes()
+        (work / "in.blend").write_bytes(data[:12] + os.urandom(400))
+        return job if what == "damaged-job" else [
+            "-m", "cwf_addon", "farm-solve", "--blend", "in.blend", "--cache", "c",
+            "--object=ds", "--segment", "0"]
+    if what == "bake-missing-cache":
+        return ["-m", "cwf_addon", "farm-bake", "--blend", "in.blend", "--cache", "c",
+                "--out", "results", "--object=ds"]
+    raise ValueError(kind)
 
 
 def cases():
@@ -171,6 +248,17 @@ def cases():
         out.append((f"bake: {kind}", "addon", kind, ["out.blend", "cwf_cache"], "refuse"))
     out.append(("bake: foreign cwf.result", "addon", "foreign", ["out.blend", "cwf_cache"],
                 "keep:Mine"))
+    out.append(("bake --layer: two layers of that name", "addon", "dup_layer", ["out.blend"],
+                "refuse"))
+    for kind in ("z_scaled", "pickled", "garbage", "symlink", "zip_bomb"):
+        out.append((f"bake: cache entry {kind}", "addon", f"cache:{kind}",
+                    ["out.blend", "cwf_cache"], "ok"))
+    out.append(("bake --cache in a file", "addon", "cache:unwritable", ["out.blend"], "ok"))
+    for kind in ("foreign-out", "output-is-shot-folder", "no-camera", "damaged-job",
+                 "damaged-solve", "bake-missing-cache"):
+        out.append((f"farm: {kind}", "addon", f"farm:{kind}", [], "refuse"))
+    out.append(("cwf_addon without a command", "addon", lambda d: ["-m", "cwf_addon"], [],
+                "refuse"))
     return out
 
 
@@ -188,7 +276,13 @@ def run_all(repo, python, timeout, only):
             continue
         work = base / f"c{i:03d}" / "w"
         shutil.copytree(pristine, work / "ds")
-        if isinstance(setup, str):
+        if isinstance(setup, str) and ":" in setup:
+            argv = special_setup(setup, work, blend, python, env)
+            if argv is None:
+                counts["setup-failed"] += 1
+                rows.append((name, "setup-failed"))
+                continue
+        elif isinstance(setup, str):
             if setup == "truncate":
                 (work / "in.blend").write_bytes(blend.read_bytes()[:4000])
             else:
@@ -197,6 +291,8 @@ def run_all(repo, python, timeout, only):
                                timeout=300)
             argv = ["-m", "cwf_addon", "bake", "--blend", "in.blend", "--object", "ds",
                     "--out", "out.blend", "--quiet"]
+            if setup == "dup_layer":
+                argv += ["--layer", "Wrinkles"]
             if not (work / "in.blend").is_file():
                 counts["setup-failed"] += 1
                 rows.append((name, "setup-failed"))

@@ -10,9 +10,9 @@ dtypes, checksum, finite and plausible values); a failing entry is ignored (its 
 
 Entries are kept up to a size budget (:meth:`SegmentCache.trim`): a write, or a trim that
 names the entries a bake used, marks an entry as recently used (its modification time); the
-least recently used entries go first, never those the current bake uses. A cache that cannot be written (a read-only folder) only
-costs the re-solve: :meth:`SegmentCache.store` reports it in :attr:`SegmentCache.errors`.
-Nothing outside the folder is touched.
+least recently used entries go first, never those the current bake uses. A cache that
+cannot be written (a read-only folder) only costs the re-solve: :meth:`SegmentCache.store`
+reports it in :attr:`SegmentCache.errors`. Nothing outside the folder is touched.
 """
 from __future__ import annotations
 

@@ -103,6 +103,17 @@ def cli_root(cache_arg, no_cache, target):
     return root_for(target)
 
 
+def layer_stats(obj, names=None):
+    """The segment stats (:func:`cwf_addon.bake.segments.last_stats`) of each layer the last
+    bake of ``obj`` (of the layers ``names``, or the baked ones) interpolated."""
+    from ..data import layers
+    from . import segments
+    if not len(obj.cwf.layers):
+        return [segments.last_stats(obj.name)]
+    return [segments.last_stats(segments.layer_name(obj, obj.cwf.layers[i]))
+            for i in layers.baked_layers(obj, names)]
+
+
 def cli_notes(root, stats_list):
     """The CLI's ``note:`` lines about the cache of one bake (where it went, what it did)."""
     if root is None:

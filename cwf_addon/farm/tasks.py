@@ -53,7 +53,7 @@ BAKE_COMMAND = "farm-bake"
 
 def open_blend(blend, what="--blend"):
     """Open ``blend`` in Blender: CWFError naming ``what`` when missing, damaged or not a
-    .blend (the header check and opener of the ``bake`` command, :func:`cwf_addon.cli.open_blend`)."""
+    .blend (the header check and opener of ``bake``, :func:`cwf_addon.cli.open_blend`)."""
     from ..cli import open_blend as open_checked
     blend = Path(blend)
     if not blend.is_file():
