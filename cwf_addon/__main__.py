@@ -1,7 +1,10 @@
 """``python -m cwf_addon …`` with the PyPI bpy module (see :mod:`cwf_addon.cli`)."""
 import sys
 
-from . import cli
+from . import cli, interrupts
 
 if __name__ == "__main__":
-    sys.exit(cli.main(sys.argv[1:], standalone=True))
+    code = cli.main(sys.argv[1:], standalone=True)
+    if interrupts.HELD:
+        interrupts.exit_now(code)
+    sys.exit(code)

@@ -56,14 +56,14 @@ def test_an_ambiguous_layer_name_is_refused(ext, tmp_path):
 
 
 CTRL_C = r"""
-import os, signal, sys
+import os, runpy, signal, sys
 sys.path.insert(0, sys.argv[1])
 import bpy
-from cwf_addon import cli
 def interrupt(*_):
     os.kill(os.getpid(), signal.SIGINT)      # Ctrl-C while Blender runs the save handlers
 bpy.app.handlers.save_post.append(bpy.app.handlers.persistent(interrupt))
-sys.exit(cli.main(sys.argv[2:], standalone=True))
+sys.argv = ["cwf_addon"] + sys.argv[2:]
+runpy.run_module("cwf_addon", run_name="__main__", alter_sys=True)   # python -m cwf_addon
 """
 
 
