@@ -16,6 +16,8 @@ from pathlib import Path
 from ... import core
 from ...core import atomic
 from ...core.cli import _common
+from ..bake import checks
+from ..blendfile import open_blend
 
 
 def add_commands(sub):
@@ -70,8 +72,8 @@ def run_job(args):
     from . import bundle as farm, tasks as farm_tasks
     if args.chunk < 1:
         raise core.CWFError(f"--chunk: expected an integer >= 1, got {args.chunk}")
-    if args.levels is not None and args.levels < 0:
-        raise core.CWFError(f"--levels: expected an integer >= 0, got {args.levels}")
+    if args.levels is not None:
+        checks.check_levels(args.levels, "--levels")
     frames = _frames(args.frames)
     blend = Path(args.blend).resolve()
     bundle = Path(args.out).resolve()
@@ -82,7 +84,7 @@ def run_job(args):
     atomic.check_output_folder(bundle, "--out", command="farm-job")
     _common.check_paths([blend], folders=[("--out", bundle)])
     atomic.check_output_folder(output, "--output", command=farm_tasks.BAKE_COMMAND)
-    farm_tasks.open_blend(blend)
+    open_blend(blend)
     objects = farm.plan_objects(args.object, frames)
     farm_tasks.check_outputs(blend, output, [n for n, _ in objects], args.pc2)
     if args.render:

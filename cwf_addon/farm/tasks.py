@@ -25,6 +25,7 @@ from __future__ import annotations
 import json
 import re
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -32,6 +33,7 @@ import numpy as np
 from ... import core
 from ...core import atomic
 from ...core.cli import _common
+from ..blendfile import open_blend, save_blend
 
 _UNSAFE = re.compile(r"[^A-Za-z0-9._-]")
 
@@ -49,16 +51,6 @@ def output_paths(out, name, pc2=False):
 
 
 BAKE_COMMAND = "farm-bake"
-
-
-def open_blend(blend, what="--blend"):
-    """Open ``blend`` in Blender: CWFError naming ``what`` when missing, damaged or not a
-    .blend (the header check and opener of ``bake``, :func:`cwf_addon.cli.open_blend`)."""
-    from ..cli import open_blend as open_checked
-    blend = Path(blend)
-    if not blend.is_file():
-        raise core.CWFError(f"{what}: no such file {blend}")
-    open_checked(blend, what)
 
 
 def check_camera(what):
@@ -100,7 +92,7 @@ def find_object(name, option="--object"):
 
 
 def object_segments(obj, frames=None):
-    """(BakeInput, mesh, tasks, keys) of ``obj`` as its bake sees them (levels irrelevant)."""
+    """(WrinkleSpec, mesh, tasks, keys) of ``obj`` as its bake sees them (levels irrelevant)."""
     from ..bake import bake, segments
     inp = bake.gather(obj, frames=frames, deform='OFF', use_pc2=False)
     mesh, tasks, keys = segments.segment_tasks_of(inp)
@@ -153,7 +145,6 @@ def bake_task(blend, cache, out, name, frames=None, levels=None, pc2=False, log=
               progress=None):
     """Bake object ``name`` from the cache (no solve) into ``out``; returns the .blend path."""
     import bpy
-    from .. import cli
     from ..bake import bake, segments
     from ..bake import pc2 as pc2_files
     blend = Path(blend).absolute()
@@ -173,15 +164,16 @@ def bake_task(blend, cache, out, name, frames=None, levels=None, pc2=False, log=
     mesh, tasks, keys = segments.segment_tasks_of(inp)
     if tasks:
         # the farm's cache folder is shared by every object of the job: never prune it
-        for opts in [x.interp_options for x in inp.layers] or [inp.interp_options]:
-            opts.update(cache=str(cache), prune=False)
+        inp = replace(inp, layers=tuple(
+            replace(x, interp_options=dict(x.interp_options, cache=str(cache), prune=False))
+            for x in inp.layers))
     t0 = time.perf_counter()
     progress = (lambda f, m="": None) if progress is None else progress
     result = bake.compute(inp, progress, lambda: False)
     ob = bake.write(obj, inp, result)
     if pc2:   # relative to the open shot; the save remaps it to //<object>_wrinkles.pc2
         ob.modifiers[-1].filepath = pc2_files.blend_relative(pc2_path)
-    target = cli._save_blend(blend_out)
+    target = save_blend(blend_out)
     log(f"baked {ob.name}: {result.frames.size} frames {result.frames[0]}..{result.frames[-1]}"
         f" from {len(tasks)} cached segments; saved {target} "
         f"({time.perf_counter() - t0:.1f} s)", flush=True)
