@@ -7,7 +7,10 @@ One handler, :func:`main` (``argv -> int``), serves both: Blender calls
 Commands
 --------
 ``bake --object NAME [--blend FILE] [--frames A:B] [--levels N] [--pc2 PATH] [--single] [--out OUT.blend]``
+``[--cache DIR | --no-cache]``
     Bake the object's wrinkle keyframes. Without ``--out`` the open file is saved in place.
+    The segment cache goes beside the file saved (``cwf_cache/<file name>/``), never beside
+    an input that is not written; a cache that cannot be written only costs the re-solve.
 ``bake-data DATA.json --out OUT.blend [--frames A:B] [--levels N] [--pc2 PATH] [--single] [--name NAME]``
     Import a reference-format data set into an empty file (mesh, keyframe 0, data.json's
     edit as the target keyframe; scene frames 1..num_frame = data frames 0..num_frame−1),
@@ -43,7 +46,7 @@ import numpy as np
 
 from .. import core
 from ..core.cli import _common as common
-from .bake import checks, cost, pc2
+from .bake import cache_rules, checks, cost, pc2
 from .blendfile import open_blend, save_blend
 
 
@@ -70,6 +73,11 @@ def build_parser(prog="cwf"):
     _common(b)
     b.add_argument("--out", metavar="OUT.blend",
                    help="save the result here (default: save the open file in place)")
+    cache_help = cache_rules.HELP
+    where = b.add_mutually_exclusive_group()
+    where.add_argument("--cache", metavar="DIR", help=cache_help)
+    where.add_argument("--no-cache", action="store_true",
+                       help="solve every segment, read and write no segment cache")
     d = sub.add_parser("bake-data", help="import a reference data set (data.json) and bake it")
     d.add_argument("data_json", metavar="DATA.json")
     d.add_argument("--out", required=True, metavar="OUT.blend")
@@ -223,14 +231,19 @@ def _run_bake(args):
                 raise core.CWFError(f"{pc2_path}: pc2_path: folder does not exist")
         progress = (lambda f, m="": None) if args.quiet else jobs.print_progress()
         t0 = time.perf_counter()
-        ob, res = bake.bake_object(obj, frames=frames, levels=levels,
-                                   pc2_path=str(pc2_path) if pc2_path else None,
-                                   progress=progress,
-                                   precision="single" if args.single else None,
-                                   max_memory=limit, layers=args.layer)
+        root = cache_rules.cli_root(args.cache, args.no_cache, target)
+        with cache_rules.placed(root):
+            ob, res = bake.bake_object(obj, frames=frames, levels=levels,
+                                       pc2_path=str(pc2_path) if pc2_path else None,
+                                       progress=progress,
+                                       precision="single" if args.single else None,
+                                       max_memory=limit, layers=args.layer)
     target = save_blend(target)
+    for line in cache_rules.cli_notes(root, cache_rules.layer_stats(obj, args.layer)):
+        print(f"note: {line}", flush=True)
     _report(ob, res, target, pc2_path, t0)
     return 0
+
 
 
 def _data_inputs(data, allow_outside):
@@ -302,8 +315,9 @@ def main(argv=None, standalone=False):
     try:
         parser = build_parser(prog)
         if not argv:
-            parser.print_help()
-            return 2
+            parser.print_usage(sys.stderr)
+            raise _ArgError(f"{prog}: expected a command (bake, bake-data, farm-job, …); "
+                            f"--help lists them")
         try:
             args = parser.parse_args(argv)
         except SystemExit as done:  # --help
