@@ -13,6 +13,9 @@ Keyframes from the deformation (issue 15)
     keyframes_from_deformation, regenerate_deformation_keyframes
 Sources
     add_source, set_source, remove_source
+Strokes (drawn crest / flow lines of Designed keyframes)
+    add_stroke, add_strokes_from_object, add_strokes_from_annotations, remove_stroke,
+    refresh_strokes
 Regions
     create_region_group, add_region, remove_region, region_parameters
 Preview
@@ -38,6 +41,9 @@ from .mesh import bridge
 from .authoring import keyframes
 from .data import storage
 from .authoring.sources import add_source, remove_source, set_source  # noqa: F401  (re-exports)
+from .authoring.strokes import (add_stroke, add_strokes_from_annotations,  # noqa: F401
+                                add_strokes_from_object, remove_stroke)
+from .authoring.strokes import refresh as refresh_strokes  # noqa: F401
 from .bake.bake import bake_object  # noqa: F401
 from .data.layers import add_layer, baked_layers, move_layer, remove_layer  # noqa: F401
 from .data.layers import active as layer_active  # noqa: F401

@@ -176,6 +176,7 @@ class CWF_MT_wrinkles(bpy.types.Menu):
     bl_idname = "CWF_MT_wrinkles"
     OPERATORS = ("cwf.layer_add", "cwf.layer_remove", "cwf.layer_move", None,
                  "cwf.source_tool", "cwf.source_add", "cwf.source_remove", "cwf.source_snap",
+                 None, "cwf.stroke_add", "cwf.stroke_remove", "cwf.strokes_refresh",
                  None, "cwf.keyframe_add", "cwf.keyframe_remove", "cwf.keyframe_duplicate",
                  "cwf.keyframe_move", "cwf.keyframe_jump", "cwf.keyframe_sync",
                  "cwf.keyframe_record", "cwf.keyframes_from_deformation",

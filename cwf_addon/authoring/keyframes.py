@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from ... import core
-from . import regions, sources
+from . import regions, sources, strokes
 from ..mesh import bridge
 from ..data import storage
 from .markers import scene_or_context, sync_markers
@@ -48,11 +48,12 @@ def add_keyframe(obj, frame, cwf=None, kind=None, scene=None, mesh=None, replace
     int   the keyframe's index (the list stays sorted by frame)
     """
     mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
-    values = None
+    values, drawn = None, []
     if cwf is None:
         kind = 'DESIGNED' if kind is None else kind
         if kind == 'DESIGNED':
-            cwf = design_keyframe(obj, mesh)
+            drawn = strokes.layer_strokes(obj, mesh, frame, scene)    # linked: at the frame
+            cwf = design_keyframe(obj, mesh, [s for _, s in drawn])
         elif kind == 'EDIT':
             values = regions.region_values_at(obj, frame)
             cwf = edit_keyframe(obj, mesh, base_before(obj, frame, mesh), frame, values=values)
@@ -63,6 +64,7 @@ def add_keyframe(obj, frame, cwf=None, kind=None, scene=None, mesh=None, replace
     i = storage.add_keyframe(obj, frame, cwf, kind=kind, mesh=mesh, replace=replace)
     _store_edit_values(obj, storage.settings(obj).keyframes[i],
                        values if kind == 'EDIT' and values is not None else None)
+    strokes.remember(storage.settings(obj).keyframes[i], drawn, mesh)
     sync_markers(obj, scene)
     return i
 
@@ -143,9 +145,12 @@ def duplicate_keyframe(obj, index, frame=None, scene=None):
     values = ([{p: float(getattr(e, p)) for p in EDIT_PARAMS} for e in src.edit_values]
               if src.has_edit_values else None)
     names = [e.name for e in src.edit_values]
+    src_uid = src.uid
     i = storage.duplicate_keyframe(obj, index, int(frame))
     new = storage.settings(obj).keyframes[i]
     new.has_edit_values = values is not None
+    strokes.copy_strokes(new, next(k for k in storage.settings(obj).keyframes
+                                   if k.uid == src_uid))
     for name, vals in zip(names, values or ()):
         e = new.edit_values.add()
         e.name = name
@@ -191,12 +196,15 @@ def _check_index(s, index):
 
 
 # ---------------------------------------------------------------- designed and edited
-def design_keyframe(obj, mesh):
-    """``core.cwf.CWF`` designed from ``obj.cwf.sources`` (paper §6.1)."""
+def design_keyframe(obj, mesh, drawn=()):
+    """``core.cwf.CWF`` designed from ``obj.cwf.sources`` (paper §6.1) and the strokes
+    ``drawn`` ([core.strokes.Stroke], :mod:`cwf_addon.authoring.strokes`)."""
+    if drawn:
+        return strokes.design(obj, mesh, list(drawn))
     srcs = sources.core_sources(obj, mesh)
     if not srcs:
         raise core.CWFError(f"object '{obj.name}': a designed keyframe needs at least one "
-                             "source (place a source first)")
+                            "source or stroke (place a source or draw a stroke first)")
     return sources.design_from_sources(core.design, mesh, srcs)
 
 
@@ -225,13 +233,14 @@ def follow_sources(obj, mesh=None):
     Returns the keyframe's frame, or None if nothing was re-designed (no active designed
     keyframe, or no source left)."""
     s = storage.settings(obj)
-    if not 0 <= s.active_keyframe < len(s.keyframes) or not len(s.sources):
+    if not 0 <= s.active_keyframe < len(s.keyframes):
         return None
     item = s.keyframes[s.active_keyframe]
-    if item.kind != 'DESIGNED':
+    if item.kind != 'DESIGNED' or not (len(s.sources) or len(item.strokes)):
         return None
     mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
-    storage.set_keyframe_arrays(obj, item, design_keyframe(obj, mesh), mesh=mesh)
+    drawn = strokes.keyframe_strokes(obj, item, mesh)        # the strokes it was drawn with
+    storage.set_keyframe_arrays(obj, item, design_keyframe(obj, mesh, drawn), mesh=mesh)
     return item.frame
 
 

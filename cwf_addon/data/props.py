@@ -13,6 +13,7 @@ Layout on an object::
             name, mute, solo, wavelength, amplitude, displacement_scale, solve_every,
             use_resolution_ratios, profile, profile_sharpness, profile_curve
             sources[]   : CWFSource     sources for designed keyframes (paper §6.1)
+            strokes[]   : CWFStroke     drawn crest/flow lines for designed keyframes
             regions[]   : CWFRegion     vertex-group regions + their edit (paper §6.2)
             keyframes[] : CWFKeyframe   frame + kind + arrays (via storage) + fingerprint
         active_layer: int           the layer the panels and operators act on
@@ -27,6 +28,8 @@ import math
 import bpy
 from bpy.props import (BoolProperty, CollectionProperty, EnumProperty, FloatProperty,
                        FloatVectorProperty, IntProperty, PointerProperty, StringProperty)
+
+from .stroke_props import CWFStroke
 
 # Blender 4.5+ warns on "//" paths unless the property says it supports them.
 _PATH_OPTIONS = {'PATH_SUPPORTS_BLEND_RELATIVE'} if bpy.app.version >= (4, 5, 0) else set()
@@ -143,6 +146,9 @@ class CWFKeyframe(bpy.types.PropertyGroup):
                        options=set())
     kind: EnumProperty(name="Kind", items=KEYFRAME_KINDS, default='IMPORTED', options=set(),
                        description="How the keyframe's wrinkles were made")
+    strokes: CollectionProperty(type=CWFStroke, name="Strokes",
+                                description="Designed keyframes: the strokes they were "
+                                            "designed with, as at their frame")
     edit_values: CollectionProperty(type=CWFEditValue, name="Edit Values",
                                     description="Edit keyframes: each region's values when the "
                                                 "keyframe was added")
@@ -205,6 +211,10 @@ class CWFLayer(bpy.types.PropertyGroup):
                                 description="Wrinkle sources of Designed keyframes")
     active_source: IntProperty(options={'HIDDEN'}, name="Active Source",
                                description="Index of the source shown in the panel")
+    strokes: CollectionProperty(type=CWFStroke, name="Strokes",
+                                description="Drawn strokes the next Designed keyframe uses")
+    active_stroke: IntProperty(options={'HIDDEN'}, name="Active Stroke",
+                               description="Index of the stroke shown in the panel")
     regions: CollectionProperty(type=CWFRegion, name="Regions",
                                 description="Regions that Edit keyframes change")
     active_region: IntProperty(options={'HIDDEN'}, name="Active Region",
@@ -312,8 +322,8 @@ ACTING_LAYER: dict = {}
 #: layer paths ``cwf.layers[i].…``.
 LAYER_SETTINGS = ("wavelength", "amplitude", "displacement_scale", "solve_every",
                   "use_resolution_ratios", "profile", "profile_sharpness", "profile_curve",
-                  "sources", "active_source", "regions", "active_region", "keyframes",
-                  "active_keyframe", "next_uid")
+                  "sources", "active_source", "strokes", "active_stroke", "regions",
+                  "active_region", "keyframes", "active_keyframe", "next_uid")
 
 
 def _forward(name):
@@ -339,5 +349,5 @@ class CWFSceneSettings(bpy.types.PropertyGroup):
                            description="What the running bake is doing")
 
 
-CLASSES = (CWFSource, CWFRegion, CWFEditValue, CWFKeyframe, CWFLayer, CWFObjectSettings,
+CLASSES = (CWFSource, CWFStroke, CWFRegion, CWFEditValue, CWFKeyframe, CWFLayer, CWFObjectSettings,
            CWFSceneSettings)

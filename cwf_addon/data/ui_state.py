@@ -14,7 +14,7 @@ Registering :class:`CWFUIState` (its ``register`` classmethod) also installs:
 from __future__ import annotations
 
 import bpy
-from bpy.props import BoolProperty, EnumProperty, FloatProperty
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, PointerProperty
 
 from ... import core
 
@@ -32,6 +32,11 @@ class CWFUIState(bpy.types.PropertyGroup):
                                 "regions")))
     show_overlay: BoolProperty(name="Show Sources", default=True,
                                description="Draw the wrinkle sources as arrows in the viewport")
+    stroke_object: PointerProperty(
+        type=bpy.types.Object, name="Stroke Object",
+        poll=lambda self, ob: ob.type in {'CURVE', 'GPENCIL', 'GREASEPENCIL'},
+        description="Curve or Grease Pencil object the Strokes panel's Add reads (empty: "
+                    "the annotation strokes of the current frame)")
     pick_radius: FloatProperty(name="Pick Radius", default=12.0, min=2.0, max=50.0,
                                subtype='PIXEL',
                                description="How close to a source a click picks it, in pixels")

@@ -1,4 +1,5 @@
-"""Viewport overlay: the active object's arrows (gpu module) with their wavelength.
+"""Viewport overlay: the active object's arrows (gpu module) with their wavelength, and
+its strokes (:func:`cwf_addon.authoring.strokes.stroke_lines`).
 
 Only :func:`arrow_lines` (the geometry, numpy) is testable in the bpy module; drawing needs
 a GPU context and is skipped in background mode (``bpy.app.background``): :func:`add` does
@@ -12,6 +13,7 @@ _state = {"handle3d": None, "handle2d": None}
 HEAD = 0.2            # arrow head length, fraction of the arrow
 COLOR = (1.0, 0.55, 0.1, 1.0)
 ACTIVE = (1.0, 1.0, 0.3, 1.0)
+STROKE = (0.2, 0.8, 1.0, 1.0)
 
 
 def arrow_lines(base, tip, normals=None):
@@ -57,7 +59,7 @@ def _visible_object():
     ui = getattr(bpy.context.window_manager, "cwf_ui", None)
     ob = bpy.context.object
     if ui is None or not ui.show_overlay or ob is None or ob.type != 'MESH' \
-            or not hasattr(ob, "cwf") or not len(ob.cwf.sources):
+            or not hasattr(ob, "cwf") or not (len(ob.cwf.sources) or len(ob.cwf.strokes)):
         return None
     return ob
 
@@ -79,7 +81,21 @@ def _draw_3d():
         batch = batch_for_shader(shader, 'LINES', {"pos": pts.tolist()})
         shader.uniform_float("color", ACTIVE if i == ob.cwf.active_source else COLOR)
         batch.draw(shader)
+    _draw_strokes(ob, shader)
     gpu.state.line_width_set(1.0)
+
+
+def _draw_strokes(ob, shader):
+    """The layer's strokes as polylines on the surface (the active one highlighted)."""
+    from gpu_extras.batch import batch_for_shader
+    from ..authoring import strokes
+    seg, owner = strokes.stroke_lines(ob)
+    for active, color in ((False, STROKE), (True, ACTIVE)):
+        pts = seg.reshape(-1, 2, 3)[(owner == ob.cwf.active_stroke) == active].reshape(-1, 3)
+        if len(pts):
+            batch = batch_for_shader(shader, 'LINES', {"pos": pts.tolist()})
+            shader.uniform_float("color", color)
+            batch.draw(shader)
 
 
 def _draw_2d():
