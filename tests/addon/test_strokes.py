@@ -241,3 +241,17 @@ def test_overlay_lines_and_panel_data(ext):
     with ctx(ob):
         bpy.ops.cwf.stroke_remove()
     assert len(ob.cwf.strokes) == 0
+
+
+def test_authoring_doc_strokes_script_runs(ext):
+    import re
+    from pathlib import Path
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "authoring.md").read_text()
+    code = next(b for b in re.findall(r"```python\n(.*?)```", doc, re.S)
+                if "add_strokes_from_object" in b)
+    ob = sleeve(ext)
+    circle_curve(1.0)
+    exec(compile(code.replace("bl_ext.user_default.complex_wrinkle_fields", ext.__name__),
+                 "authoring.md", "exec"), {})
+    assert [s.role for s in ob.cwf.strokes] == ['CREST', 'FLOW']
+    assert [(k.frame, k.kind, len(k.strokes)) for k in ob.cwf.keyframes] == [(1, 'DESIGNED', 2)]
