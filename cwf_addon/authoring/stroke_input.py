@@ -42,7 +42,7 @@ def _bezier(spline):
 def curve_polylines(ob, depsgraph=None):
     """Splines of a Curve object (evaluated if ``depsgraph`` is given), world space."""
     src = ob.evaluated_get(depsgraph) if depsgraph is not None else ob
-    data = getattr(src, "data", None) or ob.data
+    data = src.data if hasattr(getattr(src, "data", None), "splines") else ob.data
     out = []
     for sp in data.splines:
         if sp.type == 'BEZIER':

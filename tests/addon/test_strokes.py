@@ -255,3 +255,43 @@ def test_authoring_doc_strokes_script_runs(ext):
                  "authoring.md", "exec"), {})
     assert [s.role for s in ob.cwf.strokes] == ['CREST', 'FLOW']
     assert [(k.frame, k.kind, len(k.strokes)) for k in ob.cwf.keyframes] == [(1, 'DESIGNED', 2)]
+
+
+def test_baked_crest_ring_from_a_bezier_circle(ext):
+    """The crest check on the bake: a Bezier circle primitive at the middle of a cylinder."""
+    api = ext.cwf_addon.api
+    ob = sleeve(ext)
+    bpy.ops.curve.primitive_bezier_circle_add(radius=0.5, location=(0, 0, 1.0))
+    cu = bpy.context.active_object
+    with ctx(ob):
+        bpy.ops.cwf.stroke_add(source_object=cu.name, role='CREST', wavelength=LAM,
+                               amplitude=AMP, width=WIDTH)
+    api.add_keyframe(ob, 1, kind='DESIGNED')
+    res, _ = api.bake_object(ob, frames=(1, 1), levels=1)
+    kb = res.data.shape_keys.key_blocks
+    X = np.array([tuple(v.co) for v in kb[-1].data])
+    B = np.array([tuple(v.co) for v in kb[0].data])
+    h = np.sum((X - B) * np.c_[B[:, :2], np.zeros(len(B))] / 0.5, axis=1)  # along the normal
+    fine = ext.core.TriMesh(B, np.array([tuple(p.vertices) for p in res.data.polygons]))
+    d = np.abs(B[:, 2] - 1.0)
+    assert d[np.argmax(h)] < 0.1 * LAM
+    assert np.abs(h[d > WIDTH]).max() < 0.05 * AMP
+    E = fine.E
+    dh = h[E[:, 1]] - h[E[:, 0]]
+    G = ext.core.cwf.vertex_vectors(fine, dh)                  # gradient of the height
+    near = (d < 0.8 * WIDTH) & (d > 0.02)
+    M = G[near].T @ G[near]
+    axis = np.linalg.eigh(M)[1][:, -1]
+    assert np.degrees(np.arccos(min(abs(axis[2]), 1.0))) < 5.0
+    # wavelength: the crests' spacing along the axis next to the stroke
+    col = np.abs(np.arctan2(B[:, 1], B[:, 0])) < 0.02
+    z, hz = B[col, 2], h[col]
+    o = np.argsort(z)
+    z, hz = z[o], hz[o]
+    i = 1 + np.flatnonzero((hz[1:-1] > hz[:-2]) & (hz[1:-1] > hz[2:]) & (hz[1:-1] > 0.3 * AMP))
+    a, b, c = hz[i - 1], hz[i], hz[i + 1]
+    peaks = z[i] + 0.5 * (a - c) / (a - 2 * b + c) * (z[i + 1] - z[i])    # parabola vertex
+    assert len(peaks) >= 3
+    print("baked ring:", d[np.argmax(h)] / LAM, np.abs(h[d > WIDTH]).max() / AMP,
+          np.degrees(np.arccos(min(abs(axis[2]), 1.0))), np.median(np.diff(peaks)) / LAM)
+    assert abs(np.median(np.diff(peaks)) / LAM - 1) < 0.05
