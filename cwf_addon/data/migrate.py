@@ -27,7 +27,7 @@ def _layer_settings():
     return LAYER_SETTINGS
 
 
-_COLLECTIONS = ("sources", "regions", "keyframes")
+_COLLECTIONS = ("sources", "strokes", "regions", "keyframes")
 
 
 def move_into_layer(settings):
