@@ -27,9 +27,10 @@ Bake
     (memory and time before the work), clear_bake, is_our_result
 Edit keyframes
     record_edit_values, keyframe_edit_values
-Layers (issue 14; every function above acts on the active layer, ``obj.cwf.active_layer``)
+Layers (every function above acts on the active layer, ``obj.cwf.active_layer``, unless
+given ``layer=obj.cwf.layers[i]``)
     ensure_layer, add_layer, remove_layer, move_layer, set_layer_mute, set_layer_solo,
-    set_active_layer, find_layer, baked_layers, layer_active (a ``with`` block);
+    set_active_layer, find_layer, baked_layers;
     bake_object(obj, layers=[names]) bakes only those layers (default: all unmuted ones)
 """
 from __future__ import annotations
@@ -46,7 +47,6 @@ from .authoring.strokes import (add_stroke, add_strokes_from_annotations,  # noq
 from .authoring.strokes import refresh as refresh_strokes  # noqa: F401
 from .bake.bake import bake_object  # noqa: F401
 from .data.layers import add_layer, baked_layers, move_layer, remove_layer  # noqa: F401
-from .data.layers import active as layer_active  # noqa: F401
 from .data.layers import ensure as ensure_layer  # noqa: F401
 from .data.layers import find as find_layer  # noqa: F401
 from .data.layers import set_mute as set_layer_mute  # noqa: F401
@@ -86,7 +86,7 @@ def cwf_from_full_z(obj_or_mesh, omega, zfull):
 
 
 def add_keyframe(obj, frame, cwf=None, *, omega=None, amp=None, z=None, kind=None,
-                 mesh=None, replace=True, scene=None):
+                 mesh=None, replace=True, scene=None, layer=None):
     """Store a keyframe at ``frame`` and sync the markers; returns its index.
 
     Parameters
@@ -97,6 +97,7 @@ def add_keyframe(obj, frame, cwf=None, *, omega=None, amp=None, z=None, kind=Non
         the sources (§6.1), 'EDIT' the edit of the previous base keyframe (§6.2).
     kind : 'DESIGNED' | 'EDIT' | 'IMPORTED' or None
     replace : bool    False refuses a frame that already has a keyframe
+    layer : CWFLayer or None   the layer that gets it (None: the active one)
     """
     given = [x is not None for x in (omega, amp, z)]
     if any(given):
@@ -104,7 +105,7 @@ def add_keyframe(obj, frame, cwf=None, *, omega=None, amp=None, z=None, kind=Non
             raise core.CWFError("add_keyframe: give a CWF or all of omega, amp, z")
         cwf = make_cwf(omega, amp, z)
     return keyframes.add_keyframe(obj, frame, cwf, kind=kind, scene=scene, mesh=mesh,
-                                  replace=replace)
+                                  replace=replace, layer=layer)
 
 
 def set_active_layer(obj, layer):

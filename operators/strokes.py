@@ -43,7 +43,7 @@ class CWF_OT_stroke_add(CWFObjectOperator, bpy.types.Operator):
         else:
             first = api.add_strokes_from_annotations(ob, role=self.role, scene=context.scene,
                                                      **given)
-        n = len(ob.cwf.strokes) - first
+        n = len(ob.cwf.layer.strokes) - first
         return f"{n} stroke(s) added; add a Designed keyframe to use them"
 
 
@@ -54,7 +54,7 @@ class CWF_OT_stroke_remove(CWFObjectOperator, bpy.types.Operator):
     index: IntProperty(name="Index", default=-1, description="Stroke (-1: the active one)")
 
     def run(self, context, ob):
-        api.remove_stroke(ob, pick(self.index, ob.cwf.active_stroke))
+        api.remove_stroke(ob, pick(self.index, ob.cwf.layer.active_stroke))
 
 
 class CWF_OT_strokes_refresh(CWFObjectOperator, bpy.types.Operator):

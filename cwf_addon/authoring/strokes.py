@@ -1,6 +1,6 @@
 """Strokes on an object: drawn crest and flow lines as design input of Designed keyframes.
 
-A layer's strokes (``obj.cwf.strokes``, the active layer's; :class:`~cwf_addon.data.
+A layer's strokes (``obj.cwf.layers[i].strokes``; :class:`~cwf_addon.data.
 stroke_props.CWFStroke`) are the strokes the *next* Designed keyframe uses, as the region
 sliders are for Edit keyframes: :func:`add_keyframe_strokes` copies them onto the keyframe
 (``item.strokes``) when it is designed, so each Designed keyframe keeps the layout it was
@@ -93,8 +93,8 @@ def _to_object(obj, P, depsgraph=None):
     return np.asarray(P, dtype=np.float64) @ M[:3, :3].T + M[:3, 3]
 
 
-def _values(obj, wavelength, amplitude, width, role):
-    s = storage.settings(obj)
+def _values(layer, wavelength, amplitude, width, role):
+    s = layer
     lam = s.wavelength if wavelength is None else wavelength
     amp = s.amplitude if amplitude is None else amplitude
     w = 3.0 * lam if width is None else width
@@ -114,9 +114,10 @@ def _bind(mesh, surface, P, values, closed, name):
     return s
 
 
-def _append(obj, mesh, bound, link=None):
-    """Write bound strokes [(Stroke, spline)] as new items; returns the first new index."""
-    s = storage.settings(obj)
+def _append(layer, mesh, bound, link=None):
+    """Write bound strokes [(Stroke, spline)] as new items of ``layer``; returns the first
+    new index."""
+    s = layer
     first = len(s.strokes)
     for stroke, spline in bound:
         item = s.strokes.add()
@@ -131,16 +132,18 @@ def _append(obj, mesh, bound, link=None):
 
 
 def add_stroke(obj, points, role='CREST', wavelength=None, amplitude=None, width=None,
-               closed=False, name=None, mesh=None):
+               closed=False, name=None, mesh=None, layer=None):
     """Add a stroke through object-space ``points`` (k, 3), k >= 2, projected onto the
     surface; returns its index. Wavelength and amplitude default to the layer's, the width
     to 3 wavelengths. Refused (nothing changes) for fewer than 2 points or points farther
-    from the surface than 5 % of the object's size (the message names the distance)."""
+    from the surface than 5 % of the object's size (the message names the distance).
+    ``layer``: the layer that gets it (None: the active one)."""
     mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
-    values = _values(obj, wavelength, amplitude, width, role)
-    name = name or f"Stroke {len(storage.settings(obj).strokes) + 1}"
+    layer = storage.layer_of(obj, layer)
+    values = _values(layer, wavelength, amplitude, width, role)
+    name = name or f"Stroke {len(layer.strokes) + 1}"
     stroke = _bind(mesh, mesh, np.asarray(points, dtype=np.float64), values, closed, name)
-    return _append(obj, mesh, [(stroke, 0)])
+    return _append(layer, mesh, [(stroke, 0)])
 
 
 def _read_linked(obj, mesh, ob, frame, scene):
@@ -154,13 +157,14 @@ def _read_linked(obj, mesh, ob, frame, scene):
 
 
 def add_strokes_from_object(obj, source, role='CREST', wavelength=None, amplitude=None,
-                            width=None, scene=None, mesh=None):
+                            width=None, scene=None, mesh=None, layer=None):
     """One stroke per spline (Curve) or stroke (Grease Pencil) of ``source`` as evaluated at
     the current frame, linked to it; returns the index of the first."""
     import bpy
     scene = scene or bpy.context.scene
     mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
-    values = _values(obj, wavelength, amplitude, width, role)
+    layer = storage.layer_of(obj, layer)
+    values = _values(layer, wavelength, amplitude, width, role)
     lines, surf = _read_linked(obj, mesh, source, scene.frame_current, scene)
     if not lines:
         raise core.CWFError(f"object '{source.name}': has no spline or stroke at frame "
@@ -171,16 +175,17 @@ def add_strokes_from_object(obj, source, role='CREST', wavelength=None, amplitud
             bound.append((_bind(mesh, surf, P, values, closed, f"{source.name}.{i}"), i))
         except core.CWFError as err:
             raise core.CWFError(f"object '{source.name}' spline {i}: {err}") from None
-    return _append(obj, mesh, bound, link=source)
+    return _append(layer, mesh, bound, link=source)
 
 
 def add_strokes_from_annotations(obj, role='CREST', wavelength=None, amplitude=None,
-                                 width=None, scene=None, mesh=None):
+                                 width=None, scene=None, mesh=None, layer=None):
     """One stroke per annotation stroke of the current frame; returns the first index."""
     import bpy
     scene = scene or bpy.context.scene
     mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
-    values = _values(obj, wavelength, amplitude, width, role)
+    layer = storage.layer_of(obj, layer)
+    values = _values(layer, wavelength, amplitude, width, role)
     lines = stroke_input.annotation_polylines(scene)
     if not lines:
         raise core.CWFError(f"no annotation stroke at frame {scene.frame_current}: draw one "
@@ -194,12 +199,12 @@ def add_strokes_from_annotations(obj, role='CREST', wavelength=None, amplitude=N
                                 f"Annotation {i + 1}"), i))
         except core.CWFError as err:
             raise core.CWFError(f"annotation stroke {i + 1}: {err}") from None
-    return _append(obj, mesh, bound)
+    return _append(layer, mesh, bound)
 
 
-def remove_stroke(obj, index):
+def remove_stroke(obj, index, layer=None):
     """Remove the layer's stroke ``index`` (the keyframes keep their own copies)."""
-    s = storage.settings(obj)
+    s = storage.layer_of(obj, layer)
     if not 0 <= index < len(s.strokes):
         raise core.CWFError(f"index: stroke {index} out of range for {len(s.strokes)} strokes")
     s.strokes.remove(index)
@@ -232,9 +237,9 @@ def _strokes_at(obj, items, mesh, frame, scene):
     return out
 
 
-def layer_strokes(obj, mesh, frame=None, scene=None):
+def layer_strokes(obj, mesh, frame=None, scene=None, layer=None):
     """[(item, Stroke)] of the layer's strokes at ``frame`` (default: as stored)."""
-    items = list(storage.settings(obj).strokes)
+    items = list(storage.layer_of(obj, layer).strokes)
     if frame is None:
         return [(it, read_stroke(obj, it, mesh)) for it in items]
     import bpy
@@ -264,37 +269,38 @@ def remember(kf_item, pairs, mesh):
 
 
 # ---------------------------------------------------------------- design
-def design(obj, mesh, strokes):
-    """``core.cwf.CWF`` designed from ``strokes`` ([Stroke], at least one) and the layer's
-    sources (``core.stroke_design``; the solvers cached per mesh)."""
+def design(obj, mesh, strokes, layer=None):
+    """``core.cwf.CWF`` designed from ``strokes`` ([Stroke], at least one) and the sources
+    of ``layer`` (``core.stroke_design``; the solvers cached per mesh)."""
     from ..bake import cache
     src = [core.Source(wavelength=sources._arrows.wavelength_of(d["vector"]),
                               amplitude=d["amplitude"], distance=float(d["radius"]),
                               face=d["triangle"], bary=tuple(float(b) for b in d["bary"]),
                               direction=tuple(float(x) for x in d["vector"]))
-           for d in sources.core_sources(obj, mesh)]
+           for d in sources.core_sources(obj, mesh, layer)]
     key = (mesh.fingerprint, 0, ("stroke designer", cache.positions_digest(mesh.V)))
     des = cache.get(key, lambda: stroke_design.StrokeDesigner(mesh))
     return des.design(strokes, src)[0]
 
 
 def refresh(obj, scene=None, mesh=None):
-    """Re-read every linked stroke: the layer's at the current frame, each Designed
-    keyframe's at the keyframe's frame, and re-design those keyframes. Returns the frames
-    re-designed. Computes everything before writing."""
+    """Re-read every linked stroke of every layer: the layers' at the current frame, each
+    Designed keyframe's at the keyframe's frame, and re-design those keyframes. Returns the
+    frames re-designed. Computes everything before writing."""
     import bpy
     scene = scene or bpy.context.scene
     mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
-    s = storage.settings(obj)
-    layer = _strokes_at(obj, [it for it in s.strokes if it.source_object is not None], mesh,
-                        scene.frame_current, scene)
-    todo = []
-    for kf in s.keyframes:
-        if kf.kind != 'DESIGNED' or not any(it.source_object for it in kf.strokes):
-            continue
-        pairs = _strokes_at(obj, list(kf.strokes), mesh, kf.frame, scene)
-        todo.append((kf, pairs, design(obj, mesh, [p[1] for p in pairs])))
-    for item, stroke in layer:
+    storage.settings(obj)                                  # a mesh object, with a layer
+    drawn, todo = [], []
+    for s in obj.cwf.layers:
+        drawn += _strokes_at(obj, [it for it in s.strokes if it.source_object is not None],
+                             mesh, scene.frame_current, scene)
+        for kf in s.keyframes:
+            if kf.kind != 'DESIGNED' or not any(it.source_object for it in kf.strokes):
+                continue
+            pairs = _strokes_at(obj, list(kf.strokes), mesh, kf.frame, scene)
+            todo.append((kf, pairs, design(obj, mesh, [p[1] for p in pairs], s)))
+    for item, stroke in drawn:
         _write(item, stroke, mesh)
     for kf, pairs, cwf in todo:
         for dst, (_, stroke) in zip(kf.strokes, pairs):
@@ -304,13 +310,13 @@ def refresh(obj, scene=None, mesh=None):
 
 
 # ---------------------------------------------------------------- drawing
-def stroke_lines(obj, mesh=None):
+def stroke_lines(obj, mesh=None, layer=None):
     """(2q, 3) float32 world-space segment end points of the layer's strokes (GPU 'LINES'),
     and (q,) int the stroke of each segment; strokes that fail to read are skipped."""
     mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
     M = np.array(obj.matrix_world, dtype=np.float64)
     segs, owner = [], []
-    for i, item in enumerate(storage.settings(obj).strokes):
+    for i, item in enumerate(storage.layer_of(obj, layer).strokes):
         try:
             P = core_strokes.stroke_points(mesh, read_stroke(obj, item, mesh))
         except core.CWFError:

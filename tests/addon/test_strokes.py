@@ -295,3 +295,36 @@ def test_baked_crest_ring_from_a_bezier_circle(ext):
     print("baked ring:", d[np.argmax(h)] / LAM, np.abs(h[d > WIDTH]).max() / AMP,
           np.degrees(np.arccos(min(abs(axis[2]), 1.0))), np.median(np.diff(peaks)) / LAM)
     assert abs(np.median(np.diff(peaks)) / LAM - 1) < 0.05
+
+
+def test_strokes_of_a_second_layer_read_no_forwarding_property(ext, monkeypatch):
+    """Strokes live on the layer they are given; the stroke functions pass it and never
+    read the forwarding properties ``ob.cwf.strokes`` …"""
+    api = ext.cwf_addon.api
+    ob = new_object(ext, *flat_grid(16, 1.0), name="Grid")
+    api.ensure_layer(ob)
+    fine = ob.cwf.layers[api.add_layer(ob, "Fine")]
+    api.set_active_layer(ob, 0)                           # the strokes go to another layer
+    cu = circle_curve(0.0, name="Loop")
+    cu.scale = (0.6, 0.6, 1.0)
+    cu.location = (0.5, 0.5, 0.0)
+    bpy.context.view_layer.update()
+    cls = ext.cwf_addon.data.props.CWFObjectSettings
+    used = []
+    for name in ext.cwf_addon.data.props.LAYER_SETTINGS:
+        fwd = getattr(cls, name)
+
+        def get(self, fwd=fwd, name=name):
+            used.append(name)
+            return fwd.fget(self)
+        monkeypatch.setattr(cls, name, property(get, fwd.fset))
+    api.add_strokes_from_object(ob, cu, wavelength=0.08, amplitude=AMP, width=0.2, layer=fine)
+    api.add_stroke(ob, [[0.2, 0.5, 0], [0.8, 0.5, 0]], role='FLOW', wavelength=0.1,
+                   amplitude=AMP, width=0.15, layer=fine)
+    api.add_keyframe(ob, 1, kind='DESIGNED', layer=fine)
+    assert api.refresh_strokes(ob) == [1]
+    api.remove_stroke(ob, 1, layer=fine)
+    ext.cwf_addon.authoring.strokes.stroke_lines(ob, layer=fine)
+    assert used == []
+    assert [len(lay.strokes) for lay in ob.cwf.layers] == [0, 1]
+    assert len(fine.keyframes[0].strokes) == 2 and len(ob.cwf.layers[0].keyframes) == 0
