@@ -100,3 +100,14 @@ def test_line_plot_draws_series_in_their_colour():
     assert red.any() and blue.any()
     r, c = np.nonzero(blue)
     assert np.all(np.abs(r - 50) <= 1)                        # y = 0.5 is mid-height
+
+
+def test_strokes_picture_tiny(tmp_path):
+    """tools/strokes_picture.py --tiny: the docs' strokes picture renders (160 × 100)."""
+    env = dict(os.environ, BLENDER_USER_RESOURCES=str(tmp_path / "user"))
+    p = subprocess.run([sys.executable, str(ROOT / "tools" / "strokes_picture.py"), "--tiny",
+                        "--out", str(tmp_path / "img")], cwd=ROOT, env=env,
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
+    assert "2 stroke(s), no singularity" in p.stdout
+    assert _png_size(tmp_path / "img" / "strokes.png") == (160, 100)
