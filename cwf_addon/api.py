@@ -13,6 +13,9 @@ Keyframes from the deformation (issue 15)
     keyframes_from_deformation, regenerate_deformation_keyframes
 Sources
     add_source, set_source, remove_source
+Strokes (drawn crest / flow lines of Designed keyframes)
+    add_stroke, add_strokes_from_object, add_strokes_from_annotations, remove_stroke,
+    refresh_strokes
 Regions
     create_region_group, add_region, remove_region, region_parameters
 Preview
@@ -39,6 +42,9 @@ from .mesh import bridge
 from .authoring import keyframes
 from .data import storage
 from .authoring.sources import add_source, remove_source, set_source  # noqa: F401  (re-exports)
+from .authoring.strokes import (add_stroke, add_strokes_from_annotations,  # noqa: F401
+                                add_strokes_from_object, remove_stroke)
+from .authoring.strokes import refresh as refresh_strokes  # noqa: F401
 from .bake.bake import bake_object  # noqa: F401
 from .data.layers import add_layer, baked_layers, move_layer, remove_layer  # noqa: F401
 from .data.layers import ensure as ensure_layer  # noqa: F401
@@ -62,8 +68,23 @@ from .authoring.regions import add_region, create_region_group, region_parameter
 find_keyframe = storage.find_keyframe
 get_keyframes = storage.get_keyframes
 get_keyframe = storage.get_keyframe_arrays
-set_keyframe_arrays = storage.set_keyframe_arrays
 sync_keyframes = keyframes.sort_and_sync
+
+
+def set_keyframe_arrays(obj, index, cwf, mesh=None):
+    """Replace the arrays of keyframe ``index`` of the active layer (an index, as
+    :func:`get_keyframe` and :func:`remove_keyframe` take; :func:`find_keyframe` gives the
+    index of a frame) by the ``core.cwf.CWF`` ``cwf``. The keyframe item itself is still
+    accepted but deprecated (DeprecationWarning)."""
+    if not isinstance(index, (int, np.integer)) or isinstance(index, bool):
+        if not hasattr(index, "frame"):
+            raise core.CWFError(f"set_keyframe_arrays: expected a keyframe index, got "
+                                 f"{type(index).__name__}")
+        import warnings
+        warnings.warn("set_keyframe_arrays(obj, item, cwf): pass the keyframe's index "
+                      "(api.find_keyframe(obj, frame) gives it); the item form is "
+                      "deprecated", DeprecationWarning, stacklevel=2)
+    storage.set_keyframe_arrays(obj, index, cwf, mesh=mesh)
 
 
 def make_cwf(omega, amp, z):

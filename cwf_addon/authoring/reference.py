@@ -34,7 +34,8 @@ def import_reference(data_json, name=None, scene=None, allow_outside=False):
     tar_* files, or data.json's region edit, computed by core.edit) to frame ``num_frame``
     (scene frames 1..K = data frames 0..K−1). The edit's regions become vertex groups
     ``cwf_region_<i>`` and region items. Sets the scene range, levels = upsampled_times and
-    the displacement scale = wrinkle_amp_ratio. Returns the object.
+    the displacement scale = wrinkle_amp_ratio; Prevent Fold-Over off (the authors'
+    displacement, exactly). Returns the object.
 
     Every file and field is read and validated by ``core.io.load_reference`` (bounded,
     strict UTF-8, numbers checked, files inside data.json's folder unless
@@ -67,6 +68,7 @@ def import_reference(data_json, name=None, scene=None, allow_outside=False):
     # Everything computed: now write.
     ob = object_from_arrays(name, ref.V, ref.F, scene.collection)
     ob.cwf.levels = int(cfg["upsampled_times"])
+    ob.cwf.limit_foldover = False         # the authors' displacement, exactly
     layer = storage.layer_of(ob)          # the object's first layer
     layer.displacement_scale = float(cfg["wrinkle_amp_ratio"])
     layer.use_resolution_ratios = False   # the authors' literal objective (reproduce them)

@@ -34,7 +34,7 @@ from ... import core
 from ...core.displace import displace, layer_heights, shaped
 from ..data import profile
 from ..mesh import bridge
-from . import cache, pc2, segments, shapekeys
+from . import cache, pc2, safety, segments, shapekeys
 from . import result as result_mark
 from .spec import LayerSpec, WrinkleSpec, frames_to_bake, gather  # noqa: F401  (re-exports)
 
@@ -62,6 +62,9 @@ class BakeResult:
     profile_warning: str | None = None
     notes: list = field(default_factory=list)   # one-line remarks of write() for the user
     heights: np.ndarray | None = None   # (k, nf) float64 s·a·P(φ) of one layer (layered bake)
+    ratios: np.ndarray | None = None    # (k,) largest s·a/λ per frame (one layer)
+    segments: tuple = (0, 0)            # (solved, cached) segments of the interpolation
+    report: object = None               # cwf_addon.bake.safety.BakeReport of the bake
 
 
 # ---------------------------------------------------------------- plain logic
@@ -93,6 +96,7 @@ def interpolate_sequence(mesh, keyframes, frames, progress, should_cancel, **opt
     frames = np.asarray(frames, dtype=np.int64)
     if len(keyframes) == 1:
         progress(1.0, "one keyframe: constant")
+        options.pop("stats_out", None)
         return [keyframes[0][1]] * frames.size
     # Segment by segment, only those ``frames`` overlap, through the object's cache
     # (cwf_addon.bake.segments: per-segment regions, Solve Every N Frames).
@@ -110,10 +114,24 @@ def compute(inp: WrinkleSpec, progress, should_cancel):
     the segment cache as it found it (:func:`cwf_addon.bake.segments.rollback`)."""
     if not inp.layers:
         raise core.CWFError(f"object '{inp.name}': no wrinkle layer to bake")
+    t0 = time.perf_counter()
     with segments.rollback(cache_folder(inp)):
         if len(inp.layers) > 1:
-            return _compute_layers(inp, progress, should_cancel)
-        return _compute(inp, inp.layers[0], progress, should_cancel)
+            res = _compute_layers(inp, progress, should_cancel)
+        else:
+            res = _compute(inp, inp.layers[0], progress, should_cancel)
+    res.report = safety.BakeReport(res.segments[0], res.segments[1],
+                                   time.perf_counter() - t0, int(res.frames.size),
+                                   res.report)
+    return res
+
+
+def _guard(inp, Ff, nf):
+    """The FrameGuard of a bake (fold-over limit when ``inp.foldover``, collider)."""
+    col = inp.collider
+    return safety.FrameGuard(Ff, nf, foldover=inp.foldover,
+                             collider=None if col is None else col.__getitem__,
+                             margin=inp.collider_margin)
 
 
 def _compute_layers(inp: WrinkleSpec, progress, should_cancel):
@@ -140,23 +158,30 @@ def _compute_layers(inp: WrinkleSpec, progress, should_cancel):
                           [(x.keyframes, x.interp_options) for x in inp.layers])
     first = parts[0]
     H = first.heights
-    for p in parts[1:]:
-        H = H + p.heights                       # Σ_l s_l·a_l·P_l(φ_l), in layer order
+    for j in range(1, n):                       # Σ_l s_l·a_l·P_l(φ_l), in layer order
+        h = parts[j].heights
+        if inp.layers[j].follow_below:          # × a_{j−1} / max a_{j−1} (over the bake)
+            h = h * safety.relative(parts[j - 1].amp)
+        H = H + h
     mesh = core.TriMesh(inp.V, inp.F)
     up = cache.upsampler(mesh, inp.levels)
     k = first.frames.size
     positions = np.empty((k,) + np.asarray(up.V).shape, dtype=np.float32)
+    guard = _guard(inp, up.F, np.asarray(up.V).shape[0])
+    ratios = np.max([p.ratios for p in parts], axis=0)
     for i in range(k):
         if should_cancel():
             raise core.Cancelled()
         X, N = fine_surface(up, inp.deformed, i)
-        positions[i] = displace(X, N, H[i])
+        positions[i] = displace(X, N, guard.heights(i, first.frames[i], X, N, H[i], ratios[i]))
     amp = np.sum([p.amp for p in parts], axis=0, dtype=np.float32)
     timings = {key: sum(p.timings.get(key, 0.0) for p in parts) for key in first.timings}
     warning = next((p.profile_warning for p in parts if p.profile_warning), None)
+    counts = tuple(int(sum(p.segments[j] for p in parts)) for j in (0, 1))
     return BakeResult(frames=first.frames, Vf=first.Vf, Ff=first.Ff, positions=positions,
                       amp=amp, phase=first.phase, core_seconds=time.perf_counter() - t0,
-                      timings=timings, profile_warning=warning)
+                      timings=timings, profile_warning=warning, segments=counts,
+                      report=guard.report())
 
 
 def _compute(inp: WrinkleSpec, layer: LayerSpec, progress, should_cancel, heights=False):
@@ -175,13 +200,14 @@ def _compute(inp: WrinkleSpec, layer: LayerSpec, progress, should_cancel, height
     def sub(a, b):
         return lambda f, msg="": progress(a + (b - a) * f, msg)
 
+    seg_stats = {}
     if layer.sequence is not None:
         seq = list(layer.sequence)
         if len(seq) != k:
             raise core.CWFError(f"sequence: expected {k} frames, got {len(seq)}")
     else:
         seq = interpolate_sequence(mesh, list(layer.keyframes), frames, sub(0.0, 0.6),
-                                   should_cancel, **layer.interp_options)
+                                   should_cancel, stats_out=seg_stats, **layer.interp_options)
     timings["interpolate"] = time.perf_counter() - t0
     if should_cancel():
         raise core.Cancelled()
@@ -195,17 +221,20 @@ def _compute(inp: WrinkleSpec, layer: LayerSpec, progress, should_cancel, height
     H = np.empty((k, nf), dtype=np.float64) if heights else None
     amp = np.empty((k, nf), dtype=np.float32)
     phase = np.empty((k, nf), dtype=np.float32)
-    s = float(layer.scale)
+    scales = np.broadcast_to(np.asarray(layer.scale, dtype=np.float64), (k,))
     profiles = layer.profiles if layer.profiles is not None else [None] * k
     if len(profiles) != k:
         raise core.CWFError(f"profiles: expected {k} frames, got {len(profiles)}")
     warning = None
     t2 = time.perf_counter()
     prev = prev_profile = None
+    guard = None if heights else _guard(inp, Ff, nf)
+    ratios = np.zeros(k)
     for i in range(k):
         if should_cancel():
             raise core.Cancelled()
         c, prof = seq[i], profiles[i]
+        s = float(scales[i])                  # the layer's strength (animated or driven)
         same = prev is not None and c is prev
         if same:
             amp[i], phase[i] = amp[i - 1], phase[i - 1]
@@ -215,13 +244,17 @@ def _compute(inp: WrinkleSpec, layer: LayerSpec, progress, should_cancel, height
             r = up(c.omega, None, np.asarray(c.amp) * np.asarray(c.z), precision=inp.precision)
             amp[i] = r.amp
             phase[i] = np.angle(r.z)
+        ratios[i] = safety.amplitude_wavelength(mesh, c, s)
         if heights:
             H[i] = layer_heights(r.z, prof, s)
-        elif same and prof is prev_profile and inp.deformed is None:
+        elif (same and prof is prev_profile and inp.deformed is None
+              and s == scales[i - 1]):
             positions[i] = positions[i - 1]
+            guard.repeat(frames[i], ratios[i])
         else:
             X, N = fine_surface(up, inp.deformed, i)
-            positions[i] = displace(X, N, layer_heights(r.z, prof, s))  # Sine: s·Re z'
+            h = layer_heights(r.z, prof, s)                   # Sine: s·Re z'
+            positions[i] = displace(X, N, guard.heights(i, frames[i], X, N, h, ratios[i]))
         if warning is None and shaped(prof):
             warning = profile.resolution_message(prof, r) or ""
         prev, prev_profile = c, prof
@@ -230,7 +263,9 @@ def _compute(inp: WrinkleSpec, layer: LayerSpec, progress, should_cancel, height
     return BakeResult(frames=frames, Vf=Vf.astype(np.float32), Ff=Ff.astype(np.int32),
                       positions=positions, amp=amp, phase=phase,
                       core_seconds=time.perf_counter() - t0, timings=timings,
-                      profile_warning=warning or None, heights=H)
+                      profile_warning=warning or None, heights=H, ratios=ratios,
+                      segments=safety.segment_counts(seg_stats.get("segments")),
+                      report=None if guard is None else guard.report())
 
 
 def fine_surface(up, deformed, i):
@@ -346,6 +381,7 @@ def write(obj, inp: WrinkleSpec, result: BakeResult, scene=None):
                             f"was left alone; the result is '{ob.name}'")
     result_mark.hide_base(obj)
     profile.remember_warning(obj.name, result.profile_warning)
+    safety.remember(obj.name, result.report)
     result.timings["write"] = time.perf_counter() - t0
     return ob
 
@@ -361,7 +397,8 @@ def bake_object(obj, frames=None, levels=None, pc2_path=None, use_pc2=None, sequ
                 progress=None, should_cancel=None, scene=None, deform=None,
                 interp_options=None, precision=None, max_memory=None, layers=None,
                 workers=None):
-    """Gather, compute and write in this thread; returns (result object, BakeResult).
+    """Gather, compute and write in this thread; returns (result object, BakeResult), a
+    pair whose ``report`` is the bake's :class:`cwf_addon.bake.safety.BakeReport`.
 
     ``layers``: names of the layers to bake (None: the unmuted/soloed ones, :func:`gather`).
     ``workers``: worker processes solving segments at once, at most one per segment (1:
@@ -380,4 +417,4 @@ def bake_object(obj, frames=None, levels=None, pc2_path=None, use_pc2=None, sequ
     with segments.rollback(cache_folder(inp)):     # a failed write too
         result = compute(inp, progress, should_cancel)
         ob = write(obj, inp, result, scene=scene)
-    return ob, result
+    return safety.Baked(ob, result)

@@ -18,9 +18,10 @@ import numpy as np
 
 from ... import core
 from ..authoring.keyframes import collect_wrinkle_keyframes
-from ..data import layers, profile
+from ..data import layers, profile, strength
 from ..mesh import bridge, modifiers
 from . import checks, cost, segments
+from .collider import collider_frames
 
 
 @dataclass(frozen=True, eq=False)
@@ -30,11 +31,13 @@ class LayerSpec:
     name : the layer's name (messages); key : the name its interpolation is remembered
         under (:func:`cwf_addon.bake.segments.layer_name`)
     keyframes : tuple of (frame, core.cwf.CWF), sorted by frame
-    scale : displacement scale s_l (scene units per unit of a·P(φ))
+    scale : displacement scale s_l (scene units per unit of a·P(φ)): a float, or (k,) per
+        baked frame when it is keyframed or driven (:func:`cwf_addon.data.strength.scales_at`)
     interp_options : keyword arguments of ``core.interpolation.interpolate_keyframes`` and
         :func:`cwf_addon.bake.segments.interpolate_range` (never mutated; replace it)
     profiles : tuple of k ``core.profiles.Profile`` (one per baked frame), or None (Sine)
     sequence : tuple of k CWFs replacing the interpolation, or None
+    follow_below : heights × the amplitude of the layer below / its largest over the bake
     """
     name: str
     keyframes: tuple = ()
@@ -43,6 +46,7 @@ class LayerSpec:
     profiles: tuple | None = None
     sequence: tuple | None = None
     key: str = ""
+    follow_below: bool = False
 
 
 @dataclass(frozen=True, eq=False)
@@ -57,6 +61,9 @@ class WrinkleSpec:
     deformed : (k, n, 3) float64 evaluated base positions per frame, or None (rest)
     pc2_path : file the bake writes (PC2), or None (shape keys)
     precision : 'double' | 'single', arithmetic of the per-frame upsampling
+    foldover : limit the heights so that no fine triangle flips (Prevent Fold-Over)
+    collider : k (points (p, 3), outward normals (p, 3)) of the collider in the wrinkle
+        mesh's space, one per baked frame, or None; collider_margin : scene units kept
     """
     name: str
     V: np.ndarray
@@ -69,6 +76,9 @@ class WrinkleSpec:
     frame_attributes: bool = False
     attr_frame: int | None = None
     precision: str = "double"
+    foldover: bool = False
+    collider: list | None = None
+    collider_margin: float = 0.0
 
 
 def frames_to_bake(scene_range, settings_range=None, override=None):
@@ -110,11 +120,14 @@ def read_layer(obj, layer, mesh, frames, keyframes=True, sequence=None, interp_o
                                  f"{', or mute the layer' if named else ''})")
         if len(kfs) > 1:
             options = segments.bake_options(obj, mesh, options, layer)
-    return LayerSpec(name=layer.name, keyframes=kfs, scale=float(layer.displacement_scale),
+    return LayerSpec(name=layer.name, keyframes=kfs,
+                     scale=strength.scales_at(obj, layer, frames) if keyframes
+                     else float(layer.displacement_scale),
                      interp_options=options,
                      profiles=tuple(profile.profiles_at(obj, frames, layer)),
                      sequence=None if sequence is None else tuple(sequence),
-                     key=segments.layer_name(obj, layer))
+                     key=segments.layer_name(obj, layer),
+                     follow_below=bool(getattr(layer, "follow_below", False)))
 
 
 def gather(obj, scene=None, frames=None, levels=None, pc2_path=None, use_pc2=None,
@@ -183,7 +196,10 @@ def gather(obj, scene=None, frames=None, levels=None, pc2_path=None, use_pc2=Non
     return WrinkleSpec(name=obj.name, V=np.array(mesh.V), F=np.array(mesh.F), frames=fr,
                        levels=levels, layers=specs, deformed=deformed, pc2_path=path,
                        frame_attributes=bool(s.store_frame_attributes),
-                       attr_frame=int(scene.frame_current), precision=precision)
+                       attr_frame=int(scene.frame_current), precision=precision,
+                       foldover=bool(getattr(s, "limit_foldover", False)),
+                       collider=collider_frames(obj, s.collider, scene, fr) if s.collider
+                       else None, collider_margin=float(s.collider_margin))
 
 
 def _evaluated_frames(obj, scene, frames, wm):

@@ -13,6 +13,7 @@ Layout on an object::
             name, mute, solo, wavelength, amplitude, displacement_scale, solve_every,
             use_resolution_ratios, profile, profile_sharpness, profile_curve
             sources[]   : CWFSource     sources for designed keyframes (paper §6.1)
+            strokes[]   : CWFStroke     drawn crest/flow lines for designed keyframes
             regions[]   : CWFRegion     vertex-group regions + their edit (paper §6.2)
             keyframes[] : CWFKeyframe   frame + kind + arrays (via storage) + fingerprint
         active_layer: int           the layer the panels and operators act on
@@ -27,6 +28,8 @@ import math
 import bpy
 from bpy.props import (BoolProperty, CollectionProperty, EnumProperty, FloatProperty,
                        FloatVectorProperty, IntProperty, PointerProperty, StringProperty)
+
+from .stroke_props import CWFStroke
 
 # Blender 4.5+ warns on "//" paths unless the property says it supports them.
 _PATH_OPTIONS = {'PATH_SUPPORTS_BLEND_RELATIVE'} if bpy.app.version >= (4, 5, 0) else set()
@@ -143,6 +146,9 @@ class CWFKeyframe(bpy.types.PropertyGroup):
                        options=set())
     kind: EnumProperty(name="Kind", items=KEYFRAME_KINDS, default='IMPORTED', options=set(),
                        description="How the keyframe's wrinkles were made")
+    strokes: CollectionProperty(type=CWFStroke, name="Strokes",
+                                description="Designed keyframes: the strokes they were "
+                                            "designed with, as at their frame")
     edit_values: CollectionProperty(type=CWFEditValue, name="Edit Values",
                                     description="Edit keyframes: each region's values when the "
                                                 "keyframe was added")
@@ -160,12 +166,19 @@ class CWFKeyframe(bpy.types.PropertyGroup):
                      description="Stable id of the keyframe (for markers and undo)")
 
 
+def _layer_name_update(item, context):
+    from .layers import make_name_unique
+    make_name_unique(item, context)
+
+
 class CWFLayer(bpy.types.PropertyGroup):
     """One wrinkle layer (issue 14): its own sources, regions, keyframes, interpolation and
     look. The bake sums the layers' displacements ``s_l·a_l·P_l(φ_l)·n`` on the object's one
     Loop mesh (the layers share the levels, the frame range and the deforming base)."""
     name: StringProperty(name="Name", default="Wrinkles",
-                         description="Name of the wrinkle layer (the CLI's --layer)")
+                         description="Name of the wrinkle layer (the CLI's --layer; unique "
+                                     "per object)",
+                         update=lambda self, ctx: _layer_name_update(self, ctx))
     uid: IntProperty(name="Layer ID", default=0, options={'HIDDEN'},
                      description="Stable id of the layer (its keyframes' timeline markers)")
     mute: BoolProperty(name="Mute", default=False, options=set(),
@@ -178,9 +191,15 @@ class CWFLayer(bpy.types.PropertyGroup):
     amplitude: FloatProperty(name="Amplitude", default=0.005, subtype='DISTANCE',
                              unit='LENGTH', description="Default wrinkle amplitude, scene units")
     displacement_scale: FloatProperty(name="Displacement Scale", default=1.0, min=0.0,
-                                      soft_max=10.0, options=set(),
+                                      soft_max=10.0,
                                       description="Multiply the height of every wrinkle "
-                                                  "in the bake and the preview")
+                                                  "in the bake and the preview; can be "
+                                                  "keyframed or driven (e.g. by a bone's "
+                                                  "angle), the bake reads it per frame")
+    follow_below: BoolProperty(
+        name="Follow Layer Below", default=False, options=set(),
+        description="Scale this layer's wrinkles by the amplitude of the layer below "
+                    "(relative to its largest): they appear only where the broad folds are")
     solve_every: IntProperty(name="Solve Every N Frames", default=1, min=1, soft_max=8,
                              options=set(),
                              description="Work out the wrinkles' motion on every N-th frame "
@@ -205,6 +224,10 @@ class CWFLayer(bpy.types.PropertyGroup):
                                 description="Wrinkle sources of Designed keyframes")
     active_source: IntProperty(options={'HIDDEN'}, name="Active Source",
                                description="Index of the source shown in the panel")
+    strokes: CollectionProperty(type=CWFStroke, name="Strokes",
+                                description="Drawn strokes the next Designed keyframe uses")
+    active_stroke: IntProperty(options={'HIDDEN'}, name="Active Stroke",
+                               description="Index of the stroke shown in the panel")
     regions: CollectionProperty(type=CWFRegion, name="Regions",
                                 description="Regions that Edit keyframes change")
     active_region: IntProperty(options={'HIDDEN'}, name="Active Region",
@@ -216,6 +239,11 @@ class CWFLayer(bpy.types.PropertyGroup):
                                              "preview")
     next_uid: IntProperty(default=1, options={'HIDDEN'}, name="Next ID",
                           description="Id given to the next new keyframe")
+
+
+def _is_other_mesh(settings, ob):
+    """Collider candidates: mesh objects other than the wrinkled one."""
+    return ob.type == 'MESH' and ob != settings.id_data
 
 
 class CWFObjectSettings(bpy.types.PropertyGroup):
@@ -279,6 +307,17 @@ class CWFObjectSettings(bpy.types.PropertyGroup):
     no_layer: PointerProperty(type=CWFLayer, name="No Layer", options={'HIDDEN'},
                               description="Defaults read while the object has no layer yet "
                                           "(never written)")
+    limit_foldover: BoolProperty(
+        name="Prevent Fold-Over", default=True, options=set(),
+        description="Lower the wrinkles locally and smoothly where they would turn the "
+                    "surface inside out (deep creases, where two parts of the mesh meet)")
+    collider: PointerProperty(
+        type=bpy.types.Object, name="Collider", options=set(), poll=_is_other_mesh,
+        description="A body the wrinkles must not push into (e.g. the character under a "
+                    "garment); its evaluated surface is read at every baked frame")
+    collider_margin: FloatProperty(
+        name="Collider Margin", default=0.0, min=0.0, subtype='DISTANCE', unit='LENGTH',
+        options=set(), description="Distance the wrinkles keep from the collider's surface")
     result: PointerProperty(type=bpy.types.Object, name="Result", options=set(),
                             description="The object written by the last bake")
 
@@ -307,8 +346,8 @@ class CWFObjectSettings(bpy.types.PropertyGroup):
 #: tests/addon/test_layers.py checks it).
 LAYER_SETTINGS = ("wavelength", "amplitude", "displacement_scale", "solve_every",
                   "use_resolution_ratios", "profile", "profile_sharpness", "profile_curve",
-                  "sources", "active_source", "regions", "active_region", "keyframes",
-                  "active_keyframe", "next_uid")
+                  "sources", "active_source", "strokes", "active_stroke", "regions",
+                  "active_region", "keyframes", "active_keyframe", "next_uid")
 
 
 def _forward(name):
@@ -334,5 +373,5 @@ class CWFSceneSettings(bpy.types.PropertyGroup):
                            description="What the running bake is doing")
 
 
-CLASSES = (CWFSource, CWFRegion, CWFEditValue, CWFKeyframe, CWFLayer, CWFObjectSettings,
+CLASSES = (CWFSource, CWFStroke, CWFRegion, CWFEditValue, CWFKeyframe, CWFLayer, CWFObjectSettings,
            CWFSceneSettings)

@@ -23,7 +23,8 @@ import time
 import numpy as np
 
 from ... import core
-from ...core.displace import displace, sum_heights
+from ...core.displace import displace, layer_heights
+from ..bake import safety
 
 SUFFIX = "_cwf_preview"
 _last = {"seconds": None, "build_seconds": None}
@@ -73,18 +74,20 @@ def _layer_values(obj, layer, mesh):
 
 
 def _layer_cwfs(obj, mesh):
-    """[(CWF, Profile, displacement scale)] of every baked layer the preview shows
+    """[(CWF, Profile, displacement scale, Follow Layer Below)] of every baked layer the
+    preview shows
     (:func:`preview_cwf` of each; a layer with nothing to show is left out). CWFError when
     no layer has anything."""
     from ..data import layers
     if len(obj.cwf.layers) <= 1:
         scale, prof = _layer_values(obj, obj.cwf.layer, mesh)
-        return [(preview_cwf(obj, mesh), prof, scale)]
+        return [(preview_cwf(obj, mesh), prof, scale, False)]
     out, first_err = [], None
     for layer in layers.baked(obj):
         try:
             scale, prof = _layer_values(obj, layer, mesh)
-            out.append((preview_cwf(obj, mesh, layer=layer), prof, scale))
+            out.append((preview_cwf(obj, mesh, layer=layer), prof, scale,
+                        bool(getattr(layer, "follow_below", False))))
         except core.TopologyMismatchError:
             raise
         except core.CWFError as err:
@@ -143,18 +146,23 @@ def update_preview(obj, cwf=None, mesh=None):
     levels = checked_levels(obj, mesh)
     if cwf is not None:
         scale, prof = _layer_values(obj, obj.cwf.layer, mesh)
-        shown = [(cwf, prof, scale)]
+        shown = [(cwf, prof, scale, False)]
     else:
         shown = _layer_cwfs(obj, mesh)
     tb = time.perf_counter()
     up = cache.upsampler(mesh, levels)
     tb = time.perf_counter() - tb
-    zs, warn = [], None
-    for c, prof, scale in shown:
+    H, below, warn = None, None, None
+    for c, prof, scale, follow in shown:
         r = _upsampled(up, c)
-        zs.append((r.z, prof, scale))
+        h = layer_heights(r.z, prof, scale)
+        if follow and below is not None:     # Follow Layer Below (this frame's largest)
+            h = h * safety.relative(below)
+        H = h if H is None else H + h        # Σ_l s_l·a_l·P_l(φ_l), in layer order
+        below = r.amp
         warn = warn or profile.resolution_message(prof, r)
-    X = displace(up.V, up.N, sum_heights(zs)).astype(np.float32)   # the bake's rule
+    H = safety.limited(mesh, up, up.V, up.N, H, bool(obj.cwf.limit_foldover))
+    X = displace(up.V, up.N, H).astype(np.float32)   # the bake's rule
     profile.remember_warning(obj.name, warn)
     ob = _ensure_object(obj, up)
     ob.data.vertices.foreach_set("co", X.ravel())

@@ -22,8 +22,8 @@ import time
 import numpy as np
 
 from ... import core
-from ...core.displace import displace, sum_heights
-from ..bake import segments
+from ...core.displace import displace, layer_heights
+from ..bake import safety, segments
 
 _last = {"seconds": None, "suspended": 0}
 PRECISION = "single"
@@ -49,7 +49,7 @@ def show_frame(obj, frame, depsgraph=None):
         data = segments.scrub_data(segments.layer_name(obj, layer))
         if data is not None:         # the layer's scale and profile at this frame, as the bake
             ls = spec.read_layer(obj, layer, data.mesh, [frame], keyframes=False)
-            parts.append((data, ls.scale, ls.profiles[0]))
+            parts.append((data, ls.scale, ls.profiles[0], ls.follow_below))
     if not parts:
         return None
     mesh = parts[0][0].mesh
@@ -57,16 +57,22 @@ def show_frame(obj, frame, depsgraph=None):
     # Single precision always: ~1.7x faster, within 4e-7 of the amplitude of the double
     # bake (below Blender's float32 positions); the preview is a viewport aid.
     # The bake's rule (core.displace): X + Σ_l s_l·a_l·P_l(φ_l)·N over the layers solved.
-    zs = []
-    for data, scale, prof in parts:
+    H = below = None
+    for data, scale, prof, follow in parts:
         if data.mesh.fingerprint != mesh.fingerprint:
             continue                      # solved on another topology: the next solve fixes it
         omega, zfull = data.at(frame)
-        zs.append((up(omega, None, zfull, precision=PRECISION).z, prof, scale))
-    if not zs:
+        r = up(omega, None, zfull, precision=PRECISION)
+        h = layer_heights(r.z, prof, scale)
+        if follow and below is not None:  # Follow Layer Below (this frame's largest)
+            h = h * safety.relative(below)
+        H = h if H is None else H + h
+        below = r.amp
+    if H is None:
         return None
     X, N = _surface(obj, mesh, up, depsgraph)
-    X = displace(X, N, sum_heights(zs)).astype(np.float32)
+    H = safety.limited(mesh, up, X, N, H, bool(s.limit_foldover))
+    X = displace(X, N, H).astype(np.float32)
     ob = preview._ensure_object(obj, up)
     ob.data.vertices.foreach_set("co", X.ravel())
     ob.data.update()
