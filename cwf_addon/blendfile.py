@@ -31,12 +31,16 @@ def open_blend(blend, what="--blend"):
 def save_blend(path):
     """Save a copy of the open file over ``path`` atomically (core.atomic.atomic_path: a
     unique ``.<name>.cwf-tmp.<pid>.<random>`` beside it, renamed on success; leftovers of
-    killed runs are removed by the next save of the same target). Returns the path."""
+    killed runs are removed by the next save of the same target; a Ctrl-C during the save is
+    raised after it, :mod:`cwf_addon.interrupts`). Returns the path."""
     import bpy
+    from .interrupts import deferred
     path = Path(path).absolute()
     with core.atomic.atomic_path(path) as tmp:
         try:
-            bpy.ops.wm.save_as_mainfile(filepath=str(tmp), copy=True, check_existing=False)
+            with deferred():      # Ctrl-C in a save handler: raised after the save, tmp removed
+                bpy.ops.wm.save_as_mainfile(filepath=str(tmp), copy=True,
+                                            check_existing=False)
         except RuntimeError as err:
             raise core.CWFError(f"{path}: Blender could not save the file "
                                  f"({bpy_message(err)})") from None

@@ -7,7 +7,10 @@ One handler, :func:`main` (``argv -> int``), serves both: Blender calls
 Commands
 --------
 ``bake --object NAME [--blend FILE] [--frames A:B] [--levels N] [--pc2 PATH] [--single] [--out OUT.blend]``
+``[--cache DIR | --no-cache]``
     Bake the object's wrinkle keyframes. Without ``--out`` the open file is saved in place.
+    The segment cache goes beside the file saved (``cwf_cache/<file name>/``), never beside
+    an input that is not written; a cache that cannot be written only costs the re-solve.
 ``bake-data DATA.json --out OUT.blend [--frames A:B] [--levels N] [--pc2 PATH] [--single] [--name NAME]``
     Import a reference-format data set into an empty file (mesh, keyframe 0, data.json's
     edit as the target keyframe; scene frames 1..num_frame = data frames 0..num_frame−1),
@@ -43,7 +46,7 @@ import numpy as np
 
 from .. import core
 from ..core.cli import _common as common
-from .bake import checks, cost, pc2
+from .bake import cache_rules, checks, cost, pc2
 from .blendfile import open_blend, save_blend
 
 
@@ -70,6 +73,11 @@ def build_parser(prog="cwf"):
     _common(b)
     b.add_argument("--out", metavar="OUT.blend",
                    help="save the result here (default: save the open file in place)")
+    cache_help = cache_rules.HELP
+    where = b.add_mutually_exclusive_group()
+    where.add_argument("--cache", metavar="DIR", help=cache_help)
+    where.add_argument("--no-cache", action="store_true",
+                       help="solve every segment, read and write no segment cache")
     d = sub.add_parser("bake-data", help="import a reference data set (data.json) and bake it")
     d.add_argument("data_json", metavar="DATA.json")
     d.add_argument("--out", required=True, metavar="OUT.blend")
@@ -90,12 +98,22 @@ def _common(p):
                    help="upsample in single precision (faster; default: the object's setting, "
                         "double for bake-data)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.add_argument("--workers", type=int, metavar="N",
+                   help="worker processes solving segments at once, at most one per segment "
+                        "(1: one after the other; default: one per core); the result is the "
+                        "same either way")
     p.add_argument("--max-memory", metavar="SIZE", default=None,
                    help="refuse bakes estimated to need more memory than this, e.g. 4G "
                         "(default: half the physical memory)")
     p.add_argument("--allow-outside", action="store_true",
                    help="let the .blend / data.json name files outside the folders on the "
                         "command line (PC2 cache, data files); refused by default")
+
+
+def _check_workers(args):
+    if args.workers is not None:
+        from .bake.bake import check_workers
+        check_workers(args.workers, "--workers")
 
 
 def _check_out(out, what="--out"):
@@ -184,6 +202,7 @@ def _report(ob, res, target, pc2_path, t0):
 def _run_bake(args):
     import bpy
     from .bake import bake, jobs
+    _check_workers(args)
     out = _check_out(args.out)
     pc2_arg = _check_pc2(args.pc2)
     frames = _frames(args)
@@ -223,14 +242,20 @@ def _run_bake(args):
                 raise core.CWFError(f"{pc2_path}: pc2_path: folder does not exist")
         progress = (lambda f, m="": None) if args.quiet else jobs.print_progress()
         t0 = time.perf_counter()
-        ob, res = bake.bake_object(obj, frames=frames, levels=levels,
-                                   pc2_path=str(pc2_path) if pc2_path else None,
-                                   progress=progress,
-                                   precision="single" if args.single else None,
-                                   max_memory=limit, layers=args.layer)
+        root = cache_rules.cli_root(args.cache, args.no_cache, target)
+        with cache_rules.placed(root):
+            ob, res = bake.bake_object(obj, frames=frames, levels=levels,
+                                       pc2_path=str(pc2_path) if pc2_path else None,
+                                       progress=progress,
+                                       precision="single" if args.single else None,
+                                       max_memory=limit, layers=args.layer,
+                                       workers=args.workers)
     target = save_blend(target)
+    for line in cache_rules.cli_notes(root, cache_rules.layer_stats(obj, args.layer)):
+        print(f"note: {line}", flush=True)
     _report(ob, res, target, pc2_path, t0)
     return 0
+
 
 
 def _data_inputs(data, allow_outside):
@@ -247,6 +272,7 @@ def _run_bake_data(args):
     import bpy
     from . import api
     from .bake import bake, jobs
+    _check_workers(args)
     out = _check_out(args.out)
     pc2_arg = _check_pc2(args.pc2)
     frames = _frames(args)
@@ -276,7 +302,7 @@ def _run_bake_data(args):
                                    pc2_path=str(pc2_arg.absolute()) if pc2_arg else None,
                                    progress=progress, interp_options=options,
                                    precision="single" if args.single else None,
-                                   max_memory=limit)
+                                   max_memory=limit, workers=args.workers)
     if pc2_arg is not None:   # no file was open: store the cache path relative to OUT
         for mod in ob.modifiers:
             if mod.type == 'MESH_CACHE':
@@ -302,8 +328,9 @@ def main(argv=None, standalone=False):
     try:
         parser = build_parser(prog)
         if not argv:
-            parser.print_help()
-            return 2
+            parser.print_usage(sys.stderr)
+            raise _ArgError(f"{prog}: expected a command (bake, bake-data, farm-job, …); "
+                            f"--help lists them")
         try:
             args = parser.parse_args(argv)
         except SystemExit as done:  # --help

@@ -63,11 +63,12 @@ def test_range_bake_solves_only_the_segments_it_overlaps(ext):
     assert st["segments"] == [] and st["solved"] == 0
 
 
-def test_changing_the_last_keyframe_resolves_one_segment_and_prunes(ext):
+def test_changing_the_last_keyframe_resolves_one_segment_and_undo_reads_the_cache(ext):
     ob, mesh = _scene(ext)
     first, st = _bake(ext, ob)
     assert st["solved"] == 3
     before = _keys(first)
+    old_last = ext.cwf_addon.api.get_keyframe(ob, 3)
     k = 4.0 * np.array([0.0, -1.0, 0.5])
     ext.cwf_addon.api.set_keyframe_arrays(ob, 3, plane_wave(ext, mesh, k, amp=0.02), mesh=mesh)
     second, st = _bake(ext, ob)
@@ -77,7 +78,11 @@ def test_changing_the_last_keyframe_resolves_one_segment_and_prunes(ext):
         assert np.array_equal(after[f"frame_{f:04d}"], before[f"frame_{f:04d}"]), f
     assert np.abs(after["frame_0011"] - before["frame_0011"]).max() > 1e-4
     folder = ext.cwf_addon.bake.segments.cache_folder(ob)
-    assert len([n for n in os.listdir(folder) if n.endswith(".npz")]) == 3   # old one pruned
+    assert len([n for n in os.listdir(folder) if n.endswith(".npz")]) == 4   # old one kept
+    ext.cwf_addon.api.set_keyframe_arrays(ob, 3, old_last, mesh=mesh)       # "undo"
+    third, st = _bake(ext, ob)
+    assert st["solved"] == 0 and st["cached"] == 3
+    assert all(np.array_equal(v, before[k]) for k, v in _keys(third).items())
 
 
 def test_save_reopen_rebake_reads_every_segment_bit_identical(ext, tmp_blend):
@@ -87,7 +92,7 @@ def test_save_reopen_rebake_reads_every_segment_bit_identical(ext, tmp_blend):
     before = _keys(first)
     session = ext.cwf_addon.bake.segments.cache_folder(ob)
     bpy.ops.wm.save_as_mainfile(filepath=str(tmp_blend))
-    saved = tmp_blend.parent / "cwf_cache" / "Base"
+    saved = tmp_blend.parent / "cwf_cache" / tmp_blend.name / "Base"   # keyed by file
     assert len(list(saved.glob("*.npz"))) == 3    # moved beside the file on the first save
     assert not list(Path(session).glob("*.npz"))
     bpy.ops.wm.open_mainfile(filepath=str(tmp_blend))
@@ -275,12 +280,12 @@ def test_a_failed_bake_leaves_the_cache_as_it_was(ext, tmp_blend, monkeypatch):
     assert not root.exists()
     monkeypatch.undo()
     _bake(ext, ob, frames=(FRAMES[0], FRAMES[1]))          # succeeds: one segment kept
-    kept = sorted(root.glob("*/*.npz"))
+    kept = sorted(root.glob("*/*/*.npz"))
     assert len(kept) == 1
     monkeypatch.setattr(ext.cwf_addon.bake.bake, "write", fail)
     with pytest.raises(CWFError):
         ext.cwf_addon.api.bake_object(ob)                  # solves two more, then fails
-    assert sorted(root.glob("*/*.npz")) == kept             # the earlier entry stays
+    assert sorted(root.glob("*/*/*.npz")) == kept           # the earlier entry stays
 
 
 def _folder_listing(root):
@@ -290,10 +295,11 @@ def _folder_listing(root):
 
 def test_auto_parallel_picks_processes_for_big_segments_only(ext, monkeypatch):
     """segments.PARALLEL = 'auto' (the default): worker processes only when at least two
-    segments to solve have AUTO_MIN_WORK vertex-frames and two cores are free; the result
-    is bit-identical either way."""
+    segments to solve have AUTO_MIN_WORK vertex-frames and workers > 1 (whatever the load);
+    the result is bit-identical either way."""
     segs, par = ext.cwf_addon.bake.segments, ext.core.interpolation.parallel
     assert segs.PARALLEL == "auto"
+    monkeypatch.setattr(par.os, "getloadavg", lambda: (50.0,) * 3, raising=False)
     ob, mesh = _scene(ext)
     inp = ext.cwf_addon.bake.bake.gather(ob)
     _, tasks, _ = segs.segment_tasks_of(inp)
@@ -302,28 +308,29 @@ def test_auto_parallel_picks_processes_for_big_segments_only(ext, monkeypatch):
     assert par.auto_mode(mesh, tasks, 2) == "serial"            # too small to repay start-up
     monkeypatch.setattr(par, "AUTO_MIN_WORK", work)
     assert par.auto_mode(mesh, tasks, 2) == "process"
-    assert par.auto_mode(mesh, tasks, 1) == "serial"            # one free core
+    assert par.auto_mode(mesh, tasks, 1) == "serial"            # one worker
     assert par.auto_mode(mesh, tasks[:1], 2) == "serial"        # one segment to solve
-    monkeypatch.setattr(par, "idle_cores", lambda: 2)
-    res, st = _bake(ext, ob)
-    assert st["solved"] == 3 and {s["parallel"] for s in st["segments"]} == {"process"}
+    res, st = _bake(ext, ob, workers=2)
+    assert st["solved"] == 3 and {(s["parallel"], s["workers"]) for s in st["segments"]} \
+        == {("process", 2)}
     parallel_keys = _keys(res)
-    monkeypatch.setattr(par, "idle_cores", lambda: 1)           # a busy machine: serial
     monkeypatch.setitem(segs._state, "session_root", Path(str(segs.session_root()) + "-b"))
-    res, st = _bake(ext, ob)
+    res, st = _bake(ext, ob, workers=1)
     assert st["solved"] == 3 and {s["parallel"] for s in st["segments"]} == {"serial"}
     serial_keys = _keys(res)
     assert serial_keys.keys() == parallel_keys.keys()
     assert all(np.array_equal(serial_keys[k], parallel_keys[k]) for k in serial_keys)
+    for bad in (0, -1, 1.5, True, "2"):
+        with pytest.raises(ext.core.errors.CWFError, match="workers: expected an integer"):
+            ext.cwf_addon.api.bake_object(ob, workers=bad)
 
 
 def test_cancel_during_a_process_bake_leaves_no_worker_and_no_cache_entry(ext, monkeypatch):
     """Esc while worker processes solve: the bake raises Cancelled, every worker is gone,
     the cache folder is as before (no entry, no temporary file) and no result was made."""
-    import multiprocessing
     segs, par = ext.cwf_addon.bake.segments, ext.core.interpolation.parallel
     monkeypatch.setattr(par, "AUTO_MIN_WORK", 1)
-    monkeypatch.setattr(par, "idle_cores", lambda: 2)
+    monkeypatch.setattr(par, "default_workers", lambda: 2)
     ob, _ = _scene(ext)
     _bake(ext, ob, frames=(FRAMES[0], FRAMES[1]))               # one entry already there
     root = segs.session_root()
@@ -337,7 +344,7 @@ def test_cancel_during_a_process_bake_leaves_no_worker_and_no_cache_entry(ext, m
 
     with pytest.raises(ext.core.errors.Cancelled):
         ext.cwf_addon.api.bake_object(ob, progress=progress, should_cancel=lambda: bool(seen))
-    assert seen and multiprocessing.active_children() == []
+    assert seen and ext.core.interpolation.processes.live_workers() == []
     assert _folder_listing(root) == before
     assert "Base_wrinkles" in bpy.data.objects                  # the first bake's result
     res, st = _bake(ext, ob)                                    # then it bakes as usual
