@@ -22,7 +22,7 @@ def _frame_camera(bpy, scene, ob, direction):
     cam.location = tuple(c + d * r * 2.6)
     look = -d
     cam.rotation_euler = (math.atan2(math.hypot(look[0], look[1]), -look[2]), 0.0,
-                          math.atan2(look[1], look[0]) + math.pi / 2)
+                          math.atan2(look[1], look[0]) - math.pi / 2)
     cam.data.lens = 50
     scene.camera = cam
 
