@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 
-def _frame_camera(bpy, scene, ob, direction):
+def _frame_camera(bpy, scene, ob, direction, distance=3.4):
     dg = bpy.context.evaluated_depsgraph_get()
     ev = ob.evaluated_get(dg)
     V = np.array([ev.matrix_world @ v.co for v in ev.data.vertices])
@@ -19,7 +19,7 @@ def _frame_camera(bpy, scene, ob, direction):
         scene.collection.objects.link(cam)
     d = np.asarray(direction, float)
     d /= np.linalg.norm(d)
-    cam.location = tuple(c + d * r * 2.6)
+    cam.location = tuple(c + d * r * distance)
     look = -d
     cam.rotation_euler = (math.atan2(math.hypot(look[0], look[1]), -look[2]), 0.0,
                           math.atan2(look[1], look[0]) - math.pi / 2)
