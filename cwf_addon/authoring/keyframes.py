@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from ... import core
-from . import regions, sources
+from . import regions, sources, strokes
 from ..mesh import bridge
 from ..data import storage
 from .markers import scene_or_context, sync_markers
@@ -51,11 +51,12 @@ def add_keyframe(obj, frame, cwf=None, kind=None, scene=None, mesh=None, replace
     """
     mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
     layer = storage.layer_of(obj, layer)
-    values = None
+    values, drawn = None, []
     if cwf is None:
         kind = 'DESIGNED' if kind is None else kind
         if kind == 'DESIGNED':
-            cwf = design_keyframe(obj, mesh, layer)
+            drawn = strokes.layer_strokes(obj, mesh, frame, scene, layer)   # linked: at frame
+            cwf = design_keyframe(obj, mesh, layer, [st for _, st in drawn])
         elif kind == 'EDIT':
             values = regions.region_values_at(obj, frame, layer=layer)
             cwf = edit_keyframe(obj, mesh, base_before(obj, frame, mesh, layer), frame,
@@ -68,6 +69,7 @@ def add_keyframe(obj, frame, cwf=None, kind=None, scene=None, mesh=None, replace
                              layer=layer)
     _store_edit_values(layer, layer.keyframes[i],
                        values if kind == 'EDIT' and values is not None else None)
+    strokes.remember(layer.keyframes[i], drawn, mesh)
     sync_markers(obj, scene)
     return i
 
@@ -149,9 +151,11 @@ def duplicate_keyframe(obj, index, frame=None, scene=None, layer=None):
     values = ([{p: float(getattr(e, p)) for p in EDIT_PARAMS} for e in src.edit_values]
               if src.has_edit_values else None)
     names = [e.name for e in src.edit_values]
+    src_uid = src.uid
     i = storage.duplicate_keyframe(obj, index, int(frame), s)
     new = s.keyframes[i]
     new.has_edit_values = values is not None
+    strokes.copy_strokes(new, next(k for k in s.keyframes if k.uid == src_uid))
     for name, vals in zip(names, values or ()):
         e = new.edit_values.add()
         e.name = name
@@ -197,12 +201,15 @@ def _check_index(s, index):
 
 
 # ---------------------------------------------------------------- designed and edited
-def design_keyframe(obj, mesh, layer=None):
-    """``core.cwf.CWF`` designed from the sources of ``layer`` (paper §6.1)."""
+def design_keyframe(obj, mesh, layer=None, drawn=()):
+    """``core.cwf.CWF`` designed from the sources of ``layer`` (paper §6.1) and the strokes
+    ``drawn`` ([core.strokes.Stroke], :mod:`cwf_addon.authoring.strokes`)."""
+    if drawn:
+        return strokes.design(obj, mesh, list(drawn), layer)
     srcs = sources.core_sources(obj, mesh, layer)
     if not srcs:
         raise core.CWFError(f"object '{obj.name}': a designed keyframe needs at least one "
-                             "source (place a source first)")
+                            "source or stroke (place a source or draw a stroke first)")
     return sources.design_from_sources(core.design, mesh, srcs)
 
 
@@ -231,13 +238,14 @@ def follow_sources(obj, mesh=None, layer=None):
     Returns the keyframe's frame, or None if nothing was re-designed (no active designed
     keyframe, or no source left)."""
     s = storage.layer_of(obj, layer)
-    if not 0 <= s.active_keyframe < len(s.keyframes) or not len(s.sources):
+    if not 0 <= s.active_keyframe < len(s.keyframes):
         return None
     item = s.keyframes[s.active_keyframe]
-    if item.kind != 'DESIGNED':
+    if item.kind != 'DESIGNED' or not (len(s.sources) or len(item.strokes)):
         return None
     mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
-    storage.set_keyframe_arrays(obj, item, design_keyframe(obj, mesh, s), mesh=mesh)
+    drawn = strokes.keyframe_strokes(obj, item, mesh)        # the strokes it was drawn with
+    storage.set_keyframe_arrays(obj, item, design_keyframe(obj, mesh, s, drawn), mesh=mesh)
     return item.frame
 
 

@@ -8,9 +8,12 @@ Each function is one OpenJD task, run on a worker as ``<worker command> farm-sol
   cache entry means nothing to do (not even a rewrite: bytes and mtime stay); otherwise the
   segment is solved and stored atomically (``SegmentCache.store`` → ``core.atomic``).
 * :func:`bake_task` — one object: every segment must already be in the cache (a missing
-  one is an error, never solved here); the bake then runs with the cache and writes
-  ``OUT/<object>.blend`` (shape keys), or ``OUT/<object>_wrinkles.pc2`` plus that .blend
-  whose Mesh Cache modifier reads it through the relative path ``//<object>_wrinkles.pc2``.
+  one is an error, never solved here, and nothing is created); the bake then runs with the
+  cache and writes ``OUT/<object>.blend`` (shape keys), or ``OUT/<object>_wrinkles.pc2`` plus
+  that .blend whose Mesh Cache modifier reads it through the relative path
+  ``//<object>_wrinkles.pc2``. ``OUT`` is made by the first Bake task and carries the marker
+  of :mod:`core.atomic` (command ``farm-bake``); a folder with other files and no such
+  marker (the shot's own folder) is refused, and no output ever replaces the shot.
 * :func:`render_task` — a frame chunk of one baked file, rendered with the file's own
   render settings into ``OUT/render/``.
 
@@ -19,6 +22,7 @@ object, a changed topology) leaves the cache and every other task's output as th
 """
 from __future__ import annotations
 
+import json
 import re
 import time
 from dataclasses import replace
@@ -27,6 +31,8 @@ from pathlib import Path
 import numpy as np
 
 from ... import core
+from ...core import atomic
+from ...core.cli import _common
 from ..blendfile import open_blend, save_blend
 
 _UNSAFE = re.compile(r"[^A-Za-z0-9._-]")
@@ -42,6 +48,37 @@ def output_paths(out, name, pc2=False):
     out = Path(out)
     stem = safe_name(name)
     return out / f"{stem}.blend", (out / f"{stem}_wrinkles.pc2") if pc2 else None
+
+
+BAKE_COMMAND = "farm-bake"
+
+
+def check_camera(what):
+    """CWFError when the open file's scene has no camera (a render would fail)."""
+    import bpy
+    scene = bpy.context.scene
+    if scene.camera is None:
+        raise core.CWFError(f"{what}: the scene '{scene.name}' has no camera; add one "
+                             f"(or leave out the render)")
+
+
+def check_outputs(blend, out, names, pc2=False):
+    """CWFError when an output of the Bake tasks of ``names`` under ``out`` would replace the
+    shot ``blend`` or another task's output."""
+    files = []
+    for name in names:
+        b, p = output_paths(out, name, pc2)
+        files += [(f"--output (object '{name}')", b), (f"--output (object '{name}' PC2)", p)]
+    _common.check_paths([blend], files=files)
+
+
+def _make_output_folder(out, blend):
+    """Create ``out`` (ours: the marker file) or accept it when a Bake task made it."""
+    atomic.check_output_folder(out, "--out", command=BAKE_COMMAND)
+    out.mkdir(parents=True, exist_ok=True)
+    if atomic.marker_command(out) != BAKE_COMMAND:
+        with atomic.atomic_write(out / atomic.MARKER) as fh:
+            fh.write(json.dumps({"command": BAKE_COMMAND, "blend": str(blend)}) + "\n")
 
 
 def find_object(name, option="--object"):
@@ -86,7 +123,8 @@ def solve_task(blend, cache, name, segment, frames=None, log=print):
     t0 = time.perf_counter()
     sol = core.interpolation.solve_segment(mesh, **tasks[s])
     sol.stats["cached"] = False
-    store.store(keys[s], sol.frames, sol.z, sol.stats)
+    if not store.store(keys[s], sol.frames, sol.z, sol.stats):
+        raise core.CWFError(f"--cache: {store.errors[-1]}")
     log(f"{label}: solved in {time.perf_counter() - t0:.2f} s, "
         f"{sol.stats.get('iterations', 0)} Newton iterations", flush=True)
     return "solved"
@@ -108,17 +146,22 @@ def bake_task(blend, cache, out, name, frames=None, levels=None, pc2=False, log=
     """Bake object ``name`` from the cache (no solve) into ``out``; returns the .blend path."""
     import bpy
     from ..bake import bake, segments
-    open_blend(blend)
-    obj = find_object(name)
-    out = Path(out)
+    from ..bake import pc2 as pc2_files
+    blend = Path(blend).absolute()
+    out = Path(out).absolute()
     if out.exists() and not out.is_dir():
         raise core.CWFError(f"--out: {out} exists and is not a folder")
-    out.mkdir(parents=True, exist_ok=True)
+    atomic.check_output_folder(out, "--out", command=BAKE_COMMAND)
     blend_out, pc2_path = output_paths(out, name, pc2)
+    check_outputs(blend, out, [name], pc2)           # never the shot itself
+    open_blend(blend)
+    obj = find_object(name)
+    _, mesh, tasks, keys = object_segments(obj, frames)   # before anything is created
+    require_cached(name, mesh, tasks, keys, cache)
+    _make_output_folder(out, blend)
     inp = bake.gather(obj, frames=frames, levels=levels,
                       pc2_path=str(pc2_path) if pc2 else None, use_pc2=bool(pc2))
     mesh, tasks, keys = segments.segment_tasks_of(inp)
-    require_cached(name, mesh, tasks, keys, cache)
     if tasks:
         # the farm's cache folder is shared by every object of the job: never prune it
         inp = replace(inp, layers=tuple(
@@ -128,8 +171,8 @@ def bake_task(blend, cache, out, name, frames=None, levels=None, pc2=False, log=
     progress = (lambda f, m="": None) if progress is None else progress
     result = bake.compute(inp, progress, lambda: False)
     ob = bake.write(obj, inp, result)
-    if pc2:
-        ob.modifiers[-1].filepath = "//" + pc2_path.name   # beside the .blend: relative
+    if pc2:   # relative to the open shot; the save remaps it to //<object>_wrinkles.pc2
+        ob.modifiers[-1].filepath = pc2_files.blend_relative(pc2_path)
     target = save_blend(blend_out)
     log(f"baked {ob.name}: {result.frames.size} frames {result.frames[0]}..{result.frames[-1]}"
         f" from {len(tasks)} cached segments; saved {target} "
@@ -143,7 +186,8 @@ def render_task(baked, stem, frames, log=print):
     own render settings into ``baked``/render/``stem``_NNNN.<ext>."""
     import bpy
     baked = Path(baked)
-    open_blend(baked / f"{safe_name(stem)}.blend")
+    open_blend(baked / f"{safe_name(stem)}.blend", "--file")
+    check_camera("farm-render")
     scene = bpy.context.scene
     folder = baked / "render"
     folder.mkdir(parents=True, exist_ok=True)
