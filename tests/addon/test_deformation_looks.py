@@ -60,6 +60,9 @@ def test_a_sheet_at_rest_gives_zero_keyframes_with_the_wrinkled_phase(ext):
         assert np.all(c.amp == 0)
         np.testing.assert_array_equal(c.omega, wrinkled.omega)
         np.testing.assert_array_equal(c.z, wrinkled.z)
+    _, res = api.bake_object(ob)                  # the bake takes them from frame 1
+    rest = np.asarray(res.frames) <= done.zero[-1]
+    assert np.all(res.amp[rest] == 0) and res.amp[~rest].max() > 0
 
 
 def _rect(ext):
