@@ -10,12 +10,18 @@ stored ranges (:func:`core.keyframe_checks.check_storable`): a refusal names the
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
+import numpy as np
+
+from .cwf import CWF
 from .errors import Cancelled, CWFError
 from .keyframe_checks import (check_positions, check_storable, fill_zero_keyframes,
                               require_increasing)
 from .keyframe_placement import TOLERANCE, place_keyframes, strain_signature
 from .mesh import validate_mesh
 from .strain import rest_frames, validate_positions
+from .temporal_filter import AMPLITUDE_RATE, rate_limit_amplitude
 
 __all__ = ["keyframe_from_deformation", "keyframes_from_deformation", "adaptive_frames",
            "bound_report"]
@@ -57,9 +63,11 @@ def adaptive_frames(V0, F, frames, positions, max_gap, *, tolerance=TOLERANCE,
 
 def keyframes_from_deformation(V0, F, frames, positions, wavelength, *, wavelength_scale=None,
                                mask=None, amplitude_mode="length", amplitude=None,
-                               previous=None, progress=None, should_cancel=None, **options):
+                               previous=None, progress=None, should_cancel=None,
+                               amplitude_rate=AMPLITUDE_RATE, **options):
     """Keyframes at the given frames, each seeded from the one before (the API of
-    ``keyframes_from_deformation`` in the add-on).
+    ``keyframes_from_deformation`` in the add-on), their amplitudes then limited in time
+    (:func:`core.temporal_filter.rate_limit_amplitude`).
 
     Parameters
     ----------
@@ -72,6 +80,8 @@ def keyframes_from_deformation(V0, F, frames, positions, wavelength, *, waveleng
         existing keyframe before ``frames[0]``)
     progress : callable(fraction, message) or None;  should_cancel : callable() -> bool
         (True raises :class:`core.errors.Cancelled`, nothing is returned)
+    amplitude_rate : float >= 0   the largest change of a vertex's full field a·z̃ per
+        frame, × the largest amplitude of the sequence (0: unlimited)
     options : smoothing, critical_strain, seed_weight, max_fold_height, curvature_fraction
 
     Returns
@@ -85,6 +95,10 @@ def keyframes_from_deformation(V0, F, frames, positions, wavelength, *, waveleng
     fr = require_increasing(frames)
     if len(positions) != fr.size:
         raise CWFError(f"positions: expected {fr.size} frames of positions, got {len(positions)}")
+    if isinstance(amplitude_rate, bool) or not np.isfinite(amplitude_rate) \
+            or amplitude_rate < 0:
+        raise CWFError(f"amplitude_rate: expected a number >= 0 (0: unlimited), "
+                       f"got {amplitude_rate!r}")
     maker = DeformationKeyframer(V0, F, **options)
     n = maker.mesh.n_vertices
     out = []
@@ -101,7 +115,18 @@ def keyframes_from_deformation(V0, F, frames, positions, wavelength, *, waveleng
         previous = kf
         if progress is not None:
             progress((i + 1) / fr.size, f"keyframe from deformation at frame {int(f)}")
-    return fill_zero_keyframes(out, None)
+    return fill_zero_keyframes(_limit_rate(out, fr, amplitude_rate), None)
+
+
+def _limit_rate(keyframes, frames, rate):
+    """The keyframes with rate-limited amplitudes (ω, z̃, field and bound kept)."""
+    if rate == 0 or len(keyframes) < 2:
+        return keyframes
+    amps = np.stack([np.asarray(k.amp, np.float64) for k in keyframes])
+    z = np.stack([np.asarray(k.z, np.complex128) for k in keyframes])
+    lim = rate_limit_amplitude(frames, amps, rate, z=z)
+    return [k if np.array_equal(a, k.amp) else
+            replace(k, cwf=CWF(k.cwf.omega, a, k.cwf.z)) for k, a in zip(keyframes, lim)]
 
 
 def bound_report(keyframes):
