@@ -265,7 +265,9 @@ def test_regenerate_follows_the_animation_and_keeps_other_keyframes(ext):
     kept = [st.read_arrays(ob.cwf.keyframes[i]) for i in (1, 3)]
     # the animation changes: 20 % instead of 10 %
     kb.data.foreach_set("co", (V0 * [0.8, 1.0, 1.0]).astype(np.float32).ravel())
-    applied = api.regenerate_deformation_keyframes(ob)
+    # the analytic amplitude at 11: without the rate limit, which trims the rectangle's
+    # ends, where the crests of the sampled frame 6 (10 %) and of 11 are far apart
+    applied = api.regenerate_deformation_keyframes(ob, amplitude_rate=0)
     assert applied.written == [1, 11] and applied.removed == []
     assert [k.uid for k in ob.cwf.keyframes] == uids and len(markers()) == 4
     np.testing.assert_allclose(_kf(ext, ob, 11).amp, _bounded(ext, 0.8), rtol=2e-2)
