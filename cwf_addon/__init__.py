@@ -104,9 +104,9 @@ def register(cli=True):
     bpy.types.Object.cwf = bpy.props.PointerProperty(type=props.CWFObjectSettings)
     bpy.types.Scene.cwf = bpy.props.PointerProperty(type=props.CWFSceneSettings)
     bpy.app.handlers.load_post.append(_on_load_post)
+    from .bake import cache_files
     from .viewport import scrub
-    from .bake import segments
-    segments.register()
+    cache_files.register()
     scrub.register()
     cache.clear()
     migrate.migrate_objects(bpy.data.objects)     # a file opened before the add-on was enabled
@@ -125,10 +125,10 @@ def unregister():
         _state["cli"] = None
     if _on_load_post in bpy.app.handlers.load_post:
         bpy.app.handlers.load_post.remove(_on_load_post)
+    from .bake import cache_files, segments
     from .viewport import scrub
-    from .bake import segments
     scrub.unregister()
-    segments.unregister()
+    cache_files.unregister()
     segments.forget()
     del bpy.types.Scene.cwf
     del bpy.types.Object.cwf
@@ -144,11 +144,11 @@ def _make_load_post():
         # bpy is imported here, not taken from the enclosing scope: a handler whose closure
         # holds the bpy module keeps bpy 4.5's Python alive at exit (the process hangs).
         import bpy as _bpy
-        from .bake import cache, segments
+        from .bake import cache, cache_files, segments
         from .data import migrate
         cache.clear()
         segments.forget()            # scrub data of the previous file
-        segments.new_session()       # an unsaved file's cache never follows another file
+        cache_files.new_session()    # an unsaved file's cache never follows another file
         migrate.migrate_objects(_bpy.data.objects)
     return cwf_load_post
 

@@ -40,7 +40,7 @@ from .authoring import keyframes
 from .data import storage
 from .authoring.sources import add_source, remove_source, set_source  # noqa: F401  (re-exports)
 from .bake.bake import bake_object  # noqa: F401
-from .data.layers import add_layer, baked_layers, move_layer, remove_layer  # noqa: F401
+from .data.layers import add_layer, baked_layers, move_layer  # noqa: F401
 from .data.layers import ensure as ensure_layer  # noqa: F401
 from .data.layers import find as find_layer  # noqa: F401
 from .data.layers import set_mute as set_layer_mute  # noqa: F401
@@ -102,11 +102,20 @@ def add_keyframe(obj, frame, cwf=None, *, omega=None, amp=None, z=None, kind=Non
                                   replace=replace, layer=layer)
 
 
+def remove_layer(obj, index, scene=None):
+    """Remove layer ``index`` with its sources, regions, keyframes, F-curves and timeline
+    markers (:func:`cwf_addon.data.layers.remove_layer`); an object keeps one layer."""
+    from .authoring import markers
+    from .data import layers
+    layers.remove_layer(obj, index)
+    markers.sync_markers(obj, scene)
+
+
 def set_active_layer(obj, layer):
     """Make ``layer`` (an index or a name) the active layer of ``obj``; returns its index."""
     from .data import layers
     layers.ensure(obj)
     i = layers.find(obj, layer) if isinstance(layer, str) else int(layer)
-    layers._check_index(obj, i)
+    layers.check_index(obj, i)
     obj.cwf.active_layer = i
     return i

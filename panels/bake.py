@@ -3,6 +3,7 @@ import bpy
 
 from .. import core
 from ..cwf_addon.bake import checks, cost, spec
+from .base import WrinklesPanel
 
 
 def estimate_text(ob, scene):
@@ -18,12 +19,9 @@ def estimate_text(ob, scene):
     return (f"Estimate: {est.text()} (budget {core.budget.format_size(limit)})", fits)
 
 
-class CWF_PT_bake(bpy.types.Panel):
+class CWF_PT_bake(WrinklesPanel, bpy.types.Panel):
     bl_label = "Bake"
     bl_idname = "CWF_PT_bake"
-    bl_space_type = 'VIEW_3D'
-    bl_region_type = 'UI'
-    bl_category = "Wrinkles"
     bl_order = 100
 
     @classmethod

@@ -2,15 +2,13 @@
 import bpy
 
 from ..cwf_addon.authoring import deformation
+from .base import WrinklesPanel
 
 
-class CWF_PT_deformation(bpy.types.Panel):
+class CWF_PT_deformation(WrinklesPanel, bpy.types.Panel):
     bl_label = "From Deformation"
     bl_idname = "CWF_PT_deformation"
     bl_parent_id = "CWF_PT_keyframes"
-    bl_space_type = 'VIEW_3D'
-    bl_region_type = 'UI'
-    bl_category = "Wrinkles"
     bl_options = {'DEFAULT_CLOSED'}
 
     @classmethod

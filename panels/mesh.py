@@ -3,7 +3,7 @@ modifiers it is made with), the last mesh problem, Select Problem Elements and C
 import bpy
 
 from ..cwf_addon.mesh import bridge, modifiers
-from .wrinkles import _WrinklesPanel
+from .base import WrinklesPanel
 
 
 def mesh_summary(context, ob):
@@ -14,10 +14,10 @@ def mesh_summary(context, ob):
     return text + (f", after modifiers: {', '.join(mods)}" if mods else ", no modifiers")
 
 
-class CWF_PT_wrinkle_mesh(_WrinklesPanel, bpy.types.Panel):
+class CWF_PT_wrinkle_mesh(WrinklesPanel, bpy.types.Panel):
     bl_label = "Wrinkle Mesh"
     bl_idname = "CWF_PT_wrinkle_mesh"
-    bl_order = 5
+    bl_order = 7              # below Layers (5), above Keyframes (10)
     bl_options = {'DEFAULT_CLOSED'}
 
     def draw(self, context):

@@ -2,20 +2,13 @@
 import bpy
 
 from ..cwf_addon.data import profile
+from .base import WrinklesPanel
 
 
-class CWF_PT_profile(bpy.types.Panel):
+class CWF_PT_profile(WrinklesPanel, bpy.types.Panel):
     bl_label = "Profile"
     bl_idname = "CWF_PT_profile"
-    bl_space_type = 'VIEW_3D'
-    bl_region_type = 'UI'
-    bl_category = "Wrinkles"
     bl_order = 90
-
-    @classmethod
-    def poll(cls, context):
-        ob = context.object
-        return ob is not None and ob.type == 'MESH' and hasattr(ob, "cwf")
 
     def draw(self, context):
         layout, s = self.layout, context.object.cwf.layer     # the active layer's profile

@@ -3,6 +3,8 @@
 The keyframes, sources and regions panels show the active layer (``ob.cwf.layer``)."""
 import bpy
 
+from .base import WrinklesPanel
+
 
 class CWF_UL_layers(bpy.types.UIList):
     """Wrinkle layers like Blender's other layer lists: name, solo and mute per row."""
@@ -42,17 +44,6 @@ class CWF_UL_regions(bpy.types.UIList):
         row.label(text=item.operation.title())
 
 
-class _WrinklesPanel:
-    bl_space_type = 'VIEW_3D'
-    bl_region_type = 'UI'
-    bl_category = "Wrinkles"
-
-    @classmethod
-    def poll(cls, context):
-        ob = context.object
-        return ob is not None and ob.type == 'MESH' and hasattr(ob, "cwf")
-
-
 def _list_buttons(col, add, remove, extra=()):
     col.operator(add, text="", icon='ADD')
     col.operator(remove, text="", icon='REMOVE')
@@ -60,7 +51,7 @@ def _list_buttons(col, add, remove, extra=()):
         col.operator(op, text="", icon=icon)
 
 
-class CWF_PT_layers(_WrinklesPanel, bpy.types.Panel):
+class CWF_PT_layers(WrinklesPanel, bpy.types.Panel):
     bl_label = "Layers"
     bl_idname = "CWF_PT_layers"
     bl_order = 5
@@ -76,7 +67,7 @@ class CWF_PT_layers(_WrinklesPanel, bpy.types.Panel):
         col.operator("cwf.layer_move", text="", icon='TRIA_DOWN').direction = 'DOWN'
 
 
-class CWF_PT_keyframes(_WrinklesPanel, bpy.types.Panel):
+class CWF_PT_keyframes(WrinklesPanel, bpy.types.Panel):
     bl_label = "Keyframes"
     bl_idname = "CWF_PT_keyframes"
     bl_order = 10
@@ -106,7 +97,7 @@ class CWF_PT_keyframes(_WrinklesPanel, bpy.types.Panel):
                 self.layout.operator("cwf.keyframe_record", icon='IMPORT')
 
 
-class CWF_PT_sources(_WrinklesPanel, bpy.types.Panel):
+class CWF_PT_sources(WrinklesPanel, bpy.types.Panel):
     bl_label = "Sources"
     bl_idname = "CWF_PT_sources"
     bl_order = 20
@@ -126,7 +117,7 @@ class CWF_PT_sources(_WrinklesPanel, bpy.types.Panel):
         layout.prop(context.window_manager.cwf_ui, "show_overlay")
 
 
-class CWF_PT_regions(_WrinklesPanel, bpy.types.Panel):
+class CWF_PT_regions(WrinklesPanel, bpy.types.Panel):
     bl_label = "Regions"
     bl_idname = "CWF_PT_regions"
     bl_order = 30
@@ -153,7 +144,7 @@ class CWF_PT_regions(_WrinklesPanel, bpy.types.Panel):
             col.prop(r, "threshold")
 
 
-class CWF_PT_preview(_WrinklesPanel, bpy.types.Panel):
+class CWF_PT_preview(WrinklesPanel, bpy.types.Panel):
     bl_label = "Preview"
     bl_idname = "CWF_PT_preview"
     bl_order = 40

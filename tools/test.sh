@@ -6,12 +6,12 @@ cd "$(dirname "$0")/.."
 tools/venv.sh 313 || exit 1
 tools/venv.sh 311 || exit 1
 status=0
-run() {  # run VENV SUITE: pytest exit 5 (no tests collected) is not a failure
+run() {  # run VENV SUITE: any non-zero exit fails, 5 (no tests collected) included
   local venv=$1 suite=$2
   echo "== $venv: pytest $suite"
   "$venv/bin/python" -m pytest -q -p no:cacheprovider "$suite"
   local rc=$?
-  if [ $rc -eq 5 ]; then echo "   (no tests in $suite)"; rc=0; fi
+  if [ $rc -eq 5 ]; then echo "   (no tests collected in $suite: a failure)"; fi
   [ $rc -eq 0 ] || status=1
 }
 run .venv tests/core

@@ -26,7 +26,7 @@ def scene_or_context(scene):
 def owner_name(obj, layer):
     """The marker owner of one layer's keyframes: ``obj.name`` for layer uid 0, else
     ``<obj.name>#<uid>``."""
-    from ..bake.segments import layer_name
+    from ..data.layers import layer_name
     return layer_name(obj, layer)
 
 

@@ -34,11 +34,11 @@ from ... import core
 from ...core.displace import displace, layer_heights, shaped
 from ..data import profile
 from ..mesh import bridge
-from . import cache, pc2, segments, shapekeys
+from . import cache, cache_files, pc2, segments, shapekeys
 from . import result as result_mark
+from .result import RESULT_SUFFIX, result_name  # noqa: F401  (re-exports)
 from .spec import LayerSpec, WrinkleSpec, frames_to_bake, gather  # noqa: F401  (re-exports)
 
-RESULT_SUFFIX = "_wrinkles"
 AMP_ATTR, PHASE_ATTR = "cwf_amplitude", "cwf_phase"
 
 
@@ -110,7 +110,7 @@ def compute(inp: WrinkleSpec, progress, should_cancel):
     the segment cache as it found it (:func:`cwf_addon.bake.segments.rollback`)."""
     if not inp.layers:
         raise core.CWFError(f"object '{inp.name}': no wrinkle layer to bake")
-    with segments.rollback(cache_folder(inp)):
+    with cache_files.rollback(cache_folder(inp)):
         if len(inp.layers) > 1:
             return _compute_layers(inp, progress, should_cancel)
         return _compute(inp, inp.layers[0], progress, should_cancel)
@@ -244,10 +244,6 @@ def fine_surface(up, deformed, i):
 
 
 # ---------------------------------------------------------------- Blender side
-def result_name(obj):
-    return f"{obj.name}{RESULT_SUFFIX}"
-
-
 def _collections_of(obj, scene):
     cols = list(obj.users_collection)
     return cols if cols else [scene.collection]
@@ -364,7 +360,7 @@ def bake_object(obj, frames=None, levels=None, pc2_path=None, use_pc2=None, sequ
                  use_pc2=use_pc2, sequence=sequence, deform=deform,
                  interp_options=interp_options, precision=precision, max_memory=max_memory,
                  layer_names=layers)
-    with segments.rollback(cache_folder(inp)):     # a failed write too
+    with cache_files.rollback(cache_folder(inp)):     # a failed write too
         result = compute(inp, progress, should_cancel)
         ob = write(obj, inp, result, scene=scene)
     return ob, result

@@ -26,6 +26,7 @@ import secrets
 
 from ... import core
 
+RESULT_SUFFIX = "_wrinkles"
 TOKEN_KEY = "cwf_result_token"
 MARK_KEY = "cwf_result_of"
 BASE_KEY = "cwf_result_base"
@@ -124,11 +125,15 @@ def remove_result(obj_res):
         bpy.data.actions.remove(action)
 
 
+def result_name(obj):
+    """``<name>_wrinkles``: the name of the object a bake of ``obj`` writes."""
+    return f"{obj.name}{RESULT_SUFFIX}"
+
+
 def find_result(obj):
     """The previous bake result of ``obj`` that the bake may replace, or None: the object
     ``obj.cwf.result`` points at, or the one called ``<name>_wrinkles``, only if it carries
     ``obj``'s result mark (:func:`is_our_result`)."""
-    from .bake import result_name
     return find_our_result(obj, result_name(obj))[0]
 
 

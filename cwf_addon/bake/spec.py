@@ -28,7 +28,7 @@ class LayerSpec:
     """One wrinkle layer as values.
 
     name : the layer's name (messages); key : the name its interpolation is remembered
-        under (:func:`cwf_addon.bake.segments.layer_name`)
+        under (:func:`cwf_addon.data.layers.layer_name`)
     keyframes : tuple of (frame, core.cwf.CWF), sorted by frame
     scale : displacement scale s_l (scene units per unit of a·P(φ))
     interp_options : keyword arguments of ``core.interpolation.interpolate_keyframes`` and
@@ -114,7 +114,7 @@ def read_layer(obj, layer, mesh, frames, keyframes=True, sequence=None, interp_o
                      interp_options=options,
                      profiles=tuple(profile.profiles_at(obj, frames, layer)),
                      sequence=None if sequence is None else tuple(sequence),
-                     key=segments.layer_name(obj, layer))
+                     key=layers.layer_name(obj, layer))
 
 
 def gather(obj, scene=None, frames=None, levels=None, pc2_path=None, use_pc2=None,
@@ -190,6 +190,6 @@ def _evaluated_frames(obj, scene, frames, wm):
     """(k, n, 3) evaluated positions of the wrinkle mesh ``wm`` at each frame, or None when
     nothing moves (:func:`cwf_addon.mesh.bridge.deformed_frames`; the current frame is
     restored; the timeline scrub is suspended meanwhile)."""
-    from ..viewport import scrub
-    with scrub.suspended():
+    from ..viewport.frame_guard import suspended
+    with suspended():
         return bridge.deformed_frames(obj, scene, frames, wm)

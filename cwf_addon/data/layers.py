@@ -24,6 +24,20 @@ def layer_path(index):
     return f"{PATH}{int(index)}]"
 
 
+def layer_name(obj, layer=None):
+    """The name a layer's interpolation is remembered under (scrub data, stats): the
+    object's name for its first layer (uid 0; every one-layer object made before layers),
+    ``<object>#<uid>`` for the others. ``layer`` defaults to the active one."""
+    layer = obj.cwf.layer if layer is None else layer
+    return obj.name if int(layer.uid) == 0 else f"{obj.name}#{int(layer.uid)}"
+
+
+def object_name(name):
+    """The object name of a :func:`layer_name`."""
+    head, sep, uid = name.rpartition("#")
+    return head if sep and uid.isdigit() else name
+
+
 def ensure_settings(settings):
     """The active layer of ``settings`` (CWFObjectSettings), adding the first layer
     (:data:`DEFAULT_NAME`, uid 0) when there is none."""
@@ -52,7 +66,8 @@ def try_ensure(obj):
         pass
 
 
-def _check_index(obj, index):
+def check_index(obj, index):
+    """``index`` as an int; CWFError unless it is a layer of ``obj``."""
     n = len(obj.cwf.layers)
     if not 0 <= int(index) < n:
         raise core.CWFError(f"layer: index {index} out of range for {n} layers on "
@@ -94,13 +109,13 @@ def add_layer(obj, name="Layer"):
     return s.active_layer
 
 
-def remove_layer(obj, index, scene=None):
-    """Remove layer ``index`` with its sources, regions, keyframes and their markers; its
-    F-curves are deleted and later layers' F-curves renumbered. The last layer cannot be
-    removed (an object always keeps one)."""
-    from ..authoring import markers
+def remove_layer(obj, index):
+    """Remove layer ``index`` with its sources, regions and keyframes; its F-curves are
+    deleted and later layers' F-curves renumbered. The last layer cannot be removed (an
+    object always keeps one). Its timeline markers go with :func:`cwf_addon.api.remove_layer`
+    (which syncs them)."""
     s = obj.cwf
-    index = _check_index(obj, index)
+    index = check_index(obj, index)
     if len(s.layers) == 1:
         raise core.CWFError(f"layer: '{s.layers[0].name}' is the only layer of "
                              f"'{obj.name}' (an object keeps one layer)")
@@ -110,14 +125,13 @@ def remove_layer(obj, index, scene=None):
     s.layers.remove(index)
     if s.active_layer > index or s.active_layer >= len(s.layers):
         s.active_layer = max(s.active_layer - 1, 0)
-    markers.sync_markers(obj, scene)
 
 
 def move_layer(obj, index, direction):
     """Move layer ``index`` one place 'UP' (later in the list, drawn above) or 'DOWN';
     the active layer follows it. Returns the new index (unchanged at either end)."""
     s = obj.cwf
-    index = _check_index(obj, index)
+    index = check_index(obj, index)
     if direction not in ("UP", "DOWN"):
         raise core.CWFError(f"direction: expected 'UP' or 'DOWN', got {direction!r}")
     # The list is drawn top first like Blender's layer lists: UP moves towards index 0.
@@ -133,12 +147,12 @@ def move_layer(obj, index, direction):
 
 def set_mute(obj, index, mute=True):
     """Mute (leave out of the bake and the preview) or unmute layer ``index``."""
-    obj.cwf.layers[_check_index(obj, index)].mute = bool(mute)
+    obj.cwf.layers[check_index(obj, index)].mute = bool(mute)
 
 
 def set_solo(obj, index, solo=True):
     """Solo or unsolo layer ``index`` (while any layer is soloed only soloed ones bake)."""
-    obj.cwf.layers[_check_index(obj, index)].solo = bool(solo)
+    obj.cwf.layers[check_index(obj, index)].solo = bool(solo)
 
 
 def plan_baked(states):

@@ -98,7 +98,7 @@ def _upsampled(up, cwf):
     return up(cwf.omega, cwf.amp, cwf.z)
 
 
-def _ensure_object(obj, up):
+def ensure_object(obj, up):
     """The preview object with the upsampler's fine topology (re-created if it differs)."""
     import bpy
     from ..mesh import bridge
@@ -156,7 +156,7 @@ def update_preview(obj, cwf=None, mesh=None):
         warn = warn or profile.resolution_message(prof, r)
     X = displace(up.V, up.N, sum_heights(zs)).astype(np.float32)   # the bake's rule
     profile.remember_warning(obj.name, warn)
-    ob = _ensure_object(obj, up)
+    ob = ensure_object(obj, up)
     ob.data.vertices.foreach_set("co", X.ravel())
     ob.data.update()
     _last["seconds"] = time.perf_counter() - t0

@@ -5,7 +5,7 @@ a bake) the interpolated frames are kept in memory (:func:`cwf_addon.bake.segmen
 A ``frame_change_post`` handler then writes frame f's wrinkles onto the preview object
 ``<name>_cwf_preview``: the CWF upsampling of ω(f), a(f)·z̃(f) (cached Upsampler) and the
 bake's displacement ``X_f + Σ_l s_l·a_l·P_l(φ_l)·N_f`` summed over the baked layers (each
-solved layer's frames are kept under :func:`cwf_addon.bake.segments.layer_name`), with each
+solved layer's frames are kept under :func:`cwf_addon.data.layers.layer_name`), with each
 layer's profile at f, on the rest surface or — when the base deforms — on the fine surface
 of the evaluated base at f (:func:`_surface`). Upsampled in single precision, so frame f
 equals the bake's shape key f to float32 precision. Never a solve in the handler; objects
@@ -16,16 +16,14 @@ any thread) that the modal operator runs like the bake (progress, Esc).
 """
 from __future__ import annotations
 
-import contextlib
-import time
 
 import numpy as np
 
 from ... import core
 from ...core.displace import displace, sum_heights
 from ..bake import segments
+from .frame_guard import is_suspended, suspended  # noqa: F401  (scrub.suspended)
 
-_last = {"seconds": None, "suspended": 0}
 PRECISION = "single"
 """Arithmetic of the scrub's upsampling (core.subdivision.Upsampler ``precision``)."""
 
@@ -39,14 +37,13 @@ def show_frame(obj, frame, depsgraph=None):
     from ..bake import cache, spec
     from ..data import layers
     from . import preview
-    t0 = time.perf_counter()
     parts = []          # (scrub data, displacement scale, profile) of every baked layer solved
     try:
         order = layers.baked(obj)
     except core.CWFError:
         order = []
     for layer in order:
-        data = segments.scrub_data(segments.layer_name(obj, layer))
+        data = segments.scrub_data(layers.layer_name(obj, layer))
         if data is not None:         # the layer's scale and profile at this frame, as the bake
             ls = spec.read_layer(obj, layer, data.mesh, [frame], keyframes=False)
             parts.append((data, ls.scale, ls.profiles[0]))
@@ -67,10 +64,9 @@ def show_frame(obj, frame, depsgraph=None):
         return None
     X, N = _surface(obj, mesh, up, depsgraph)
     X = displace(X, N, sum_heights(zs)).astype(np.float32)
-    ob = preview._ensure_object(obj, up)
+    ob = preview.ensure_object(obj, up)
     ob.data.vertices.foreach_set("co", X.ravel())
     ob.data.update()
-    _last["seconds"] = time.perf_counter() - t0
     return ob
 
 
@@ -94,28 +90,13 @@ def _surface(obj, mesh, up, depsgraph):
     return X, up.fine_normals(X)
 
 
-def last_seconds():
-    """Wall time of the last :func:`show_frame` (s), or None."""
-    return _last["seconds"]
-
-
-@contextlib.contextmanager
-def suspended():
-    """No scrub updates inside (the bake samples the deforming base frame by frame)."""
-    _last["suspended"] += 1
-    try:
-        yield
-    finally:
-        _last["suspended"] -= 1
-
-
 def on_frame_change(scene, *args):
     """frame_change_post(scene, depsgraph): the animated previews follow the current
     frame."""
     import bpy
-    if _last["suspended"]:
+    if is_suspended():
         return
-    for name in dict.fromkeys(segments.object_name(n) for n in segments.scrub_names()):
+    for name in dict.fromkeys(layers.object_name(n) for n in segments.scrub_names()):
         ob = bpy.data.objects.get(name)
         s = getattr(ob, "cwf", None) if ob is not None else None
         if s is None or not (s.show_preview and s.preview_animation):

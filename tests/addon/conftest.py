@@ -30,8 +30,9 @@ os.environ["BLENDER_USER_RESOURCES"] = os.path.join(_TMP, "user")
 
 try:
     import bpy  # noqa: E402
-except ImportError:  # pragma: no cover
-    bpy = None
+except ImportError as err:  # pragma: no cover - the suite cannot pass without its subject
+    raise ImportError(f"tests/addon needs the bpy module ({err}); install it with "
+                      "tools/venv.sh (requirements/) — the add-on suite never skips") from err
 
 
 def _enable():
@@ -56,15 +57,13 @@ def _raise(err):
 @pytest.fixture(scope="session")
 def ext():
     """The enabled extension's root module (``bl_ext.cwf_test.complex_wrinkle_fields``)."""
-    if bpy is None:
-        pytest.skip("the bpy module is not installed")
     mod = _enable()
     yield mod
 
 
 @pytest.fixture(autouse=True)
 def empty_file(request):
-    if bpy is not None and "ext" in request.fixturenames:
+    if "ext" in request.fixturenames:
         bpy.ops.wm.read_homefile(use_empty=True)
     yield
 

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-bpy = pytest.importorskip("bpy")
+import bpy
 
 from tests.addon.helpers import (ctx, data_snapshot, designed, grid_object,  # noqa: E402
                                  plane_wave, sphere_object)

@@ -14,7 +14,6 @@ DOC = ROOT / "docs" / "authoring.md"
 SHOTS = ("authoring_1_sources", "authoring_2_region", "authoring_3_preview",
          "authoring_4_baked")
 
-pytest.importorskip("bpy")
 
 
 def _png_size(path):

@@ -6,7 +6,7 @@ import os
 import numpy as np
 import pytest
 
-bpy = pytest.importorskip("bpy")
+import bpy
 
 from tests.addon.helpers import data_snapshot, plane_wave, sphere_object  # noqa: E402
 

@@ -2,11 +2,9 @@
 operators cannot start in the bpy module: its timers never fire)."""
 from types import SimpleNamespace
 
-import pytest
+import bpy
 
-bpy = pytest.importorskip("bpy")
-
-from tests.addon.helpers import data_snapshot, plane_wave, sphere_object  # noqa: E402
+from tests.addon.helpers import data_snapshot, plane_wave, sphere_object
 
 
 class _WM:

@@ -3,7 +3,7 @@ mesh (the base after its topology modifiers), refused before anything is written
 import numpy as np
 import pytest
 
-bpy = pytest.importorskip("bpy")
+import bpy
 
 from tests.addon.helpers import grid_object, plane_wave  # noqa: E402
 

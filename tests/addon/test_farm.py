@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-bpy = pytest.importorskip("bpy")
+import bpy
 
 from tests.addon.helpers import plane_wave, sphere_object  # noqa: E402
 

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-bpy = pytest.importorskip("bpy")
+import bpy
 
 from tests.addon.hostile_cli import ROOT, run_cli, snapshot  # noqa: E402
 from tests.core.hostile import make_dataset  # noqa: E402

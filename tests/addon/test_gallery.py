@@ -13,7 +13,7 @@ sys.path.insert(0, str(ROOT / "tools"))
 
 import gallery_images as gi  # noqa: E402
 
-bpy = pytest.importorskip("bpy")
+import bpy
 
 PNGS = {"bunny_strip.png": (3 * 96, 72), "fig8_methods.png": (240, 144),
         "fig8_plot.png": (240, 2 * 72), "profiles.png": (240, 72), "layers.png": (240, 180),

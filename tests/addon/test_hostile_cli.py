@@ -10,7 +10,7 @@ import pytest
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 
-bpy = pytest.importorskip("bpy")
+import bpy
 
 from tests.addon.hostile_cli import (assert_finite_blend, assert_promise, run_cli,  # noqa: E402
                                      scene_blend, snapshot)

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-bpy = pytest.importorskip("bpy")
+import bpy
 
 from tests.core.fixtures import BUNNY  # noqa: E402
 

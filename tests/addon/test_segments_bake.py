@@ -17,7 +17,7 @@ FRAMES = (1, 5, 9, 13)
 def fresh_session_cache(ext, tmp_path, monkeypatch):
     """Each test starts with an empty session cache (entries are content-addressed, so an
     earlier test's identical scene would otherwise be read from the cache)."""
-    monkeypatch.setitem(ext.cwf_addon.bake.segments._state, "session_root", tmp_path / "session")
+    monkeypatch.setitem(ext.cwf_addon.bake.cache_files._state, "session_root", tmp_path / "session")
 
 
 def _scene(ext, angles=(0.0, 0.6, 1.2, 1.8)):
@@ -76,7 +76,7 @@ def test_changing_the_last_keyframe_resolves_one_segment_and_prunes(ext):
     for f in range(1, 10):                       # frames of the unchanged segments
         assert np.array_equal(after[f"frame_{f:04d}"], before[f"frame_{f:04d}"]), f
     assert np.abs(after["frame_0011"] - before["frame_0011"]).max() > 1e-4
-    folder = ext.cwf_addon.bake.segments.cache_folder(ob)
+    folder = ext.cwf_addon.bake.cache_files.cache_folder(ob)
     assert len([n for n in os.listdir(folder) if n.endswith(".npz")]) == 3   # old one pruned
 
 
@@ -85,14 +85,14 @@ def test_save_reopen_rebake_reads_every_segment_bit_identical(ext, tmp_blend):
     first, st = _bake(ext, ob)                    # unsaved: the session's folder
     assert st["solved"] == 3
     before = _keys(first)
-    session = ext.cwf_addon.bake.segments.cache_folder(ob)
+    session = ext.cwf_addon.bake.cache_files.cache_folder(ob)
     bpy.ops.wm.save_as_mainfile(filepath=str(tmp_blend))
     saved = tmp_blend.parent / "cwf_cache" / "Base"
     assert len(list(saved.glob("*.npz"))) == 3    # moved beside the file on the first save
     assert not list(Path(session).glob("*.npz"))
     bpy.ops.wm.open_mainfile(filepath=str(tmp_blend))
     ob = bpy.data.objects["Base"]
-    assert ext.cwf_addon.bake.segments.cache_folder(ob) == str(saved)
+    assert ext.cwf_addon.bake.cache_files.cache_folder(ob) == str(saved)
     second, st = _bake(ext, ob)
     assert st["solved"] == 0 and all(s["cached"] for s in st["segments"])
     after = _keys(second)
@@ -105,7 +105,7 @@ def test_a_corrupt_cache_entry_is_resolved(ext):
     ob, _ = _scene(ext)
     first, _ = _bake(ext, ob)
     before = _keys(first)
-    folder = Path(ext.cwf_addon.bake.segments.cache_folder(ob))
+    folder = Path(ext.cwf_addon.bake.cache_files.cache_folder(ob))
     entry = sorted(folder.glob("*.npz"))[0]
     data = entry.read_bytes()
     entry.write_bytes(data[: len(data) // 2])        # truncated

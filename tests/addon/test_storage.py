@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-bpy = pytest.importorskip("bpy")
+import bpy
 
 from tests.addon.helpers import (icosphere, new_object, painted_group, plane_wave,  # noqa: E402
                                  sphere_object)

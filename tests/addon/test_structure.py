@@ -1,0 +1,97 @@
+"""The add-on's structure, read from its source (no module is executed): no import cycle
+(function-local imports count), no private name used across modules, no module above 400
+lines, and no add-on code reading a layer through ``ob.cwf``'s forwarding properties."""
+import ast
+import importlib.util
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+ADDON = ("cwf_addon", "operators", "panels")
+_spec = importlib.util.spec_from_file_location("import_graph", ROOT / "tools" / "import_graph.py")
+graph = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(graph)
+
+
+def _ours(name):
+    return name.split(".")[0] in ADDON
+
+
+def test_the_import_graph_sees_function_local_imports(tmp_path):
+    for pkg in graph.PACKAGES:
+        (tmp_path / pkg).mkdir()
+        (tmp_path / pkg / "__init__.py").write_text("")
+    (tmp_path / "cwf_addon" / "a.py").write_text("from . import b\n")
+    (tmp_path / "cwf_addon" / "b.py").write_text("def f():\n    from .a import g\n")
+    assert graph.cycles(graph.graph(tmp_path)) == [["cwf_addon.a", "cwf_addon.b"]]
+    (tmp_path / "cwf_addon" / "b.py").write_text("def f():\n    return 1\n")
+    (tmp_path / "cwf_addon" / "c.py").write_text("from .a import _hidden\n")
+    assert graph.cycles(graph.graph(tmp_path)) == []
+    assert graph.private_uses(tmp_path) == [("cwf_addon.c", 1, "cwf_addon.a._hidden")]
+
+
+# cwf_addon/__init__ registers the ``cwf`` command (cli.cli_command) and cli registers the
+# property groups with the bpy module (python -m cwf_addon); moving that registration into
+# its own module made bpy 4.5's process hang at exit, so this one cycle stays (known).
+KNOWN_CYCLES = [["cwf_addon", "cwf_addon.cli"]]
+
+
+def test_no_import_cycle_in_the_add_on():
+    bad = [c for c in graph.cycles(graph.graph()) if any(_ours(m) for m in c)]
+    assert [c for c in bad if c not in KNOWN_CYCLES] == []
+
+
+def test_no_private_name_used_across_add_on_modules():
+    assert [u for u in graph.private_uses() if _ours(u[0])] == []
+
+
+def test_no_add_on_module_above_400_lines():
+    sizes = {str(p.relative_to(ROOT)): len(p.read_text(encoding="utf-8").splitlines())
+             for pkg in ADDON for p in (ROOT / pkg).rglob("*.py")}
+    assert {k: v for k, v in sizes.items() if v > 400} == {}
+
+
+FORWARDED = ("wavelength", "amplitude", "displacement_scale", "solve_every",
+             "use_resolution_ratios", "profile", "profile_sharpness", "profile_curve",
+             "sources", "active_source", "regions", "active_region", "keyframes",
+             "active_keyframe", "next_uid")
+
+
+def _forwarded_reads(path):
+    """[(line, attr)]: ``X.cwf.<forwarded>`` or ``s.<forwarded>`` with ``s = X.cwf`` or
+    ``s = storage.settings(X)`` in the same function."""
+    out = []
+    for fn in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if not isinstance(fn, ast.FunctionDef):
+            continue
+        bound = set()
+        for n in ast.walk(fn):
+            if isinstance(n, ast.Assign) and len(n.targets) == 1 \
+                    and isinstance(n.targets[0], ast.Name) and _settings(n.value):
+                bound.add(n.targets[0].id)
+        for n in ast.walk(fn):
+            if isinstance(n, ast.Attribute) and n.attr in FORWARDED and (
+                    _settings(n.value) or (isinstance(n.value, ast.Name)
+                                           and n.value.id in bound)):
+                out.append((n.lineno, n.attr))
+    return out
+
+
+def _settings(node):
+    return ((isinstance(node, ast.Attribute) and node.attr == "cwf")
+            or (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute)
+                and node.func.attr == "settings"))
+
+
+def test_forwarded_reads_are_found(tmp_path):
+    p = tmp_path / "m.py"
+    p.write_text("def f(ob):\n    s = ob.cwf\n    return s.keyframes, ob.cwf.layer.sources,"
+                 " ob.cwf.regions\n")
+    assert _forwarded_reads(p) == [(3, "keyframes"), (3, "regions")]
+
+
+def test_no_add_on_module_reads_through_the_forwarding_properties():
+    """They are for users' scripts (cwf_addon.data.props.LAYER_SETTINGS); the add-on passes
+    the layer (test_layers checks the same at run time)."""
+    bad = {str(p.relative_to(ROOT)): r for pkg in ADDON for p in (ROOT / pkg).rglob("*.py")
+           if (r := _forwarded_reads(p))}
+    assert bad == {}
