@@ -221,7 +221,7 @@ class CWFLayer(bpy.types.PropertyGroup):
 class CWFObjectSettings(bpy.types.PropertyGroup):
     """The add-on's data on one base-mesh object (``Object.cwf``)."""
     # No hard max: a value above the maximum is refused with a message by the bake and the
-    # preview (cwf_addon.bake.cost.check_levels), never clamped silently.
+    # preview (cwf_addon.bake.checks.check_levels), never clamped silently.
     levels: IntProperty(name="Levels", default=2, min=0, soft_max=4, options=set(),
                         description="Subdivision levels of the wrinkled mesh: each level has "
                                     "about 4 times the vertices (more detail, more memory)")
