@@ -7,54 +7,20 @@
   muted layers', keyframes changed a moment ago, so undo and un-solo re-bake from the cache)
   until it holds more than :data:`BUDGET` bytes; then the least recently used go first,
   never one the bake just used (:meth:`core.interpolation.SegmentCache.trim`).
-* **Placed by the command line.** :func:`placed` makes :func:`cwf_addon.segments.cache_folder`
-  use another root (the CLI's cache beside its output, ``--cache DIR``) or none
-  (``--no-cache``) inside a ``with`` block.
+* **Placed by the command line.** :func:`cwf_addon.bake.cache_files.placed` makes
+  :func:`cwf_addon.bake.cache_files.cache_folder` use another root (the CLI's cache beside
+  its output, ``--cache DIR``) or none (``--no-cache``) inside a ``with`` block; where a
+  folder is (keyed by file) is :mod:`cwf_addon.bake.cache_files`.
 """
 from __future__ import annotations
 
-import contextlib
-import os
 from pathlib import Path
 
 from ... import core
+from .cache_files import root_for
 
-CACHE_DIR = "cwf_cache"
 BUDGET = 2 << 30
 """Bytes of segment-cache entries kept per object folder (least recently used go first)."""
-
-_NONE = object()
-_override = {"root": _NONE}
-
-
-def file_key(blend_path):
-    """The folder name of one .blend's entries: its file name, made file-system safe."""
-    from .segments import folder_name
-    return folder_name(os.path.basename(os.path.abspath(blend_path)))
-
-
-def root_for(blend_path):
-    """``<folder of blend_path>/cwf_cache/<file key>``: the cache root of a saved file."""
-    p = os.path.abspath(blend_path)
-    return Path(os.path.dirname(p)) / CACHE_DIR / file_key(p)
-
-
-@contextlib.contextmanager
-def placed(root):
-    """Inside the block, every object's cache folder is under ``root`` (a path), or there is
-    no cache (``root`` None)."""
-    old = _override["root"]
-    _override["root"] = None if root is None else Path(root)
-    try:
-        yield
-    finally:
-        _override["root"] = old
-
-
-def override():
-    """(True, root or None) inside :func:`placed`, else (False, None)."""
-    root = _override["root"]
-    return (False, None) if root is _NONE else (True, root)
 
 
 def keep(folder, protect, budget=None):
@@ -68,7 +34,7 @@ def keep(folder, protect, budget=None):
 
 def summary(stats_list):
     """{'folders', 'solved', 'cached', 'rejected', 'errors'} over the stats of several
-    interpolations (:func:`cwf_addon.segments.last_stats`; None entries skipped)."""
+    interpolations (:func:`cwf_addon.bake.segments.last_stats`; None entries skipped)."""
     out = {"folders": [], "solved": 0, "cached": 0, "rejected": [], "errors": []}
     for st in stats_list:
         if not st:
@@ -101,17 +67,6 @@ def cli_root(cache_arg, no_cache, target):
             raise core.CWFError(f"{p}: --cache exists and is not a folder")
         return p.absolute()
     return root_for(target)
-
-
-def layer_stats(obj, names=None):
-    """The segment stats (:func:`cwf_addon.bake.segments.last_stats`) of each layer the last
-    bake of ``obj`` (of the layers ``names``, or the baked ones) interpolated."""
-    from ..data import layers
-    from . import segments
-    if not len(obj.cwf.layers):
-        return [segments.last_stats(obj.name)]
-    return [segments.last_stats(segments.layer_name(obj, obj.cwf.layers[i]))
-            for i in layers.baked_layers(obj, names)]
 
 
 def cli_notes(root, stats_list):

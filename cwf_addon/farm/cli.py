@@ -62,7 +62,7 @@ def add_commands(sub):
 
 
 def _frames(text):
-    from ..bake.bake import parse_frames
+    from ..bake.checks import parse_frames
     return parse_frames(text) if text else None
 
 
