@@ -3,6 +3,8 @@
 The keyframes, sources and regions panels show the active layer (``ob.cwf.layer``)."""
 import bpy
 
+from .base import WrinklesPanel, list_buttons
+
 
 class CWF_UL_layers(bpy.types.UIList):
     """Wrinkle layers like Blender's other layer lists: name, solo and mute per row."""
@@ -42,25 +44,7 @@ class CWF_UL_regions(bpy.types.UIList):
         row.label(text=item.operation.title())
 
 
-class _WrinklesPanel:
-    bl_space_type = 'VIEW_3D'
-    bl_region_type = 'UI'
-    bl_category = "Wrinkles"
-
-    @classmethod
-    def poll(cls, context):
-        ob = context.object
-        return ob is not None and ob.type == 'MESH' and hasattr(ob, "cwf")
-
-
-def _list_buttons(col, add, remove, extra=()):
-    col.operator(add, text="", icon='ADD')
-    col.operator(remove, text="", icon='REMOVE')
-    for op, icon in extra:
-        col.operator(op, text="", icon=icon)
-
-
-class CWF_PT_layers(_WrinklesPanel, bpy.types.Panel):
+class CWF_PT_layers(WrinklesPanel, bpy.types.Panel):
     bl_label = "Layers"
     bl_idname = "CWF_PT_layers"
     bl_order = 5
@@ -76,7 +60,7 @@ class CWF_PT_layers(_WrinklesPanel, bpy.types.Panel):
         col.operator("cwf.layer_move", text="", icon='TRIA_DOWN').direction = 'DOWN'
 
 
-class CWF_PT_keyframes(_WrinklesPanel, bpy.types.Panel):
+class CWF_PT_keyframes(WrinklesPanel, bpy.types.Panel):
     bl_label = "Keyframes"
     bl_idname = "CWF_PT_keyframes"
     bl_order = 10
@@ -106,7 +90,7 @@ class CWF_PT_keyframes(_WrinklesPanel, bpy.types.Panel):
                 self.layout.operator("cwf.keyframe_record", icon='IMPORT')
 
 
-class CWF_PT_sources(_WrinklesPanel, bpy.types.Panel):
+class CWF_PT_sources(WrinklesPanel, bpy.types.Panel):
     bl_label = "Sources"
     bl_idname = "CWF_PT_sources"
     bl_order = 20
@@ -116,7 +100,7 @@ class CWF_PT_sources(_WrinklesPanel, bpy.types.Panel):
         layout.operator("cwf.source_tool", icon='FORWARD')
         row = layout.row()
         row.template_list("CWF_UL_sources", "", s, "sources", s, "active_source", rows=3)
-        _list_buttons(row.column(align=True), "cwf.source_add", "cwf.source_remove")
+        list_buttons(row.column(align=True), "cwf.source_add", "cwf.source_remove")
         if 0 <= s.active_source < len(s.sources):
             src = s.sources[s.active_source]
             col = layout.column(align=True)
@@ -126,7 +110,7 @@ class CWF_PT_sources(_WrinklesPanel, bpy.types.Panel):
         layout.prop(context.window_manager.cwf_ui, "show_overlay")
 
 
-class CWF_PT_regions(_WrinklesPanel, bpy.types.Panel):
+class CWF_PT_regions(WrinklesPanel, bpy.types.Panel):
     bl_label = "Regions"
     bl_idname = "CWF_PT_regions"
     bl_order = 30
@@ -138,7 +122,7 @@ class CWF_PT_regions(_WrinklesPanel, bpy.types.Panel):
         row.operator("cwf.region_group_from_seed", text="Grow from Face").add_region = True
         row = layout.row()
         row.template_list("CWF_UL_regions", "", s, "regions", s, "active_region", rows=3)
-        _list_buttons(row.column(align=True), "cwf.region_add", "cwf.region_remove")
+        list_buttons(row.column(align=True), "cwf.region_add", "cwf.region_remove")
         if 0 <= s.active_region < len(s.regions):
             r = s.regions[s.active_region]
             col = layout.column()
@@ -153,7 +137,7 @@ class CWF_PT_regions(_WrinklesPanel, bpy.types.Panel):
             col.prop(r, "threshold")
 
 
-class CWF_PT_preview(_WrinklesPanel, bpy.types.Panel):
+class CWF_PT_preview(WrinklesPanel, bpy.types.Panel):
     bl_label = "Preview"
     bl_idname = "CWF_PT_preview"
     bl_order = 40

@@ -8,6 +8,7 @@ memory budget is :mod:`cwf_addon.bake.cost`'s one estimate.
   displacement scale, frames) are finite and in range; nothing is clamped silently.
 * :func:`check_inside` — a path a .blend names lies inside the folders a command line
   named (issue 11 §7).
+* :func:`parse_frames`, :func:`check_workers` — the ``--frames`` and ``workers`` arguments.
 """
 from __future__ import annotations
 
@@ -97,3 +98,23 @@ def check_inside(path, folders, what):
             return
     raise core.CWFError(f"{path}: {what} is outside the folders named on the command line "
                          f"and the .blend's folder (pass --allow-outside to write it)")
+
+
+def parse_frames(text):
+    """'A:B' (inclusive) or 'A' -> (A, B); CWFError otherwise."""
+    try:
+        parts = [int(p) for p in str(text).split(":")]
+    except ValueError:
+        raise core.CWFError(f"--frames: expected A:B (integers), got {text!r}") from None
+    if len(parts) == 1:
+        parts = parts * 2
+    if len(parts) != 2 or parts[1] < parts[0]:
+        raise core.CWFError(f"--frames: expected A:B with A <= B, got {text!r}")
+    return parts[0], parts[1]
+
+
+def check_workers(n, what="workers"):
+    """``n`` as an int >= 1 (CWFError otherwise)."""
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+        raise core.CWFError(f"{what}: expected an integer >= 1, got {n!r}")
+    return int(n)

@@ -212,11 +212,12 @@ def test_layer_errors_name_the_layer_and_the_cache_keeps_every_layer(ext):
     ob.cwf.layers[2].mute = True
     ext.cwf_addon.api.bake_object(ob)
     seg = ext.cwf_addon.bake.segments
-    keys = set(ext.core.interpolation.SegmentCache(seg.cache_folder(ob)).keys())
+    folder = ext.cwf_addon.bake.cache_files.cache_folder(ob)
+    keys = set(ext.core.interpolation.SegmentCache(folder).keys())
     assert len(keys) == 2                             # one segment per layer, both kept
     seg.forget()
     ext.cwf_addon.api.bake_object(ob)                # re-bake: both read from the cache
-    assert set(ext.core.interpolation.SegmentCache(seg.cache_folder(ob)).keys()) == keys
+    assert set(ext.core.interpolation.SegmentCache(folder).keys()) == keys
 
 
 def test_preview_and_scrub_sum_the_layers(ext):
