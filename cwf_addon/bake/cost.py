@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ... import core
+from . import cost_model, cost_segments
 
 BYTES_PER_BAKED_VALUE = 20 + 12       # BakeResult arrays + Blender's shape-key copy
 BYTES_PER_LAYER_VALUE = 4 + 4 + 8     # each layer's amplitude, phase (float32), height (f64)
@@ -48,6 +49,7 @@ class Estimate:
     n_solved: int
     bytes: float
     seconds: float
+    parts: dict | None = None       # CPU seconds per step: solve, operators, frames, write
 
     def text(self):
         """'about 1.2 GB, 40 s' (the Bake panel's line)."""
@@ -85,13 +87,17 @@ def guide_frames(keyframe_frames, solve_every=1):
     return max(n, len(fr))
 
 
-def estimate_bake(n_vertices, levels, n_frames, n_solved, deforming=False):
+def estimate_bake(n_vertices, levels, n_frames, n_solved, deforming=False, segments=None):
     """:class:`Estimate` of a bake: interpolation, upsampler, the baked frames.
 
     n_solved : int, or one int per baked wrinkle layer (issue 14). Layers are interpolated
         one after the other (the peak is the largest layer's), each keeps its amplitudes,
         phases and float64 heights of every baked frame until they are summed
-        (:data:`BYTES_PER_LAYER_VALUE`), and the times add up."""
+        (:data:`BYTES_PER_LAYER_VALUE`), and the times add up.
+    segments : None, or one list of :class:`cwf_addon.bake.cost_model.Segment` per layer:
+        the time of each layer's solve from its segments (cached ones cost nothing); None
+        times each layer's ``n_solved`` frames as one segment.
+    Time is CPU seconds of :mod:`cwf_addon.bake.cost_model` (calibrated by its probes)."""
     b = core.budget
     n, k = int(n_vertices), int(n_frames)
     solved = [int(x) for x in np.atleast_1d(n_solved)] or [0]
@@ -103,9 +109,13 @@ def estimate_bake(n_vertices, levels, n_frames, n_solved, deforming=False):
         mem += BYTES_PER_LAYER_VALUE * float(nf) * k * len(solved)
     if deforming:
         mem += 24.0 * n * k
-    t = (SECONDS_PER_VERTEX_SOLVED_FRAME * n * sum(solved) + SECONDS_PER_FINE_VERTEX_BUILD * nf
-         + SECONDS_PER_FINE_VERTEX_FRAME * nf * k * len(solved))
-    return Estimate(n, nf, int(levels), k, sum(solved), mem, t)
+    if segments is None:
+        segments = [[cost_model.Segment(m)] if m else [] for m in solved]
+    parts = {"solve": sum(cost_model.solve_seconds(n, segs) for segs in segments),
+             "operators": SECONDS_PER_FINE_VERTEX_BUILD * nf,
+             "frames": cost_model.frames_seconds(nf, k * len(solved), levels),
+             "write": cost_model.SECONDS_PER_SHAPE_KEY_VALUE * nf * k}
+    return Estimate(n, nf, int(levels), k, sum(solved), mem, sum(parts.values()), parts)
 
 
 def estimate_preview(n_vertices, levels):
@@ -136,8 +146,9 @@ def estimate_object(obj, frames, levels=None, deform=None):
     except core.CWFError:
         baked = [s.layer]                       # every layer muted: the bake refuses anyway
     solved = [solved_frames(_key_frames(obj, layer), layer.solve_every) for layer in baked]
+    segs = [cost_segments.layer_segments(obj, layer, frames) for layer in baked]
     return estimate_bake(modifiers.wrinkle_counts(obj)[0], levels, len(frames), solved,
-                         modifiers.base_deforms(obj, deform))
+                         modifiers.base_deforms(obj, deform), segs)
 
 
 def _key_frames(obj, layer):

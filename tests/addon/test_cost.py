@@ -53,7 +53,7 @@ def test_estimate_counts_every_baked_layer(ext):
     assert two.n_solved == one.n_solved + 30
     assert two.bytes == pytest.approx(
         one.bytes + cost.BYTES_PER_LAYER_VALUE * nf * k * 2, rel=1e-12)
-    assert two.seconds > one.seconds + cost.SECONDS_PER_FINE_VERTEX_FRAME * nf * k * 0.99
+    assert two.seconds > one.seconds + one.parts["frames"] * 0.99   # its frames, its solve
     api.set_layer_mute(ob, api.find_layer(ob, "Fine"), True)
     assert cost.estimate_object(ob, frames, 1).bytes == one.bytes
 

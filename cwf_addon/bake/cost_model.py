@@ -1,0 +1,185 @@
+"""Time model of a bake from quantities known before solving, in CPU seconds of this process.
+
+The space-time solve of one segment (core.interpolation.newton_pcg) costs about
+``STEP_RATIO × unknowns × work × (seconds of one probe CG step per unknown)``:
+
+* unknowns ``N = 2·n·(K − 2)``: real and imaginary z̃ of ``n`` vertices on the ``K − 2``
+  inner solved frames (the keyframes are fixed);
+* work, :func:`iterations`: the Newton iterations (each a Hessian assembly and its CG
+  steps) grow with the change between the two keyframes, the mean phase change ``Δφ``
+  per vertex (rad) measured on the stored keyframes, and with the mesh
+  (``n^MESH_EXPONENT``); on the bench scenes they do not grow with the segment's frames
+  (``FRAME_EXPONENT`` 0: the cost is linear in ``K − 2``);
+* the seconds of one CG step per unknown, :func:`cg_step_seconds`: a small fixed space-time
+  problem (a grid Laplacian × frames: the sparse mat-vec, Jacobi preconditioner and vector
+  updates of one PCG step) timed in CPU milliseconds once per process and cached, so the
+  estimate follows the machine and the interpreter.
+
+Upsampling and displacement of one frame cost ``fine vertices × UPSAMPLE_RATIO ×``
+:func:`upsample_seconds` (a real ``core.subdivision.Upsampler`` on the probe grid, timed
+once per levels). Cached segments and fades (a keyframe without wrinkles) cost nothing.
+The dimensionless ratios and exponents are fitted on the bench scenes in CPU seconds
+(bench/estimate.py, docs/solver_notes.md "The time estimate").
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ... import core
+
+PROBE_GRID = 24            # probe: 24 × 24 vertices
+PROBE_FRAMES = 8           # × 8 frames (2 × 4,608 unknowns)
+PROBE_STEPS = 12           # CG steps per timing
+PROBE_MIN_SECONDS = 0.02   # repeat each probe until it has run this long (CPU)
+
+# Fitted on the bench scenes (bench/estimate.py, docs/solver_notes.md "The time estimate"):
+STEP_RATIO = 178.7         # one unit of work per unknown over one probe CG step per unknown
+NEWTON_BASE = 1.85         # work at Δφ = 0 ...
+NEWTON_PER_RADIAN = 23.0   # ... and its growth per radian of mean phase change
+EDIT_CHANGE = 1.23         # Δφ (rad) counted for a segment with an EDIT keyframe (its edit is
+#                            a stripe solve: not known before the bake)
+MESH_EXPONENT = 0.32       # work grows as (n / 1000)^MESH_EXPONENT
+FRAME_EXPONENT = 0.0       # ... and as ((K − 2) / 10)^FRAME_EXPONENT
+UPSAMPLE_RATIO = 1.5       # one bake frame per fine vertex over the probe's
+SECONDS_PER_SHAPE_KEY_VALUE = 1e-7   # writing shape keys (Blender), per fine vertex and frame
+
+_PROBES: dict = {}
+
+
+def _cpu_seconds(fn):
+    """Smallest CPU seconds (time.process_time) of one call of ``fn`` over repeats lasting
+    at least :data:`PROBE_MIN_SECONDS`."""
+    best, spent = float("inf"), 0.0
+    while spent < PROBE_MIN_SECONDS:
+        t = time.process_time()
+        fn()
+        dt = time.process_time() - t
+        best, spent = min(best, dt), spent + max(dt, 1e-6)
+    return max(best, 1e-9)
+
+
+def probe_mesh(n=PROBE_GRID):
+    """The probes' mesh: an n × n vertex grid of the unit square, two triangles per cell."""
+    x = np.linspace(0.0, 1.0, n)
+    X, Y = np.meshgrid(x, x, indexing="xy")
+    V = np.stack([X.ravel(), Y.ravel(), np.zeros(X.size)], 1)
+    i = np.arange(n * n).reshape(n, n)[:-1, :-1].ravel()
+    F = np.concatenate([np.stack([i, i + 1, i + n + 1], 1), np.stack([i, i + n + 1, i + n], 1)])
+    return core.TriMesh(V, F)
+
+
+def _space_time_operator(n, K):
+    """(2n²K, 2n²K) CSR: the n × n grid's graph Laplacian ⊗ I_K + I ⊗ the time second
+    difference + I (positive definite), doubled for the real and imaginary parts."""
+    import scipy.sparse as sp
+
+    def lap(m):
+        return sp.diags([-np.ones(m - 1), 2.0 * np.ones(m), -np.ones(m - 1)], [-1, 0, 1])
+    grid = sp.kron(lap(n), sp.eye(n)) + sp.kron(sp.eye(n), lap(n))
+    A = sp.kron(grid, sp.eye(K)) + sp.kron(sp.eye(n * n), lap(K)) + sp.eye(n * n * K)
+    return sp.kron(A, sp.eye(2)).tocsr()
+
+
+def cg_step_seconds():
+    """CPU seconds per unknown of one PCG step (mat-vec, Jacobi preconditioner, two dots,
+    three updates) on the probe problem; timed once per process, then cached."""
+    if "cg" not in _PROBES:
+        A = _space_time_operator(PROBE_GRID, PROBE_FRAMES)
+        d = 1.0 / A.diagonal()
+        b = np.random.default_rng(0).standard_normal(A.shape[0])
+
+        def run():
+            x, r = np.zeros_like(b), b.copy()
+            z = d * r
+            p, rz = z.copy(), float(r @ z)
+            for _ in range(PROBE_STEPS):
+                q = A @ p
+                a = rz / float(p @ q)
+                x += a * p
+                r -= a * q
+                z = d * r
+                rz, old = float(r @ z), rz
+                p = z + (rz / old) * p
+            return x
+
+        _PROBES["cg"] = _cpu_seconds(run) / (PROBE_STEPS * A.shape[0])
+    return _PROBES["cg"]
+
+
+def upsample_seconds(levels=2):
+    """CPU seconds per fine vertex of one frame's CWF upsampling (core.subdivision.Upsampler
+    of the probe grid at ``levels`` clamped to 1 .. 3, operators built outside the timing);
+    cached per levels."""
+    lv = min(max(int(levels), 1), 3)
+    if ("up", lv) not in _PROBES:
+        mesh = probe_mesh()
+        up = core.subdivision.Upsampler(mesh, lv)
+        rng = np.random.default_rng(1)
+        omega = rng.standard_normal(mesh.n_edges)
+        z = np.exp(1j * rng.standard_normal(mesh.n_vertices))
+        _PROBES[("up", lv)] = (_cpu_seconds(lambda: up(omega, None, z))
+                               / np.asarray(up.V).shape[0])
+    return _PROBES[("up", lv)]
+
+
+def clear_probes():
+    """Forget the timed probes (the next estimate times them again)."""
+    _PROBES.clear()
+
+
+# ------------------------------------------------------------------ the model
+@dataclass(frozen=True)
+class Segment:
+    """One segment of a bake's solve: ``frames`` solved frames (both keyframes included;
+    the guide frames with Solve Every N Frames), ``change`` the mean phase change (rad)
+    between its keyframes, ``zero`` a keyframe without wrinkles (a fade: nothing solved),
+    ``cached`` read from the segment cache, ``edit`` a keyframe is an EDIT one."""
+    frames: int
+    change: float = 0.0
+    zero: bool = False
+    cached: bool = False
+    edit: bool = False
+
+
+def phase_change(cwf_a, cwf_b):
+    """Mean |Δφ| (rad, in [0, π]) per vertex between two keyframes' z (where both are
+    nonzero; 0 if none is)."""
+    za, zb = np.asarray(cwf_a.z), np.asarray(cwf_b.z)
+    ok = (np.abs(za) > 1e-12) & (np.abs(zb) > 1e-12)
+    if not ok.any():
+        return 0.0
+    return float(np.mean(np.abs(np.angle(zb[ok] * np.conj(za[ok])))))
+
+
+def iterations(n_vertices, frames, change=0.0):
+    """Modelled work of one segment in Newton iterations (each a Hessian assembly and its
+    CG steps, in units of :data:`STEP_RATIO` probe steps per unknown): ``n_vertices``
+    vertices, ``frames`` solved frames, mean phase change ``change`` (rad, at most π)."""
+    inner = max(int(frames) - 2, 1)
+    return ((NEWTON_BASE + NEWTON_PER_RADIAN * min(float(change), math.pi))
+            * (max(n_vertices, 1) / 1000.0) ** MESH_EXPONENT * (inner / 10.0) ** FRAME_EXPONENT)
+
+
+def segment_seconds(n_vertices, frames, change=0.0, cached=False):
+    """Modelled CPU seconds of one segment's solve (0 when ``cached``; the keyframes are
+    fixed, so a segment of two frames has no unknowns)."""
+    if cached or frames < 3:
+        return 0.0
+    unknowns = 2.0 * n_vertices * (frames - 2)      # the inner frames' z̃ (real, imaginary)
+    return STEP_RATIO * cg_step_seconds() * unknowns * iterations(n_vertices, frames, change)
+
+
+def solve_seconds(n_vertices, segments):
+    """Modelled CPU seconds of the solves of ``segments`` ([:class:`Segment`])."""
+    return sum(segment_seconds(n_vertices, s.frames, EDIT_CHANGE if s.edit else s.change,
+                               s.cached or s.zero) for s in segments)
+
+
+def frames_seconds(n_fine, n_frames, levels=2):
+    """Modelled CPU seconds of upsampling and displacing ``n_frames`` frames of ``n_fine``
+    fine vertices at ``levels``."""
+    return UPSAMPLE_RATIO * upsample_seconds(levels) * float(n_fine) * int(n_frames)
