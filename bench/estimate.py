@@ -55,7 +55,7 @@ def child(kind, small):
     cm = ext.cwf_addon.bake.cost_model
     feats = [vars(x) for x in ext.cwf_addon.bake.cost_segments.layer_segments(
         ob, ob.cwf.layer, frames)]
-    probes = {"cg": cm.cg_step_seconds(), "up": cm.upsample_seconds(est.levels)}
+    probes = {"cg": cm.cg_step_seconds(), "up": cm.upsample_seconds()}
     t, w = time.process_time(), time.perf_counter()
     _, res = api.bake_object(ob, workers=1)
     cpu, wall = time.process_time() - t, time.perf_counter() - w

@@ -169,8 +169,8 @@ def _preflight(obj, args, frames, limit, levels=None):
             else f"object '{obj.name}': layer '{layer.name}'"
         checks.check_settings(where, levels, float(layer.displacement_scale), rng, kf)
     fr = frames_to_bake(rng[:2], None, None)          # A <= B
-    cost.check(cost.estimate_object(obj, fr, levels), limit, f"object '{obj.name}'",
-               cost.CLI_ADVICE)
+    cost.announce(cost.check(cost.estimate_object(obj, fr, levels), limit,
+                             f"object '{obj.name}'", cost.CLI_ADVICE), args.quiet)
     return levels
 
 

@@ -113,7 +113,7 @@ def estimate_bake(n_vertices, levels, n_frames, n_solved, deforming=False, segme
         segments = [[cost_model.Segment(m)] if m else [] for m in solved]
     parts = {"solve": sum(cost_model.solve_seconds(n, segs) for segs in segments),
              "operators": SECONDS_PER_FINE_VERTEX_BUILD * nf,
-             "frames": cost_model.frames_seconds(nf, k * len(solved), levels),
+             "frames": cost_model.frames_seconds(nf, k * len(solved)),
              "write": cost_model.SECONDS_PER_SHAPE_KEY_VALUE * nf * k}
     return Estimate(n, nf, int(levels), k, sum(solved), mem, sum(parts.values()), parts)
 
@@ -192,6 +192,13 @@ def check(est, limit, what, advice=(ADVICE, BUDGET_ADVICE)):
             f"{what}: {est.n_vertices} vertices × {est.n_frames} frames at {est.levels} levels "
             f"({est.n_fine} wrinkle vertices) needs {est.text()}, more than the memory budget "
             f"{fs(limit)}: use {advice[0]}, or {advice[1]}")
+    return est
+
+
+def announce(est, quiet=False):
+    """Print the command line's estimate line (none when ``quiet``); returns ``est``."""
+    if not quiet:
+        print(f"estimate: {est.text()} of CPU time", flush=True)
     return est
 
 

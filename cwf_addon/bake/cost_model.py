@@ -16,8 +16,7 @@ The space-time solve of one segment (core.interpolation.newton_pcg) costs about
   estimate follows the machine and the interpreter.
 
 Upsampling and displacement of one frame cost ``fine vertices × UPSAMPLE_RATIO ×``
-:func:`upsample_seconds` (a real ``core.subdivision.Upsampler`` on the probe grid, timed
-once per levels). Cached segments and fades (a keyframe without wrinkles) cost nothing.
+:func:`upsample_seconds` (sparse coarse-to-fine products and per-vertex work, timed once). Cached segments and fades (a keyframe without wrinkles) cost nothing.
 The dimensionless ratios and exponents are fitted on the bench scenes in CPU seconds
 (bench/estimate.py, docs/solver_notes.md "The time estimate").
 """
@@ -37,14 +36,14 @@ PROBE_STEPS = 12           # CG steps per timing
 PROBE_MIN_SECONDS = 0.02   # repeat each probe until it has run this long (CPU)
 
 # Fitted on the bench scenes (bench/estimate.py, docs/solver_notes.md "The time estimate"):
-STEP_RATIO = 178.7         # one unit of work per unknown over one probe CG step per unknown
-NEWTON_BASE = 1.85         # work at Δφ = 0 ...
-NEWTON_PER_RADIAN = 23.0   # ... and its growth per radian of mean phase change
-EDIT_CHANGE = 1.23         # Δφ (rad) counted for a segment with an EDIT keyframe (its edit is
+STEP_RATIO = 191.0         # one unit of work per unknown over one probe CG step per unknown
+NEWTON_BASE = 1.15         # work at Δφ = 0 ...
+NEWTON_PER_RADIAN = 21.9   # ... and its growth per radian of mean phase change
+EDIT_CHANGE = 1.09         # Δφ (rad) counted for a segment with an EDIT keyframe (its edit is
 #                            a stripe solve: not known before the bake)
-MESH_EXPONENT = 0.32       # work grows as (n / 1000)^MESH_EXPONENT
+MESH_EXPONENT = 0.49       # work grows as (n / 1000)^MESH_EXPONENT
 FRAME_EXPONENT = 0.0       # ... and as ((K − 2) / 10)^FRAME_EXPONENT
-UPSAMPLE_RATIO = 1.5       # one bake frame per fine vertex over the probe's
+UPSAMPLE_RATIO = 13.0      # one bake frame per fine vertex over the probe's
 SECONDS_PER_SHAPE_KEY_VALUE = 1e-7   # writing shape keys (Blender), per fine vertex and frame
 
 _PROBES: dict = {}
@@ -110,20 +109,31 @@ def cg_step_seconds():
     return _PROBES["cg"]
 
 
-def upsample_seconds(levels=2):
-    """CPU seconds per fine vertex of one frame's CWF upsampling (core.subdivision.Upsampler
-    of the probe grid at ``levels`` clamped to 1 .. 3, operators built outside the timing);
-    cached per levels."""
-    lv = min(max(int(levels), 1), 3)
-    if ("up", lv) not in _PROBES:
-        mesh = probe_mesh()
-        up = core.subdivision.Upsampler(mesh, lv)
+def upsample_seconds():
+    """CPU seconds per fine vertex of the probe's per-frame upsampling work: a Loop-like
+    sparse operator (the probe grid refined twice: 4 coarse-to-fine weights per fine
+    vertex) applied to complex z and to positions, then |z|, arg z and a displacement along
+    the normals; cached. (No core.subdivision.Upsampler is built: an estimate builds
+    nothing heavy.)"""
+    if "up" not in _PROBES:
+        import scipy.sparse as sp
+        nc = PROBE_GRID * PROBE_GRID
+        nf = 16 * nc
         rng = np.random.default_rng(1)
-        omega = rng.standard_normal(mesh.n_edges)
-        z = np.exp(1j * rng.standard_normal(mesh.n_vertices))
-        _PROBES[("up", lv)] = (_cpu_seconds(lambda: up(omega, None, z))
-                               / np.asarray(up.V).shape[0])
-    return _PROBES[("up", lv)]
+        cols = rng.integers(0, nc, (nf, 4))
+        S = sp.csr_matrix((np.full(4 * nf, 0.25), cols.ravel(),
+                           np.arange(0, 4 * nf + 1, 4)), shape=(nf, nc))
+        z = np.exp(1j * rng.standard_normal(nc))
+        X = rng.standard_normal((nc, 3))
+        N = np.tile([0.0, 0.0, 1.0], (nf, 1))
+
+        def run():
+            zf, Xf = S @ z, S @ X
+            a, phi = np.abs(zf), np.angle(zf)
+            return (Xf + (0.01 * a * np.cos(phi))[:, None] * N).astype(np.float32)
+
+        _PROBES["up"] = _cpu_seconds(run) / nf
+    return _PROBES["up"]
 
 
 def clear_probes():
@@ -179,7 +189,7 @@ def solve_seconds(n_vertices, segments):
                                s.cached or s.zero) for s in segments)
 
 
-def frames_seconds(n_fine, n_frames, levels=2):
+def frames_seconds(n_fine, n_frames):
     """Modelled CPU seconds of upsampling and displacing ``n_frames`` frames of ``n_fine``
-    fine vertices at ``levels``."""
-    return UPSAMPLE_RATIO * upsample_seconds(levels) * float(n_fine) * int(n_frames)
+    fine vertices."""
+    return UPSAMPLE_RATIO * upsample_seconds() * float(n_fine) * int(n_frames)

@@ -47,11 +47,11 @@ def test_probes_are_timed_once_per_process(ext):
     m = ext.cwf_addon.bake.cost_model
     m.clear_probes()
     t = time.process_time()
-    cg, up = m.cg_step_seconds(), m.upsample_seconds(2)
+    cg, up = m.cg_step_seconds(), m.upsample_seconds()
     first = time.process_time() - t
     assert 1e-11 < cg < 1e-5 and 1e-10 < up < 1e-4     # seconds per unknown / fine vertex
     t = time.process_time()
-    assert (m.cg_step_seconds(), m.upsample_seconds(2)) == (cg, up)
+    assert (m.cg_step_seconds(), m.upsample_seconds()) == (cg, up)
     assert time.process_time() - t < max(first / 10, 1e-3)
     assert first < 2.0                                   # a probe is milliseconds
     m.clear_probes()
@@ -96,3 +96,24 @@ def test_a_baked_segment_is_estimated_from_the_cache(ext):
     api.set_keyframe_arrays(ob, 1, plane_wave(ext, mesh, (0, 20, 0)))
     again = cost.estimate_object(ob, frames, 1)
     assert again.parts["solve"] > 0
+
+
+def test_the_command_line_prints_the_estimate(ext, tmp_path, capsys):
+    """``bake`` prints the same estimate line as the Bake panel's (none with --quiet)."""
+    ob, _ = _two_keyframes(ext)
+    name = ob.name
+    bpy.context.scene.frame_start, bpy.context.scene.frame_end = 1, 21
+    path = tmp_path / "two.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    est = ext.cwf_addon.bake.cost.estimate_object(ob, np.arange(1, 22), ob.cwf.levels)
+    cli = ext.cwf_addon.cli
+    capsys.readouterr()
+    assert cli.main(["bake", "--blend", str(path), "--object", name,
+                     "--out", str(tmp_path / "out.blend")]) == 0
+    out = capsys.readouterr().out
+    line = next(x for x in out.splitlines() if x.startswith("estimate: "))
+    assert line.startswith(f"estimate: about {ext.core.budget.format_size(est.bytes)}, ")
+    assert line.endswith(" of CPU time")
+    assert cli.main(["bake", "--blend", str(path), "--object", name, "--quiet",
+                     "--out", str(tmp_path / "out2.blend")]) == 0
+    assert "estimate: " not in capsys.readouterr().out
