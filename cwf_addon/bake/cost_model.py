@@ -15,6 +15,8 @@ The space-time solve of one segment (core.interpolation.newton_pcg) costs about
   updates of one PCG step) timed in CPU milliseconds once per process and cached, so the
   estimate follows the machine and the interpreter.
 
+Every solved segment also costs its set-up and its cache entry, ``SEGMENT_RATIO × n·K``
+probe steps (a bake with a keyframe on every frame is mostly that).
 Upsampling and displacement of one frame cost ``fine vertices × UPSAMPLE_RATIO ×``
 :func:`upsample_seconds` (sparse coarse-to-fine products and per-vertex work, timed once). Cached segments and fades (a keyframe without wrinkles) cost nothing.
 The dimensionless ratios and exponents are fitted on the bench scenes in CPU seconds
@@ -33,17 +35,18 @@ from ... import core
 PROBE_GRID = 24            # probe: 24 × 24 vertices
 PROBE_FRAMES = 8           # × 8 frames (2 × 4,608 unknowns)
 PROBE_STEPS = 12           # CG steps per timing
-PROBE_MIN_SECONDS = 0.02   # repeat each probe until it has run this long (CPU)
+PROBE_MIN_SECONDS = 0.05   # repeat each probe until it has run this long (CPU)
 
 # Fitted on the bench scenes (bench/estimate.py, docs/solver_notes.md "The time estimate"):
-STEP_RATIO = 191.0         # one unit of work per unknown over one probe CG step per unknown
-NEWTON_BASE = 1.15         # work at Δφ = 0 ...
-NEWTON_PER_RADIAN = 21.9   # ... and its growth per radian of mean phase change
-EDIT_CHANGE = 1.09         # Δφ (rad) counted for a segment with an EDIT keyframe (its edit is
+STEP_RATIO = 212.0         # one unit of work per unknown over one probe CG step per unknown
+NEWTON_BASE = 1.18         # work at Δφ = 0 ...
+NEWTON_PER_RADIAN = 20.5   # ... and its growth per radian of mean phase change
+EDIT_CHANGE = 0.64         # Δφ (rad) counted for a segment with an EDIT keyframe (its edit is
 #                            a stripe solve: not known before the bake)
-MESH_EXPONENT = 0.49       # work grows as (n / 1000)^MESH_EXPONENT
+MESH_EXPONENT = 0.42       # work grows as (n / 1000)^MESH_EXPONENT
 FRAME_EXPONENT = 0.0       # ... and as ((K − 2) / 10)^FRAME_EXPONENT
-UPSAMPLE_RATIO = 13.0      # one bake frame per fine vertex over the probe's
+SEGMENT_RATIO = 280.0      # a solved segment's set-up and cache entry per vertex and frame
+UPSAMPLE_RATIO = 17.0      # one bake frame per fine vertex over the probe's
 SECONDS_PER_SHAPE_KEY_VALUE = 1e-7   # writing shape keys (Blender), per fine vertex and frame
 
 _PROBES: dict = {}
@@ -175,12 +178,17 @@ def iterations(n_vertices, frames, change=0.0):
 
 
 def segment_seconds(n_vertices, frames, change=0.0, cached=False):
-    """Modelled CPU seconds of one segment's solve (0 when ``cached``; the keyframes are
-    fixed, so a segment of two frames has no unknowns)."""
-    if cached or frames < 3:
+    """Modelled CPU seconds of one segment's solve (0 when ``cached``): its set-up and cache
+    entry (:data:`SEGMENT_RATIO`, every frame) and the Newton solve of its unknowns (none
+    for a segment of two frames: the keyframes are fixed)."""
+    if cached:
         return 0.0
+    setup = SEGMENT_RATIO * cg_step_seconds() * n_vertices * frames
+    if frames < 3:
+        return setup
     unknowns = 2.0 * n_vertices * (frames - 2)      # the inner frames' z̃ (real, imaginary)
-    return STEP_RATIO * cg_step_seconds() * unknowns * iterations(n_vertices, frames, change)
+    return setup + (STEP_RATIO * cg_step_seconds() * unknowns
+                    * iterations(n_vertices, frames, change))
 
 
 def solve_seconds(n_vertices, segments):

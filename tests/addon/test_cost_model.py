@@ -33,7 +33,9 @@ def test_solve_grows_with_mesh_frames_and_change(ext):
 def test_cached_fading_and_keyframe_only_segments_cost_nothing(ext):
     m, cost = ext.cwf_addon.bake.cost_model, ext.cwf_addon.bake.cost
     assert m.segment_seconds(5000, 41, 1.0, cached=True) == 0.0
-    assert m.segment_seconds(5000, 2, 1.0) == 0.0              # two keyframes, no unknowns
+    # two keyframes, no unknowns: only the set-up, the same whatever the change
+    assert 0 < m.segment_seconds(5000, 2, 1.0) == m.segment_seconds(5000, 2, 0.0)
+    assert m.segment_seconds(5000, 2, 1.0) < m.segment_seconds(5000, 3, 1.0) / 10
     segs = [m.Segment(41, 1.0, cached=True), m.Segment(21, 0.5, zero=True)]
     assert m.solve_seconds(5000, segs) == 0.0
     solved = cost.estimate_bake(5000, 1, 60, 60, segments=[[m.Segment(41, 1.0)]])
