@@ -7,12 +7,11 @@ bpy-free except :func:`max_memory` (the add-on preference). The memory figures a
 same positions again as Blender shape keys (12 bytes), and the deformed base positions when
 the base is animated (float64 ×3 per coarse vertex and frame).
 
-Time is a rough guide (shown as "about"), from measurements on this project's 2-core
-machine (Python 3.13, numpy 2.x): building the Loop operators ≈ 8 µs and one frame's
-upsampling + displacement ≈ 1 µs per fine vertex (a 40×40 grid at 2–3 levels), writing shape
-keys ≈ 0.1 µs per fine vertex and frame (DESIGN.md: 100 keys × 100k vertices ≈ 1 s), the
-space-time interpolation ≈ 150 µs per coarse vertex and solved frame (the bunny: 502
-vertices × 51 frames in 3.85 s, docs/solver_notes.md).
+Time (shown as "about") is CPU seconds from :mod:`cwf_addon.bake.cost_model`: per segment of
+the solve (its frames, vertices and the phase change between its stored keyframes; cached
+segments cost nothing, :mod:`cwf_addon.bake.cost_segments`), per baked frame and fine vertex,
+calibrated by small probes timed once per process; building the Loop operators ≈ 8 µs per
+fine vertex. With several worker processes the wall time is shorter than the CPU time.
 """
 from __future__ import annotations
 
@@ -28,7 +27,6 @@ BYTES_PER_BAKED_VALUE = 20 + 12       # BakeResult arrays + Blender's shape-key 
 BYTES_PER_LAYER_VALUE = 4 + 4 + 8     # each layer's amplitude, phase (float32), height (f64)
 SECONDS_PER_FINE_VERTEX_BUILD = 8e-6
 SECONDS_PER_FINE_VERTEX_FRAME = 1.1e-6
-SECONDS_PER_VERTEX_SOLVED_FRAME = 1.5e-4
 ADVICE = "fewer Levels, a shorter frame range (Custom Range) or a larger Solve Every N Frames"
 BUDGET_ADVICE = "raise Max Memory in the add-on's preferences (--max-memory on the command line)"
 CLI_ADVICE = ("fewer --levels, a shorter --frames range or a larger Solve Every N Frames",

@@ -18,8 +18,8 @@ The space-time solve of one segment (core.interpolation.newton_pcg) costs about
 Every solved segment also costs its set-up and its cache entry, ``SEGMENT_RATIO × n·K``
 probe steps (a bake with a keyframe on every frame is mostly that).
 Upsampling and displacement of one frame cost ``fine vertices × UPSAMPLE_RATIO ×``
-:func:`upsample_seconds` (sparse coarse-to-fine products and per-vertex work, timed once). Cached segments and fades (a keyframe without wrinkles) cost nothing.
-The dimensionless ratios and exponents are fitted on the bench scenes in CPU seconds
+:func:`upsample_seconds` (sparse coarse-to-fine products and per-vertex work, timed once).
+Cached segments and fades (a keyframe without wrinkles) cost nothing. The dimensionless ratios and exponents are fitted on the bench scenes in CPU seconds
 (bench/estimate.py, docs/solver_notes.md "The time estimate").
 """
 from __future__ import annotations
