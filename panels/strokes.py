@@ -1,7 +1,7 @@
 """The Strokes panel of the "Wrinkles" tab: the active layer's drawn strokes. Drawing only."""
 import bpy
 
-from .wrinkles import _WrinklesPanel, _list_buttons
+from .base import WrinklesPanel, list_buttons
 
 
 class CWF_UL_strokes(bpy.types.UIList):
@@ -14,7 +14,7 @@ class CWF_UL_strokes(bpy.types.UIList):
         row.prop(item, "wavelength", text="λ", emboss=False)
 
 
-class CWF_PT_strokes(_WrinklesPanel, bpy.types.Panel):
+class CWF_PT_strokes(WrinklesPanel, bpy.types.Panel):
     bl_label = "Strokes"
     bl_idname = "CWF_PT_strokes"
     bl_order = 25
@@ -28,7 +28,7 @@ class CWF_PT_strokes(_WrinklesPanel, bpy.types.Panel):
         op.source_object = ui.stroke_object.name if ui.stroke_object is not None else ""
         row = layout.row()
         row.template_list("CWF_UL_strokes", "", s, "strokes", s, "active_stroke", rows=3)
-        _list_buttons(row.column(align=True), "cwf.stroke_add", "cwf.stroke_remove",
+        list_buttons(row.column(align=True), "cwf.stroke_add", "cwf.stroke_remove",
                       (("cwf.strokes_refresh", 'FILE_REFRESH'),))
         if 0 <= s.active_stroke < len(s.strokes):
             item = s.strokes[s.active_stroke]

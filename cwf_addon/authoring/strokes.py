@@ -22,6 +22,7 @@ from ... import core
 from ...core import stroke_design, strokes as core_strokes
 from ..data import storage
 from ..mesh import bridge
+from ..viewport import picking
 from . import sources, stroke_input
 
 __all__ = ["add_stroke", "add_strokes_from_object", "add_strokes_from_annotations",
@@ -273,10 +274,10 @@ def design(obj, mesh, strokes, layer=None):
     """``core.cwf.CWF`` designed from ``strokes`` ([Stroke], at least one) and the sources
     of ``layer`` (``core.stroke_design``; the solvers cached per mesh)."""
     from ..bake import cache
-    src = [core.Source(wavelength=sources._arrows.wavelength_of(d["vector"]),
-                              amplitude=d["amplitude"], distance=float(d["radius"]),
-                              face=d["triangle"], bary=tuple(float(b) for b in d["bary"]),
-                              direction=tuple(float(x) for x in d["vector"]))
+    src = [core.Source(wavelength=picking.wavelength_of(d["vector"]),
+                       amplitude=d["amplitude"], distance=float(d["radius"]),
+                       face=d["triangle"], bary=tuple(float(b) for b in d["bary"]),
+                       direction=tuple(float(x) for x in d["vector"]))
            for d in sources.core_sources(obj, mesh, layer)]
     key = (mesh.fingerprint, 0, ("stroke designer", cache.positions_digest(mesh.V)))
     des = cache.get(key, lambda: stroke_design.StrokeDesigner(mesh))

@@ -17,7 +17,7 @@ FRAMES = (1, 5, 9, 13)
 def fresh_session_cache(ext, tmp_path, monkeypatch):
     """Each test starts with an empty session cache (entries are content-addressed, so an
     earlier test's identical scene would otherwise be read from the cache)."""
-    monkeypatch.setitem(ext.cwf_addon.bake.segments._state, "session_root", tmp_path / "session")
+    monkeypatch.setitem(ext.cwf_addon.bake.cache_files._state, "session_root", tmp_path / "session")
 
 
 def _scene(ext, angles=(0.0, 0.6, 1.2, 1.8)):
@@ -77,7 +77,7 @@ def test_changing_the_last_keyframe_resolves_one_segment_and_undo_reads_the_cach
     for f in range(1, 10):                       # frames of the unchanged segments
         assert np.array_equal(after[f"frame_{f:04d}"], before[f"frame_{f:04d}"]), f
     assert np.abs(after["frame_0011"] - before["frame_0011"]).max() > 1e-4
-    folder = ext.cwf_addon.bake.segments.cache_folder(ob)
+    folder = ext.cwf_addon.bake.cache_files.cache_folder(ob)
     assert len([n for n in os.listdir(folder) if n.endswith(".npz")]) == 4   # old one kept
     ext.cwf_addon.api.set_keyframe_arrays(ob, 3, old_last, mesh=mesh)       # "undo"
     third, st = _bake(ext, ob)
@@ -90,14 +90,14 @@ def test_save_reopen_rebake_reads_every_segment_bit_identical(ext, tmp_blend):
     first, st = _bake(ext, ob)                    # unsaved: the session's folder
     assert st["solved"] == 3
     before = _keys(first)
-    session = ext.cwf_addon.bake.segments.cache_folder(ob)
+    session = ext.cwf_addon.bake.cache_files.cache_folder(ob)
     bpy.ops.wm.save_as_mainfile(filepath=str(tmp_blend))
     saved = tmp_blend.parent / "cwf_cache" / tmp_blend.name / "Base"   # keyed by file
     assert len(list(saved.glob("*.npz"))) == 3    # moved beside the file on the first save
     assert not list(Path(session).glob("*.npz"))
     bpy.ops.wm.open_mainfile(filepath=str(tmp_blend))
     ob = bpy.data.objects["Base"]
-    assert ext.cwf_addon.bake.segments.cache_folder(ob) == str(saved)
+    assert ext.cwf_addon.bake.cache_files.cache_folder(ob) == str(saved)
     second, st = _bake(ext, ob)
     assert st["solved"] == 0 and all(s["cached"] for s in st["segments"])
     after = _keys(second)
@@ -110,7 +110,7 @@ def test_a_corrupt_cache_entry_is_resolved(ext):
     ob, _ = _scene(ext)
     first, _ = _bake(ext, ob)
     before = _keys(first)
-    folder = Path(ext.cwf_addon.bake.segments.cache_folder(ob))
+    folder = Path(ext.cwf_addon.bake.cache_files.cache_folder(ob))
     entry = sorted(folder.glob("*.npz"))[0]
     data = entry.read_bytes()
     entry.write_bytes(data[: len(data) // 2])        # truncated
@@ -199,7 +199,7 @@ def test_scrubbing_shows_the_bakes_frames(ext):
     scene = bpy.context.scene
     scene.frame_set(3)
     a = positions(prev).copy()
-    with ext.cwf_addon.viewport.scrub.suspended():        # the bake's sampling of a deforming base
+    with ext.cwf_addon.viewport.frame_guard.suspended():        # the bake's sampling of a deforming base
         scene.frame_set(11)
     assert np.array_equal(positions(prev), a)
     ob.cwf.preview_animation = False             # off: scrubbing leaves the preview alone
@@ -314,7 +314,8 @@ def test_auto_parallel_picks_processes_for_big_segments_only(ext, monkeypatch):
     assert st["solved"] == 3 and {(s["parallel"], s["workers"]) for s in st["segments"]} \
         == {("process", 2)}
     parallel_keys = _keys(res)
-    monkeypatch.setitem(segs._state, "session_root", Path(str(segs.session_root()) + "-b"))
+    files = ext.cwf_addon.bake.cache_files
+    monkeypatch.setitem(files._state, "session_root", Path(str(files.session_root()) + "-b"))
     res, st = _bake(ext, ob, workers=1)
     assert st["solved"] == 3 and {s["parallel"] for s in st["segments"]} == {"serial"}
     serial_keys = _keys(res)
@@ -333,7 +334,7 @@ def test_cancel_during_a_process_bake_leaves_no_worker_and_no_cache_entry(ext, m
     monkeypatch.setattr(par, "default_workers", lambda: 2)
     ob, _ = _scene(ext)
     _bake(ext, ob, frames=(FRAMES[0], FRAMES[1]))               # one entry already there
-    root = segs.session_root()
+    root = ext.cwf_addon.bake.cache_files.session_root()
     before = _folder_listing(root)
     assert len([p for p in before if p.endswith(".npz")]) == 1
     seen = []
