@@ -44,8 +44,8 @@ def _head(item):
 def layer_segments(obj, layer, frames):
     """[:class:`Segment`] of the bake of ``frames`` of ``layer``, remembered; [] when the
     layer has fewer than two keyframes or its arrays cannot be read."""
-    from . import segments
-    folder = segments.cache_folder(obj)
+    from .cache_files import cache_folder
+    folder = cache_folder(obj)
     folder = str(folder) if folder is not None else None
     key = _signature(obj, layer, folder) + (int(min(frames)), int(max(frames)))
     if key not in _MEMO:
