@@ -7,12 +7,11 @@ bpy-free except :func:`max_memory` (the add-on preference). The memory figures a
 same positions again as Blender shape keys (12 bytes), and the deformed base positions when
 the base is animated (float64 ×3 per coarse vertex and frame).
 
-Time is a rough guide (shown as "about"), from measurements on this project's 2-core
-machine (Python 3.13, numpy 2.x): building the Loop operators ≈ 8 µs and one frame's
-upsampling + displacement ≈ 1 µs per fine vertex (a 40×40 grid at 2–3 levels), writing shape
-keys ≈ 0.1 µs per fine vertex and frame (DESIGN.md: 100 keys × 100k vertices ≈ 1 s), the
-space-time interpolation ≈ 150 µs per coarse vertex and solved frame (the bunny: 502
-vertices × 51 frames in 3.85 s, docs/solver_notes.md).
+Time (shown as "about") is CPU seconds from :mod:`cwf_addon.bake.cost_model`: per segment of
+the solve (its frames, vertices and the phase change between its stored keyframes; cached
+segments cost nothing, :mod:`cwf_addon.bake.cost_segments`), per baked frame and fine vertex,
+calibrated by small probes timed once per process; building the Loop operators ≈ 8 µs per
+fine vertex. With several worker processes the wall time is shorter than the CPU time.
 """
 from __future__ import annotations
 
@@ -22,12 +21,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from ... import core
+from . import cost_model, cost_segments
 
 BYTES_PER_BAKED_VALUE = 20 + 12       # BakeResult arrays + Blender's shape-key copy
 BYTES_PER_LAYER_VALUE = 4 + 4 + 8     # each layer's amplitude, phase (float32), height (f64)
 SECONDS_PER_FINE_VERTEX_BUILD = 8e-6
 SECONDS_PER_FINE_VERTEX_FRAME = 1.1e-6
-SECONDS_PER_VERTEX_SOLVED_FRAME = 1.5e-4
 ADVICE = "fewer Levels, a shorter frame range (Custom Range) or a larger Solve Every N Frames"
 BUDGET_ADVICE = "raise Max Memory in the add-on's preferences (--max-memory on the command line)"
 CLI_ADVICE = ("fewer --levels, a shorter --frames range or a larger Solve Every N Frames",
@@ -48,6 +47,7 @@ class Estimate:
     n_solved: int
     bytes: float
     seconds: float
+    parts: dict | None = None       # CPU seconds per step: solve, operators, frames, write
 
     def text(self):
         """'about 1.2 GB, 40 s' (the Bake panel's line)."""
@@ -85,13 +85,17 @@ def guide_frames(keyframe_frames, solve_every=1):
     return max(n, len(fr))
 
 
-def estimate_bake(n_vertices, levels, n_frames, n_solved, deforming=False):
+def estimate_bake(n_vertices, levels, n_frames, n_solved, deforming=False, segments=None):
     """:class:`Estimate` of a bake: interpolation, upsampler, the baked frames.
 
     n_solved : int, or one int per baked wrinkle layer (issue 14). Layers are interpolated
         one after the other (the peak is the largest layer's), each keeps its amplitudes,
         phases and float64 heights of every baked frame until they are summed
-        (:data:`BYTES_PER_LAYER_VALUE`), and the times add up."""
+        (:data:`BYTES_PER_LAYER_VALUE`), and the times add up.
+    segments : None, or one list of :class:`cwf_addon.bake.cost_model.Segment` per layer:
+        the time of each layer's solve from its segments (cached ones cost nothing); None
+        times each layer's ``n_solved`` frames as one segment.
+    Time is CPU seconds of :mod:`cwf_addon.bake.cost_model` (calibrated by its probes)."""
     b = core.budget
     n, k = int(n_vertices), int(n_frames)
     solved = [int(x) for x in np.atleast_1d(n_solved)] or [0]
@@ -103,9 +107,13 @@ def estimate_bake(n_vertices, levels, n_frames, n_solved, deforming=False):
         mem += BYTES_PER_LAYER_VALUE * float(nf) * k * len(solved)
     if deforming:
         mem += 24.0 * n * k
-    t = (SECONDS_PER_VERTEX_SOLVED_FRAME * n * sum(solved) + SECONDS_PER_FINE_VERTEX_BUILD * nf
-         + SECONDS_PER_FINE_VERTEX_FRAME * nf * k * len(solved))
-    return Estimate(n, nf, int(levels), k, sum(solved), mem, t)
+    if segments is None:
+        segments = [[cost_model.Segment(m)] if m else [] for m in solved]
+    parts = {"solve": sum(cost_model.solve_seconds(n, segs) for segs in segments),
+             "operators": SECONDS_PER_FINE_VERTEX_BUILD * nf,
+             "frames": cost_model.frames_seconds(nf, k * len(solved)),
+             "write": cost_model.SECONDS_PER_SHAPE_KEY_VALUE * nf * k}
+    return Estimate(n, nf, int(levels), k, sum(solved), mem, sum(parts.values()), parts)
 
 
 def estimate_preview(n_vertices, levels):
@@ -136,8 +144,9 @@ def estimate_object(obj, frames, levels=None, deform=None):
     except core.CWFError:
         baked = [s.layer]                       # every layer muted: the bake refuses anyway
     solved = [solved_frames(_key_frames(obj, layer), layer.solve_every) for layer in baked]
+    segs = [cost_segments.layer_segments(obj, layer, frames) for layer in baked]
     return estimate_bake(modifiers.wrinkle_counts(obj)[0], levels, len(frames), solved,
-                         modifiers.base_deforms(obj, deform))
+                         modifiers.base_deforms(obj, deform), segs)
 
 
 def _key_frames(obj, layer):
@@ -181,6 +190,13 @@ def check(est, limit, what, advice=(ADVICE, BUDGET_ADVICE)):
             f"{what}: {est.n_vertices} vertices × {est.n_frames} frames at {est.levels} levels "
             f"({est.n_fine} wrinkle vertices) needs {est.text()}, more than the memory budget "
             f"{fs(limit)}: use {advice[0]}, or {advice[1]}")
+    return est
+
+
+def announce(est, quiet=False):
+    """Print the command line's estimate line (none when ``quiet``); returns ``est``."""
+    if not quiet:
+        print(f"estimate: {est.text()} of CPU time", flush=True)
     return est
 
 
