@@ -309,9 +309,7 @@ class SpaceTimePreconditioner:
     """
 
     def __init__(self, obj, hs, active=None, *, Z=None, max_block_bytes=None):
-        n = obj.mesh.n_vertices
-        if hs.q != n:
-            raise SolverError("internal: SpaceTimePreconditioner needs all vertices variable")
+        n = hs.q                    # positions in hs.var (every vertex, or the islands solved)
         if active is None:
             act = np.ones(n, dtype=bool)
         elif np.asarray(active).dtype == bool:
@@ -322,7 +320,7 @@ class SpaceTimePreconditioner:
         A = np.flatnonzero(act)
         hsA = layout = ordering = None
         if A.size:
-            hsA = hs if A.size == n else obj.hessian_structure(A)
+            hsA = hs if A.size == n else obj.hessian_structure(hs.var[A])
             layout = FrameLayout(hsA)
             if max_block_bytes is not None and Z is not None and hs.P > 0:
                 # the factors of every frame cost ≈ P × fill(frame 0) × 12 bytes

@@ -25,6 +25,7 @@ from ..cwf import Keyframe, unit_phase
 from ..errors import CWFError
 from ..regions import RegionLabels, labels_from_regions
 from ..stripes import StripeSolver
+from .live_islands import solved_vertices
 from .newton import newton_pcg, newton_reference
 from .objective import SpaceTimeObjective
 from .omega_interp import KeyframeTrack
@@ -170,9 +171,11 @@ def _solve_cwf(mesh, track, labels, weights, ratios, scale, progress, should_can
                              energy_scale=scale)
     Z0 = track.linear_z()
     e0 = obj.energy(Z0)
-    hs = obj.hessian_structure()
+    var = solved_vertices(mesh, obj.kappa)      # islands without a wave are held at Z0
+    hs = obj.hessian_structure(var)
+    block = weights <= options.frozen_weight
     if solver == "pcg":
-        res = newton_pcg(obj, Z0, hs, options, active=weights <= options.frozen_weight,
+        res = newton_pcg(obj, Z0, hs, options, active=block if var is None else block[var],
                          progress=progress, should_cancel=should_cancel)
     else:
         res = newton_reference(obj, Z0, hs, options, progress=progress,
@@ -182,7 +185,9 @@ def _solve_cwf(mesh, track, labels, weights, ratios, scale, progress, should_can
              "stop_reason": res.reason, "solve_seconds": res.seconds,
              "terms": obj.terms(res.Z), "unknowns": hs.N}
     if res.block_vertices >= 0:
-        stats["frozen_vertices"] = mesh.n_vertices - res.block_vertices
+        stats["frozen_vertices"] = hs.q - res.block_vertices
+    if var is not None:
+        stats["held_vertices"] = mesh.n_vertices - hs.q
     return res.Z, stats
 
 
