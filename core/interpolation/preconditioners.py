@@ -42,8 +42,12 @@ def frame_ordering(data0, indices, indptr):
     """:class:`FrameOrdering` of the (n, n) CSC block ``(data0, indices, indptr)``."""
     n = indptr.size - 1
     B = sp.csc_matrix((data0, indices, indptr), shape=(n, n))
-    lu = spla.splu(B, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                   options={"SymmetricMode": True})
+    try:
+        lu = spla.splu(B, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                       options={"SymmetricMode": True})
+    except RuntimeError as err:
+        raise SolverError(f"preconditioner: the first frame block is singular ({err})") \
+            from None
     fill = int(lu.L.nnz + lu.U.nnz)
     perm = np.argsort(lu.perm_c)            # SuperLU: column j goes to position perm_c[j]
     T = sp.csc_matrix((np.arange(1, data0.size + 1, dtype=np.float64), indices, indptr),

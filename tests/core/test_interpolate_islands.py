@@ -60,3 +60,16 @@ def test_islands_all_with_a_wave_are_all_solved():
     assert "held_vertices" not in seq.stats["segments"][0]
     lin = interpolate_keyframes(mesh, kfs, method="linear")
     assert np.abs(seq.z[1:-1, right] - lin.z[1:-1, right]).max() > 1e-2
+
+
+def test_a_singular_first_frame_block_is_a_solver_error():
+    from core.errors import SolverError
+    from core.interpolation.preconditioners import frame_ordering
+    # 2×2 block pattern of two vertices, the second with an all-zero row and column
+    indptr = np.array([0, 2, 4, 6, 8], dtype=np.int32)
+    indices = np.array([0, 1, 0, 1, 2, 3, 2, 3], dtype=np.int32)
+    data = np.array([2.0, 0.0, 0.0, 2.0, 0.0, 0.0, 0.0, 0.0])
+    with pytest.raises(SolverError, match="first frame block is singular"):
+        frame_ordering(data, indices, indptr)
+    data[[4, 7]] = 1.0
+    assert frame_ordering(data, indices, indptr).perm.size == 4
