@@ -216,9 +216,9 @@ def newton_pcg(obj, Z0, hs=None, options=None, *, active=None, progress=None,
     ----------
     obj : SpaceTimeObjective
     Z0 : (K, n) complex   initial guess (keyframe rows = keyframes)
-    hs : HessianStructure over all vertices (built if None)
+    hs : HessianStructure over all vertices or over whole islands (built if None)
     options : NewtonOptions or None (defaults)
-    active : (n,) bool or vertex indices or None   vertices given the block factorisation
+    active : (q,) bool or positions in hs.var or None   vertices given the block factorisation
         in the preconditioner (None = all); the others get per-vertex time chains. Only
         the preconditioner changes: every vertex stays a variable. Ignored by the 'amg'
         preconditioner (``options.preconditioner``; the space-time one without pyamg).
