@@ -301,8 +301,8 @@ class SpaceTimePreconditioner:
     """SPD preconditioner of the (full) space-time Hessian, rebuilt by :meth:`update`.
 
     ``hs`` spans every vertex or whole islands (:mod:`.live_islands`); ``active`` holds
-    positions in ``hs.var``. Vertices in ``active`` get the incomplete block-tridiagonal factorisation
-    (:class:`BlockTridiagonalPreconditioner`, spatial coupling kept); the others — the
+    positions in ``hs.var``. Vertices in ``active`` get the incomplete block-tridiagonal
+    factorisation (:class:`BlockTridiagonalPreconditioner`, spatial coupling kept); the others — the
     vertices whose kinetic weight dwarfs their spatial coupling (w_v up to 1e10 in the
     reference's edits) — get exact per-vertex time chains (:class:`ChainPreconditioner`),
     which cost almost nothing. The coupling between the two sets is left to CG.
