@@ -37,8 +37,10 @@ __all__ = ["solve_segment", "segment_key", "changed_region_labels", "SegmentSolu
            "SEGMENT_KEY_VERSION", "METHODS", "is_zero_keyframe", "zero_segment_kind"]
 
 METHODS = ("cwf", "linear", "knoppel")
-SEGMENT_KEY_VERSION = b"cwf-segment-v2"   # v2: resolution=True scales the energy
-"""Changes whenever the solver's result for the same inputs may change (cache invalidation)."""
+SEGMENT_KEY_VERSION = b"cwf-segment-v3"
+"""Changes whenever the solver's result for the same inputs may change (cache invalidation).
+v2: resolution=True scales the energy; v3: islands without a wave are held at the
+keyframes' blend (:mod:`.live_islands`)."""
 
 
 class SegmentSolution:
