@@ -46,7 +46,7 @@ import numpy as np
 
 from .. import core
 from ..core.cli import _common as common
-from .bake import cache_rules, checks, cost, pc2
+from .bake import cache_files, cache_rules, checks, cost, pc2, segments
 from .blendfile import open_blend, save_blend
 
 
@@ -112,7 +112,7 @@ def _common(p):
 
 def _check_workers(args):
     if args.workers is not None:
-        from .bake.bake import check_workers
+        from .bake.checks import check_workers
         check_workers(args.workers, "--workers")
 
 
@@ -141,7 +141,7 @@ def _check_pc2(path):
 
 
 def _frames(args):
-    from .bake.bake import parse_frames
+    from .bake.checks import parse_frames
     return parse_frames(args.frames) if args.frames else None
 
 
@@ -243,7 +243,7 @@ def _run_bake(args):
         progress = (lambda f, m="": None) if args.quiet else jobs.print_progress()
         t0 = time.perf_counter()
         root = cache_rules.cli_root(args.cache, args.no_cache, target)
-        with cache_rules.placed(root):
+        with cache_files.placed(root):
             ob, res = bake.bake_object(obj, frames=frames, levels=levels,
                                        pc2_path=str(pc2_path) if pc2_path else None,
                                        progress=progress,
@@ -251,7 +251,7 @@ def _run_bake(args):
                                        max_memory=limit, layers=args.layer,
                                        workers=args.workers)
     target = save_blend(target)
-    for line in cache_rules.cli_notes(root, cache_rules.layer_stats(obj, args.layer)):
+    for line in cache_rules.cli_notes(root, segments.layer_stats(obj, args.layer)):
         print(f"note: {line}", flush=True)
     _report(ob, res, target, pc2_path, t0)
     return 0

@@ -34,11 +34,11 @@ from ... import core
 from ...core.displace import displace, layer_heights, shaped
 from ..data import profile
 from ..mesh import bridge
-from . import cache, pc2, safety, segments, shapekeys
+from . import cache, cache_files, checks, pc2, safety, segments, shapekeys
 from . import result as result_mark
+from .result import RESULT_SUFFIX, result_name  # noqa: F401  (re-exports)
 from .spec import LayerSpec, WrinkleSpec, frames_to_bake, gather  # noqa: F401  (re-exports)
 
-RESULT_SUFFIX = "_wrinkles"
 AMP_ATTR, PHASE_ATTR = "cwf_amplitude", "cwf_phase"
 
 
@@ -68,19 +68,6 @@ class BakeResult:
 
 
 # ---------------------------------------------------------------- plain logic
-def parse_frames(text):
-    """'A:B' (inclusive) or 'A' -> (A, B); CWFError otherwise."""
-    try:
-        parts = [int(p) for p in str(text).split(":")]
-    except ValueError:
-        raise core.CWFError(f"--frames: expected A:B (integers), got {text!r}") from None
-    if len(parts) == 1:
-        parts = parts * 2
-    if len(parts) != 2 or parts[1] < parts[0]:
-        raise core.CWFError(f"--frames: expected A:B with A <= B, got {text!r}")
-    return parts[0], parts[1]
-
-
 # Keyword arguments of interpolate_keyframes that do not change a segment's result.
 def interpolate_sequence(mesh, keyframes, frames, progress, should_cancel, **options):
     """Per-frame CWFs for ``frames`` from ``keyframes`` [(frame, CWF)] (one space-time solve).
@@ -111,11 +98,11 @@ def cache_folder(spec: WrinkleSpec):
 
 def compute(inp: WrinkleSpec, progress, should_cancel):
     """The bake job (numpy only). See the module docstring. A failed or cancelled job leaves
-    the segment cache as it found it (:func:`cwf_addon.bake.segments.rollback`)."""
+    the segment cache as it found it (:func:`cwf_addon.bake.cache_files.rollback`)."""
     if not inp.layers:
         raise core.CWFError(f"object '{inp.name}': no wrinkle layer to bake")
     t0 = time.perf_counter()
-    with segments.rollback(cache_folder(inp)):
+    with cache_files.rollback(cache_folder(inp)):
         if len(inp.layers) > 1:
             res = _compute_layers(inp, progress, should_cancel)
         else:
@@ -279,10 +266,6 @@ def fine_surface(up, deformed, i):
 
 
 # ---------------------------------------------------------------- Blender side
-def result_name(obj):
-    return f"{obj.name}{RESULT_SUFFIX}"
-
-
 def _collections_of(obj, scene):
     cols = list(obj.users_collection)
     return cols if cols else [scene.collection]
@@ -386,13 +369,6 @@ def write(obj, inp: WrinkleSpec, result: BakeResult, scene=None):
     return ob
 
 
-def check_workers(n, what="workers"):
-    """``n`` as an int >= 1 (CWFError otherwise)."""
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
-        raise core.CWFError(f"{what}: expected an integer >= 1, got {n!r}")
-    return int(n)
-
-
 def bake_object(obj, frames=None, levels=None, pc2_path=None, use_pc2=None, sequence=None,
                 progress=None, should_cancel=None, scene=None, deform=None,
                 interp_options=None, precision=None, max_memory=None, layers=None,
@@ -409,12 +385,12 @@ def bake_object(obj, frames=None, levels=None, pc2_path=None, use_pc2=None, sequ
     progress = (lambda f, m="": None) if progress is None else progress
     should_cancel = (lambda: False) if should_cancel is None else should_cancel
     if workers is not None:
-        interp_options = {**(interp_options or {}), "workers": check_workers(workers)}
+        interp_options = {**(interp_options or {}), "workers": checks.check_workers(workers)}
     inp = gather(obj, scene=scene, frames=frames, levels=levels, pc2_path=pc2_path,
                  use_pc2=use_pc2, sequence=sequence, deform=deform,
                  interp_options=interp_options, precision=precision, max_memory=max_memory,
                  layer_names=layers)
-    with segments.rollback(cache_folder(inp)):     # a failed write too
+    with cache_files.rollback(cache_folder(inp)):     # a failed write too
         result = compute(inp, progress, should_cancel)
         ob = write(obj, inp, result, scene=scene)
     return safety.Baked(ob, result)
