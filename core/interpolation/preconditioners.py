@@ -42,8 +42,12 @@ def frame_ordering(data0, indices, indptr):
     """:class:`FrameOrdering` of the (n, n) CSC block ``(data0, indices, indptr)``."""
     n = indptr.size - 1
     B = sp.csc_matrix((data0, indices, indptr), shape=(n, n))
-    lu = spla.splu(B, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                   options={"SymmetricMode": True})
+    try:
+        lu = spla.splu(B, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                       options={"SymmetricMode": True})
+    except RuntimeError as err:
+        raise SolverError(f"preconditioner: the first frame block is singular ({err})") \
+            from None
     fill = int(lu.L.nnz + lu.U.nnz)
     perm = np.argsort(lu.perm_c)            # SuperLU: column j goes to position perm_c[j]
     T = sp.csc_matrix((np.arange(1, data0.size + 1, dtype=np.float64), indices, indptr),
@@ -296,8 +300,9 @@ class ChainPreconditioner:
 class SpaceTimePreconditioner:
     """SPD preconditioner of the (full) space-time Hessian, rebuilt by :meth:`update`.
 
-    Vertices in ``active`` get the incomplete block-tridiagonal factorisation
-    (:class:`BlockTridiagonalPreconditioner`, spatial coupling kept); the others — the
+    ``hs`` spans every vertex or whole islands (:mod:`.live_islands`); ``active`` holds
+    positions in ``hs.var``. Vertices in ``active`` get the incomplete block-tridiagonal
+    factorisation (:class:`BlockTridiagonalPreconditioner`, spatial coupling kept); the others — the
     vertices whose kinetic weight dwarfs their spatial coupling (w_v up to 1e10 in the
     reference's edits) — get exact per-vertex time chains (:class:`ChainPreconditioner`),
     which cost almost nothing. The coupling between the two sets is left to CG.
@@ -309,9 +314,7 @@ class SpaceTimePreconditioner:
     """
 
     def __init__(self, obj, hs, active=None, *, Z=None, max_block_bytes=None):
-        n = obj.mesh.n_vertices
-        if hs.q != n:
-            raise SolverError("internal: SpaceTimePreconditioner needs all vertices variable")
+        n = hs.q                    # positions in hs.var (every vertex, or the islands solved)
         if active is None:
             act = np.ones(n, dtype=bool)
         elif np.asarray(active).dtype == bool:
@@ -322,7 +325,7 @@ class SpaceTimePreconditioner:
         A = np.flatnonzero(act)
         hsA = layout = ordering = None
         if A.size:
-            hsA = hs if A.size == n else obj.hessian_structure(A)
+            hsA = hs if A.size == n else obj.hessian_structure(hs.var[A])
             layout = FrameLayout(hsA)
             if max_block_bytes is not None and Z is not None and hs.P > 0:
                 # the factors of every frame cost ≈ P × fill(frame 0) × 12 bytes
