@@ -27,8 +27,9 @@ class CWF_OT_keyframe_add(CWFObjectOperator, bpy.types.Operator):
 
     def run(self, context, ob):
         frame = context.scene.frame_current if self.frame < 0 else self.frame
-        api.add_keyframe(ob, frame, kind=self.kind, scene=context.scene)
-        return f"{self.kind.title()} keyframe at frame {frame}"
+        i = api.add_keyframe(ob, frame, kind=self.kind, scene=context.scene)
+        note = ob.cwf.layer.keyframes[i].design_note
+        return f"{self.kind.title()} keyframe at frame {frame}" + (f": {note}" if note else "")
 
 
 class CWF_OT_keyframe_remove(CWFObjectOperator, bpy.types.Operator):

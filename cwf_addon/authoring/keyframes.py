@@ -51,12 +51,16 @@ def add_keyframe(obj, frame, cwf=None, kind=None, scene=None, mesh=None, replace
     """
     mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
     layer = storage.layer_of(obj, layer)
-    values, drawn = None, []
+    values, drawn, note = None, [], ""
     if cwf is None:
         kind = 'DESIGNED' if kind is None else kind
         if kind == 'DESIGNED':
             drawn = strokes.layer_strokes(obj, mesh, frame, scene, layer)   # linked: at frame
-            cwf = design_keyframe(obj, mesh, layer, [st for _, st in drawn])
+            if drawn:
+                cwf, note = strokes.design(obj, mesh, [st for _, st in drawn], layer,
+                                           with_note=True)
+            else:
+                cwf = design_keyframe(obj, mesh, layer)
         elif kind == 'EDIT':
             values = regions.region_values_at(obj, frame, layer=layer)
             cwf = edit_keyframe(obj, mesh, base_before(obj, frame, mesh, layer), frame,
@@ -70,6 +74,7 @@ def add_keyframe(obj, frame, cwf=None, kind=None, scene=None, mesh=None, replace
     _store_edit_values(layer, layer.keyframes[i],
                        values if kind == 'EDIT' and values is not None else None)
     strokes.remember(layer.keyframes[i], drawn, mesh)
+    layer.keyframes[i].design_note = note
     sync_markers(obj, scene)
     return i
 

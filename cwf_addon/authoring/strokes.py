@@ -270,9 +270,10 @@ def remember(kf_item, pairs, mesh):
 
 
 # ---------------------------------------------------------------- design
-def design(obj, mesh, strokes, layer=None):
+def design(obj, mesh, strokes, layer=None, with_note=False):
     """``core.cwf.CWF`` designed from ``strokes`` ([Stroke], at least one) and the sources
-    of ``layer`` (``core.stroke_design``; the solvers cached per mesh)."""
+    of ``layer`` (``core.stroke_design``; the solvers cached per mesh); with ``with_note``
+    the pair (cwf, :func:`report_note` of the design)."""
     from ..bake import cache
     src = [core.Source(wavelength=picking.wavelength_of(d["vector"]),
                        amplitude=d["amplitude"], distance=float(d["radius"]),
@@ -281,7 +282,19 @@ def design(obj, mesh, strokes, layer=None):
            for d in sources.core_sources(obj, mesh, layer)]
     key = (mesh.fingerprint, 0, ("stroke designer", cache.positions_digest(mesh.V)))
     des = cache.get(key, lambda: stroke_design.StrokeDesigner(mesh))
-    return des.design(strokes, src)[0]
+    cwf, report = des.design(strokes, src)[:2]
+    return (cwf, report_note(report)) if with_note else cwf
+
+
+def report_note(report):
+    """One line for an artist from a ``core.stroke_design.StrokeReport``: the strokes, the
+    singularities they force (with the first few positions, scene units)."""
+    note = report.summary()
+    pts = np.asarray(report.singular_points, float).reshape(-1, 3)[:3]
+    if len(pts):
+        where = "; ".join("(" + ", ".join(f"{x:.2f}" for x in p) + ")" for p in pts)
+        note += f" at {where}" + (" …" if len(report.singular_faces) > 3 else "")
+    return note
 
 
 def refresh(obj, scene=None, mesh=None):

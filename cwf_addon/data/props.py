@@ -149,6 +149,9 @@ class CWFKeyframe(bpy.types.PropertyGroup):
     strokes: CollectionProperty(type=CWFStroke, name="Strokes",
                                 description="Designed keyframes: the strokes they were "
                                             "designed with, as at their frame")
+    design_note: StringProperty(name="Design Note", options=set(),
+                                description="Designed from strokes: what the design found "
+                                            "(strokes, the singularities they force)")
     edit_values: CollectionProperty(type=CWFEditValue, name="Edit Values",
                                     description="Edit keyframes: each region's values when the "
                                                 "keyframe was added")

@@ -328,3 +328,27 @@ def test_strokes_of_a_second_layer_read_no_forwarding_property(ext, monkeypatch)
     assert used == []
     assert [len(lay.strokes) for lay in ob.cwf.layers] == [0, 1]
     assert len(fine.keyframes[0].strokes) == 2 and len(ob.cwf.layers[0].keyframes) == 0
+
+
+def test_keyframe_add_reports_what_the_stroke_design_found(ext):
+    """A designed keyframe keeps the design's note (strokes, singularities) and the operator
+    reports it; a keyframe designed from sources alone has none."""
+    api = ext.cwf_addon.api
+    ob = sleeve(ext)
+    a = np.linspace(0, 2 * np.pi, 24, endpoint=False)
+    ring = np.c_[0.5 * np.cos(a), 0.5 * np.sin(a), np.full(24, 1.0)]
+    api.add_stroke(ob, ring, role='CREST', wavelength=LAM, amplitude=AMP, width=WIDTH,
+                   closed=True)
+    with ctx(ob):
+        assert bpy.ops.cwf.keyframe_add(frame=1, kind='DESIGNED') == {'FINISHED'}
+    note = ob.cwf.keyframes[0].design_note
+    assert note.startswith("1 stroke(s), no singularity"), note
+    # a second stroke along the length, through the ring's reach: the two directions meet
+    z = np.linspace(0.4, 1.6, 13)
+    api.add_stroke(ob, np.c_[np.full(13, 0.5), np.zeros(13), z], role='CREST',
+                   wavelength=LAM, amplitude=AMP, width=WIDTH)
+    k = api.add_keyframe(ob, 5, kind='DESIGNED')
+    note = ob.cwf.keyframes[k].design_note
+    assert note.startswith("2 stroke(s), "), note
+    if "no singularity" not in note:                   # forced ones are located
+        assert " at (" in note
