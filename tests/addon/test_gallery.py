@@ -111,3 +111,21 @@ def test_strokes_picture_tiny(tmp_path):
     assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
     assert "2 stroke(s), no singularity" in p.stdout
     assert _png_size(tmp_path / "img" / "strokes.png") == (160, 100)
+
+
+def test_animated_gallery_tiny(tmp_path):
+    """tools/gallery_animated.py --tiny: the arm and the drape are generated, baked with the
+    defaults (the report says no triangle is left flipped) and written as GIF, MP4, strip."""
+    env = dict(os.environ, BLENDER_USER_RESOURCES=str(tmp_path / "user"))
+    p = subprocess.run([sys.executable, str(ROOT / "tools" / "gallery_animated.py"), "--tiny",
+                        "--every", "5", "--out", str(tmp_path / "img")], cwd=ROOT, env=env,
+                       capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
+    for name in ("arm", "drape"):
+        assert f"{name}: gif, mp4, strip" in p.stdout
+        line = next(s for s in p.stdout.splitlines() if s.startswith(f"{name}: ") and
+                    "keyframes, baked" in s)
+        assert "flipped triangles 0 " in line, line
+        frames, _ = gi.read_gif_frames(tmp_path / "img" / f"{name}.gif")
+        assert len(frames) >= 2 and frames[0].shape[:2] == (120, 160)
+        assert (tmp_path / "img" / f"{name}.mp4").stat().st_size > 0
