@@ -41,6 +41,7 @@ BEGIN, END = "<!-- authoring-pictures -->", "<!-- /authoring-pictures -->"
 SHOTS = ("authoring_1_sources", "authoring_2_region", "authoring_3_preview",
          "authoring_4_baked")
 MAX_MEMORY_GB = 4.0          # a fixed budget, so the Bake panel's rows do not vary by machine
+PROBES = (2.0e-8, 1.0e-7)    # fixed time-estimate probes (s per unknown, per fine vertex): idem
 ICONS = {"ADD": "+", "REMOVE": "−", "DUPLICATE": "⧉", "SORTTIME": "⇅", "TIME": "◷",
          "FILE_REFRESH": "⟳", "X": "×", "TRASH": "clear", "TRIA_UP": "▲", "TRIA_DOWN": "▼"}
 
@@ -260,6 +261,7 @@ def build(ext, log):
     scene = bpy.context.scene
     scene.frame_start, scene.frame_end = 1, 24
     bpy.context.preferences.addons[ext.__name__].preferences.max_memory = MAX_MEMORY_GB
+    ext.cwf_addon.bake.cost_model.fix_probes(*PROBES)
     bpy.ops.mesh.primitive_grid_add(x_subdivisions=25, y_subdivisions=25, size=2.0)
     ob = bpy.context.active_object
     ob.cwf.levels = 2

@@ -144,6 +144,13 @@ def clear_probes():
     _PROBES.clear()
 
 
+def fix_probes(cg_seconds, upsample_seconds):
+    """Use these probe figures instead of timing them (CPU seconds per unknown of a PCG step
+    and per fine vertex of the upsampling): estimates that do not vary by machine, e.g. the
+    panel rows that docs/authoring.md reproduces."""
+    _PROBES.update(cg=float(cg_seconds), up=float(upsample_seconds))
+
+
 # ------------------------------------------------------------------ the model
 @dataclass(frozen=True)
 class Segment:

@@ -37,7 +37,7 @@ def _head(item):
     try:
         z = item["_z"]
         return tuple(float(x) for x in z[:8]) + (len(z),)
-    except (KeyError, TypeError):
+    except (KeyError, TypeError, ValueError):   # missing or damaged: reading them says so
         return ()
 
 
