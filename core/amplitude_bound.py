@@ -20,20 +20,25 @@ Three limits, each smooth (no visible clamp line):
 
 The two amplitude caps combine into cap_v = min(cλ_v, ρ/κ_v) and are applied as the soft
 minimum ``a / (1 + (a/cap)^p)^(1/p)`` (p = :data:`KNEE` = 4): monotone and C∞ in a,
-below ``cap`` for every a, and within 1.6 % of a up to a = cap/2.
+below ``cap`` for every a, and within 1.6 % of a up to a = cap/2 (generated keyframes).
+Hand-made keyframes (an amplitude the artist chose) use :func:`knee_min` instead: the
+identity up to ``cap/2`` exactly, so a sensible amplitude is kept bit for bit, then C¹
+and monotone towards ``cap``.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 from .errors import CWFError
 from .fields import vectors_from_omega
 
 __all__ = ["MAX_FOLD_HEIGHT", "CURVATURE_FRACTION", "COMPRESSION_SATURATION", "KNEE",
            "COLLAPSED_AREA", "COLLAPSE_RAMP", "BoundedAmplitude", "collapse_factor", "soft_min",
-           "saturate_stretch",
+           "saturate_stretch", "knee_min", "limited_patches",
            "vertex_curvature", "collapsed_faces", "wavelength_from_omega", "bound_amplitude"]
 
 MAX_FOLD_HEIGHT = 0.2
@@ -80,6 +85,39 @@ def soft_min(a, cap, p=KNEE):
         large = cap / (1.0 + r ** -p) ** (1.0 / p)              # r > 1: no overflow of r^p
         out = np.where(np.isinf(cap), a, np.where(r <= 1.0, small, large))
     return np.where((cap <= 0) | (a <= 0), 0.0, out)
+
+
+def knee_min(a, cap, knee=0.5):
+    """min(a, cap) kept exact below ``knee·cap`` (elementwise; a >= 0, cap > 0 or inf).
+
+    ``a`` where a ≤ k·cap, else ``k·cap + (1 − k)·cap·tanh((a − k·cap)/((1 − k)·cap))``:
+    C¹ at the knee (slope 1), monotone, < cap for every a; cap = inf gives a."""
+    a = np.asarray(a, dtype=np.float64)
+    cap = np.broadcast_to(np.asarray(cap, dtype=np.float64), a.shape)
+    k = float(knee)
+    finite = np.isfinite(cap) & (cap > 0)
+    c = np.where(finite, cap, 1.0)
+    w = (1.0 - k) * c
+    with np.errstate(over="ignore", invalid="ignore"):
+        above = k * c + w * np.tanh((a - k * c) / w)
+    out = np.where(finite & (a > k * c), above, a)
+    return np.where((cap <= 0) | (a <= 0), 0.0, out)
+
+
+def limited_patches(E, limited):
+    """Number of connected patches of the ``limited`` vertices ((n,) bool) along the edges
+    E (e, 2) int: the regions a bound took effect in (0 when nothing is limited)."""
+    lim = np.asarray(limited, dtype=bool)
+    idx = np.flatnonzero(lim)
+    if idx.size == 0:
+        return 0
+    E = np.asarray(E)
+    keep = lim[E[:, 0]] & lim[E[:, 1]]
+    pos = np.full(lim.size, -1)
+    pos[idx] = np.arange(idx.size)
+    a, b = pos[E[keep, 0]], pos[E[keep, 1]]
+    G = coo_matrix((np.ones(a.size), (a, b)), shape=(idx.size, idx.size))
+    return int(connected_components(G, directed=False)[0])
 
 
 def saturate_stretch(stretch, saturation=COMPRESSION_SATURATION):
@@ -166,7 +204,8 @@ def _check_fraction(x, name):
 
 
 def bound_amplitude(mesh, amp, omega=None, *, wavelength=None, positions=None,
-                    max_fold_height=MAX_FOLD_HEIGHT, curvature_fraction=CURVATURE_FRACTION):
+                    max_fold_height=MAX_FOLD_HEIGHT, curvature_fraction=CURVATURE_FRACTION,
+                    exact_below=False):
     """Bound an amplitude by the wavelength and the curvature of the base, smoothly.
 
     Parameters
@@ -180,6 +219,8 @@ def bound_amplitude(mesh, amp, omega=None, *, wavelength=None, positions=None,
         bounds the fold; None: the mesh's own positions
     max_fold_height : float >= 0   c of a ≤ c·λ (0 or None: no wavelength bound)
     curvature_fraction : float >= 0   ρ of a ≤ ρ/κ (0 or None: no curvature bound)
+    exact_below : bool   :func:`knee_min` (amplitudes below cap/2 kept exactly: hand-made
+        keyframes) instead of :func:`soft_min`
 
     Returns
     -------
@@ -206,6 +247,6 @@ def bound_amplitude(mesh, amp, omega=None, *, wavelength=None, positions=None,
         kv = vertex_curvature(V, mesh.F, mesh.E)
         with np.errstate(divide="ignore"):
             cap = np.minimum(cap, np.where(kv > 0, rho / kv, np.inf))
-    out = soft_min(a, cap)
+    out = knee_min(a, cap) if exact_below else soft_min(a, cap)
     limited = out < (1.0 - _REDUCED) * a
     return BoundedAmplitude(out, cap, limited)

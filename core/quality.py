@@ -14,7 +14,10 @@ field (:func:`amplitude_wavelength_ratio`) and what the limiters did
   between consecutive frames, relative to the largest displacement of the whole bake, and
   the frame it arrives at (a pop or a flicker reads as ≳ 0.5);
 * ``limited_regions`` / ``limited_vertices``: patches and vertices whose height a limit
-  (fold-over or collider) reduced, at the worst frame.
+  (fold-over or collider) reduced, at the worst frame;
+* ``bound_keyframes`` / ``bound_regions`` / ``bound_vertices`` / ``bound_frame``: keyframes
+  whose amplitude the fold-height bound (:mod:`core.amplitude_bound`) lowered, and the
+  patches and vertices of the most bounded one, with its frame.
 """
 from __future__ import annotations
 
@@ -60,6 +63,10 @@ class QualityReport:
     limited_regions: int = 0
     limited_vertices: int = 0
     collider_limited: int = 0
+    bound_keyframes: int = 0
+    bound_regions: int = 0
+    bound_vertices: int = 0
+    bound_frame: int | None = None
 
     def line(self):
         """One line for a log or a terminal."""
@@ -70,6 +77,10 @@ class QualityReport:
                f"{self.limited_regions} ({self.limited_vertices} vertices)")
         if self.collider_limited:
             out += f", {self.collider_limited} vertices held outside the collider"
+        if self.bound_keyframes:
+            out += (f", fold-height bound in {self.bound_keyframes} keyframe(s) (up to "
+                    f"{self.bound_regions} regions, {self.bound_vertices} vertices, at "
+                    f"frame {self.bound_frame})")
         return out
 
     def as_dict(self):
@@ -82,7 +93,10 @@ class QualityMeter:
     Keeps one frame's displacement (float32) for the jump: O(n) memory, one vectorised pass
     per frame."""
 
-    def __init__(self):
+    def __init__(self, bounded=()):
+        """bounded : [(frame, regions, vertices)] of the keyframes the fold-height bound
+        lowered (what the bake's layers read)."""
+        self._bounded = [tuple(int(x) for x in b) for b in bounded if b[2] > 0]
         self._prev = None
         self._frames = 0
         self._ratio = 0.0
@@ -121,7 +135,9 @@ class QualityMeter:
     def report(self):
         """The :class:`QualityReport` of the frames added so far."""
         rel = self._jump / self._dmax if self._dmax > 0 else 0.0
-        return QualityReport(frames=self._frames, amplitude_wavelength=self._ratio,
+        worst = max(self._bounded, key=lambda b: (b[2], -b[0]), default=(None, 0, 0))
+        return QualityReport(bound_keyframes=len(self._bounded), bound_frame=worst[0],
+                             bound_regions=worst[1], bound_vertices=worst[2],frames=self._frames, amplitude_wavelength=self._ratio,
                              flipped=self._flipped, fixed=self._fixed, jump=rel,
                              jump_frame=self._jump_frame if rel > 0 else None,
                              max_displacement=self._dmax, limited_regions=self._regions,

@@ -28,8 +28,10 @@ class CWF_OT_keyframe_add(CWFObjectOperator, bpy.types.Operator):
     def run(self, context, ob):
         frame = context.scene.frame_current if self.frame < 0 else self.frame
         i = api.add_keyframe(ob, frame, kind=self.kind, scene=context.scene)
-        note = ob.cwf.layer.keyframes[i].design_note
-        return f"{self.kind.title()} keyframe at frame {frame}" + (f": {note}" if note else "")
+        item = ob.cwf.layer.keyframes[i]
+        notes = [n for n in (item.design_note, api.bound_text(item)) if n]
+        return f"{self.kind.title()} keyframe at frame {frame}" + \
+            (f": {'; '.join(notes)}" if notes else "")
 
 
 class CWF_OT_keyframe_remove(CWFObjectOperator, bpy.types.Operator):

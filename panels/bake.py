@@ -90,6 +90,10 @@ def draw_report(layout, report):
     if q.limited_vertices:
         box.label(text=f"Lowered to avoid fold-over: {q.limited_regions} region(s), "
                        f"{q.limited_vertices} vertices", icon='MOD_SMOOTH')
+    if q.bound_keyframes:
+        box.label(text=f"Max Fold Height lowered {q.bound_keyframes} keyframe(s): up to "
+                       f"{q.bound_regions} region(s), {q.bound_vertices} vertices "
+                       f"(frame {q.bound_frame})", icon='MOD_SMOOTH')
 
 
 CLASSES = (CWF_PT_bake,)

@@ -75,8 +75,13 @@ class CWF_PT_keyframes(WrinklesPanel, bpy.types.Panel):
         col.operator("cwf.keyframe_remove", text="", icon='REMOVE')
         col.operator("cwf.keyframe_duplicate", text="", icon='DUPLICATE')
         col.operator("cwf.keyframe_sync", text="", icon='SORTTIME')
+        self.layout.prop(s, "max_fold_height")
         if 0 <= s.active_keyframe < len(s.keyframes):
             item = s.keyframes[s.active_keyframe]
+            if item.bound_vertices:
+                self.layout.label(text=f"Max Fold Height lowered {item.bound_regions} "
+                                       f"region(s), {item.bound_vertices} vertices",
+                                  icon='MOD_SMOOTH')
             if item.kind == 'EDIT' and item.has_edit_values:
                 box = self.layout.column(align=True)
                 box.label(text=f"Edit at frame {item.frame}:")

@@ -32,8 +32,10 @@ import numpy as np
 
 from ... import core
 from ...core import deformation as core_deformation
+from ...core.amplitude_bound import limited_patches
 from ..mesh import bridge
 from ..data import storage
+from .keyframes import set_bound
 from .markers import scene_or_context, sync_markers
 
 MAX_FOLD_HEIGHT = core_deformation.MAX_FOLD_HEIGHT
@@ -304,6 +306,8 @@ def apply(obj, inputs, results, scene=None):
         for k in kfs:                       # the stored ranges, as on reading back
             core_deformation.check_storable(k.cwf, int(k.frame))
     bounded = {f: n for kfs in results for f, n in core_deformation.bound_report(kfs)}
+    patches = {int(k.frame): limited_patches(mesh.E, k.bound.limited) for kfs in results
+               for k in kfs if int(k.frame) in bounded}
     active_uid = s.keyframes[s.active_keyframe].uid \
         if 0 <= s.active_keyframe < len(s.keyframes) else None
     done = Applied()
@@ -323,6 +327,7 @@ def apply(obj, inputs, results, scene=None):
         for f, c in new.items():
             i = storage.add_keyframe(obj, f, c, kind=KIND, mesh=mesh)
             s.keyframes[i][SETTINGS_KEY] = st.as_dict()
+            set_bound(s.keyframes[i], patches.get(f, 0), bounded.get(f, 0))
             done.written.append(f)
             if f in bounded:
                 done.bounded.append((f, bounded[f]))

@@ -22,6 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from ... import core
+from ...core.amplitude_bound import bound_amplitude, limited_patches
 from . import regions, sources, strokes
 from ..mesh import bridge
 from ..data import storage
@@ -59,24 +60,59 @@ def add_keyframe(obj, frame, cwf=None, kind=None, scene=None, mesh=None, replace
             if drawn:
                 cwf, note = strokes.design(obj, mesh, [st for _, st in drawn], layer,
                                            with_note=True)
+                cwf, bound = bound_made(mesh, cwf, layer)
             else:
-                cwf = design_keyframe(obj, mesh, layer)
+                cwf, bound = design_keyframe(obj, mesh, layer, with_bound=True)
         elif kind == 'EDIT':
             values = regions.region_values_at(obj, frame, layer=layer)
-            cwf = edit_keyframe(obj, mesh, base_before(obj, frame, mesh, layer), frame,
-                                values=values, layer=layer)
+            cwf, bound = edit_keyframe(obj, mesh, base_before(obj, frame, mesh, layer), frame,
+                                       values=values, layer=layer, with_bound=True)
         else:
             raise core.CWFError(f"kind: expected 'DESIGNED' or 'EDIT' without arrays, "
                                  f"got {kind!r}")
+    else:
+        bound = (0, 0)
     kind = 'IMPORTED' if kind is None else kind
     i = storage.add_keyframe(obj, frame, cwf, kind=kind, mesh=mesh, replace=replace,
                              layer=layer)
+    set_bound(layer.keyframes[i], *bound)
     _store_edit_values(layer, layer.keyframes[i],
                        values if kind == 'EDIT' and values is not None else None)
     strokes.remember(layer.keyframes[i], drawn, mesh)
     layer.keyframes[i].design_note = note
     sync_markers(obj, scene)
     return i
+
+
+# ---------------------------------------------------------------- the fold-height bound
+def bound_made(mesh, cwf, layer):
+    """``(CWF, (regions, vertices))``: a designed or edited keyframe's amplitude bounded by
+    ``layer.max_fold_height`` × the local wavelength 2π/|ω| and by the rest mesh's
+    curvature (:func:`core.amplitude_bound.bound_amplitude` with ``exact_below``: an
+    amplitude below half the bound is kept bit for bit), with the patches and vertices where
+    it took more than 1 % off. Imported keyframes are never bounded (the user's arrays)."""
+    c = float(getattr(layer, "max_fold_height", 0.0))
+    if c <= 0 or not np.any(cwf.amp):
+        return cwf, (0, 0)
+    b = bound_amplitude(mesh, cwf.amp, cwf.omega, max_fold_height=c, exact_below=True)
+    if np.array_equal(b.amp, cwf.amp):
+        return cwf, (0, 0)
+    out = core.cwf.CWF(np.asarray(cwf.omega), b.amp, np.asarray(cwf.z))
+    return out, (limited_patches(mesh.E, b.limited), b.n_limited)
+
+
+def set_bound(item, regions, vertices):
+    """Remember on keyframe ``item`` where its fold-height bound took effect."""
+    item.bound_regions, item.bound_vertices = int(regions), int(vertices)
+
+
+def bound_text(item):
+    """Words for the artist when keyframe ``item``'s amplitude was bounded, else ''."""
+    if not item.bound_vertices:
+        return ""
+    r = item.bound_regions
+    return (f"Max Fold Height lowered the wrinkles in {r} region{'s' if r != 1 else ''} "
+            f"({item.bound_vertices} vertices)")
 
 
 # ---------------------------------------------------------------- recorded edit values
@@ -103,9 +139,10 @@ def record_edit_values(obj, index, frame=None, layer=None):
                              f"values (this one is {item.kind.title()})")
     mesh = bridge.mesh_to_trimesh(obj)
     values = regions.region_values_at(obj, item.frame, layer=s)
-    cwf = edit_keyframe(obj, mesh, base_before(obj, item.frame, mesh, s), item.frame,
-                        values=values, layer=s)
+    cwf, bound = edit_keyframe(obj, mesh, base_before(obj, item.frame, mesh, s), item.frame,
+                               values=values, layer=s, with_bound=True)
     storage.set_keyframe_arrays(obj, item, cwf, mesh=mesh)
+    set_bound(item, *bound)
     _store_edit_values(s, item, values)
 
 
@@ -206,25 +243,37 @@ def _check_index(s, index):
 
 
 # ---------------------------------------------------------------- designed and edited
-def design_keyframe(obj, mesh, layer=None, drawn=()):
+def design_keyframe(obj, mesh, layer=None, drawn=(), with_bound=False):
     """``core.cwf.CWF`` designed from the sources of ``layer`` (paper §6.1) and the strokes
-    ``drawn`` ([core.strokes.Stroke], :mod:`cwf_addon.authoring.strokes`)."""
+    ``drawn`` ([core.strokes.Stroke], :mod:`cwf_addon.authoring.strokes`), its amplitude
+    bounded by the layer's Max Fold Height (:func:`bound_made`); ``with_bound``: returns
+    ``(cwf, (regions, vertices))`` where the bound took effect."""
+    layer = storage.layer_of(obj, layer)
     if drawn:
-        return strokes.design(obj, mesh, list(drawn), layer)
-    srcs = sources.core_sources(obj, mesh, layer)
-    if not srcs:
-        raise core.CWFError(f"object '{obj.name}': a designed keyframe needs at least one "
-                            "source or stroke (place a source or draw a stroke first)")
-    return sources.design_from_sources(core.design, mesh, srcs)
+        cwf = strokes.design(obj, mesh, list(drawn), layer)
+    else:
+        srcs = sources.core_sources(obj, mesh, layer)
+        if not srcs:
+            raise core.CWFError(f"object '{obj.name}': a designed keyframe needs at least one "
+                                "source or stroke (place a source or draw a stroke first)")
+        cwf = sources.design_from_sources(core.design, mesh, srcs)
+    out = bound_made(mesh, cwf, layer)
+    return out if with_bound else out[0]
 
 
-def edit_keyframe(obj, mesh, base, frame, curves=None, solver=None, values=None, layer=None):
+def edit_keyframe(obj, mesh, base, frame, curves=None, solver=None, values=None, layer=None,
+                  with_bound=False):
     """``core.cwf.CWF``: the §6.2 edit of ``base`` (a CWF) by the regions of ``layer`` at
-    ``frame`` (``values``: [{param: float}] per region, default their values at ``frame``)."""
+    ``frame`` (``values``: [{param: float}] per region, default their values at ``frame``),
+    its amplitude bounded by the layer's Max Fold Height (:func:`bound_made`; ``with_bound``
+    as in :func:`design_keyframe`)."""
+    layer = storage.layer_of(obj, layer)
     k = core.edit.edit_keyframe(mesh, base.omega, base.amp, base.z,
                                  regions.region_edits(obj, mesh, frame, curves, values, layer),
                                  solver=solver)
-    return core.cwf.CWF(np.asarray(k.omega), np.asarray(k.amp), np.asarray(k.z))
+    out = bound_made(mesh, core.cwf.CWF(np.asarray(k.omega), np.asarray(k.amp),
+                                        np.asarray(k.z)), layer)
+    return out if with_bound else out[0]
 
 
 def base_before(obj, frame, mesh, layer=None):
@@ -250,14 +299,17 @@ def follow_sources(obj, mesh=None, layer=None):
         return None
     mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
     drawn = strokes.keyframe_strokes(obj, item, mesh)        # the strokes it was drawn with
-    storage.set_keyframe_arrays(obj, item, design_keyframe(obj, mesh, s, drawn), mesh=mesh)
+    cwf, bound = design_keyframe(obj, mesh, s, drawn, with_bound=True)
+    storage.set_keyframe_arrays(obj, item, cwf, mesh=mesh)
+    set_bound(item, *bound)
     return item.frame
 
 
 # ---------------------------------------------------------------- what the bake uses
-def collect_wrinkle_keyframes(obj, mesh=None, layer=None):
+def collect_wrinkle_keyframes(obj, mesh=None, layer=None, bounds=None):
     """All wrinkle keyframes of ``layer`` (default the active one) of ``obj`` for a bake:
-    list of (frame, core.cwf.CWF), by frame.
+    list of (frame, core.cwf.CWF), by frame. ``bounds``: a list that gets
+    ``(frame, regions, vertices)`` for each keyframe whose Max Fold Height took effect.
 
     Base keyframes give their stored arrays; EDIT keyframes give the edit of the preceding
     base keyframe with their recorded values (:func:`keyframe_edit_values`), and every
@@ -275,15 +327,23 @@ def collect_wrinkle_keyframes(obj, mesh=None, layer=None):
     edit_items = {k.frame: k for k in layer.keyframes if k.kind == 'EDIT'}
     solver = None
     out = []
+    items = {k.frame: k for k in layer.keyframes}
+    bounds = [] if bounds is None else bounds
     for p in plan:
         if p.base is None:
             out.append((p.frame, by_frame[p.frame]))
+            item = items.get(p.frame)
+            if item is not None and item.bound_vertices:
+                bounds.append((p.frame, item.bound_regions, item.bound_vertices))
             continue
         if solver is None:
             solver = core.stripes.StripeSolver(mesh)
         item = edit_items.get(p.frame)
         values = None if item is None else keyframe_edit_values(obj, item, curves, layer)
-        out.append((p.frame, edit_keyframe(obj, mesh, by_frame[p.base], p.frame, curves,
-                                           solver, values, layer)))
+        cwf, (r, v) = edit_keyframe(obj, mesh, by_frame[p.base], p.frame, curves, solver,
+                                    values, layer, with_bound=True)
+        out.append((p.frame, cwf))
+        if v:
+            bounds.append((p.frame, r, v))
     return out
 

@@ -118,7 +118,8 @@ def _guard(inp, Ff, nf):
     col = inp.collider
     return safety.FrameGuard(Ff, nf, foldover=inp.foldover,
                              collider=None if col is None else col.__getitem__,
-                             margin=inp.collider_margin)
+                             margin=inp.collider_margin,
+                             bounded=[b for lay in inp.layers for b in lay.bounded])
 
 
 def _compute_layers(inp: WrinkleSpec, progress, should_cancel):

@@ -113,14 +113,15 @@ class FrameGuard:
     collider : callable(i) -> (points (p, 3), normals (p, 3)) or None, per baked frame
         index i, in the wrinkle mesh's space; or None (no collider)
     margin : float   scene units the displaced points keep from the collider
+    bounded : [(frame, regions, vertices)] keyframes whose Max Fold Height took effect
     """
 
-    def __init__(self, F, n, foldover=True, collider=None, margin=0.0):
+    def __init__(self, F, n, foldover=True, collider=None, margin=0.0, bounded=()):
         self.foldover = bool(foldover)
         self.margin = float(margin)
         self.limiter = _foldover.FoldoverLimiter(F, n)
         self.collider = collider
-        self.meter = _quality.QualityMeter()
+        self.meter = _quality.QualityMeter(bounded)
         self._sdf = None
 
     def heights(self, i, frame, X, N, h, ratio=0.0):

@@ -38,6 +38,8 @@ class LayerSpec:
     profiles : tuple of k ``core.profiles.Profile`` (one per baked frame), or None (Sine)
     sequence : tuple of k CWFs replacing the interpolation, or None
     follow_below : heights × the amplitude of the layer below / its largest over the bake
+    bounded : tuple of (frame, regions, vertices) of the keyframes whose amplitude the Max
+        Fold Height bound lowered (the quality report)
     """
     name: str
     keyframes: tuple = ()
@@ -47,6 +49,7 @@ class LayerSpec:
     sequence: tuple | None = None
     key: str = ""
     follow_below: bool = False
+    bounded: tuple = ()
 
 
 @dataclass(frozen=True, eq=False)
@@ -110,9 +113,9 @@ def read_layer(obj, layer, mesh, frames, keyframes=True, sequence=None, interp_o
     required : a layer without keyframes is refused (False: read as having none)
     """
     frames = np.atleast_1d(np.asarray(frames, dtype=np.int64))
-    kfs, options = (), dict(interp_options or {})
+    kfs, options, bounded = (), dict(interp_options or {}), []
     if keyframes and sequence is None:
-        kfs = tuple(collect_wrinkle_keyframes(obj, mesh=mesh, layer=layer))
+        kfs = tuple(collect_wrinkle_keyframes(obj, mesh=mesh, layer=layer, bounds=bounded))
         if not kfs and required:
             where = (f"object '{obj.name}': layer '{layer.name}'" if named
                      else f"object '{obj.name}'")
@@ -127,7 +130,8 @@ def read_layer(obj, layer, mesh, frames, keyframes=True, sequence=None, interp_o
                      profiles=tuple(profile.profiles_at(obj, frames, layer)),
                      sequence=None if sequence is None else tuple(sequence),
                      key=layers.layer_name(obj, layer),
-                     follow_below=bool(getattr(layer, "follow_below", False)))
+                     follow_below=bool(getattr(layer, "follow_below", False)),
+                     bounded=tuple(bounded))
 
 
 def gather(obj, scene=None, frames=None, levels=None, pc2_path=None, use_pc2=None,

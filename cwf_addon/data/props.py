@@ -29,6 +29,7 @@ import bpy
 from bpy.props import (BoolProperty, CollectionProperty, EnumProperty, FloatProperty,
                        FloatVectorProperty, IntProperty, PointerProperty, StringProperty)
 
+from ...core.amplitude_bound import MAX_FOLD_HEIGHT
 from .stroke_props import CWFStroke
 
 # Blender 4.5+ warns on "//" paths unless the property says it supports them.
@@ -167,6 +168,12 @@ class CWFKeyframe(bpy.types.PropertyGroup):
                          description="Edge count of the mesh the keyframe was made on")
     uid: IntProperty(name="UID", options={'HIDDEN'},
                      description="Stable id of the keyframe (for markers and undo)")
+    bound_regions: IntProperty(name="Bounded Regions", options={'HIDDEN'},
+                               description="Regions where the fold-height bound lowered the "
+                                           "wrinkles of this keyframe")
+    bound_vertices: IntProperty(name="Bounded Vertices", options={'HIDDEN'},
+                                description="Vertices where the fold-height bound lowered "
+                                            "the wrinkles of this keyframe")
 
 
 def _layer_name_update(item, context):
@@ -193,6 +200,12 @@ class CWFLayer(bpy.types.PropertyGroup):
                               unit='LENGTH', description="Default wrinkle wavelength, scene units")
     amplitude: FloatProperty(name="Amplitude", default=0.005, subtype='DISTANCE',
                              unit='LENGTH', description="Default wrinkle amplitude, scene units")
+    max_fold_height: FloatProperty(
+        name="Max Fold Height", default=MAX_FOLD_HEIGHT, min=0.0, soft_max=1.0, options=set(),
+        description="Tallest fold of this layer's designed and edited keyframes, as a "
+                    "fraction of their wavelength (also kept below half the radius the "
+                    "surface curves with); approached smoothly, heights under half of it "
+                    "are kept exactly. 0: no limit")
     displacement_scale: FloatProperty(name="Displacement Scale", default=1.0, min=0.0,
                                       soft_max=10.0,
                                       description="Multiply the height of every wrinkle "

@@ -3,7 +3,8 @@ import numpy as np
 import pytest
 
 from core.amplitude_bound import (COLLAPSE_RAMP, MAX_FOLD_HEIGHT, bound_amplitude, collapsed_faces,
-                                  saturate_stretch, soft_min, vertex_curvature)
+                                  knee_min, limited_patches, saturate_stretch, soft_min,
+                                  vertex_curvature)
 from core.deformation import DeformationKeyframer
 from core.errors import CWFError
 from core.fields import plane_wave_omega
@@ -28,6 +29,50 @@ def test_soft_min_is_monotone_smooth_and_below_the_cap():
     assert soft_min(0.5, 1.0) > 0.5 * 0.984                      # within 1.6 % up to cap/2
     np.testing.assert_array_equal(soft_min(a, np.inf), a)
     assert soft_min(1e300, 2.0) == 2.0
+
+
+def test_knee_min_is_exact_below_the_knee_c1_monotone_and_below_the_cap():
+    a = np.linspace(0.0, 10.0, 20001)
+    f = knee_min(a, 1.0)
+    np.testing.assert_array_equal(f[a <= 0.5], a[a <= 0.5])      # bit for bit below cap/2
+    assert np.all(f <= 1.0) and np.all(np.diff(f) >= 0)         # (tanh rounds to 1 far out)
+    near = a < 5.0
+    assert np.all(f[near] < 1.0) and np.all(np.diff(f[near]) > 0)
+    df = np.diff(f) / np.diff(a)
+    assert np.abs(np.diff(df)).max() < 2e-3                      # C¹: no kink at the knee
+    assert f[-1] > 0.999                                         # tends to the cap
+    np.testing.assert_array_equal(knee_min(a, np.inf), a)
+    np.testing.assert_array_equal(knee_min(a, 0.0), 0.0 * a)
+    cap = np.array([1.0, 2.0, np.inf])
+    np.testing.assert_allclose(knee_min(np.array([3.0, 0.7, 5.0]), cap),
+                               [0.5 + 0.5 * np.tanh(5.0), 0.7, 5.0], rtol=1e-15)
+
+
+def test_limited_patches_counts_connected_regions():
+    mesh = TriMesh(*flat_grid(9))
+    x = mesh.V[:, 0]
+    lim = (x < x.min() + 1e-9) | (x > x.max() - 1e-9)            # two opposite borders
+    assert limited_patches(mesh.E, lim) == 2
+    assert limited_patches(mesh.E, np.zeros(mesh.n_vertices, bool)) == 0
+    one = np.zeros(mesh.n_vertices, bool)
+    one[[0, 40]] = True                                          # two isolated vertices
+    assert limited_patches(mesh.E, one) == 2
+    assert limited_patches(mesh.E, np.ones(mesh.n_vertices, bool)) == 1
+
+
+def test_hand_made_bound_keeps_a_sensible_amplitude_bit_for_bit():
+    mesh = TriMesh(*flat_grid(24))
+    k = 2 * np.pi / LAM
+    omega = plane_wave_omega(mesh, [k, 0.0, 0.0])
+    ok = np.full(mesh.n_vertices, 0.3 * MAX_FOLD_HEIGHT * LAM)  # below cap/2
+    b = bound_amplitude(mesh, ok, omega, exact_below=True)
+    np.testing.assert_array_equal(b.amp, ok)
+    assert b.n_limited == 0
+    tall = np.full(mesh.n_vertices, 2.0 * LAM)                  # ten times the cap
+    b = bound_amplitude(mesh, tall, omega, exact_below=True)
+    assert b.amp.max() < MAX_FOLD_HEIGHT * LAM * (1 + 1e-9)
+    assert b.amp.min() > 0.99 * MAX_FOLD_HEIGHT * LAM
+    assert b.n_limited == mesh.n_vertices and limited_patches(mesh.E, b.limited) == 1
 
 
 def test_saturated_stretch_is_monotone_and_c1_at_rest():
