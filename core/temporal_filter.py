@@ -1,4 +1,4 @@
-"""Rate limit in time of the amplitude of keyframes generated from a deformation.
+"""Rate limit in time of the amplitude of wrinkles generated from a deformation.
 
 The keyframes of a fast-changing strain (contact) are dense and each one's stripe pattern is
 an independent solve, aligned per patch to its predecessor: between two keyframes a frame
@@ -8,6 +8,10 @@ lowers the amplitudes, vertex by vertex, until the full field a·z̃ changes by 
 r·A per frame between consecutive keyframes (A the largest amplitude of the sequence,
 r the rate): a new patch fades in over ≥ 1/r frames, a moved singularity gets a dip in
 both keyframes. Nothing grows, and a limit that is already met changes nothing.
+
+The bake applies the same limit to the interpolated frames of a layer with generated
+keyframes, the keyframes held fixed (``fixed``): where the space-time solve slides crests
+faster than r·A per frame between two keyframes, the amplitude dips there instead.
 """
 from __future__ import annotations
 
@@ -21,14 +25,17 @@ AMPLITUDE_RATE = 0.3
 """Default r: the largest change of a vertex's a·z̃ per frame, × the largest amplitude."""
 
 
-def rate_limit_amplitude(frames, amps, rate=AMPLITUDE_RATE, scale=None, z=None, sweeps=20):
+def rate_limit_amplitude(frames, amps, rate=AMPLITUDE_RATE, scale=None, z=None, sweeps=20,
+                         fixed=None):
     """(K, n) float64 amplitudes a' ≤ ``amps`` whose full field a'·z̃ changes by at most
     r·A per frame: |a'_k z̃_k − a'_j z̃_j| ≤ r·A·|f_k − f_j| for consecutive keyframes.
 
     frames : (K,) increasing frame numbers; amps : (K, n) float >= 0 (per keyframe, per
     vertex); rate : float >= 0 r per frame (0: unchanged); scale : A (None: the largest of
     ``amps``); z : (K, n) unit complex z̃ or None (then the bound is on |a'_k − a'_j| alone
-    and a' is the largest r·A-Lipschitz function below ``amps``).
+    and a' is the largest r·A-Lipschitz function below ``amps``); fixed : (K,) bool or None,
+    rows that are never lowered (the keyframes of an interpolated sequence: each stretch
+    between two fixed rows is then limited on its own, whatever else is baked).
 
     The displacement is Re of the full field a·z̃ (or a profile of it), so the bound limits
     both a patch that appears between two close keyframes (it fades in over ≥ 1/r frames)
@@ -57,15 +64,18 @@ def rate_limit_amplitude(frames, amps, rate=AMPLITUDE_RATE, scale=None, z=None, 
         zz = zz / np.where(np.abs(zz) > 0, np.abs(zz), 1.0)
         cos = np.real(zz[1:] * np.conj(zz[:-1]))
     sin2 = np.maximum(1.0 - cos * cos, 0.0)
+    free = np.ones(fr.size, bool) if fixed is None else ~np.asarray(fixed, dtype=bool)
+    if free.shape != fr.shape:
+        raise CWFError(f"fixed: expected shape {fr.shape}, got {free.shape}")
 
     def reach(b, k):              # largest a with |a z − b w| ≤ R_k (closest if none)
         return np.maximum(b * cos[k] + np.sqrt(np.maximum(R[k] ** 2 - b * b * sin2[k], 0.0)),
                           0.0)
     for _ in range(sweeps):
         before = a.copy()
-        for k in range(1, fr.size):                    # forward: the later one
+        for k in np.flatnonzero(free[1:]) + 1:         # forward: the later one
             a[k] = np.minimum(a[k], reach(a[k - 1], k - 1))
-        for k in range(fr.size - 2, -1, -1):           # backward: the earlier one
+        for k in np.flatnonzero(free[:-1])[::-1]:       # backward: the earlier one
             a[k] = np.minimum(a[k], reach(a[k + 1], k))
         if np.array_equal(a, before):
             break

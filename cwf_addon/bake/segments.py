@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ... import core
+from ...core.temporal_filter import AMPLITUDE_RATE, rate_limit_amplitude
 from ..data import layers
 from . import cache_rules
 from .cache_files import cache_folder
@@ -106,7 +107,8 @@ def segment_plan(mesh, keyframes, *, regions=None, every=1, **options):
 
 
 def interpolate_range(mesh, keyframes, frames, progress, should_cancel, *, regions=None,
-                      every=1, cache=None, prune=True, name=None, stats_out=None, **options):
+                      every=1, cache=None, prune=True, name=None, stats_out=None, rate=None,
+                      **options):
     """Per-frame CWFs of ``frames`` from ``keyframes`` [(frame, CWF)], solving only the
     segments the frames overlap (cached).
 
@@ -122,6 +124,9 @@ def interpolate_range(mesh, keyframes, frames, progress, should_cancel, *, regio
     name : object name or None   the result is remembered for the scrub and the stats
     stats_out : dict or None   filled with ``segments`` (one stats dict per solved or cached
         segment) and ``solved`` (count): this call's statistics
+    rate : float or None   limit the interpolated frames' a·z̃ to change by at most
+        ``rate`` × the keyframes' largest amplitude per frame, the keyframes held
+        (:func:`core.temporal_filter.rate_limit_amplitude`; layers of generated keyframes)
     options : keyword arguments of core.interpolation.interpolate_keyframes
 
     Returns
@@ -144,6 +149,8 @@ def interpolate_range(mesh, keyframes, frames, progress, should_cancel, *, regio
             seq = interp.interpolate_keyframes(
                 mesh, kfs[i0:i1 + 1], region=labels[i0:i1], guide_frames=guides[i0:i1],
                 cache=cache, progress=progress, should_cancel=should_cancel, **options)
+            if rate:
+                _limit_rate(seq, keyframes, rate)
             CWF = core.cwf.CWF
             for i, f in enumerate(seq.frames):
                 if int(f) not in by_frame:      # keyframes: their own arrays, exactly
@@ -164,6 +171,15 @@ def interpolate_range(mesh, keyframes, frames, progress, should_cancel, *, regio
     if stats_out is not None:
         stats_out.update(stats)
     return [by_frame[min(max(int(f), first), last)] for f in frames]
+
+
+def _limit_rate(seq, keyframes, rate):
+    """Lower ``seq.amp`` in place of the keyframes so that a·z̃ changes by at most
+    ``rate`` × A per frame (A: the largest amplitude of all ``keyframes``, so a partial bake
+    limits each segment as a full one does)."""
+    A = max(float(np.max(c.amp, initial=0.0)) for _, c in keyframes)
+    fixed = np.isin(np.asarray(seq.frames), [int(f) for f, _ in keyframes])
+    seq.amp = rate_limit_amplitude(seq.frames, seq.amp, rate, scale=A, z=seq.z, fixed=fixed)
 
 
 def _prune(mesh, kfs, labels, guides, cache, options):
@@ -290,13 +306,16 @@ def bake_options(obj, mesh, options, layer=None):
     out.setdefault("solver_options", dict(SOLVER_OPTIONS))
     out.setdefault("cache", cache_folder(obj))
     out.setdefault("name", layers.layer_name(obj, s))
+    if any(k.kind == 'DEFORMATION' for k in s.keyframes):   # generated: no pops between
+        out.setdefault("rate", AMPLITUDE_RATE)
     if "workers" not in out:
         from ..preferences import segment_workers
         out["workers"] = segment_workers()
     return out
 
 
-_RUN_OPTIONS = ("cache", "parallel", "workers", "progress", "should_cancel", "prune", "name")
+_RUN_OPTIONS = ("cache", "parallel", "workers", "progress", "should_cancel", "prune", "name",
+                "rate")
 
 
 def segment_tasks_of(inp):

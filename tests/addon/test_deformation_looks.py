@@ -128,3 +128,49 @@ def test_collapsed_faces_have_no_wrinkle_and_the_panel_shows_the_bound(ext):
     bpy.context.view_layer.objects.active = ob
     bpy.types.CWF_PT_deformation.draw(type("P", (), {"layout": Layout(log)})(), bpy.context)
     assert ("label", "Max Fold Height: 0.2 × wavelength") in log
+
+
+def test_interpolated_frames_of_generated_keyframes_are_rate_limited(ext):
+    """Between two generated keyframes the space-time solve may slide crests fast; the bake
+    lowers a there (never ω, z̃ or a keyframe), segment by segment, so a partial range gives
+    the frames of the full one (core.temporal_filter, cwf_addon.bake.segments)."""
+    ob, _ = scenes.arm(bpy, n_around=24, n_up=17, frames=(1, 30), subsurf=0, levels=1,
+                       wavelength=0.25)
+    api, seg = ext.cwf_addon.api, ext.cwf_addon.bake.segments
+    api.keyframes_from_deformation(ob)
+    spec = ext.cwf_addon.bake.spec.gather(ob)
+    opts = dict(spec.layers[0].interp_options)
+    assert opts["rate"] == ext.core.temporal_filter.AMPLITUDE_RATE
+    mesh = ext.core.TriMesh(spec.V, spec.F)
+    kfs = list(spec.layers[0].keyframes)
+    frames = np.arange(1, 31)
+
+    def run(frames, **over):
+        return seg.interpolate_range(mesh, kfs, frames, None, lambda: False,
+                                     **{**opts, "name": None, **over})
+    limited, free = run(frames), run(frames, rate=None)
+    keys = {f for f, _ in kfs}
+    for f, a, b in zip(frames, limited, free, strict=True):
+        np.testing.assert_array_equal(a.omega, b.omega)
+        np.testing.assert_array_equal(a.z, b.z)
+        assert np.all(a.amp <= b.amp)
+        if f in keys:
+            np.testing.assert_array_equal(a.amp, b.amp)
+
+    def steps(seq):                  # |Δ(a·z̃)| per frame step, × the largest amplitude
+        A = max(float(c.amp.max()) for _, c in kfs)
+        return np.array([np.abs(x.amp * x.z - y.amp * y.z).max() / A
+                         for x, y in zip(seq[1:], seq[:-1])])
+    r = ext.core.temporal_filter.AMPLITUDE_RATE
+    got, before = steps(limited), steps(free)
+    assert before.max() > r and got.max() < before.max()        # a slide, now slower
+    both_free = np.array([f not in keys and f - 1 not in keys for f in frames[1:]])
+    assert both_free.any() and np.all(got[both_free] <= r * (1 + 1e-6))
+    part = run(np.arange(12, 21))                                # a partial bake: same frames
+    for a, b in zip(part, limited[11:20], strict=True):
+        np.testing.assert_array_equal(a.amp, b.amp)
+    # hand-made layers are not limited
+    ob.cwf.layer.keyframes[0].kind = 'IMPORTED'
+    for k in ob.cwf.layer.keyframes:
+        k.kind = 'IMPORTED'
+    assert "rate" not in ext.cwf_addon.bake.spec.gather(ob).layers[0].interp_options

@@ -47,6 +47,34 @@ def test_rate_limit_bounds_the_change_of_the_full_field():
     np.testing.assert_array_equal(same, [[1.0], [0.9]])
 
 
+def test_fixed_rows_are_kept_and_each_stretch_between_them_is_limited_on_its_own():
+    rng = np.random.default_rng(3)
+    K, n, r = 21, 120, 0.3
+    fr = np.arange(1, K + 1)
+    fixed = np.zeros(K, bool)
+    fixed[[0, 10, 20]] = True                        # keyframes at frames 1, 11, 21
+    # crests drift slowly and jump by up to 2 rad in the middle of each segment (frames
+    # 6→7 and 16→17): a space-time solve's mid-segment slide
+    steps = rng.uniform(-0.02, 0.02, size=(K, n))
+    steps[[6, 16]] = rng.uniform(-2.0, 2.0, size=(2, n))
+    z = np.exp(1j * np.cumsum(steps, axis=0))
+    a = rng.uniform(0.6, 1.0, size=(K, n))
+    a[fixed] = 0.8
+    out = rate_limit_amplitude(fr, a, r, scale=1.0, z=z, fixed=fixed, sweeps=60)
+    np.testing.assert_array_equal(out[fixed], a[fixed])
+    assert np.all(out <= a + 1e-15) and np.all(out >= 0)
+    step = np.abs(np.diff(out * z, axis=0))
+    assert np.all(step <= r * (1 + 1e-9))            # every frame step, keyframes included
+    assert np.abs(np.diff(a * z, axis=0)).max() > 2 * r          # (it was not met before)
+    # a stretch depends only on its own rows: a different second stretch leaves the first
+    b = a.copy()
+    b[11:20] *= 0.3
+    other = rate_limit_amplitude(fr, b, r, scale=1.0, z=z, fixed=fixed, sweeps=60)
+    np.testing.assert_array_equal(other[:11], out[:11])
+    with pytest.raises(CWFError, match="fixed"):
+        rate_limit_amplitude(fr, a, r, z=z, fixed=fixed[:-1])
+
+
 def test_generated_keyframes_fade_in_a_sudden_patch():
     from core.deformation import keyframes_from_deformation
     from .fixtures import flat_grid
