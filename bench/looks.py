@@ -11,7 +11,7 @@ a multi-island n-gon text mesh. Per scene, after ``keyframes_from_deformation(ob
   displacement (max over frames).
 
     .venv/bin/python bench/looks.py [--scenes arm,sheet,islands] [--small] [--no-cloth]
-        [--tree DIR] [--baseline DIR] [--render DIR] [--json FILE]
+        [--tree DIR] [--baseline DIR] [--render DIR] [--json FILE] [--levels N]
 
 ``--tree DIR`` runs the add-on of another source tree (e.g. ``git worktree add /tmp/main-prev
 <commit>``); ``--baseline DIR`` runs that tree in a subprocess first and prints both side
@@ -105,7 +105,7 @@ def measure(ext, ob, res, wavelength, scene):
             "frames": int(frames.size), "fine_vertices": int(Xr.shape[0])}
 
 
-def run_scene(bpy, ext, name, small, cloth):
+def run_scene(bpy, ext, name, small, cloth, levels=None):
     import bench.scenes_animated as sa
     bpy.ops.wm.read_homefile(use_empty=True)
     t0 = time.perf_counter()
@@ -115,6 +115,8 @@ def run_scene(bpy, ext, name, small, cloth):
         ob, info = sa.sheet(bpy, cloth=cloth, **(dict(n=17, frames=(1, 30)) if small else {}))
     else:
         ob, info = sa.islands(bpy, **(dict(text="WR", primitives=2) if small else {}))
+    if levels is not None:
+        ob.cwf.levels = int(levels)
     api = ext.cwf_addon.api
     out = {"scene": name, **{k: v for k, v in info.items() if k != "frames"}}
     try:
@@ -148,6 +150,7 @@ def main(argv=None):
     ap.add_argument("--baseline", help="another tree, run first in a subprocess")
     ap.add_argument("--render", help="folder for PNG renders of a few frames")
     ap.add_argument("--json", help="write the figures here")
+    ap.add_argument("--levels", type=int, help="Loop levels of the bake (default: the scene's)")
     a = ap.parse_args(argv)
     base = None
     if a.baseline:
@@ -155,13 +158,14 @@ def main(argv=None):
             cmd = [sys.executable, __file__, "--scenes", a.scenes, "--tree", a.baseline,
                    "--json", str(Path(tmp) / "base.json")]
             cmd += ["--small"] * a.small + ["--no-cloth"] * a.no_cloth
+            cmd += [] if a.levels is None else ["--levels", str(a.levels)]
             subprocess.run(cmd, check=True)
             base = json.loads((Path(tmp) / "base.json").read_text())
     with tempfile.TemporaryDirectory() as work:
         bpy, ext = _enable(a.tree, work)
         rows = []
         for name in a.scenes.split(","):
-            r, ob = run_scene(bpy, ext, name, a.small, not a.no_cloth)
+            r, ob = run_scene(bpy, ext, name, a.small, not a.no_cloth, a.levels)
             rows.append(r)
             print(_line(r), flush=True)
             if a.render and ob is not None:

@@ -136,10 +136,11 @@ class QualityMeter:
         """The :class:`QualityReport` of the frames added so far."""
         rel = self._jump / self._dmax if self._dmax > 0 else 0.0
         worst = max(self._bounded, key=lambda b: (b[2], -b[0]), default=(None, 0, 0))
-        return QualityReport(bound_keyframes=len(self._bounded), bound_frame=worst[0],
-                             bound_regions=worst[1], bound_vertices=worst[2],frames=self._frames, amplitude_wavelength=self._ratio,
+        return QualityReport(frames=self._frames, amplitude_wavelength=self._ratio,
                              flipped=self._flipped, fixed=self._fixed, jump=rel,
                              jump_frame=self._jump_frame if rel > 0 else None,
                              max_displacement=self._dmax, limited_regions=self._regions,
                              limited_vertices=self._limited,
-                             collider_limited=self._collider)
+                             collider_limited=self._collider,
+                             bound_keyframes=len(self._bounded), bound_frame=worst[0],
+                             bound_regions=worst[1], bound_vertices=worst[2])

@@ -8,10 +8,11 @@ settings, baked through the add-on's API, rendered with Cycles on the CPU.
 
 Each scene: ``api.keyframes_from_deformation(ob)`` then ``api.bake_object(ob)`` with every
 setting at its default; the baked result object alone is rendered, with one camera fixed
-for the whole animation. The bake's quality report is printed per scene.
+for the whole animation (the drape's frames the cloth on the ball; the ball is shown). The
+bake's quality report is printed per scene.
 
     .venv/bin/python tools/gallery_animated.py [--scenes arm,drape] [--size 960x720]
-        [--every 2] [--samples 12] [--out docs/img] [--tiny]
+        [--every 2] [--samples 12] [--out docs/img] [--tiny] [--contact]
 
 ``--tiny`` is a seconds-long configuration (small scenes, 160 × 120, a few frames).
 Every file is written to a temporary name and renamed.
@@ -36,14 +37,16 @@ from gallery_images import read_png, write_gif, write_png  # noqa: E402
 
 
 def _scene(bpy, sa, name, tiny):
-    """(ob, info, camera direction) of one gallery scene, built with bench/scenes_animated."""
+    """(ob, info, camera direction, framed) of one gallery scene, built with
+    bench/scenes_animated; ``framed``: the fraction of the frames, from the end, the camera
+    frames (the drape: the cloth on the ball, not the sheet falling from above)."""
     if name == "arm":
         kw = dict(n_around=16, n_up=13, frames=(1, 12)) if tiny else {}
         ob, info = sa.arm(bpy, **kw)
-        return ob, info, (1.0, -0.9, 0.5)
+        return ob, info, (1.0, -0.9, 0.5), 1.0
     kw = dict(n=13, frames=(1, 10), onset=3) if tiny else {}
     ob, info = sa.sheet(bpy, cloth=not tiny, **kw)
-    return ob, info, (0.9, -1.3, 1.1)
+    return ob, info, (0.9, -1.3, 1.1), 0.6
 
 
 def _fixed_camera(bpy, scene, res, direction, frames, distance=3.8):
@@ -75,9 +78,10 @@ def _fixed_camera(bpy, scene, res, direction, frames, distance=3.8):
 
 def _look(bpy, scene, res, size, samples):
     """Cycles CPU, grey studio world, a sun, a clay material on the result only."""
-    for o in scene.objects:
+    for o in scene.objects:              # the result, and what it lies on (a collider)
         if o.type == 'MESH':
-            o.hide_render = o is not res
+            o.hide_render = o is not res and not any(m.type == 'COLLISION'
+                                                     for m in o.modifiers)
     scene.render.engine = 'CYCLES'
     scene.cycles.device = 'CPU'
     scene.cycles.samples = samples
@@ -112,7 +116,7 @@ def render_scene(bpy, ext, sa, name, out, work, size, every, samples, tiny, log)
     from gallery import _video
     bpy.ops.wm.read_homefile(use_empty=True)
     t0 = time.perf_counter()
-    ob, info, direction = _scene(bpy, sa, name, tiny)
+    ob, info, direction, framed = _scene(bpy, sa, name, tiny)
     api = ext.cwf_addon.api
     done = api.keyframes_from_deformation(ob)
     res_ob, result = api.bake_object(ob)
@@ -122,7 +126,9 @@ def render_scene(bpy, ext, sa, name, out, work, size, every, samples, tiny, log)
     scene = bpy.context.scene
     frames = list(range(scene.frame_start, scene.frame_end + 1, every))
     _look(bpy, scene, res_ob, size, samples)
-    _fixed_camera(bpy, scene, res_ob, direction, frames[::max(1, len(frames) // 6)])
+    late = frames[int(round((1.0 - framed) * (len(frames) - 1))):]
+    _fixed_camera(bpy, scene, res_ob, direction, late[::max(1, len(late) // 6)],
+                  distance=3.8 if framed >= 1 else 3.0)
     pngs = []
     for f in frames:
         scene.frame_set(f)
@@ -135,10 +141,23 @@ def render_scene(bpy, ext, sa, name, out, work, size, every, samples, tiny, log)
     write_gif(out / f"{name}.gif", [(255 * im + 0.5).astype(np.uint8) for im in imgs],
               delay_cs=max(4, 4 * every))
     pick = np.unique(np.linspace(0, len(imgs) - 1, 4).round().astype(int))
-    write_png(out / f"{name}_strip.png", np.concatenate([imgs[j] for j in pick], axis=1))
+    strip = np.concatenate([imgs[j] for j in pick], axis=1)
+    if strip.shape[0] >= 480:                  # the README's still: half size (2 × 2 mean)
+        h, w, c = strip.shape
+        strip = strip[:h // 2 * 2, :w // 2 * 2].reshape(h // 2, 2, w // 2, 2, c).mean((1, 3))
+    write_png(out / f"{name}_strip.png", strip)
     _video(pngs, out / f"{name}.mp4", size, work)
     log(f"{name}: gif, mp4, strip (frames {', '.join(str(frames[j]) for j in pick)})")
     return pngs
+
+
+def contact_sheet(imgs, cols=4, shrink=2):
+    """Frames (h, w, c) float in [0, 1], every ``shrink``-th pixel, tiled ``cols`` wide."""
+    small = [im[::shrink, ::shrink] for im in imgs]
+    blank = np.ones_like(small[0])
+    rows = [small[i:i + cols] + [blank] * (cols - len(small[i:i + cols]))
+            for i in range(0, len(small), cols)]
+    return np.concatenate([np.concatenate(r, axis=1) for r in rows], axis=0)
 
 
 def main(argv=None):
@@ -149,6 +168,9 @@ def main(argv=None):
     ap.add_argument("--samples", type=int, default=12)
     ap.add_argument("--out", default=str(ROOT / "docs" / "img"))
     ap.add_argument("--tiny", action="store_true")
+    ap.add_argument("--contact", action="store_true",
+                    help="also write name_contact.png: every rendered frame, tiled small "
+                         "(to look at each published frame)")
     a = ap.parse_args(argv)
     size = (160, 120) if a.tiny else tuple(int(v) for v in a.size.lower().split("x"))
     out = Path(a.out)
@@ -159,8 +181,11 @@ def main(argv=None):
         work = Path(tmp)
         bpy, ext = scenes.enable_extension(work, repo="cwf_gallery")
         for name in a.scenes.split(","):
-            render_scene(bpy, ext, sa, name, out, work, size, a.every, a.samples, a.tiny,
-                         lambda m: print(m, flush=True))
+            pngs = render_scene(bpy, ext, sa, name, out, work, size, a.every, a.samples,
+                                a.tiny, lambda m: print(m, flush=True))
+            if a.contact:
+                sheet = contact_sheet([read_png(p) for p in pngs])
+                write_png(out / f"{name}_contact.png", sheet)
     return 0
 
 

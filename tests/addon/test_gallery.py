@@ -118,7 +118,8 @@ def test_animated_gallery_tiny(tmp_path):
     defaults (the report says no triangle is left flipped) and written as GIF, MP4, strip."""
     env = dict(os.environ, BLENDER_USER_RESOURCES=str(tmp_path / "user"))
     p = subprocess.run([sys.executable, str(ROOT / "tools" / "gallery_animated.py"), "--tiny",
-                        "--every", "5", "--out", str(tmp_path / "img")], cwd=ROOT, env=env,
+                        "--every", "5", "--contact", "--out", str(tmp_path / "img")],
+                       cwd=ROOT, env=env,
                        capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
     for name in ("arm", "drape"):
@@ -129,3 +130,5 @@ def test_animated_gallery_tiny(tmp_path):
         frames, _ = gi.read_gif_frames(tmp_path / "img" / f"{name}.gif")
         assert len(frames) >= 2 and frames[0].shape[:2] == (120, 160)
         assert (tmp_path / "img" / f"{name}.mp4").stat().st_size > 0
+        rows = -(-len(frames) // 4)                              # every frame, 4 a row, ½ size
+        assert _png_size(tmp_path / "img" / f"{name}_contact.png") == (4 * 80, rows * 60)
