@@ -1,7 +1,7 @@
 """Quality figures of a baked wrinkle animation (pure numpy), measured while it is baked.
 
-Per frame the bake hands :class:`QualityMeter` the fine displacement ``D_i = h_i·N_i``
-(``(n, 3)``, any float dtype), the largest amplitude/wavelength ratio of the frame's wrinkle
+Per frame the bake hands :class:`QualityMeter` the fine heights ``h_i`` along the normals
+(``(n,)``, any float dtype; or displacement vectors ``(n, 3)``), the largest amplitude/wavelength ratio of the frame's wrinkle
 field (:func:`amplitude_wavelength_ratio`) and what the limiters did
 (:class:`core.foldover.LimitInfo`). :meth:`QualityMeter.report` gives a frozen
 :class:`QualityReport`:
@@ -10,9 +10,10 @@ field (:func:`amplitude_wavelength_ratio`) and what the limiters did
   quarter of its wavelength reads as a fin or a bead, not a wrinkle);
 * ``flipped`` / ``fixed``: fine triangles still inside out after the limiter, and those it
   turned back, summed over the frames;
-* ``jump`` and ``jump_frame``: the largest change of the displacement of one fine vertex
-  between consecutive frames, relative to the largest displacement of the whole bake, and
-  the frame it arrives at (a pop or a flicker reads as ≳ 0.5);
+* ``jump`` and ``jump_frame``: the largest change of the height of one fine vertex
+  between consecutive frames, relative to the largest height of the whole bake, and the
+  frame it arrives at (a pop or a flicker reads as ≳ 0.5; :mod:`core.jump`'s figure with
+  the largest |h| for the amplitude);
 * ``limited_regions`` / ``limited_vertices``: patches and vertices whose height a limit
   (fold-over or collider) reduced, at the worst frame;
 * ``bound_keyframes`` / ``bound_regions`` / ``bound_vertices`` / ``bound_frame``: keyframes
@@ -109,11 +110,14 @@ class QualityMeter:
     def add(self, frame, displacement, ratio=0.0, info=None, collider=None):
         """Record one frame.
 
-        frame : int, displacement : (n, 3) ``h·N`` of the fine vertices (scene units),
+        frame : int, displacement : (n,) heights ``h`` along the normals (what the bake
+            passes: a turning normal of a deforming base is not a jump of the wrinkles, the
+            figure of :func:`core.jump.largest_jump`) or (n, 3) vectors ``h·N`` (scene units),
         ratio : :func:`amplitude_wavelength_ratio` of the frame, info / collider :
         :class:`core.foldover.LimitInfo` of the fold-over / collider limit, or None
         """
         D = np.asarray(displacement, dtype=np.float32)
+        D = D[:, None] if D.ndim == 1 else D
         m = float(np.sqrt(np.max(np.einsum("ij,ij->i", D, D)))) if D.size else 0.0
         self._dmax = max(self._dmax, m)
         if self._prev is not None and self._prev.shape == D.shape:

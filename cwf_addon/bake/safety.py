@@ -140,7 +140,7 @@ class FrameGuard:
         else:                                  # measured all the same (the report)
             k = int(_foldover.flipped_faces(X, self.limiter.F, N, h).sum())
             info = _foldover.LimitInfo(flipped_before=k, flipped_after=k)
-        self._last = h[:, None] * N
+        self._last = h                         # heights: a turning normal is no jump
         self.meter.add(frame, self._last, ratio, info, cinfo)
         return h
 

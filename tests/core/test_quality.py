@@ -54,3 +54,18 @@ def test_a_still_bake_has_no_jump():
     r = m.report()
     assert r.jump == 0.0 and r.jump_frame is None
     assert QualityReport().line().startswith("amplitude/wavelength 0.000")
+
+
+def test_heights_are_measured_along_the_normal_so_a_turning_base_is_no_jump():
+    rng = np.random.default_rng(2)
+    n = 40
+    h = rng.uniform(0.01, 0.02, size=n)
+    turning, along = QualityMeter(), QualityMeter()
+    for f in range(5):
+        t = 0.3 * f                                      # the base turns 0.3 rad per frame
+        N = np.tile([np.sin(t), 0.0, np.cos(t)], (n, 1))
+        turning.add(f, h[:, None] * N)
+        along.add(f, h)
+    assert turning.report().jump > 0.25                  # the vectors h·N change
+    assert along.report().jump == 0.0                    # the heights do not
+    assert along.report().max_displacement == pytest.approx(h.max(), rel=1e-6)
