@@ -124,8 +124,13 @@ class StrokeDesigner:
         return d, D, (P, face, bary, T)
 
     # ------------------------------------------------------------ design
-    def design(self, strokes, sources=()):
+    def design(self, strokes, sources=(), reference=None):
         """Keyframe from strokes (and sources).
+
+        reference : (e,) float or None   ω of a neighbouring keyframe: each island's
+            orientation of the field (ω or −ω: a drawn line has none) is the one closer to
+            it, so consecutive keyframes turn the short way; None: closer to the fixed
+            :data:`REFERENCE` direction
 
         Returns
         -------
@@ -169,6 +174,7 @@ class StrokeDesigner:
         sign = np.sign(self.conn.orient(phi, w_e))
         sign[sign == 0] = 1.0
         X = (sign * k)[:, None] * self.conn.vectors(phi)
+        X *= _reference_flip(mesh, X, amp, reference)[:, None]
         live_e = np.zeros(mesh.n_edges, dtype=bool)
         live_e[mesh.face_edges[live_f].ravel()] = True
         omega = np.where(live_e, omega_from_vectors(mesh, X), 0.0)
@@ -270,6 +276,32 @@ def _blend(R, K, A):
     return np.where(cover > 0, amp, 0.0), (b * K).sum(0)
 
 
-def design_from_strokes(mesh, strokes, sources=(), smoothing=1.0):
+REFERENCE = np.array([0.8, 0.5, 0.33]) / np.linalg.norm([0.8, 0.5, 0.33])
+"""A fixed generic direction that picks each island's orientation of the wrinkle field."""
+
+
+def _reference_flip(mesh, X, amp, reference=None):
+    """(n,) ±1 per vertex: −1 on the islands where the amplitude-weighted sum of
+    X_v · R_v is negative, R_v the vertex vectors of the ``reference`` one-form (e,) or the
+    fixed :data:`REFERENCE` direction. A line field's orientation is arbitrary up to one
+    sign per island; the orientation eigenvector fixes it by its largest entry, a tie decided
+    by rounding when the field is orientable (|s| ≡ 1), so the same strokes could give ω or
+    −ω on another numpy."""
+    lab = mesh.components
+    if reference is None:
+        R = REFERENCE
+    else:
+        ref = np.asarray(reference, dtype=np.float64)
+        if ref.shape != (mesh.n_edges,) or not np.all(np.isfinite(ref)):
+            raise CWFError(f"reference: expected ({mesh.n_edges},) finite ω, got shape "
+                           f"{ref.shape}")
+        R = vertex_vectors(mesh, ref)
+    dots = np.bincount(lab, amp * np.sum(X * R, axis=-1), minlength=int(lab.max()) + 1)
+    scale = np.bincount(lab, amp * np.linalg.norm(X, axis=1), minlength=dots.size)
+    flip = np.where(dots < -1e-9 * np.maximum(scale, 1e-300), -1.0, 1.0)
+    return flip[lab]
+
+
+def design_from_strokes(mesh, strokes, sources=(), smoothing=1.0, reference=None):
     """One-off form of :meth:`StrokeDesigner.design`: (CWF, StrokeReport)."""
-    return StrokeDesigner(mesh, smoothing).design(strokes, sources)
+    return StrokeDesigner(mesh, smoothing).design(strokes, sources, reference)

@@ -52,7 +52,8 @@ from .data.layers import find as find_layer  # noqa: F401
 from .data.layers import set_mute as set_layer_mute  # noqa: F401
 from .data.layers import set_solo as set_layer_solo  # noqa: F401
 from .bake.cost import estimate_object as estimate_bake  # noqa: F401
-from .authoring.keyframes import bound_text, keyframe_edit_values, record_edit_values  # noqa: F401
+from .authoring.fold_bound import bound_text  # noqa: F401
+from .authoring.keyframes import keyframe_edit_values, record_edit_values  # noqa: F401
 from .bake.result import clear_bake, is_our_result  # noqa: F401
 from .authoring.deformation import keyframes_from_deformation  # noqa: F401
 from .authoring.deformation import regenerate as regenerate_deformation_keyframes  # noqa: F401

@@ -35,7 +35,7 @@ from ...core import deformation as core_deformation
 from ...core.amplitude_bound import limited_patches
 from ..mesh import bridge
 from ..data import storage
-from .keyframes import set_bound
+from .fold_bound import set_bound
 from .markers import scene_or_context, sync_markers
 
 MAX_FOLD_HEIGHT = core_deformation.MAX_FOLD_HEIGHT

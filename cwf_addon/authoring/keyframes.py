@@ -22,8 +22,8 @@ from __future__ import annotations
 import numpy as np
 
 from ... import core
-from ...core.amplitude_bound import bound_amplitude, limited_patches
 from . import regions, sources, strokes
+from .fold_bound import bound_made, set_bound
 from ..mesh import bridge
 from ..data import storage
 from .markers import scene_or_context, sync_markers
@@ -59,7 +59,7 @@ def add_keyframe(obj, frame, cwf=None, kind=None, scene=None, mesh=None, replace
             drawn = strokes.layer_strokes(obj, mesh, frame, scene, layer)   # linked: at frame
             if drawn:
                 cwf, note = strokes.design(obj, mesh, [st for _, st in drawn], layer,
-                                           with_note=True)
+                                           with_note=True, frame=frame)
                 cwf, bound = bound_made(mesh, cwf, layer)
             else:
                 cwf, bound = design_keyframe(obj, mesh, layer, with_bound=True)
@@ -82,37 +82,6 @@ def add_keyframe(obj, frame, cwf=None, kind=None, scene=None, mesh=None, replace
     layer.keyframes[i].design_note = note
     sync_markers(obj, scene)
     return i
-
-
-# ---------------------------------------------------------------- the fold-height bound
-def bound_made(mesh, cwf, layer):
-    """``(CWF, (regions, vertices))``: a designed or edited keyframe's amplitude bounded by
-    ``layer.max_fold_height`` × the local wavelength 2π/|ω| and by the rest mesh's
-    curvature (:func:`core.amplitude_bound.bound_amplitude` with ``exact_below``: an
-    amplitude below half the bound is kept bit for bit), with the patches and vertices where
-    it took more than 1 % off. Imported keyframes are never bounded (the user's arrays)."""
-    c = float(getattr(layer, "max_fold_height", 0.0))
-    if c <= 0 or not np.any(cwf.amp):
-        return cwf, (0, 0)
-    b = bound_amplitude(mesh, cwf.amp, cwf.omega, max_fold_height=c, exact_below=True)
-    if np.array_equal(b.amp, cwf.amp):
-        return cwf, (0, 0)
-    out = core.cwf.CWF(np.asarray(cwf.omega), b.amp, np.asarray(cwf.z))
-    return out, (limited_patches(mesh.E, b.limited), b.n_limited)
-
-
-def set_bound(item, regions, vertices):
-    """Remember on keyframe ``item`` where its fold-height bound took effect."""
-    item.bound_regions, item.bound_vertices = int(regions), int(vertices)
-
-
-def bound_text(item):
-    """Words for the artist when keyframe ``item``'s amplitude was bounded, else ''."""
-    if not item.bound_vertices:
-        return ""
-    r = item.bound_regions
-    return (f"Max Fold Height lowered the wrinkles in {r} region{'s' if r != 1 else ''} "
-            f"({item.bound_vertices} vertices)")
 
 
 # ---------------------------------------------------------------- recorded edit values
@@ -243,14 +212,15 @@ def _check_index(s, index):
 
 
 # ---------------------------------------------------------------- designed and edited
-def design_keyframe(obj, mesh, layer=None, drawn=(), with_bound=False):
+def design_keyframe(obj, mesh, layer=None, drawn=(), with_bound=False, frame=None):
     """``core.cwf.CWF`` designed from the sources of ``layer`` (paper §6.1) and the strokes
-    ``drawn`` ([core.strokes.Stroke], :mod:`cwf_addon.authoring.strokes`), its amplitude
+    ``drawn`` ([core.strokes.Stroke], :mod:`cwf_addon.authoring.strokes`; oriented as
+    the keyframe nearest ``frame``, :func:`cwf_addon.authoring.strokes.design`), its amplitude
     bounded by the layer's Max Fold Height (:func:`bound_made`); ``with_bound``: returns
     ``(cwf, (regions, vertices))`` where the bound took effect."""
     layer = storage.layer_of(obj, layer)
     if drawn:
-        cwf = strokes.design(obj, mesh, list(drawn), layer)
+        cwf = strokes.design(obj, mesh, list(drawn), layer, frame=frame)
     else:
         srcs = sources.core_sources(obj, mesh, layer)
         if not srcs:
@@ -299,7 +269,7 @@ def follow_sources(obj, mesh=None, layer=None):
         return None
     mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
     drawn = strokes.keyframe_strokes(obj, item, mesh)        # the strokes it was drawn with
-    cwf, bound = design_keyframe(obj, mesh, s, drawn, with_bound=True)
+    cwf, bound = design_keyframe(obj, mesh, s, drawn, with_bound=True, frame=item.frame)
     storage.set_keyframe_arrays(obj, item, cwf, mesh=mesh)
     set_bound(item, *bound)
     return item.frame

@@ -24,6 +24,7 @@ from ..data import storage
 from ..mesh import bridge
 from ..viewport import picking
 from . import sources, stroke_input
+from .fold_bound import bound_made, set_bound
 
 __all__ = ["add_stroke", "add_strokes_from_object", "add_strokes_from_annotations",
            "remove_stroke", "layer_strokes", "keyframe_strokes", "design", "refresh",
@@ -270,10 +271,12 @@ def remember(kf_item, pairs, mesh):
 
 
 # ---------------------------------------------------------------- design
-def design(obj, mesh, strokes, layer=None, with_note=False):
+def design(obj, mesh, strokes, layer=None, with_note=False, frame=None):
     """``core.cwf.CWF`` designed from ``strokes`` ([Stroke], at least one) and the sources
     of ``layer`` (``core.stroke_design``; the solvers cached per mesh); with ``with_note``
-    the pair (cwf, :func:`report_note` of the design)."""
+    the pair (cwf, :func:`report_note` of the design). A drawn line has no orientation:
+    with ``frame``, the field is oriented as the layer's nearest other keyframe
+    (:func:`neighbour_omega`), so consecutive drawn keyframes turn the short way."""
     from ..bake import cache
     src = [core.Source(wavelength=picking.wavelength_of(d["vector"]),
                        amplitude=d["amplitude"], distance=float(d["radius"]),
@@ -282,8 +285,23 @@ def design(obj, mesh, strokes, layer=None, with_note=False):
            for d in sources.core_sources(obj, mesh, layer)]
     key = (mesh.fingerprint, 0, ("stroke designer", cache.positions_digest(mesh.V)))
     des = cache.get(key, lambda: stroke_design.StrokeDesigner(mesh))
-    cwf, report = des.design(strokes, src)[:2]
+    ref = None if frame is None else neighbour_omega(obj, mesh, layer, frame)
+    cwf, report = des.design(strokes, src, reference=ref)[:2]
     return (cwf, report_note(report)) if with_note else cwf
+
+
+def neighbour_omega(obj, mesh, layer, frame):
+    """ω (e,) of the keyframe of ``layer`` nearest before ``frame`` (else after it; the
+    keyframe at ``frame`` itself excluded), or None without one (or one on another mesh)."""
+    items = [k for k in storage.layer_of(obj, layer).keyframes if k.frame != int(frame)]
+    if not items:
+        return None
+    before = [k for k in items if k.frame < int(frame)]
+    item = max(before, key=lambda k: k.frame) if before else min(items, key=lambda k: k.frame)
+    try:
+        return np.asarray(storage.get_keyframe_arrays(obj, item, mesh=mesh).omega)
+    except core.CWFError:
+        return None
 
 
 def report_note(report):
@@ -313,14 +331,17 @@ def refresh(obj, scene=None, mesh=None):
             if kf.kind != 'DESIGNED' or not any(it.source_object for it in kf.strokes):
                 continue
             pairs = _strokes_at(obj, list(kf.strokes), mesh, kf.frame, scene)
-            todo.append((kf, pairs, design(obj, mesh, [p[1] for p in pairs], s)))
+            cwf, bound = bound_made(mesh, design(obj, mesh, [p[1] for p in pairs], s,
+                                                 frame=kf.frame), s)
+            todo.append((kf, pairs, cwf, bound))
     for item, stroke in drawn:
         _write(item, stroke, mesh)
-    for kf, pairs, cwf in todo:
+    for kf, pairs, cwf, bound in todo:
         for dst, (_, stroke) in zip(kf.strokes, pairs):
             _write(dst, stroke, mesh)
         storage.set_keyframe_arrays(obj, kf, cwf, mesh=mesh)
-    return [kf.frame for kf, _, _ in todo]
+        set_bound(kf, *bound)
+    return [kf.frame for kf, *_ in todo]
 
 
 # ---------------------------------------------------------------- drawing

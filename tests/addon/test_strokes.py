@@ -352,3 +352,24 @@ def test_keyframe_add_reports_what_the_stroke_design_found(ext):
     assert note.startswith("2 stroke(s), "), note
     if "no singularity" not in note:                   # forced ones are located
         assert " at (" in note
+
+
+def test_a_turned_stroke_keeps_the_orientation_of_the_keyframe_before(ext):
+    """A drawn line has no orientation (ω or −ω): a keyframe drawn after another is oriented
+    as it, so the interpolation turns the short way (core.stroke_design reference)."""
+    api = ext.cwf_addon.api
+    ob = new_object(ext, *flat_grid(24, 1.0), name="Sheet")
+    mesh = ext.cwf_addon.mesh.bridge.mesh_to_trimesh(ob)
+    vv = ext.core.cwf.vertex_vectors
+    c = np.array([0.5, 0.5, 0.0])
+    kfs = []
+    for frame, deg in ((1, 0.0), (20, 45.0), (40, 100.0)):
+        t = np.array([np.cos(np.radians(deg)), np.sin(np.radians(deg)), 0.0])
+        while len(ob.cwf.layer.strokes):
+            api.remove_stroke(ob, 0)
+        api.add_stroke(ob, c + np.linspace(-0.35, 0.35, 5)[:, None] * t, role='CREST',
+                       wavelength=LAM, amplitude=AMP, width=0.3)
+        kfs.append(api.get_keyframe(ob, api.add_keyframe(ob, frame, kind='DESIGNED')))
+    for a, b in zip(kfs, kfs[1:]):
+        live = (a.amp > 0) & (b.amp > 0)
+        assert np.sum((vv(mesh, a.omega) * vv(mesh, b.omega))[live]) > 0   # the short way

@@ -120,7 +120,12 @@ def test_keyframes_of_a_turning_stroke_interpolate_smoothly():
         t = np.array([np.cos(a), np.sin(a), 0.0])
         s = stroke_from_points(mesh, c + np.linspace(-0.35, 0.35, 5)[:, None] * t, 0.25, AMP,
                                0.3, "CREST")
-        kfs.append(Keyframe(frame, des.design([s])[0]))
+        ref = kfs[-1].cwf.omega if kfs else None          # orient as the keyframe before
+        kfs.append(Keyframe(frame, des.design([s], reference=ref)[0]))
+    # the 45° turn is the short way (a drawn line has no orientation: ω or −ω)
+    X0, X1 = (vertex_vectors(mesh, k.cwf.omega) for k in kfs)
+    live = (kfs[0].cwf.amp > 0) & (kfs[1].cwf.amp > 0)
+    assert np.sum((X0 * X1)[live]) > 0
     seq = interpolate_keyframes(mesh, kfs)
     H = np.real(seq.full_z())
     jump = np.abs(np.diff(H, axis=0)).max(1)
@@ -210,3 +215,18 @@ def test_reach_profile():
     d = np.array([0.0, 0.25, 0.5, 1.0, 2.0, np.inf])
     np.testing.assert_allclose(reach(d, 1.0), [1, 0.5 + 0.5 * np.cos(np.pi / 4), 0.5, 0, 0, 0],
                                atol=1e-15)
+
+
+def test_a_reference_picks_the_orientation_of_the_field():
+    mesh = TriMesh(*flat_grid(16, 1.0, jitter=0.2))
+    des = StrokeDesigner(mesh)
+    t = np.array([np.cos(0.7), np.sin(0.7), 0.0])
+    s = stroke_from_points(mesh, [0.5, 0.5, 0.0] + np.linspace(-0.3, 0.3, 4)[:, None] * t,
+                           0.25, AMP, 0.3, "CREST")
+    a = des.design([s])[0]
+    np.testing.assert_array_equal(des.design([s], reference=a.omega)[0].omega, a.omega)
+    b = des.design([s], reference=-a.omega)[0]               # the other orientation
+    np.testing.assert_allclose(b.omega, -a.omega, atol=1e-12)
+    np.testing.assert_array_equal(b.amp, a.amp)
+    with pytest.raises(CWFError, match="reference"):
+        des.design([s], reference=a.omega[:-1])
