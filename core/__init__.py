@@ -1,8 +1,8 @@
 """Complex Wrinkle Fields core: pure numpy/scipy mathematics (never imports bpy).
 
 The entry points, as a flat list (as gpytoolbox does); submodules stay importable
-(``core.io``, ``core.subdivision``, …) for the rest. ``io`` is imported before
-``io_reference`` (its reader of data.json), which it re-exports.
+(``core.io``, ``core.subdivision``, …) for the rest. ``core.io`` re-exports the file
+formats' modules (``obj_file``, ``value_files``, ``sequence_file``, ``io_reference``).
 """
 from .errors import CWFError, MeshError, SolverError, TopologyMismatchError, Cancelled
 from .mesh import TriMesh, validate_mesh

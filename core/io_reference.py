@@ -15,8 +15,9 @@ import numpy as np
 
 from .budget import MAX_LEVELS
 from .errors import CWFError
-from .io import read_obj, read_omega, read_zvals, read_amp
+from .obj_file import read_obj
 from .reading import excerpt, read_json, resolve_inside
+from .value_files import read_amp, read_omega, read_zvals
 
 __all__ = ["read_data_json", "ReferenceData", "load_reference", "MAX_FRAMES", "MAX_RATIO"]
 
