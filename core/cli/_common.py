@@ -13,9 +13,10 @@ from pathlib import Path
 
 from ..budget import check_budget, default_max_memory, format_size, parse_size
 from ..errors import CWFError
+from ..io import load_reference, read_obj, write_keyframe_folder
 
-__all__ = ["add_budget_option", "add_outside_option", "load_mesh", "check_paths",
-           "naming", "max_memory", "check_budget"]
+__all__ = ["add_budget_option", "add_outside_option", "load_mesh", "load_data_set",
+           "check_paths", "naming", "max_memory", "check_budget", "write_keyframe"]
 
 
 def add_budget_option(p):
@@ -41,7 +42,6 @@ def max_memory(args):
 
 def load_mesh(path):
     """Read and validate an OBJ; errors name the file."""
-    from ..io import read_obj
     from ..mesh import TriMesh
     path = Path(path)
     V, F = read_obj(path)
@@ -49,6 +49,24 @@ def load_mesh(path):
         return TriMesh(V, F)
     except CWFError as err:
         raise CWFError(f"{path}: {err}") from None
+
+
+def load_data_set(data, out, allow_outside):
+    """The reference data set ``data`` (:func:`core.io.load_reference`), refused when the
+    output folder ``out`` (``--out``) would replace data.json or any file it names."""
+    check_paths((data,), folders=(("--out", out),))
+    ref = load_reference(data, allow_outside=allow_outside)
+    check_paths(ref.files, folders=(("--out", out),))
+    return ref
+
+
+def write_keyframe(out, mesh, omega, amp, zfull, note):
+    """Write the keyframe folder ``out`` (:func:`core.io.write_keyframe_folder`) and say so.
+
+    omega : (e,) float64; amp : (n,) float64; zfull : (n,) complex128 (z = a·z̃)"""
+    write_keyframe_folder(out, omega, amp, zfull, note=note)
+    print(f"wrote {out}/omega.txt, amp.txt, zvals.txt "
+          f"({mesh.n_edges} edges, {mesh.n_vertices} vertices)")
 
 
 def _real(p):

@@ -7,10 +7,9 @@ from pathlib import Path
 from ..budget import upsample_bytes
 from ..design_spec import load_design_spec, spec_global, spec_number, spec_to_sources
 from ..errors import CWFError
-from ..io import write_keyframe_folder
 from ..reading import resolve_inside
 from ._common import (add_budget_option, add_outside_option, check_budget, check_paths,
-                      load_mesh, max_memory, naming)
+                      load_mesh, max_memory, naming, write_keyframe)
 
 __all__ = ["add_parser", "run"]
 
@@ -60,8 +59,6 @@ def run(args):
                 raise CWFError("amplitude_scaling: expected \"normalised\" or \"reference\"")
             kf = Designer(mesh, t_coef, s_coef, scaling == "normalised").design(
                 spec_to_sources(spec))
-    write_keyframe_folder(args.out, kf.omega, kf.amp, kf.amp * kf.z,
-                          note={"command": "design", "spec": str(spec_path)})
-    print(f"wrote {args.out}/omega.txt, amp.txt, zvals.txt "
-          f"({mesh.n_edges} edges, {mesh.n_vertices} vertices)")
+    write_keyframe(args.out, mesh, kf.omega, kf.amp, kf.amp * kf.z,
+                   note={"command": "design", "spec": str(spec_path)})
     return 0

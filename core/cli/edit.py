@@ -4,9 +4,8 @@ DIR/omega.txt, DIR/amp.txt, DIR/zvals.txt (zvals carry the amplitude, z = a·z̃
 from __future__ import annotations
 
 from ..budget import upsample_bytes
-from ..io import load_reference, write_keyframe_folder
-from ._common import (add_budget_option, add_outside_option, check_budget, check_paths,
-                      max_memory, naming)
+from ._common import (add_budget_option, add_outside_option, check_budget, load_data_set,
+                      max_memory, naming, write_keyframe)
 
 __all__ = ["add_parser", "run"]
 
@@ -32,16 +31,12 @@ def run(args):
     from ..edit_reference import edit_from_reference
     from ..mesh import TriMesh
     limit = max_memory(args)
-    check_paths((args.data,), folders=(("--out", args.out),))
-    ref = load_reference(args.data, allow_outside=args.allow_outside)
-    check_paths(ref.files, folders=(("--out", args.out),))
+    ref = load_data_set(args.data, args.out, args.allow_outside)
     mesh = TriMesh(ref.V, ref.F)
     check_budget(upsample_bytes(mesh.n_vertices, 0), limit,
                  f"{args.data}: an edit on {mesh.n_vertices} vertices", "a smaller mesh")
     with naming(args.data, *ref.files):
         omega1, amp1, z1 = edit_from_reference(mesh, ref.omega0, ref.z0, ref.config)
-    write_keyframe_folder(args.out, omega1, amp1, z1,
-                          note={"command": "edit", "data": str(args.data)})
-    print(f"wrote {args.out}/omega.txt, amp.txt, zvals.txt "
-          f"({mesh.n_edges} edges, {mesh.n_vertices} vertices)")
+    write_keyframe(args.out, mesh, omega1, amp1, z1,
+                   note={"command": "edit", "data": str(args.data)})
     return 0

@@ -17,8 +17,8 @@ from pathlib import Path
 from ..budget import interpolate_bytes
 from ..errors import Cancelled, CWFError
 from ..interpolation import METHODS, interpolate_reference
-from ..io import load_reference, write_interpolation_folder
-from ._common import (add_budget_option, add_outside_option, check_budget, check_paths,
+from ..io import write_interpolation_folder
+from ._common import (add_budget_option, add_outside_option, check_budget, load_data_set,
                       max_memory, naming)
 
 __all__ = ["add_parser", "run", "upsampled_frames"]
@@ -81,9 +81,7 @@ def run(args):
         raise CWFError(f"--workers: expected an integer >= 1, got {args.workers}")
     limit = max_memory(args)
     data = Path(args.data)
-    check_paths((data,), folders=(("--out", args.out),))
-    ref = load_reference(data, allow_outside=args.allow_outside)
-    check_paths(ref.files, folders=(("--out", args.out),))
+    ref = load_data_set(data, args.out, args.allow_outside)
     cfg = ref.config
     K = cfg["num_frame"]
     if args.guide_frames is not None and not 2 <= args.guide_frames <= K:

@@ -16,13 +16,10 @@ _spec = importlib.util.spec_from_file_location("import_graph", ROOT / "tools" / 
 graph = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(graph)
 
-PUBLIC = [
-    "atomic_write", "read_obj", "write_obj", "read_omega", "write_omega", "read_amp",
-    "write_amp", "read_zvals", "write_zvals", "write_values_csv", "write_keyframe_folder",
-    "write_interpolation_folder", "write_wrinkled", "check_output_values", "read_json_object",
-    "read_data_json", "ReferenceData", "load_reference", "save_sequence", "load_sequence",
-    "drop_unreferenced", "MAX_COORDINATE", "MAX_OMEGA", "MAX_AMPLITUDE", "FLOAT32_MAX",
-]
+PUBLIC = """atomic_write check_output_values drop_unreferenced FLOAT32_MAX load_reference
+load_sequence MAX_AMPLITUDE MAX_COORDINATE MAX_OMEGA read_amp read_data_json read_json_object
+read_obj read_omega read_zvals ReferenceData save_sequence write_amp write_interpolation_folder
+write_keyframe_folder write_obj write_omega write_values_csv write_wrinkled write_zvals""".split()
 
 
 def test_every_public_name_is_importable_from_core_io():
