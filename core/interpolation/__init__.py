@@ -5,8 +5,9 @@ Modules, in dependency order:
 * :mod:`.omega_interp` — the explicit ω(t), a(t), δω(t) track through the keyframes;
 * :mod:`.weights` — the kinetic vertex weight w_v (A §2.7);
 * :mod:`.hessian`, :mod:`.objective` — the space-time objective and its sparse Hessian;
-* :mod:`.frame_factor`, :mod:`.preconditioners` — the frame blocks' factorisations, the
-  block-tridiagonal and time-chain preconditioners;
+* :mod:`.frame_factor`, :mod:`.time_chains`, :mod:`.preconditioners`, :mod:`.multilevel` —
+  the frame blocks' factorisations, the time-chain, block-tridiagonal and multigrid
+  preconditioners; :mod:`.preconditioner_choice` — their protocol and ``{name: class}`` table;
 * :mod:`.options`, :mod:`.newton` — the frozen solver settings and the Newton solvers;
 * :mod:`.resolution` — the resolution- and scale-independent Knöppel ratio;
 * :mod:`.segments` — one segment between two keyframes: :func:`solve_segment`,

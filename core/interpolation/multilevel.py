@@ -1,4 +1,4 @@
-"""Algebraic multigrid preconditioner of the space-time Hessian (issue 13 item 6; optional pyamg).
+"""Algebraic multigrid preconditioner of the space-time Hessian (optional pyamg).
 
 :class:`AMGPreconditioner` is smoothed aggregation (pyamg) on the whole real 2·q·P space-time
 Hessian of :class:`core.interpolation.hessian.HessianStructure` — coarsening in space and
@@ -7,11 +7,13 @@ the coarse correction, the same Galerkin operators down and up), so the precondi
 symmetric positive definite whenever the matrix it was built from is, and PCG stays valid.
 Its CG count per Newton system does not grow with spatial refinement the way the local
 :class:`.preconditioners.SpaceTimePreconditioner`'s does (docs/solver_notes.md,
-"Multigrid"), but a V-cycle costs far more than today's time chains: it is an option
+"Multigrid"), but a V-cycle costs far more than the time chains: it is an option
 (``NewtonOptions.preconditioner = 'amg'``), not the default.
 
 pyamg is optional: :func:`amg_available` is False without it and :func:`.newton.newton_pcg`
-then uses the space-time preconditioner (``NewtonResult.preconditioner`` says which ran).
+then uses the space-time preconditioner, the class's ``fallback`` in
+:data:`.preconditioner_choice.PRECONDITIONERS` (``NewtonResult.preconditioner`` says which
+ran).
 """
 from __future__ import annotations
 
@@ -21,7 +23,7 @@ import numpy as np
 import scipy.sparse.linalg as spla
 
 from ..errors import SolverError
-from .preconditioners import ChainPreconditioner
+from .time_chains import ChainPreconditioner
 
 __all__ = ["amg_available", "AMGPreconditioner"]
 
@@ -50,8 +52,8 @@ class AMGPreconditioner:
     hs : HessianStructure over all vertices (q = n), P free frames
     theta : float >= 0   strength-of-connection threshold (pyamg 'symmetric'; 0 keeps every
         coupling, so aggregates follow the time chains and the Knöppel edges alike)
-    max_coarse : int     coarsest level size (factorised by SuperLU: pyamg's default dense
-        pseudo-inverse calls multi-threaded BLAS, which stalls on a shared 2-core machine)
+    max_coarse : int     coarsest level size (factorised by SuperLU, not by pyamg's default
+        dense pseudo-inverse: docs/solver_notes.md, "Multigrid")
 
     The near-null space given to the aggregation is the pair of constant fields (1, 0) and
     (0, 1) per vertex and frame (real and imaginary parts of z̃): the Knöppel term's
@@ -59,6 +61,23 @@ class AMGPreconditioner:
     current field's directions (z̃/|z̃|, i·z̃/|z̃|) gave the same CG counts
     (docs/solver_notes.md).
     """
+    name = "amg"                # its key in preconditioner_choice.PRECONDITIONERS
+    fallback = "spacetime"      # used when pyamg is missing
+
+    @classmethod
+    def available(cls):
+        """True when pyamg can be imported (:func:`amg_available`)."""
+        return amg_available()
+
+    @classmethod
+    def for_newton(cls, obj, hs, active, Z, options):
+        """:func:`.newton.newton_pcg`'s preconditioner: the hierarchy over every vertex of
+        ``hs`` (``obj``, ``active``, ``Z`` and ``options`` are not used)."""
+        return cls(hs)
+
+    def exact_chains(self, exact_block):
+        """False: the exact phase keeps the hierarchy (``exact_block`` is not used)."""
+        return False
 
     def __init__(self, hs, *, theta=0.0, max_coarse=500):
         if _pyamg() is None:
@@ -67,8 +86,7 @@ class AMGPreconditioner:
             raise SolverError("internal: AMGPreconditioner needs all vertices variable")
         self.hs, self.theta, self.max_coarse = hs, float(theta), int(max_coarse)
         self.P, self.n = hs.P, hs.q
-        self.A = np.arange(hs.q)                 # every vertex is in the hierarchy
-        self.B = np.arange(0)
+        self.block_vertices = hs.q               # every vertex is in the hierarchy
         self.coupling = hs.coupling()
         N = hs.N
         self._null = np.zeros((N, 2))

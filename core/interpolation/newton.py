@@ -24,11 +24,29 @@ import scipy.sparse as sp
 
 from ..errors import Cancelled, SolverError
 from ..linalg import Factor, _dot, _norm, pcg
-from .multilevel import AMGPreconditioner, amg_available
 from .options import NewtonOptions
+from .preconditioner_choice import preconditioner_class
 from .preconditioners import SpaceTimePreconditioner
 
 __all__ = ["NewtonOptions", "NewtonResult", "newton_reference", "newton_pcg", "FROZEN_WEIGHT"]
+
+REG_START = 1e-8
+"""Shift reg of the Hessian's diagonal at the start and after every projected step (A §2.8)."""
+REG_MIN = 1e-16
+"""Floor of reg as it grows on negative curvature and shrinks after exact steps."""
+REG_MAX = 1e4
+"""Past this reg the exact Hessian is given up for the projected one (A §2.8)."""
+REG_RESET = 1e-6
+"""reg once the exact Hessian is given up (past REG_MAX)."""
+REFERENCE_SWITCH_TOL = 1e-5
+"""newton_reference leaves the projected phase when (f − f_new) < this·|f| (the reference's
+constant; newton_pcg uses NewtonOptions.switch_tol)."""
+SWITCH_STEP = 1e-5
+"""Leave the projected phase when the step ‖Δx‖ falls below this."""
+SWITCH_GRAD = 1e-4
+"""Leave the projected phase when ‖∇E‖ falls below this."""
+MIN_ALPHA = 1e-8
+"""Stop ("step too small") when the accepted line-search step length α is below this."""
 
 @dataclass
 class NewtonResult:
@@ -98,6 +116,27 @@ def _decrement_stop(o, used_exact, alpha, decrease, predicted, f, last):
     return stop, predicted
 
 
+def _grown_reg(reg, growth):
+    """reg × growth on negative curvature, floored at REG_MIN: (reg, False), or
+    (REG_RESET, True) past REG_MAX (then the projected Hessian is used)."""
+    reg = max(growth * reg, REG_MIN)
+    if reg > REG_MAX:
+        return REG_RESET, True
+    return reg, False
+
+
+def _next_reg(reg, shrink, exact):
+    """reg for the next iteration: ÷shrink (floored at REG_MIN) after an exact step, else
+    REG_START."""
+    return max(reg / shrink, REG_MIN) if exact else REG_START
+
+
+def _leaves_projected(decrease, tol, f, ndx, gn):
+    """Whether the projected phase ends: a decrease below tol·|f|, a short step or a small
+    gradient."""
+    return decrease < tol * abs(f) or ndx < SWITCH_STEP or gn < SWITCH_GRAD
+
+
 def _check_finite(f, gn, it):
     """Divergence stop: a non-finite energy or gradient ends the solve at once."""
     if not (math.isfinite(f) and math.isfinite(gn)):
@@ -152,7 +191,7 @@ def newton_reference(obj, Z0, hs=None, options=None, *, progress=None, should_ca
     f = obj.energy(Z)
     g = hs.to_vector(obj.gradient(Z))
     _check_finite(f, float(_norm(g)), 0)
-    projected, reg, perturb = True, 1e-8, False
+    projected, reg, perturb = True, REG_START, False
     N = hs.N
     eye = sp.identity(N, format="csr")
     hist = []
@@ -168,26 +207,26 @@ def newton_reference(obj, Z0, hs=None, options=None, *, progress=None, should_ca
             if projected:
                 perturb = True
             fac = Factor(hs.matrix(Z, projected) + reg * eye)
-            reg = max(2 * reg, 1e-16)
-            if reg > 1e4:
-                reg, projected = 1e-6, True
+            reg, given_up = _grown_reg(reg, 2)
+            if given_up:
+                projected = True
                 fac = Factor(hs.matrix(Z, True))
         dx = -fac.solve(g)
         gdx = _dot(g, dx)
         alpha, Zn, fn = _line_search(obj, hs, Z, f, gdx, dx)
-        reg = max(reg / 2, 1e-16) if not projected else 1e-8
+        reg = _next_reg(reg, 2, not projected)
         gn_vec = hs.to_vector(obj.gradient(Zn))
         gn = float(_norm(gn_vec))
         _check_finite(fn, gn, it)
         ndx = float(_norm(dx))
         hist.append({"energy": fn, "grad_norm": gn, "step": ndx, "alpha": alpha,
                      "projected": projected})
-        if (f - fn) < 1e-5 * abs(f) or ndx < 1e-5 or gn < 1e-4:
+        if _leaves_projected(f - fn, REFERENCE_SWITCH_TOL, f, ndx, gn):
             projected = False
         f_old = f
         Z, f, g = Zn, fn, gn_vec
         report(it, f, gn)
-        if alpha < 1e-8:
+        if alpha < MIN_ALPHA:
             reason = "step too small"
             break
         if gn < o.grad_tol:
@@ -237,12 +276,9 @@ def newton_pcg(obj, Z0, hs=None, options=None, *, active=None, progress=None,
     t0 = time.perf_counter()
     hs = obj.hessian_structure() if hs is None else hs
     _check_finite(obj.energy(Z0), float(_norm(hs.to_vector(obj.gradient(Z0)))), 0)
-    amg = o.preconditioner == "amg" and amg_available()
-    if amg:
-        prec = AMGPreconditioner(hs)
-    else:
-        prec = SpaceTimePreconditioner(obj, hs, active, Z=Z0, max_block_bytes=o.block_budget)
-    block_vertices = int(prec.A.size)
+    choice = preconditioner_class(o.preconditioner)
+    prec = choice.for_newton(obj, hs, active, Z0, o)
+    block_vertices = prec.block_vertices
     switched = False
     Z = Z0.copy()
     f = obj.energy(Z)
@@ -251,7 +287,7 @@ def newton_pcg(obj, Z0, hs=None, options=None, *, active=None, progress=None,
     hist, total_cg = [], 0
     report = _Progress(progress, gn)
     reason, it = "max_iter", 0
-    projected, since, reg = True, o.refresh, 1e-8
+    projected, since, reg = True, o.refresh, REG_START
     exact_built = False
     dx_prev = None
     exact_refresh = o.exact_refresh
@@ -264,9 +300,8 @@ def newton_pcg(obj, Z0, hs=None, options=None, *, active=None, progress=None,
         He = Hp = res = None                       # free last iteration's matrices first
         if not projected and not switched:
             switched = True
-            chains = not amg and (o.exact_block is False
-                                  or (o.exact_block is None and prec.time_dominated()))
-            if chains and prec.A.size:
+            chains = prec.exact_chains(o.exact_block)
+            if chains and prec.block_vertices:
                 # exact phase: per-vertex time chains only (cheap to rebuild every iteration)
                 prec = None
                 prec = SpaceTimePreconditioner(obj, hs, np.zeros(hs.q, dtype=bool))
@@ -305,9 +340,7 @@ def newton_pcg(obj, Z0, hs=None, options=None, *, active=None, progress=None,
                 reg_used = reg
                 break
             shifts += 1
-            reg = max(o.reg_growth * reg, 1e-16)
-            if reg > 1e4:
-                reg, projected = 1e-6, True
+            reg, projected = _grown_reg(reg, o.reg_growth)
         if not used_exact:
             Hp = hs.matrix(Z, True)
             res = pcg(Hp, -g, dx_prev, rtol=rtol, maxiter=o.max_cg, M=M,
@@ -316,7 +349,7 @@ def newton_pcg(obj, Z0, hs=None, options=None, *, active=None, progress=None,
             cg_it += res.iterations
             if res.x is None:
                 raise SolverError("newton: projected Hessian is not positive definite")
-        reg = max(reg / o.reg_shrink, 1e-16) if used_exact else 1e-8
+        reg = _next_reg(reg, o.reg_shrink, used_exact)
         dx = res.x
         gdx = _dot(g, dx)
         if not gdx < 0:
@@ -333,7 +366,7 @@ def newton_pcg(obj, Z0, hs=None, options=None, *, active=None, progress=None,
                      "shifts": shifts, "reg": reg_used if used_exact else 0.0,
                      "predicted": -0.5 * gdx})
         decrease = f - fn
-        if decrease < o.switch_tol * abs(f) or ndx < 1e-5 or gn_new < 1e-4:
+        if _leaves_projected(decrease, o.switch_tol, f, ndx, gn_new):
             projected = False
         # a full exact Newton step that neither contracts ‖∇E‖ nor decreases E beyond
         # round-off: the gradient is at its round-off floor (weights up to 1e10)
@@ -355,8 +388,8 @@ def newton_pcg(obj, Z0, hs=None, options=None, *, active=None, progress=None,
         if converged:
             reason = "predicted decrease below decrement_tol"
             break
-        if alpha < 1e-8:
+        if alpha < MIN_ALPHA:
             reason = "step too small"
             break
     return NewtonResult(Z, f, gn, it, reason, time.perf_counter() - t0, hist, total_cg,
-                        block_vertices, "amg" if amg else "spacetime")
+                        block_vertices, choice.name)

@@ -8,11 +8,9 @@ from typing import Optional
 import numpy as np
 
 from ..errors import CWFError
+from .preconditioner_choice import PRECONDITIONERS, check_preconditioner
 
 __all__ = ["NewtonOptions", "FROZEN_WEIGHT", "PRECONDITIONERS"]
-
-PRECONDITIONERS = ("spacetime", "amg")
-"""Values of :attr:`NewtonOptions.preconditioner` (docs/solver_notes.md, "Multigrid")."""
 
 FROZEN_WEIGHT = 3.0
 """Default :attr:`NewtonOptions.frozen_weight` (docs/solver_notes.md, "The frozen weight")."""
@@ -57,9 +55,10 @@ class NewtonOptions:
         block_budget : float > 0    bytes allowed for the block factors (else chains everywhere)
         frozen_weight : float >= 0  (interpolate_keyframes) vertices with kinetic weight above it
                                     get time chains in the preconditioner
-        preconditioner : str        'spacetime' (frame blocks / time chains, the measured best
-                                    on this machine) or 'amg' (smoothed-aggregation multigrid,
-                                    :mod:`.multilevel`; needs pyamg, else 'spacetime' is used)
+        preconditioner : str        a key of PRECONDITIONERS (:mod:`.preconditioner_choice`):
+                                    'spacetime' (frame blocks / time chains, the measured best)
+                                    or 'amg' (smoothed-aggregation multigrid, :mod:`.multilevel`;
+                                    needs pyamg, else 'spacetime' is used)
     """
     max_iter: int = 1000
     grad_tol: float = 1e-6
@@ -98,7 +97,8 @@ class NewtonOptions:
         for f in fields(self):
             v = getattr(self, f.name)
             if f.name in lower or f.name in above or f.name in at_least_one:
-                if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) \
+                if isinstance(v, bool) \
+                        or not isinstance(v, (int, float, np.integer, np.floating)) \
                         or math.isnan(v):
                     raise CWFError(f"solver_options.{f.name}: expected a number, got {v!r}")
             if f.name in lower and not v >= lower[f.name]:
@@ -113,9 +113,7 @@ class NewtonOptions:
             v = getattr(self, name)
             if not (isinstance(v, bool) or (v is None and name == "exact_block")):
                 raise CWFError(f"solver_options.{name}: expected True or False, got {v!r}")
-        if not (isinstance(self.preconditioner, str) and self.preconditioner in PRECONDITIONERS):
-            raise CWFError(f"solver_options.preconditioner: expected one of "
-                           f"{', '.join(PRECONDITIONERS)}, got {self.preconditioner!r}")
+        check_preconditioner(self.preconditioner)
 
     @classmethod
     def from_mapping(cls, options):

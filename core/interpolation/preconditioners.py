@@ -2,7 +2,8 @@
 
 * :class:`BlockTridiagonalPreconditioner`: incomplete block factorisation in time, spatial
   coupling kept inside each frame block (SuperLU per frame);
-* :class:`ChainPreconditioner`: exact per-vertex chains in time (batched block Thomas);
+* :class:`ChainPreconditioner`: exact per-vertex chains in time (batched block Thomas,
+  :mod:`.time_chains`, re-exported here);
 * :class:`SpaceTimePreconditioner`: the split of the vertices between the two, rebuilt by
   ``update`` during the Newton iterations.
 
@@ -18,6 +19,7 @@ import scipy.sparse.linalg as spla
 
 from ..errors import SolverError
 from . import frame_factor
+from .time_chains import ChainPreconditioner, inv2 as _inv2   # _inv2: bench/factor.py
 
 __all__ = ["FrameOrdering", "frame_ordering", "FramePattern", "FrameLayout",
            "BlockTridiagonalPreconditioner", "ChainPreconditioner", "SpaceTimePreconditioner"]
@@ -145,11 +147,7 @@ class BlockTridiagonalPreconditioner:
     ----------
     positive_definite : bool   every frame factor and 2×2 pivot positive definite
 
-    Notes
-    -----
-    Explicit dense inverses of small blocks (batched LAPACK, matvecs in the sweeps) were
-    measured slower than SuperLU's sparse solves on a busy 2-core machine: multi-threaded
-    BLAS on small operands stalls when the cores are shared.
+    Why SuperLU and not explicit dense inverses of the small blocks: docs/solver_notes.md.
     """
 
     def __init__(self, blocks, diag2, coupling, probe=False):
@@ -230,16 +228,6 @@ def _factor_frames(mats, spec, probe, pivots_pd):
     return solvers, pd
 
 
-def _inv2(B):
-    """Inverse of (k, 2, 2) blocks."""
-    a, b, c, d = B[:, 0, 0], B[:, 0, 1], B[:, 1, 0], B[:, 1, 1]
-    det = a * d - b * c
-    out = np.empty_like(B)
-    out[:, 0, 0], out[:, 0, 1] = d / det, -b / det
-    out[:, 1, 0], out[:, 1, 1] = -c / det, a / det
-    return out
-
-
 def _blockdiag(B, idx, n):
     rows = np.concatenate([idx, idx, idx + 1, idx + 1])
     cols = np.concatenate([idx, idx + 1, idx, idx + 1])
@@ -247,63 +235,13 @@ def _blockdiag(B, idx, n):
     return sp.coo_matrix((vals, (rows, cols)), shape=(n, n))
 
 
-class ChainPreconditioner:
-    """Exact solve of independent per-vertex chains in time (batched block Thomas).
-
-    Each of k chains is block tridiagonal over P frames with 2×2 diagonal blocks
-    B[p, j] and off-diagonal −c[p, j]·I between frames p−1 and p (the kinetic term of a
-    vertex whose spatial coupling is negligible next to its time coupling).
-
-    The 2×2 inverses act on complex numbers x0 + i·x1 as x ↦ A·x + B·x̄ (A, B complex), so
-    a sweep step is a few whole-array complex operations (half the numpy calls of the
-    component form; the sweeps are bound by per-call overhead).
-
-    Parameters
-    ----------
-    diag2 : (P, k, 2, 2) float64
-    coupling : (P, k) float64 (row 0 unused)
-    """
-
-    def __init__(self, diag2, coupling):
-        P = diag2.shape[0]
-        self.c = np.ascontiguousarray(coupling, dtype=np.float64)
-        inv = np.empty_like(diag2)
-        S = diag2[0]
-        inv[0] = _inv2(S)
-        pd = bool(np.all(S[:, 0, 0] > 0) and np.all(S[:, 0, 0] * S[:, 1, 1] - S[:, 0, 1] * S[:, 1, 0] > 0))
-        for p in range(1, P):
-            S = diag2[p] - (coupling[p] ** 2)[:, None, None] * inv[p - 1]
-            pd = pd and bool(np.all(S[:, 0, 0] > 0)
-                             and np.all(S[:, 0, 0] * S[:, 1, 1] - S[:, 0, 1] * S[:, 1, 0] > 0))
-            inv[p] = _inv2(S)
-        m00, m01, m10, m11 = inv[..., 0, 0], inv[..., 0, 1], inv[..., 1, 0], inv[..., 1, 1]
-        self.Ac = 0.5 * ((m00 + m11) + 1j * (m10 - m01))          # (P, k) complex
-        self.Bc = 0.5 * ((m00 - m11) + 1j * (m10 + m01))
-        self.positive_definite = pd
-
-    def solve(self, r):
-        """r : (P, k, 2) -> (P, k, 2)."""
-        P = r.shape[0]
-        rc = np.ascontiguousarray(r, dtype=np.float64).view(np.complex128)[..., 0]   # (P, k)
-        A, B, c = self.Ac, self.Bc, self.c
-        y = np.empty_like(rc)
-        y[0] = A[0] * rc[0] + B[0] * rc[0].conj()
-        for p in range(1, P):
-            t = rc[p] + c[p] * y[p - 1]
-            y[p] = A[p] * t + B[p] * t.conj()
-        for p in range(P - 2, -1, -1):
-            t = c[p + 1] * y[p + 1]
-            y[p] += A[p] * t + B[p] * t.conj()
-        return y.view(np.float64).reshape(r.shape)
-
-
 class SpaceTimePreconditioner:
     """SPD preconditioner of the (full) space-time Hessian, rebuilt by :meth:`update`.
 
     ``hs`` spans every vertex or whole islands (:mod:`.live_islands`); ``active`` holds
     positions in ``hs.var``. Vertices in ``active`` get the incomplete block-tridiagonal
-    factorisation (:class:`BlockTridiagonalPreconditioner`, spatial coupling kept); the others — the
-    vertices whose kinetic weight dwarfs their spatial coupling (w_v up to 1e10 in the
+    factorisation (:class:`BlockTridiagonalPreconditioner`, spatial coupling kept); the
+    others — the vertices whose kinetic weight dwarfs their spatial coupling (w_v up to 1e10 in the
     reference's edits) — get exact per-vertex time chains (:class:`ChainPreconditioner`),
     which cost almost nothing. The coupling between the two sets is left to CG.
     Both parts use the SPD-projected unit term (or the shifted exact one, see update).
@@ -312,6 +250,29 @@ class SpaceTimePreconditioner:
     ordering and one frame's factorisation, kept for :meth:`update`) and dropped in favour
     of chains everywhere when P × fill × 12 bytes would exceed the budget.
     """
+    name = "spacetime"          # its key in preconditioner_choice.PRECONDITIONERS
+    fallback = None             # always available
+
+    @classmethod
+    def available(cls):
+        """Always True (numpy and scipy only)."""
+        return True
+
+    @classmethod
+    def for_newton(cls, obj, hs, active, Z, options):
+        """:func:`.newton.newton_pcg`'s preconditioner at its first iterate Z (K, n), the block
+        part within ``options.block_budget`` bytes (NewtonOptions)."""
+        return cls(obj, hs, active, Z=Z, max_block_bytes=options.block_budget)
+
+    @property
+    def block_vertices(self):
+        """Vertices in the block factorisation (the others get time chains)."""
+        return int(self.A.size)
+
+    def exact_chains(self, exact_block):
+        """True when the exact phase uses time chains only: ``exact_block``
+        (NewtonOptions) False, or None and :meth:`time_dominated`."""
+        return exact_block is False or (exact_block is None and self.time_dominated())
 
     def __init__(self, obj, hs, active=None, *, Z=None, max_block_bytes=None):
         n = hs.q                    # positions in hs.var (every vertex, or the islands solved)
