@@ -1,4 +1,4 @@
-"""Wrinkle keyframes generated from a deformation of the base mesh (issue 15).
+"""Wrinkle keyframes generated from a deformation of the base mesh.
 
 From rest positions V0 and deformed positions V (same triangles F) to a CWF keyframe
 (ω, a, z̃) on the rest mesh:

@@ -274,7 +274,7 @@ def target_z(mesh, labels, omega1, amp1, z0_full, solver=None):
     solver = solver or StripeSolver(mesh)
     u = solver.solve_fixed(omega1, labels.V_fix, z0_full, amp1, raw=True)
     # a free vertex with no phase (u = 0: no wrinkles around it) gets z̃ = 0 unless it has
-    # an amplitude of its own (then e^{i arg 0} = 1, as before)
+    # an amplitude of its own (then e^{i arg 0} = 1)
     unit = np.where(labels.V_fix | (amp1 > 0), np.exp(1j * np.angle(u)), unit_phase(u))
     unit = np.where(labels.V_fix, 1.0, unit)
     z1 = np.where(labels.V_fix, z0_full, amp1 * unit)
@@ -353,7 +353,7 @@ def edit_keyframe(mesh, omega, amp, z, regions, *, solver=None):
         if not np.any(amp[vm] > 0):
             raise CWFError(f"regions[{i}]: the region has no wrinkles to edit: add a source "
                            f"that reaches it")
-        # weights are strengths (issue 12): w of the edit, rotation w·θ, factors s^w, m^w
+        # weights are strengths: w of the edit, rotation w·θ, factors s^w, m^w
         w = np.ones(int(vm.sum())) if reg.strength is None else reg.strength[vm]
         ops.set(vm, w * np.deg2rad(r.rotate_deg), r.freq_scale ** w, r.amp_scale ** w,
                 r.coupled)

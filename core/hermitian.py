@@ -23,7 +23,7 @@ SIGMA = -1e-6
 
 NO_PATTERN = ("the wrinkle pattern could not be computed on this mesh: check it for "
               "overlapping or very thin faces, or try a longer wavelength")
-"""Message of a failed eigen-solve (no solver terms: issue 12)."""
+"""Message of a failed eigen-solve, in the artist's words (no solver terms)."""
 
 _PHASE_TOL = 1e-6
 _TOL = 1e-12

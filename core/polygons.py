@@ -1,4 +1,4 @@
-"""Polygon meshes → triangles, with the map back to the artist's polygons (issue 12).
+"""Polygon meshes → triangles, with the map back to the artist's polygons.
 
 Blender meshes are polygons (``corner_verts`` with ``loop_start`` / ``loop_total`` per
 polygon). The core works on triangles; this module triangulates them and keeps the

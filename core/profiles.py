@@ -1,4 +1,4 @@
-"""Wrinkle profiles: the 2π-periodic shape P(φ) of one wave (issue 14 §1; paper §7).
+"""Wrinkle profiles: the 2π-periodic shape P(φ) of one wave (paper §7).
 
 The wrinkled surface of B.6 is ``y = x + s · Re(z') · n = x + s · a · cos φ · n`` with
 ``a = |z'|`` and ``φ = arg z'`` on the fine mesh. The paper names the sinusoid as a limit
@@ -14,7 +14,7 @@ a·P(φ) → 0 however φ winds). φ = 0 is a crest of every preset (``Re z' = a
 Presets, with ``s² = sin²(φ/2)``, ``c² = cos²(φ/2) = 1 − s²`` (so cos φ = 1 − 2s²) and
 sharpness ``k ∈ [0, 1]``, ``p = 1 − k/2``::
 
-    SINE    g = 1 − 2 s²                = cos φ               (today's, bit for bit)
+    SINE    g = 1 − 2 s²                = cos φ               (the plain sine, bit for bit)
     FOLD    g = 1 − 2 (s²)^p            k=1: 1 − 2|sin(φ/2)|  sharp crest, wide round valley
     RIDGE   g = 2 (1 − (s²)^p)^(1+k) − 1                      sharp narrow crest, flat valley
     CREASE  g = 1 − 2 (1 − (c²)^p)^(1+k) = −RIDGE(φ + π)      sharp narrow valley, flat crest
@@ -140,7 +140,7 @@ class Profile:
     ----------
     preset : str, sharpness : float, samples : (n,) float64 read-only or None
     is_sine : bool   True for SINE and for any preset at sharpness 0: :meth:`height` is
-        then ``z.real`` itself (today's displacement, bit for bit)
+        then ``z.real`` itself (the sine's displacement, bit for bit)
     offset, scale : float   P = (g − offset) · scale (presets; 0 and 1 for the sine)
 
     Examples
@@ -214,8 +214,8 @@ class Profile:
     def height(self, z):
         """(n,) float64 ``a · P(φ)`` for z' = a e^{iφ} (n,) complex: the displacement / s.
 
-        One vectorised pass over z'. SINE (and sharpness 0) returns ``z.real`` (today's
-        ``Re z'``, bit for bit). Presets need no trigonometry: with ``a = |z'|``,
+        One vectorised pass over z'. SINE (and sharpness 0) returns ``z.real`` (the
+        sine's ``Re z'``, bit for bit). Presets need no trigonometry: with ``a = |z'|``,
         ``2a s² = a − Re z'`` and ``2a c² = a + Re z'``, each taken in the form without
         cancellation (``Im²/(a ± Re)`` on the side where ``a ∓ Re`` would cancel), so
         ``s²`` and ``c²`` are accurate to rounding even at the sharp crest/valley.

@@ -139,19 +139,8 @@ class Upsampler:
 
     Notes
     -----
-    Cost model (bench/upsample.py --repeat 5, bunny Loop-subdivided twice, 16k faces ->
-    1M fine faces at 3 levels, this shared 2-core machine): build ≈ 2.3–2.6 s (≈ 6x
-    ``igl.loop`` of the same levels, much of it first-touch of the ≈ 1 GB of operators);
-    a frame ≈ 0.29 s, about 25x one ``S0`` chain on positions: per fine vertex ≈ 9
-    complex exponentials (one per sample corner term, B.4; ≈ 1/3 of the frame, bounded
-    below by complex128 ``exp``) plus the sparse products B, D, M, R; ``result.omega``
-    (one more ``S1`` product, ≈ 0.02 s) is made on first access. ``precision="single"``
-    ≈ 0.17 s (≈ 15x), |Δz'| ≈ 4e-7 · max|z'|. :meth:`with_positions` ≈ 0.3 s, about one
-    frame. A single precomposed ``ψ = A ω`` was not taken: each term's θ depends on
-    the ~12 (even) / ~5 (odd) edges around its fine vertex, so by a stencil count A has
-    ≈ 1.7x the entries of B, D and M together (not measured; it would also be rebuilt
-    per geometry and change the rounding); an elementwise ψ instead of the CSR M
-    (bitwise equal) measured slower (0.38 vs 0.31 s).
+    Cost model (build and per-frame seconds, single precision, the forms not taken):
+    docs/solver_notes.md, "Loop upsampling cost".
     """
 
     def __init__(self, mesh: TriMesh, levels: int, fix_boundary=False, *, _topo=None):

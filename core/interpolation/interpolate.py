@@ -43,7 +43,7 @@ class Sequence:
     """Interpolated frames (module docstring for the meaning of each array).
 
     ``ref_omega`` may be given as a zero-argument callable: it is then computed on first
-    access (the bake never reads it; ≈ 0.2 s of ω(t) on the 120-frame sleeve)."""
+    access (the bake never reads it, and ω(t) of every frame has a cost)."""
     frames: np.ndarray
     omega: np.ndarray
     amp: np.ndarray
