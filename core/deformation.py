@@ -7,8 +7,9 @@ From rest positions V0 and deformed positions V (same triangles F) to a CWF keyf
    stretches s₁ ≤ s₂, compression where s₁ < 1 (tension-field theory), wave direction = the
    s₁ direction (with both < 1 the stronger compression, again s₁);
 2. the compression *line* field, squared (e^{2iφ}) and averaged to the vertices with weights
-   A_f·(1 − s₁)·min(1, (s₂ − s₁)/:data:`ANISOTROPY`), smoothed by the compression-weighted smoothest-field solve and oriented by
-   the smoothest-orientation eigenproblem (:mod:`core.line_field`). The confidence
+   A_f·(1 − s₁)·min(1, (s₂ − s₁)/:data:`ANISOTROPY`), smoothed by the compression-weighted
+   smoothest-field solve and oriented by the smoothest-orientation eigenproblem
+   (:mod:`core.line_field`). The confidence
    min(1, |u|/κ)·clip(2α − 1, 0, 1) multiplies the amplitude: |u| (κ = :data:`CONFIDENCE`)
    → 0 at index-½ singularities and where directions conflict; α, the local agreement of
    the orientation (:meth:`~core.line_field.VertexConnection.agreement`), is 1 wherever the
@@ -224,7 +225,8 @@ class DeformationKeyframer:
         Dc = np.repeat(st.direction_min, 3, axis=0)
         ang = np.arctan2(np.sum(Dc * conn.frame_y[Fv], 1), np.sum(Dc * conn.frame_x[Fv], 1))
         wc = np.repeat(cf, 3)
-        num = np.bincount(Fv, wc * np.cos(2 * ang), n) + 1j * np.bincount(Fv, wc * np.sin(2 * ang), n)
+        num = (np.bincount(Fv, wc * np.cos(2 * ang), n)
+               + 1j * np.bincount(Fv, wc * np.sin(2 * ang), n))
         den = np.bincount(Fv, wc, n)
         area = np.bincount(Fv, np.repeat(mesh.face_areas, 3), n)
         if den.max() <= 1e-9 * area.max() * comp.max():

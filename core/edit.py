@@ -144,8 +144,9 @@ def edited_omega_amp(mesh, omega0, amp0, ops):
     value is ω⁰ if some unedited corner touches it (else 0) plus the additions made after the
     last such corner, summed in corner order (so even the rounding is the loop's).
     Amplitude: a⁰ at unedited vertices; a⁰·amp_scale if not coupled; a⁰·amp_scale/freq_scale
-    if coupled (the reference ignores amp_scale when coupled: :func:`core.edit_reference.ops_from_reference`
-    passes 1; its Rotate + coupled keeps a⁰, which is freq_scale = 1 here).
+    if coupled (the reference ignores amp_scale when coupled:
+    :func:`core.edit_reference.ops_from_reference` passes 1; its Rotate + coupled keeps a⁰,
+    which is freq_scale = 1 here).
     """
     omega0, amp0, _ = validate_cwf(mesh, omega0, amp0)
     F = mesh.F

@@ -194,7 +194,8 @@ def interpolate_keyframes(mesh, keyframes, *, region=None, ratios=(1000.0, 1000.
         (:mod:`.resolution`); False (default) is the reference's literal objective
     cache : SegmentCache, a folder path, or None   solved segments are read from / written to
         it by :func:`.segments.segment_key`
-    parallel : 'serial' (default) | 'auto' | 'thread' | 'process'   (:func:`.parallel.solve_segments`)
+    parallel : 'serial' (default) | 'auto' | 'thread' | 'process'
+        (:func:`.parallel.solve_segments`)
     workers : int or None   concurrent segment solves (None: the usable cores)
 
     Returns
