@@ -43,7 +43,7 @@ class Sequence:
     """Interpolated frames (module docstring for the meaning of each array).
 
     ``ref_omega`` may be given as a zero-argument callable: it is then computed on first
-    access (the bake never reads it; ≈ 0.2 s of ω(t) on the 120-frame sleeve)."""
+    access (the bake never reads it, and ω(t) of every frame has a cost)."""
     frames: np.ndarray
     omega: np.ndarray
     amp: np.ndarray
@@ -194,7 +194,8 @@ def interpolate_keyframes(mesh, keyframes, *, region=None, ratios=(1000.0, 1000.
         (:mod:`.resolution`); False (default) is the reference's literal objective
     cache : SegmentCache, a folder path, or None   solved segments are read from / written to
         it by :func:`.segments.segment_key`
-    parallel : 'serial' (default) | 'auto' | 'thread' | 'process'   (:func:`.parallel.solve_segments`)
+    parallel : 'serial' (default) | 'auto' | 'thread' | 'process'
+        (:func:`.parallel.solve_segments`)
     workers : int or None   concurrent segment solves (None: the usable cores)
 
     Returns
