@@ -66,9 +66,14 @@ def child(kind, tree, blend):
             r.rotate_angle = math.radians(100 if kind == "sleeve-mid" else 120)
             r.keyframe_insert("rotate_angle", frame=frame)
         elif kind in ("arm-change", "arm-undo"):
+            # the change keys a deeper bend at frame 40; undoing it deletes that key (the
+            # curve is then the original one exactly: keys at 1, 11, …, 61 only)
             pb = bpy.data.objects["ArmRig"].pose.bones["Lower"]
-            pb.rotation_euler = (_bend(40) + (0.35 if kind == "arm-change" else 0.0), 0, 0)
-            pb.keyframe_insert("rotation_euler", frame=40)
+            if kind == "arm-change":
+                pb.rotation_euler = (_bend(40) + 0.35, 0, 0)
+                pb.keyframe_insert("rotation_euler", frame=40)
+            else:
+                pb.keyframe_delete("rotation_euler", frame=40)
             api.regenerate_deformation_keyframes(bpy.data.objects["Arm"])
         else:
             raise SystemExit(f"unknown child {kind}")
