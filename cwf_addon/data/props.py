@@ -23,13 +23,12 @@ Layout on an object::
 the active layer, so scripts written before layers keep working.
 """
 
-import math
-
 import bpy
 from bpy.props import (BoolProperty, CollectionProperty, EnumProperty, FloatProperty,
                        FloatVectorProperty, IntProperty, PointerProperty, StringProperty)
 
 from ...core.amplitude_bound import MAX_FOLD_HEIGHT
+from .item_props import REGION_OPERATIONS, region_property, source_property  # noqa: F401
 from .stroke_props import CWFStroke
 
 # Blender 4.5+ warns on "//" paths unless the property says it supports them.
@@ -41,12 +40,6 @@ KEYFRAME_KINDS = (
     ("IMPORTED", "Imported", "Wrinkles imported from a file or set from a script"),
     ("DEFORMATION", "Deformation", "Wrinkles generated from how the animated base "
                                    "compresses (Keyframes From Deformation)"),
-)
-
-REGION_OPERATIONS = (
-    ("ROTATE", "Rotate", "Rotate the wrinkle direction by an angle"),
-    ("ENLARGE", "Scale Frequency", "Scale the frequency (the wavelength divides by the factor)"),
-    ("NONE", "None", "Change only the wrinkle height (Amplitude Scale)"),
 )
 
 PROFILES = (
@@ -77,46 +70,27 @@ class CWFSource(bpy.types.PropertyGroup):
     triangle: IntProperty(name="Triangle", default=-1, min=-1, options={'HIDDEN'},
                           description="Triangle of the wrinkle mesh (bridge.wrinkle_mesh) with the "
                                       "point; barycentric refers to it (-1: unset)")
-    location: FloatVectorProperty(name="Location", size=3, subtype='XYZ',
-                                  description="Object-space surface point (cached from face and "
-                                              "barycentric for drawing)")
-    direction: FloatVectorProperty(name="Direction", size=3, subtype='XYZ',
-                                   default=(1.0, 0.0, 0.0),
-                                   description="Object-space tangent direction of the wave vector")
-    wavelength: FloatProperty(name="Wavelength", default=0.05, subtype='DISTANCE',
-                              unit='LENGTH', description="Distance from one wrinkle crest to "
-                                                         "the next (> 0)")
-    amplitude: FloatProperty(name="Amplitude", default=0.005, subtype='DISTANCE',
-                             unit='LENGTH', description="Height of the wrinkles near the source "
-                                                        "(> 0)")
-    radius: FloatProperty(name="Radius", default=0.2, subtype='DISTANCE', unit='LENGTH',
-                          description="How far over the surface the source's wrinkles reach "
-                                      "(> 0)")
+    # shared with the operator cwf.source_add (item_props.SOURCE)
+    location: source_property("location")
+    direction: source_property("direction")
+    wavelength: source_property("wavelength")
+    amplitude: source_property("amplitude")
+    radius: source_property("radius")
 
 
 class CWFRegion(bpy.types.PropertyGroup):
     """One edit region: a vertex group and the edit applied inside it (paper §6.2)."""
-    vertex_group: StringProperty(name="Vertex Group",
-                                 description="Vertex group whose weights define the region")
-    operation: EnumProperty(name="Operation", items=REGION_OPERATIONS, default='ROTATE',
-                            description="What an Edit keyframe changes inside the region")
-    rotate_angle: FloatProperty(name="Rotate", default=math.radians(90.0), subtype='ANGLE',
-                                description="Turn the wrinkles inside the region by this angle "
-                                            "(counter-clockwise seen from outside)")
-    frequency_scale: FloatProperty(name="Frequency Scale", default=1.0, min=1e-3, soft_max=10.0,
-                                   description="Multiply the number of wrinkles per length "
-                                               "(2: twice as many, half the wavelength)")
-    amplitude_scale: FloatProperty(name="Amplitude Scale", default=1.0, min=0.0, soft_max=10.0,
-                                   description="Multiply the wrinkle height inside the region")
+    # shared with the operator cwf.region_add (item_props.REGION)
+    vertex_group: region_property("vertex_group")
+    operation: region_property("operation")
+    rotate_angle: region_property("rotate_angle")
+    frequency_scale: region_property("frequency_scale")
+    amplitude_scale: region_property("amplitude_scale")
     amp_omega_coupling: BoolProperty(name="Couple Amplitude", default=False,
                                      description="Make denser wrinkles shallower: divide the "
                                                  "height by the Frequency Scale")
-    interface_width: IntProperty(name="Interface Width", default=3, min=0, soft_max=10,
-                                 description="Width of the soft transition around the region, "
-                                             "in rings of faces")
-    threshold: FloatProperty(name="Threshold", default=0.5, min=0.0, max=1.0,
-                             description="Vertices painted with at least this weight are "
-                                         "inside the region")
+    interface_width: region_property("interface_width")
+    threshold: region_property("threshold")
     seed_face: IntProperty(name="Seed Face", default=-1, min=-1,
                            description="Face the region was grown from (-1: painted or "
                                        "made from a selection)")
