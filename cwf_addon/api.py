@@ -9,7 +9,7 @@ Keyframes
     add_keyframe, get_keyframes, get_keyframe, set_keyframe_arrays, remove_keyframe,
     duplicate_keyframe, move_keyframe, jump_to_keyframe, find_keyframe, sync_keyframes,
     collect_wrinkle_keyframes, follow_sources
-Keyframes from the deformation (issue 15)
+Keyframes from the deformation
     keyframes_from_deformation, regenerate_deformation_keyframes
 Sources
     add_source, set_source, remove_source
@@ -32,6 +32,10 @@ given ``layer=obj.cwf.layers[i]``)
     ensure_layer, add_layer, remove_layer, move_layer, set_layer_mute, set_layer_solo,
     set_active_layer, find_layer, baked_layers;
     bake_object(obj, layers=[names]) bakes only those layers (default: all unmuted ones)
+For the operators (``operators/`` import nothing else of the add-on)
+    CWFError; the property declarations they share with the property groups; the pieces of
+    the modal jobs (bake, keyframes from the deformation, preview solve); the source tool's
+    ray and drag; the mesh clean-up; the profile curve
 """
 from __future__ import annotations
 
@@ -64,6 +68,34 @@ from .viewport.preview import refresh as refresh_preview  # noqa: F401
 from .viewport.preview import set_preview as show_preview  # noqa: F401
 from .authoring.reference import import_reference, object_from_arrays, reference_interp_options
 from .authoring.regions import add_region, create_region_group, region_parameters, remove_region
+
+# For the operators. Errors and properties shared with the property groups:
+from ..core import CWFError  # noqa: F401
+from .data.item_props import region_property, source_property  # noqa: F401
+from .data.stroke_props import stroke_property  # noqa: F401
+# modal jobs (a worker thread behind a timer) and their pieces:
+from .bake.jobs import DONE as JOB_DONE, ERROR as JOB_ERROR, JobRunner  # noqa: F401
+from .bake.jobs import run_sync as run_job  # noqa: F401
+from .bake.cost import ADVICE as BAKE_ADVICE  # noqa: F401
+from .bake.bake import RESULT_SUFFIX  # noqa: F401
+from .bake.bake import compute as bake_compute, gather as bake_gather  # noqa: F401
+from .bake.bake import write as bake_write  # noqa: F401
+from .authoring.deformation import MAX_FOLD_HEIGHT  # noqa: F401
+from .authoring.deformation import apply as deformation_apply  # noqa: F401
+from .authoring.deformation import compute as deformation_compute  # noqa: F401
+from .authoring.deformation import gather as deformation_gather  # noqa: F401
+from .authoring.deformation import resolve_settings as deformation_settings  # noqa: F401
+from .authoring.deformation import run as deformation_run  # noqa: F401
+from .authoring.deformation import stored_runs as deformation_runs  # noqa: F401
+from .viewport.scrub import finish_solve as preview_finish_solve  # noqa: F401
+from .viewport.scrub import gather_solve as preview_gather_solve  # noqa: F401
+from .viewport.scrub import solve_job as preview_solve_job  # noqa: F401
+# the source tool, the mesh clean-up, the profile curve:
+from .authoring.sources import ArrowDrag, view_ray  # noqa: F401
+from .authoring.sources import pick as pick_source  # noqa: F401
+from .mesh.mesh_fix import SELECT_MODES as PROBLEM_SELECT_MODES, clean_mesh  # noqa: F401
+from .mesh.mesh_fix import select_problem as select_problem_elements  # noqa: F401
+from .data.profile import ensure_curve as ensure_profile_curve  # noqa: F401
 
 find_keyframe = storage.find_keyframe
 get_keyframes = storage.get_keyframes

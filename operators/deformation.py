@@ -1,17 +1,16 @@
 """``cwf.keyframes_from_deformation`` and ``cwf.keyframes_regenerate``: wrinkle keyframes
-generated from the animation of the base (issue 15, :mod:`cwf_addon.authoring.deformation`).
+generated from the animation of the base (:func:`cwf_addon.api.keyframes_from_deformation`).
 
 Interactive (a window, not background): the settings dialog, then the job in a worker
-thread (:mod:`cwf_addon.bake.jobs`) behind a modal timer, progress in the status bar, Esc
+thread behind a modal timer (:class:`._base.ModalJob`), progress in the status bar, Esc
 cancels. Scripts (``execute``) and the bpy module run synchronously. Either way the
 keyframes are written only after the whole job succeeded.
 """
 import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
 
-from .. import core
-from ..cwf_addon.authoring import deformation
-from ._base import CWFObjectOperator, ModalJob
+from ..cwf_addon import api
+from ._base import CWFObjectOperator, ModalJob, job_object
 
 AMPLITUDE_MODES = (
     ('LENGTH', "Keep Length", "Amplitude that keeps the compressed material's length "
@@ -53,25 +52,20 @@ class _DeformationJob(ModalJob, CWFObjectOperator):
     cancelled_text = "Keyframes from the deformation cancelled"
 
     def run(self, context, ob):
-        return _report(deformation.run(ob, self.runs(context, ob), scene=context.scene))
+        return _report(api.deformation_run(ob, self.runs(context, ob), scene=context.scene))
 
     def start(self, context):
         ob = context.object
-        try:
-            self._inputs = [deformation.gather(ob, st, context.scene)
-                            for st in self.runs(context, ob)]
-        except core.CWFError as err:
-            self.report({'ERROR'}, str(err))
-            return {'CANCELLED'}
-        inputs = self._inputs
-        self._object_name = ob.name
-        return self.start_job(context, lambda p, c: deformation.compute(inputs, p, c))
+
+        def prepare():
+            self._inputs = inputs = [api.deformation_gather(ob, st, context.scene)
+                                     for st in self.runs(context, ob)]
+            return lambda p, c: api.deformation_compute(inputs, p, c)
+        return self.start_job(context, prepare)
 
     def job_done(self, context, result):
-        ob = bpy.data.objects.get(self._object_name)
-        if ob is None:
-            raise core.CWFError(f"object '{self._object_name}' was deleted during the job")
-        return _report(deformation.apply(ob, self._inputs, result, context.scene))
+        return _report(api.deformation_apply(job_object(self, "job"), self._inputs, result,
+                                             context.scene))
 
 
 class CWF_OT_keyframes_from_deformation(_DeformationJob, bpy.types.Operator):
@@ -105,14 +99,14 @@ class CWF_OT_keyframes_from_deformation(_DeformationJob, bpy.types.Operator):
                              description="Constant: the amplitude (0: the object's default); "
                                          "Keep Length: the cap (0: none)")
     max_fold_height: FloatProperty(
-        name="Max Fold Height", default=deformation.MAX_FOLD_HEIGHT, min=0.0, soft_max=1.0,
+        name="Max Fold Height", default=api.MAX_FOLD_HEIGHT, min=0.0, soft_max=1.0,
         description="The tallest fold, × the wavelength (0.2: folds at most a fifth of the "
                     "wavelength high; also limited by how tightly the surface curves). "
                     "Approached smoothly; 0: no limit")
 
     def runs(self, context, ob):
         sc = context.scene
-        return [deformation.resolve_settings(
+        return [api.deformation_settings(
             ob, sc, None if self.frame_start < 0 else self.frame_start,
             None if self.frame_end < 0 else self.frame_end, self.step, self.wavelength or None,
             self.vertex_group, self.vertex_group_mode, self.wavelength_factor,
@@ -147,9 +141,9 @@ class CWF_OT_keyframes_regenerate(_DeformationJob, bpy.types.Operator):
     bl_label = "Regenerate Deformation Keyframes"
 
     def runs(self, context, ob):
-        runs = deformation.stored_runs(ob)
+        runs = api.deformation_runs(ob)
         if not runs:
-            raise core.CWFError(f"object '{ob.name}': has no keyframes generated from the "
+            raise api.CWFError(f"object '{ob.name}': has no keyframes generated from the "
                                  "deformation")
         return runs
 

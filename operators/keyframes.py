@@ -6,7 +6,7 @@ import bpy
 from bpy.props import EnumProperty, IntProperty
 
 from ..cwf_addon import api
-from ._base import CWFObjectOperator, pick
+from ._base import CWFObjectOperator, index_property, pick
 
 KINDS = (('DESIGNED', "Designed", "Wrinkles made from the object's sources"),
          ('EDIT', "Edit", "The wrinkles of the keyframe before, changed inside the regions "
@@ -38,7 +38,7 @@ class CWF_OT_keyframe_remove(CWFObjectOperator, bpy.types.Operator):
     """Remove a wrinkle keyframe and its timeline marker"""
     bl_idname = "cwf.keyframe_remove"
     bl_label = "Remove Wrinkle Keyframe"
-    index: IntProperty(name="Index", default=-1, description="Keyframe (-1: the active one)")
+    index: index_property("Keyframe")
 
     def run(self, context, ob):
         api.remove_keyframe(ob, _index(ob, self.index), scene=context.scene)
@@ -48,7 +48,7 @@ class CWF_OT_keyframe_duplicate(CWFObjectOperator, bpy.types.Operator):
     """Copy a wrinkle keyframe to another frame"""
     bl_idname = "cwf.keyframe_duplicate"
     bl_label = "Duplicate Wrinkle Keyframe"
-    index: IntProperty(name="Index", default=-1, description="Keyframe (-1: the active one)")
+    index: index_property("Keyframe")
     frame: IntProperty(name="Frame", default=-1, description="Target (-1: next free frame)")
 
     def run(self, context, ob):
@@ -60,7 +60,7 @@ class CWF_OT_keyframe_move(CWFObjectOperator, bpy.types.Operator):
     """Move a wrinkle keyframe to another frame (the list stays sorted by frame)"""
     bl_idname = "cwf.keyframe_move"
     bl_label = "Move Wrinkle Keyframe"
-    index: IntProperty(name="Index", default=-1, description="Keyframe (-1: the active one)")
+    index: index_property("Keyframe")
     frame: IntProperty(name="Frame", default=1, description="Frame to move the keyframe to")
 
     def run(self, context, ob):
@@ -71,7 +71,7 @@ class CWF_OT_keyframe_jump(CWFObjectOperator, bpy.types.Operator):
     """Make a keyframe active and set the current frame to it"""
     bl_idname = "cwf.keyframe_jump"
     bl_label = "Jump to Wrinkle Keyframe"
-    index: IntProperty(name="Index", default=-1, description="Keyframe (-1: the active one)")
+    index: index_property("Keyframe")
 
     def run(self, context, ob):
         api.jump_to_keyframe(ob, _index(ob, self.index), scene=context.scene)
@@ -90,12 +90,13 @@ class CWF_OT_keyframe_record(CWFObjectOperator, bpy.types.Operator):
     """Store the regions' current values in an Edit keyframe (it then bakes with them)"""
     bl_idname = "cwf.keyframe_record"
     bl_label = "Update Edit Keyframe from Regions"
-    index: IntProperty(name="Index", default=-1, description="Keyframe (-1: the active one)")
+    index: index_property("Keyframe")
 
     def run(self, context, ob):
         api.record_edit_values(ob, _index(ob, self.index))
         return "Edit keyframe updated from the regions' values"
 
 
-CLASSES = (CWF_OT_keyframe_record, CWF_OT_keyframe_add, CWF_OT_keyframe_remove, CWF_OT_keyframe_duplicate,
-           CWF_OT_keyframe_move, CWF_OT_keyframe_jump, CWF_OT_keyframe_sync)
+CLASSES = (CWF_OT_keyframe_record, CWF_OT_keyframe_add, CWF_OT_keyframe_remove,
+           CWF_OT_keyframe_duplicate, CWF_OT_keyframe_move, CWF_OT_keyframe_jump,
+           CWF_OT_keyframe_sync)

@@ -2,10 +2,10 @@
 (``cwf.layer_add``, ``cwf.layer_remove``, ``cwf.layer_move``; solo and mute are toggles on
 each row of the Layers list)."""
 import bpy
-from bpy.props import EnumProperty, IntProperty, StringProperty
+from bpy.props import EnumProperty, StringProperty
 
 from ..cwf_addon import api
-from ._base import CWFObjectOperator, pick
+from ._base import CWFObjectOperator, index_property, pick
 
 
 class CWF_OT_layer_add(CWFObjectOperator, bpy.types.Operator):
@@ -24,7 +24,7 @@ class CWF_OT_layer_remove(CWFObjectOperator, bpy.types.Operator):
     """Remove a wrinkle layer with its sources, regions, keyframes and their animation"""
     bl_idname = "cwf.layer_remove"
     bl_label = "Remove Wrinkle Layer"
-    index: IntProperty(name="Index", default=-1, description="Layer (-1: the active one)")
+    index: index_property("Layer")
 
     def run(self, context, ob):
         api.remove_layer(ob, pick(self.index, ob.cwf.active_layer), scene=context.scene)
@@ -34,7 +34,7 @@ class CWF_OT_layer_move(CWFObjectOperator, bpy.types.Operator):
     """Move a wrinkle layer up or down the list"""
     bl_idname = "cwf.layer_move"
     bl_label = "Move Wrinkle Layer"
-    index: IntProperty(name="Index", default=-1, description="Layer (-1: the active one)")
+    index: index_property("Layer")
     direction: EnumProperty(name="Direction", default='UP', description="Where to move it",
                             items=(('UP', "Up", "One place up the list"),
                                    ('DOWN', "Down", "One place down the list")))

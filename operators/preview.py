@@ -2,11 +2,8 @@
 import bpy
 from bpy.props import BoolProperty, IntProperty
 
-from .. import core
 from ..cwf_addon import api
-from ..cwf_addon.bake import jobs
-from ..cwf_addon.viewport import scrub
-from ._base import CWFObjectOperator, ModalJob
+from ._base import CWFObjectOperator, ModalJob, job_object
 
 
 class CWF_OT_preview_toggle(CWFObjectOperator, bpy.types.Operator):
@@ -49,30 +46,22 @@ class CWF_OT_preview_solve(ModalJob, CWFObjectOperator, bpy.types.Operator):
     cancelled_text = "Preview solve cancelled"
 
     def _gather(self, context):
-        return scrub.gather_solve(context.object, context.scene,
-                                  every=self.solve_every or None)
+        return api.preview_gather_solve(context.object, context.scene,
+                                        every=self.solve_every or None)
 
     def run(self, context, ob):                # synchronous (background, execute)
-        stats = jobs.run_sync(scrub.solve_job(self._gather(context)), progress=lambda *a: None)
-        scrub.finish_solve(ob, context.scene)
+        stats = api.run_job(api.preview_solve_job(self._gather(context)),
+                            progress=lambda *a: None)
+        api.preview_finish_solve(ob, context.scene)
         return f"Preview solved: {stats['solved']} segment(s) solved"
 
     def invoke(self, context, event):
         if bpy.app.background:
             return self.execute(context)
-        try:
-            job = scrub.solve_job(self._gather(context))
-        except core.CWFError as err:
-            self.report({'ERROR'}, str(err))
-            return {'CANCELLED'}
-        self._object_name = context.object.name
-        return self.start_job(context, job)
+        return self.start_job(context, lambda: api.preview_solve_job(self._gather(context)))
 
     def job_done(self, context, result):
-        ob = bpy.data.objects.get(self._object_name)
-        if ob is None:
-            raise core.CWFError(f"object '{self._object_name}' was deleted during the solve")
-        scrub.finish_solve(ob, context.scene)
+        api.preview_finish_solve(job_object(self, "solve"), context.scene)
         return f"Preview solved: {result['solved']} segment(s) solved"
 
 

@@ -1,7 +1,7 @@
 """``cwf.profile_curve_reset``: give the object a Custom profile curve (a cosine wave)."""
 import bpy
 
-from ..cwf_addon.data import profile
+from ..cwf_addon import api
 from ._base import CWFObjectOperator
 
 
@@ -11,7 +11,7 @@ class CWF_OT_profile_curve_reset(CWFObjectOperator, bpy.types.Operator):
     bl_label = "Reset Profile Curve"
 
     def run(self, context, ob):
-        profile.ensure_curve(ob.cwf.layer, reset=True)
+        api.ensure_profile_curve(ob.cwf.layer, reset=True)
 
 
 CLASSES = (CWF_OT_profile_curve_reset,)

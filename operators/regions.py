@@ -1,15 +1,11 @@
 """Region operators: vertex groups for edit regions (from the face selection, or grown from
 one face by rings of faces), and adding/removing regions with their edit."""
-import math
-
 import bpy
 import numpy as np
-from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
+from bpy.props import BoolProperty, IntProperty, StringProperty
 
-from .. import core
 from ..cwf_addon import api
-from ..cwf_addon.data.props import REGION_OPERATIONS
-from ._base import CWFObjectOperator, pick
+from ._base import CWFObjectOperator, in_object_mode, index_property, pick
 
 
 def _selected_polygons(ob):
@@ -26,18 +22,6 @@ def _region_for(ob, vg, add):
         api.add_region(ob, vg.name)
 
 
-def _with_object_mode(ob, fn):
-    """Vertex groups are written in object mode; edit mode is restored afterwards."""
-    was_edit = ob.mode == 'EDIT'
-    if was_edit:
-        bpy.ops.object.mode_set(mode='OBJECT')
-    try:
-        return fn()
-    finally:
-        if was_edit:
-            bpy.ops.object.mode_set(mode='EDIT')
-
-
 class CWF_OT_region_group_from_selection(CWFObjectOperator, bpy.types.Operator):
     """Create a vertex group (weight 1) on the vertices of the selected faces"""
     bl_idname = "cwf.region_group_from_selection"
@@ -49,7 +33,7 @@ class CWF_OT_region_group_from_selection(CWFObjectOperator, bpy.types.Operator):
 
     def run(self, context, ob):
         faces = _selected_polygons(ob)
-        vg = _with_object_mode(ob, lambda: api.create_region_group(ob, self.name, faces))
+        vg = in_object_mode(ob, lambda: api.create_region_group(ob, self.name, faces))
         _region_for(ob, vg, self.add_region)
         return f"Vertex group '{vg.name}' from {len(faces)} faces"
 
@@ -69,7 +53,7 @@ class CWF_OT_region_group_from_seed(CWFObjectOperator, bpy.types.Operator):
                              description="Also add an edit region for the new group")
 
     def run(self, context, ob):
-        vg = _with_object_mode(ob, lambda: api.create_region_group(
+        vg = in_object_mode(ob, lambda: api.create_region_group(
             ob, self.name, seed_face=self.seed_face, seed_rings=self.rings))
         _region_for(ob, vg, self.add_region)
         return f"Vertex group '{vg.name}'"
@@ -79,38 +63,33 @@ class CWF_OT_region_add(CWFObjectOperator, bpy.types.Operator):
     """Add an edit region for a vertex group (rotate / scale frequency / scale amplitude)"""
     bl_idname = "cwf.region_add"
     bl_label = "Add Wrinkle Region"
-    vertex_group: StringProperty(name="Vertex Group",
-                                 description="Vertex group of the region (empty: the active "
-                                             "group)")
-    operation: EnumProperty(name="Operation", items=REGION_OPERATIONS, default='ROTATE',
-                            description="What Edit keyframes change inside the region")
-    rotate_angle: FloatProperty(name="Rotate", default=math.radians(90), subtype='ANGLE',
-                                description="Turn the wrinkles inside the region by this angle")
-    frequency_scale: FloatProperty(name="Frequency Scale", default=1.0, min=1e-3,
-                                   description="Multiply the number of wrinkles per length")
-    amplitude_scale: FloatProperty(name="Amplitude Scale", default=1.0, min=0.0,
-                                   description="Multiply the wrinkle height inside the region")
-    interface_width: IntProperty(name="Interface Width", default=3, min=0,
-                                 description="Width of the soft transition around the region, "
-                                             "in rings of faces")
-    threshold: FloatProperty(name="Threshold", default=0.5, min=0.001, max=1.0,
-                             description="Vertices painted with at least this weight are "
-                                         "inside the region")
+    # declared with CWFRegion's (api.region_property); some descriptions are the operator's
+    vertex_group: api.region_property(
+        "vertex_group", description="Vertex group of the region (empty: the active group)")
+    operation: api.region_property(
+        "operation", description="What Edit keyframes change inside the region")
+    rotate_angle: api.region_property(
+        "rotate_angle", description="Turn the wrinkles inside the region by this angle")
+    frequency_scale: api.region_property(
+        "frequency_scale", description="Multiply the number of wrinkles per length")
+    amplitude_scale: api.region_property("amplitude_scale")
+    interface_width: api.region_property("interface_width")
+    threshold: api.region_property("threshold")
 
     def run(self, context, ob):
         vg = self.vertex_group or (ob.vertex_groups.active.name if ob.vertex_groups.active
                                    else "")
         if not vg:
-            raise core.CWFError("vertex_group: the object has no vertex group")
+            raise api.CWFError("vertex_group: the object has no vertex group")
         api.add_region(ob, vg, self.operation, self.rotate_angle, self.frequency_scale,
-                             self.amplitude_scale, self.interface_width, self.threshold)
+                       self.amplitude_scale, self.interface_width, self.threshold)
 
 
 class CWF_OT_region_remove(CWFObjectOperator, bpy.types.Operator):
     """Remove an edit region (its vertex group is kept)"""
     bl_idname = "cwf.region_remove"
     bl_label = "Remove Wrinkle Region"
-    index: IntProperty(name="Index", default=-1, description="Region (-1: the active one)")
+    index: index_property("Region")
 
     def run(self, context, ob):
         api.remove_region(ob, pick(self.index, ob.cwf.layer.active_region))

@@ -3,16 +3,13 @@
 The tool (``cwf.source_tool``) is modal: click on the surface to place a source and drag in
 the tangent plane to set direction and wavelength (the drawn arrow's length is one
 wavelength); click an existing source to pick it and re-drag it; Enter/right-click/Esc ends
-the tool. The maths lives in ``cwf_addon.viewport.picking`` / ``cwf_addon.authoring.sources`` (rays, picking, the
-drag); only event handling is here.
+the tool. The maths (rays, picking, the drag) lives behind :mod:`cwf_addon.api`
+(``view_ray``, ``pick_source``, ``ArrowDrag``); only event handling is here.
 """
 import bpy
-from bpy.props import FloatProperty, FloatVectorProperty, IntProperty
 
-from .. import core
 from ..cwf_addon import api
-from ..cwf_addon.authoring import sources
-from ._base import CWFObjectOperator, pick
+from ._base import CWFObjectOperator, given, index_property, pick
 
 
 def _followed(ob):
@@ -25,24 +22,24 @@ class CWF_OT_source_add(CWFObjectOperator, bpy.types.Operator):
     """Add a wrinkle source at a surface point with a direction and wavelength"""
     bl_idname = "cwf.source_add"
     bl_label = "Add Wrinkle Source"
-    location: FloatVectorProperty(name="Location", size=3, subtype='XYZ',
-                                  description="Object-space point (snapped onto the surface)")
-    direction: FloatVectorProperty(name="Direction", size=3, default=(1, 0, 0),
-                                   description="Wave direction (projected onto the surface)")
-    wavelength: FloatProperty(name="Wavelength", default=0.05, subtype='DISTANCE',
-                              description="Distance between two wrinkle crests, scene units "
-                                          "(not set: the object's default wavelength)")
-    amplitude: FloatProperty(name="Amplitude", default=0.005, subtype='DISTANCE',
-                             description="Height of the wrinkles, scene units (not set: the "
-                                         "object's default amplitude)")
-    radius: FloatProperty(name="Radius", default=0.2, subtype='DISTANCE',
-                          description="Distance over the surface the source reaches, scene "
-                                      "units (not set: four wavelengths)")
+    # declared with CWFSource's (api.source_property); only the descriptions are the operator's
+    location: api.source_property(
+        "location", description="Object-space point (snapped onto the surface)")
+    direction: api.source_property(
+        "direction", description="Wave direction (projected onto the surface)")
+    wavelength: api.source_property(
+        "wavelength", description="Distance between two wrinkle crests, scene units (not set: "
+                                  "the object's default wavelength)")
+    amplitude: api.source_property(
+        "amplitude", description="Height of the wrinkles, scene units (not set: the object's "
+                                 "default amplitude)")
+    radius: api.source_property(
+        "radius", description="Distance over the surface the source reaches, scene units (not "
+                              "set: four wavelengths)")
 
     def run(self, context, ob):
-        given = {k: getattr(self, k) if self.properties.is_property_set(k) else None
-                 for k in ("wavelength", "amplitude", "radius")}
-        api.add_source(ob, tuple(self.location), tuple(self.direction), **given)
+        values = given(self, ("wavelength", "amplitude", "radius"))
+        api.add_source(ob, tuple(self.location), tuple(self.direction), **values)
         return _followed(ob)
 
 
@@ -50,7 +47,7 @@ class CWF_OT_source_remove(CWFObjectOperator, bpy.types.Operator):
     """Remove a wrinkle source"""
     bl_idname = "cwf.source_remove"
     bl_label = "Remove Wrinkle Source"
-    index: IntProperty(name="Index", default=-1, description="Source (-1: the active one)")
+    index: index_property("Source")
 
     def run(self, context, ob):
         frame = api.remove_source(ob, pick(self.index, ob.cwf.layer.active_source))
@@ -61,7 +58,7 @@ class CWF_OT_source_snap(CWFObjectOperator, bpy.types.Operator):
     """Re-project a source onto the surface after editing it (re-designs the active keyframe)"""
     bl_idname = "cwf.source_snap"
     bl_label = "Snap Wrinkle Source"
-    index: IntProperty(name="Index", default=-1, description="Source (-1: the active one)")
+    index: index_property("Source")
 
     def run(self, context, ob):
         i = pick(self.index, ob.cwf.layer.active_source)
@@ -91,8 +88,7 @@ class CWF_OT_source_tool(CWFObjectOperator, bpy.types.Operator):
         # started from the sidebar, the context region is 'UI': work in the view's WINDOW
         self._region = next(r for r in context.area.regions if r.type == 'WINDOW')
         self._rv3d = context.area.spaces.active.region_3d
-        self._drag = sources.ArrowDrag(context.object,
-                                      depsgraph=context.evaluated_depsgraph_get())
+        self._drag = api.ArrowDrag(context.object, depsgraph=context.evaluated_depsgraph_get())
         context.window_manager.modal_handler_add(self)
         context.workspace.status_text_set("Click: place/pick a source, drag: direction and "
                                           "wavelength, Enter/Esc: done")
@@ -107,13 +103,13 @@ class CWF_OT_source_tool(CWFObjectOperator, bpy.types.Operator):
         inside = 0 <= coord[0] < reg.width and 0 <= coord[1] < reg.height
         try:
             if event.type == 'LEFTMOUSE' and event.value == 'PRESS' and inside:
-                ray = sources.view_ray(reg, rv3d, coord, ob)
-                picked = sources.pick(ob, reg, rv3d, coord,
-                                     context.window_manager.cwf_ui.pick_radius)
+                ray = api.view_ray(reg, rv3d, coord, ob)
+                picked = api.pick_source(ob, reg, rv3d, coord,
+                                         context.window_manager.cwf_ui.pick_radius)
                 if not self._drag.press(ray, picked):
                     return {'PASS_THROUGH'}
             elif event.type == 'MOUSEMOVE' and self._drag.active:
-                self._drag.move(sources.view_ray(reg, rv3d, coord, ob))
+                self._drag.move(api.view_ray(reg, rv3d, coord, ob))
                 context.area.tag_redraw()
             elif event.type == 'LEFTMOUSE' and event.value == 'RELEASE' and self._drag.active:
                 if self._drag.release() is not None:
@@ -121,7 +117,7 @@ class CWF_OT_source_tool(CWFObjectOperator, bpy.types.Operator):
                     api.refresh_preview(ob)
             else:
                 return {'PASS_THROUGH'}
-        except core.CWFError as err:   # e.g. a zero-length drag: keep the tool running
+        except api.CWFError as err:   # e.g. a zero-length drag: keep the tool running
             self.report({'WARNING'}, str(err))
         return {'RUNNING_MODAL'}
 

@@ -1,12 +1,10 @@
 """Stroke operators: add strokes from a Curve / Grease Pencil object or the annotations,
 remove one, re-read the linked ones (thin wrappers over :mod:`cwf_addon.api`)."""
 import bpy
-from bpy.props import EnumProperty, FloatProperty, IntProperty, StringProperty
+from bpy.props import StringProperty
 
-from .. import core
 from ..cwf_addon import api
-from ..cwf_addon.data.stroke_props import STROKE_ROLES
-from ._base import CWFObjectOperator, pick
+from ._base import CWFObjectOperator, given, index_property, pick
 
 
 class CWF_OT_stroke_add(CWFObjectOperator, bpy.types.Operator):
@@ -18,31 +16,30 @@ class CWF_OT_stroke_add(CWFObjectOperator, bpy.types.Operator):
                                   description="Curve or Grease Pencil object to read (each "
                                               "spline or stroke becomes one stroke); empty: "
                                               "the annotation strokes of the current frame")
-    role: EnumProperty(name="Role", items=STROKE_ROLES, default='CREST',
-                       description="Crest: the wrinkles run along the stroke, a crest on it; "
-                                   "Flow: the wrinkles cross it")
-    wavelength: FloatProperty(name="Wavelength", default=0.05, subtype='DISTANCE',
-                              description="Distance between two wrinkle crests, scene units "
-                                          "(not set: the layer's default wavelength)")
-    amplitude: FloatProperty(name="Amplitude", default=0.005, subtype='DISTANCE',
-                             description="Height of the wrinkles on the stroke, scene units "
-                                         "(not set: the layer's default amplitude)")
-    width: FloatProperty(name="Width", default=0.15, subtype='DISTANCE',
-                         description="Distance over the surface at which the wrinkles have "
-                                     "faded out, scene units (not set: 3 wavelengths)")
+    # declared with CWFStroke's (api.stroke_property); only the descriptions are the operator's
+    role: api.stroke_property("role", description="Crest: the wrinkles run along the stroke, "
+                                                  "a crest on it; Flow: the wrinkles cross it")
+    wavelength: api.stroke_property(
+        "wavelength", description="Distance between two wrinkle crests, scene units (not set: "
+                                  "the layer's default wavelength)")
+    amplitude: api.stroke_property(
+        "amplitude", description="Height of the wrinkles on the stroke, scene units (not set: "
+                                 "the layer's default amplitude)")
+    width: api.stroke_property(
+        "width", description="Distance over the surface at which the wrinkles have faded out, "
+                             "scene units (not set: 3 wavelengths)")
 
     def run(self, context, ob):
-        given = {k: getattr(self, k) if self.properties.is_property_set(k) else None
-                 for k in ("wavelength", "amplitude", "width")}
+        values = given(self, ("wavelength", "amplitude", "width"))
         if self.source_object:
             src = bpy.data.objects.get(self.source_object)
             if src is None:
-                raise core.CWFError(f"source_object: no object named '{self.source_object}'")
+                raise api.CWFError(f"source_object: no object named '{self.source_object}'")
             first = api.add_strokes_from_object(ob, src, role=self.role, scene=context.scene,
-                                                **given)
+                                                **values)
         else:
             first = api.add_strokes_from_annotations(ob, role=self.role, scene=context.scene,
-                                                     **given)
+                                                     **values)
         n = len(ob.cwf.layer.strokes) - first
         return f"{n} stroke(s) added; add a Designed keyframe to use them"
 
@@ -51,7 +48,7 @@ class CWF_OT_stroke_remove(CWFObjectOperator, bpy.types.Operator):
     """Remove a wrinkle stroke (keyframes designed with it keep their copy)"""
     bl_idname = "cwf.stroke_remove"
     bl_label = "Remove Wrinkle Stroke"
-    index: IntProperty(name="Index", default=-1, description="Stroke (-1: the active one)")
+    index: index_property("Stroke")
 
     def run(self, context, ob):
         api.remove_stroke(ob, pick(self.index, ob.cwf.layer.active_stroke))

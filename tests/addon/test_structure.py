@@ -95,3 +95,84 @@ def test_no_add_on_module_reads_through_the_forwarding_properties():
     bad = {str(p.relative_to(ROOT)): r for pkg in ADDON for p in (ROOT / pkg).rglob("*.py")
            if (r := _forwarded_reads(p))}
     assert bad == {}
+
+
+def _add_on_imports(path):
+    """[(line, what)] of the imports in operator module ``path`` (any depth) that reach the
+    add-on elsewhere than ``cwf_addon.api``, ``operators._base`` and, in
+    ``operators/__init__``, the registration helper and the operator modules."""
+    init = path.name == "__init__.py"
+    ours = ("core", "cwf_addon", "operators", "panels")
+    out = []
+    for n in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(n, ast.Import):
+            out += [(n.lineno, a.name) for a in n.names if a.name.split(".")[0] in ours]
+        elif isinstance(n, ast.ImportFrom):
+            names = {a.name for a in n.names}
+            if n.level == 0:
+                if (n.module or "").split(".")[0] in ours and not (
+                        n.module == "cwf_addon" and names == {"api"}):
+                    out.append((n.lineno, n.module))
+            elif n.level == 1:           # operators.<module>
+                if n.module not in ("_base", None) or (n.module is None and not init):
+                    out.append((n.lineno, f".{n.module or ''}"))
+            elif n.module == "cwf_addon":
+                allowed = {"api", "class_registrar"} if init else {"api"}
+                out += [(n.lineno, f"cwf_addon.{a}") for a in sorted(names - allowed)]
+            else:                        # ``from .. import core``, ``..cwf_addon.bake``, ...
+                out.append((n.lineno, f"{'.' * n.level}{n.module or ''}:{sorted(names)}"))
+    return out
+
+
+def test_add_on_imports_of_an_operator_are_found(tmp_path):
+    p = tmp_path / "m.py"
+    p.write_text("import bpy\nfrom ..cwf_addon import api\nfrom ._base import pick\n"
+                 "def f():\n    from ..cwf_addon.bake import jobs\n    from .. import core\n"
+                 "    from ..cwf_addon import api, props\n")
+    assert _add_on_imports(p) == [(5, "..cwf_addon.bake:['jobs']"), (6, "..:['core']"),
+                                  (7, "cwf_addon.props")]
+
+
+def test_operators_reach_the_add_on_only_through_its_api():
+    """Operators translate: they call cwf_addon.api (which also re-exports CWFError and the
+    shared property declarations) and nothing else of the add-on, function-local imports
+    included."""
+    bad = {p.name: r for p in sorted((ROOT / "operators").glob("*.py"))
+           if (r := _add_on_imports(p))}
+    assert bad == {}
+
+
+SHARED = {"source_add": ("CWFSource", ("location", "direction", "wavelength", "amplitude",
+                                       "radius")),
+          "region_add": ("CWFRegion", ("vertex_group", "operation", "rotate_angle",
+                                       "frequency_scale", "amplitude_scale",
+                                       "interface_width", "threshold")),
+          "stroke_add": ("CWFStroke", ("role", "wavelength", "amplitude", "width"))}
+
+
+def _declared(prop):
+    """What a property declaration fixes, but its description."""
+    out = {"name": prop.name, "type": prop.type, "subtype": prop.subtype, "unit": prop.unit}
+    for a in ("hard_min", "hard_max", "soft_min", "soft_max", "array_length"):
+        if hasattr(prop, a):
+            out[a] = getattr(prop, a)
+    if getattr(prop, "is_array", False):
+        out["default"] = tuple(prop.default_array)
+    elif hasattr(prop, "default"):
+        out["default"] = prop.default
+    if prop.type == 'ENUM':
+        out["items"] = [(i.identifier, i.name, i.description) for i in prop.enum_items]
+    return out
+
+
+def test_operator_properties_match_their_property_group(ext):
+    """cwf.source_add / region_add / stroke_add declare the properties they share with
+    CWFSource / CWFRegion / CWFStroke once (api.source_property, ...): same names, types,
+    defaults and limits; only the descriptions may be the operator's."""
+    import bpy
+    for op_name, (group, names) in SHARED.items():
+        op = getattr(bpy.ops.cwf, op_name).get_rna_type().properties
+        own = getattr(ext.cwf_addon.data.props, group).bl_rna.properties
+        for name in names:
+            assert _declared(op[name]) == _declared(own[name]), (op_name, name)
+    assert bpy.ops.cwf.region_add.get_rna_type().properties["threshold"].hard_min == 0.0
