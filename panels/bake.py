@@ -21,19 +21,14 @@ def estimate_text(ob, scene):
 
 class CWF_PT_bake(WrinklesPanel, bpy.types.Panel):
     bl_label = "Bake"
-    bl_idname = "CWF_PT_bake"
     bl_order = 100
-
-    @classmethod
-    def poll(cls, context):
-        return context.object is not None and context.object.type == 'MESH'
 
     def draw(self, context):
         layout = self.layout
         layout.use_property_split = True
         layout.use_property_decorate = False
         s = context.object.cwf
-        layer = s.layer                # the active layer's own settings (issue 14)
+        layer = s.layer                # the active layer's own settings
         col = layout.column()
         col.prop(s, "levels")
         col.prop(layer, "displacement_scale")

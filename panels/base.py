@@ -3,10 +3,16 @@ remove buttons beside its lists."""
 
 
 class WrinklesPanel:
-    """Space, region and tab of the add-on's panels; shown for mesh objects."""
+    """Space, region and tab of the add-on's panels, ``bl_idname`` = the class name; shown
+    for mesh objects."""
     bl_space_type = 'VIEW_3D'
     bl_region_type = 'UI'
     bl_category = "Wrinkles"
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        if "bl_idname" not in cls.__dict__:
+            cls.bl_idname = cls.__name__
 
     @classmethod
     def poll(cls, context):

@@ -1,4 +1,4 @@
-"""The "From Deformation" sub-panel of Keyframes (issue 15). Drawing only."""
+"""The "From Deformation" sub-panel of Keyframes. Drawing only."""
 import bpy
 
 from ..cwf_addon.authoring import deformation
@@ -7,14 +7,8 @@ from .base import WrinklesPanel
 
 class CWF_PT_deformation(WrinklesPanel, bpy.types.Panel):
     bl_label = "From Deformation"
-    bl_idname = "CWF_PT_deformation"
     bl_parent_id = "CWF_PT_keyframes"
     bl_options = {'DEFAULT_CLOSED'}
-
-    @classmethod
-    def poll(cls, context):
-        ob = context.object
-        return ob is not None and ob.type == 'MESH' and hasattr(ob, "cwf")
 
     def draw(self, context):
         layout, s = self.layout, context.object.cwf

@@ -16,7 +16,6 @@ def mesh_summary(context, ob):
 
 class CWF_PT_wrinkle_mesh(WrinklesPanel, bpy.types.Panel):
     bl_label = "Wrinkle Mesh"
-    bl_idname = "CWF_PT_wrinkle_mesh"
     bl_order = 7              # below Layers (5), above Keyframes (10)
     bl_options = {'DEFAULT_CLOSED'}
 

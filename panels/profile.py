@@ -7,7 +7,6 @@ from .base import WrinklesPanel
 
 class CWF_PT_profile(WrinklesPanel, bpy.types.Panel):
     bl_label = "Profile"
-    bl_idname = "CWF_PT_profile"
     bl_order = 90
 
     def draw(self, context):

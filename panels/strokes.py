@@ -16,7 +16,6 @@ class CWF_UL_strokes(bpy.types.UIList):
 
 class CWF_PT_strokes(WrinklesPanel, bpy.types.Panel):
     bl_label = "Strokes"
-    bl_idname = "CWF_PT_strokes"
     bl_order = 25
 
     def draw(self, context):

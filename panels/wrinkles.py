@@ -46,7 +46,6 @@ class CWF_UL_regions(bpy.types.UIList):
 
 class CWF_PT_layers(WrinklesPanel, bpy.types.Panel):
     bl_label = "Layers"
-    bl_idname = "CWF_PT_layers"
     bl_order = 5
 
     def draw(self, context):
@@ -62,7 +61,6 @@ class CWF_PT_layers(WrinklesPanel, bpy.types.Panel):
 
 class CWF_PT_keyframes(WrinklesPanel, bpy.types.Panel):
     bl_label = "Keyframes"
-    bl_idname = "CWF_PT_keyframes"
     bl_order = 10
 
     def draw(self, context):
@@ -97,7 +95,6 @@ class CWF_PT_keyframes(WrinklesPanel, bpy.types.Panel):
 
 class CWF_PT_sources(WrinklesPanel, bpy.types.Panel):
     bl_label = "Sources"
-    bl_idname = "CWF_PT_sources"
     bl_order = 20
 
     def draw(self, context):
@@ -117,7 +114,6 @@ class CWF_PT_sources(WrinklesPanel, bpy.types.Panel):
 
 class CWF_PT_regions(WrinklesPanel, bpy.types.Panel):
     bl_label = "Regions"
-    bl_idname = "CWF_PT_regions"
     bl_order = 30
 
     def draw(self, context):
@@ -144,7 +140,6 @@ class CWF_PT_regions(WrinklesPanel, bpy.types.Panel):
 
 class CWF_PT_preview(WrinklesPanel, bpy.types.Panel):
     bl_label = "Preview"
-    bl_idname = "CWF_PT_preview"
     bl_order = 40
 
     def draw(self, context):

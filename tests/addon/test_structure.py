@@ -176,3 +176,15 @@ def test_operator_properties_match_their_property_group(ext):
         for name in names:
             assert _declared(op[name]) == _declared(own[name]), (op_name, name)
     assert bpy.ops.cwf.region_add.get_rna_type().properties["threshold"].hard_min == 0.0
+
+
+def test_panels_take_their_header_from_the_mixin_and_keep_distinct_places(ext):
+    """Every panel of the tab gets space, region, tab, poll and bl_idname (its class name)
+    from panels.base.WrinklesPanel; the top-level ones have distinct bl_order values."""
+    from_mixin = ("bl_space_type", "bl_region_type", "bl_category", "poll")
+    panels = [c for c in ext.panels.CLASSES if issubclass(c, ext.panels.base.WrinklesPanel)]
+    assert {c.__name__: [a for a in from_mixin if a in vars(c)] for c in panels} == \
+        {c.__name__: [] for c in panels}
+    assert all(c.bl_idname == c.__name__ for c in panels)
+    orders = [c.bl_order for c in panels if not getattr(c, "bl_parent_id", "")]
+    assert len(orders) == len(set(orders))
