@@ -151,6 +151,7 @@ def run_stops(nu, nv, workdir):
     bpy.ops.wm.read_homefile(use_empty=True)
     ob = scenes.sleeve(bpy, nu, nv)
     mesh, tasks, _ = addon.bake.segments.segment_tasks_of(addon.bake.bake.gather(ob))
+    tasks = [t.kwargs() for t in tasks]          # SegmentTask -> solve_segment's keywords
     print(f"sleeve {nu} x {nv}: exact stops vs the artist preset "
           f"{addon.bake.segments.SOLVER_OPTIONS}")
     print(f"{'segment':9s} {'Newton':>9s} {'CG':>11s} {'s exact':>8s} {'/ exact':>8s} "
@@ -213,6 +214,7 @@ def run_schedules(nu, nv, workdir, blend=None, obj="Sleeve", segments=None, name
         bpy.ops.wm.open_mainfile(filepath=str(blend))
         ob = bpy.data.objects[obj]
     mesh, tasks, _ = addon.bake.segments.segment_tasks_of(addon.bake.bake.gather(ob))
+    tasks = [t.kwargs() for t in tasks]          # SegmentTask -> solve_segment's keywords
     tasks = tasks[:segments]
     print(f"{blend or f'sleeve {nu} x {nv}'}: {mesh.n_vertices} vertices, load "
           f"{os.getloadavg()[0]:.2f}; preset "

@@ -68,9 +68,10 @@ class BakeResult:
 
 
 # ---------------------------------------------------------------- plain logic
-# Keyword arguments of interpolate_keyframes that do not change a segment's result.
-def interpolate_sequence(mesh, keyframes, frames, progress, should_cancel, **options):
-    """Per-frame CWFs for ``frames`` from ``keyframes`` [(frame, CWF)] (one space-time solve).
+def interpolate_sequence(mesh, keyframes, frames, progress, should_cancel, options=None,
+                         stats_out=None):
+    """Per-frame CWFs for ``frames`` from ``keyframes`` [(frame, CWF)] under ``options``
+    (:class:`cwf_addon.bake.interp_options.InterpOptions`; one space-time solve).
 
     Frames before the first keyframe hold the first keyframe, frames after the last hold the
     last; with a single keyframe every frame is that keyframe."""
@@ -83,17 +84,16 @@ def interpolate_sequence(mesh, keyframes, frames, progress, should_cancel, **opt
     frames = np.asarray(frames, dtype=np.int64)
     if len(keyframes) == 1:
         progress(1.0, "one keyframe: constant")
-        options.pop("stats_out", None)
         return [keyframes[0][1]] * frames.size
     # Segment by segment, only those ``frames`` overlap, through the object's cache
     # (cwf_addon.bake.segments: per-segment regions, Solve Every N Frames).
     return segments.interpolate_range(mesh, keyframes, frames, progress, should_cancel,
-                                      **options)
+                                      options, stats_out=stats_out)
 
 
 def cache_folder(spec: WrinkleSpec):
     """The segment cache folder of the object's interpolations (shared by its layers)."""
-    return spec.layers[0].interp_options.get("cache") if spec.layers else None
+    return spec.layers[0].interp_options.cache if spec.layers else None
 
 
 def compute(inp: WrinkleSpec, progress, should_cancel):
@@ -131,7 +131,7 @@ def _compute_layers(inp: WrinkleSpec, progress, should_cancel):
     n = len(inp.layers)
     parts = []
     for j, layer in enumerate(inp.layers):
-        sub_layer = replace(layer, interp_options=dict(layer.interp_options, prune=False))
+        sub_layer = replace(layer, interp_options=replace(layer.interp_options, prune=False))
         a, b = j / n, (j + 1) / n
 
         def sub(f, msg="", a=a, b=b, name=layer.name):
@@ -195,7 +195,7 @@ def _compute(inp: WrinkleSpec, layer: LayerSpec, progress, should_cancel, height
             raise core.CWFError(f"sequence: expected {k} frames, got {len(seq)}")
     else:
         seq = interpolate_sequence(mesh, list(layer.keyframes), frames, sub(0.0, 0.6),
-                                   should_cancel, stats_out=seg_stats, **layer.interp_options)
+                                   should_cancel, layer.interp_options, stats_out=seg_stats)
     timings["interpolate"] = time.perf_counter() - t0
     if should_cancel():
         raise core.Cancelled()

@@ -95,17 +95,10 @@ def _cached(obj, layer, plan, cwfs, folder):
     try:
         mesh = bridge.wrinkle_mesh(obj).mesh
         opts = segments.bake_options(obj, mesh, {"workers": 1}, layer)
-        regs, every = opts.pop("regions", None), opts.pop("every", 1)
-        kfs, labels, guides, opts = segments.segment_plan(
-            mesh, [(int(p.frame), c) for p, c in zip(plan, cwfs)], regions=regs,
-            every=every, **{k: opts[k] for k in ("ratios", "method", "solver",
-                                                   "solver_options", "resolution",
-                                                   "region") if k in opts})
+        planned = segments.segment_plan(
+            mesh, [(int(p.frame), c) for p, c in zip(plan, cwfs)], opts)
         store = core.interpolation.SegmentCache(folder)
-        return [store.path(core.interpolation.segment_key(
-            mesh, kfs[s], kfs[s + 1], region=labels[s], guide_frames=guides[s],
-            **{k: opts[k] for k in ("ratios", "method", "solver", "solver_options",
-                                    "resolution") if k in opts})).is_file()
-                for s in range(n)]
+        return [store.path(key).is_file()
+                for key in segments.segment_keys(mesh, *planned, opts)]
     except (core.CWFError, ValueError, OSError):
         return [False] * n

@@ -3,9 +3,9 @@
 Between two consecutive wrinkle keyframes the space-time problem is one independent
 segment (core.interpolation.segments). :func:`interpolate_range` (numpy only, any thread)
 solves only the segments a frame range overlaps, each with its own edit region (the
-object's regions where its two keyframes differ, ``changed_region_labels``; before, every
-segment got the union of all regions) and its own guide-frame count (Solve Every N
-Frames), through the object's on-disk :class:`core.interpolation.SegmentCache`
+object's regions where its two keyframes differ, ``changed_region_labels``) and its own
+guide-frame count (Solve Every N Frames), through the object's on-disk
+:class:`core.interpolation.SegmentCache`
 (:mod:`cwf_addon.bake.cache_files`: where it lives and how it follows the file):
 
 * a saved file keeps its cache beside it in ``//cwf_cache/<file name>/<object>/``; an
@@ -18,6 +18,8 @@ Frames), through the object's on-disk :class:`core.interpolation.SegmentCache`
 
 The interpolated frames of the last solve are also kept in memory per object
 (:func:`remember` / :func:`scrub_data`) for the timeline scrub (:mod:`cwf_addon.viewport.scrub`).
+The options are :class:`cwf_addon.bake.interp_options.InterpOptions`, the farm's segment solves
+:class:`cwf_addon.bake.interp_options.SegmentTask`.
 """
 from __future__ import annotations
 
@@ -32,6 +34,7 @@ from ...core.temporal_filter import AMPLITUDE_RATE, rate_limit_amplitude
 from ..data import layers
 from . import cache_rules
 from .cache_files import cache_folder
+from .interp_options import InterpOptions, SegmentTask
 
 PARALLEL = "auto"
 """Default segment concurrency (core.interpolation.solve_segments mode): measured in
@@ -41,7 +44,7 @@ SOLVER_OPTIONS = {"decrement_tol": 1e-3, "exact_block": False}
 """The add-on's "artist" Newton preset (core.interpolation.NewtonOptions fields over its
 defaults), chosen here only: stop once two full Newton steps in a row predict the
 remaining decrease well and below 1e-3·|E| (the ``decrement_tol`` stop), and precondition
-the exact phase by per-vertex time chains always (``exact_block=False``). On the issue-13
+the exact phase by per-vertex time chains always (``exact_block=False``). On the benchmark
 sleeve the stop ends each segment 4–5 iterations earlier with the objective within 3e-5 of
 the exact stop's (docs/solver_notes.md, "The artist stop"); the chains then bring the
 sleeve's three segments from 0.82 to 0.63 of the exact solve's CPU time and three
@@ -86,29 +89,36 @@ def segment_regions(mesh, kfs, regions):
             for s in range(len(kfs) - 1)]
 
 
-def segment_plan(mesh, keyframes, *, regions=None, every=1, **options):
-    """How the bake splits ``keyframes`` [(frame, CWF)] into segment solves (one place, so
-    the bake, the scrub and the farm's tasks agree on every segment key).
+def segment_plan(mesh, keyframes, options):
+    """How the bake splits ``keyframes`` [(frame, CWF)] into segment solves under
+    ``options`` (:class:`InterpOptions`; one place, so the bake, the scrub and the farm's
+    tasks agree on every segment key).
 
-    Returns (kfs, labels, guides, options): the core.cwf.Keyframe list, each segment's region
-    labels (its own edit's, or ``options['region']`` for every segment when given, e.g. the
-    reference data), each segment's guide-frame count (Solve Every N Frames) and the rest of
-    ``options`` for core.interpolation.interpolate_keyframes / segment_tasks.
+    Returns (kfs, labels, guides): the core.cwf.Keyframe list, each segment's region labels
+    (its own edit's from ``options.edit_regions``, or ``options.region_labels`` for every
+    segment when given, e.g. the reference data) and each segment's guide-frame count
+    (Solve Every N Frames).
     """
-    options = dict(options)
     kfs = [core.cwf.Keyframe(int(f), c) for f, c in keyframes]
     if len(kfs) < 2:
-        return kfs, [], [], options
-    labels = ([options.pop("region")] * (len(kfs) - 1) if "region" in options
-              else segment_regions(mesh, kfs, regions))
-    guides = [guide_count(int(kfs[s + 1].frame - kfs[s].frame), every)
+        return kfs, [], []
+    labels = ([options.region_labels] * (len(kfs) - 1) if options.region_labels is not None
+              else segment_regions(mesh, kfs, options.edit_regions))
+    guides = [guide_count(int(kfs[s + 1].frame - kfs[s].frame), options.every)
               for s in range(len(kfs) - 1)]
-    return kfs, labels, guides, options
+    return kfs, labels, guides
 
 
-def interpolate_range(mesh, keyframes, frames, progress, should_cancel, *, regions=None,
-                      every=1, cache=None, prune=True, name=None, stats_out=None, rate=None,
-                      **options):
+def segment_keys(mesh, kfs, labels, guides, options):
+    """The segment-cache keys (``core.interpolation.segment_key``) of a :func:`segment_plan`
+    under ``options`` (:class:`InterpOptions`), one per segment."""
+    return [core.interpolation.segment_key(mesh, kfs[s], kfs[s + 1], region=labels[s],
+                                           guide_frames=guides[s], **options.key_kwargs())
+            for s in range(len(kfs) - 1)]
+
+
+def interpolate_range(mesh, keyframes, frames, progress, should_cancel, options=None, *,
+                      stats_out=None):
     """Per-frame CWFs of ``frames`` from ``keyframes`` [(frame, CWF)], solving only the
     segments the frames overlap (cached).
 
@@ -116,41 +126,44 @@ def interpolate_range(mesh, keyframes, frames, progress, should_cancel, *, regio
     ----------
     mesh : TriMesh;  keyframes : list of (int, core.cwf.CWF) sorted, distinct frames
     frames : (k,) int frames to return (outside the keyframes: the end keyframes)
-    regions : list of core.regions.Region or None   per-segment regions are derived from
-        them (ignored when ``options`` has an explicit ``region``, e.g. the reference data)
-    every : int >= 1   Solve Every N Frames (core ``guide_frames``, one count per segment)
-    cache : folder path or None;  prune : bool   trim the folder to its budget afterwards
-        (least recently used first, never the current segments')
-    name : object name or None   the result is remembered for the scrub and the stats
+    options : :class:`InterpOptions` (a mapping is read by ``InterpOptions.from_mapping``;
+        None: the defaults). Its fields used here:
+        edit_regions / region_labels : each segment's edit region (:func:`segment_plan`)
+        every : Solve Every N Frames (core ``guide_frames``, one count per segment)
+        cache, prune : the cache folder, trimmed to its budget afterwards when ``prune``
+            (least recently used first, never the current segments')
+        name : the result is remembered under it for the scrub and the stats (None: not)
+        rate : limit the interpolated frames' a·z̃ to change by at most ``rate`` × the
+            keyframes' largest amplitude per frame, the keyframes held
+            (:func:`core.temporal_filter.rate_limit_amplitude`; layers of generated keyframes)
+        the solve and run options : :meth:`InterpOptions.key_kwargs`,
+            :meth:`InterpOptions.run_kwargs`
     stats_out : dict or None   filled with ``segments`` (one stats dict per solved or cached
         segment) and ``solved`` (count): this call's statistics
-    rate : float or None   limit the interpolated frames' a·z̃ to change by at most
-        ``rate`` × the keyframes' largest amplitude per frame, the keyframes held
-        (:func:`core.temporal_filter.rate_limit_amplitude`; layers of generated keyframes)
-    options : keyword arguments of core.interpolation.interpolate_keyframes
 
     Returns
     -------
     list of k core.cwf.CWF
     """
+    options = InterpOptions.of(options)
     interp = core.interpolation
     kf_frames = np.array([f for f, _ in keyframes], dtype=np.int64)
     frames = np.asarray(frames, dtype=np.int64)
     first, last = int(kf_frames[0]), int(kf_frames[-1])
     by_frame = {int(f): c for f, c in keyframes}
     stats = {"segments": [], "solved": 0, "cached": 0, "cache": None}
-    kfs, labels, guides, options = segment_plan(mesh, keyframes, regions=regions, every=every,
-                                                **options)
+    name = options.name
+    kfs, labels, guides = segment_plan(mesh, keyframes, options)
     if len(kfs) > 1:
-        options.setdefault("parallel", PARALLEL)
         need = overlapping(kf_frames, frames.min(), frames.max())
         if need:
             i0, i1 = need[0], need[-1] + 1
             seq = interp.interpolate_keyframes(
                 mesh, kfs[i0:i1 + 1], region=labels[i0:i1], guide_frames=guides[i0:i1],
-                cache=cache, progress=progress, should_cancel=should_cancel, **options)
-            if rate:
-                _limit_rate(seq, keyframes, rate)
+                progress=progress, should_cancel=should_cancel, **options.key_kwargs(),
+                **options.run_kwargs(PARALLEL))
+            if options.rate:
+                _limit_rate(seq, keyframes, options.rate)
             CWF = core.cwf.CWF
             for i, f in enumerate(seq.frames):
                 if int(f) not in by_frame:      # keyframes: their own arrays, exactly
@@ -161,8 +174,9 @@ def interpolate_range(mesh, keyframes, frames, progress, should_cancel, *, regio
             stats["cache"] = seq.stats.get("cache")
             if name is not None:
                 remember(name, mesh, seq)
-        if cache is not None and prune:
-            _prune(mesh, kfs, labels, guides, cache, options)
+        if options.cache is not None and options.prune:
+            cache_rules.keep(options.cache, set(segment_keys(mesh, kfs, labels, guides,
+                                                             options)))
     if progress is not None:
         progress(1.0, f"{stats['solved']} segment(s) solved")
     if name is not None:
@@ -182,43 +196,24 @@ def _limit_rate(seq, keyframes, rate):
     seq.amp = rate_limit_amplitude(seq.frames, seq.amp, rate, scale=A, z=seq.z, fixed=fixed)
 
 
-def _prune(mesh, kfs, labels, guides, cache, options):
-    keep = set()
-    for s in range(len(kfs) - 1):
-        keep.add(core.interpolation.segment_key(
-            mesh, kfs[s], kfs[s + 1], region=labels[s], guide_frames=guides[s],
-            **{k: options[k] for k in ("ratios", "method", "solver", "solver_options",
-                                       "resolution") if k in options}))
-    cache_rules.keep(cache, keep)
-
-
 def layer_keys(mesh, keyframes, options):
     """The segment-cache keys of one layer's interpolation of ``keyframes`` [(frame, CWF)]
-    with its ``options`` (as :func:`bake_options` gives them), exactly as
-    :func:`interpolate_range` prunes to them."""
-    options = {k: v for k, v in options.items() if k not in _RUN_OPTIONS}
-    regions, every = options.pop("regions", None), options.pop("every", 1)
-    kfs, labels, guides, options = segment_plan(mesh, keyframes, regions=regions, every=every,
-                                                **options)
-    keys = set()
-    for s in range(len(kfs) - 1):
-        keys.add(core.interpolation.segment_key(
-            mesh, kfs[s], kfs[s + 1], region=labels[s], guide_frames=guides[s],
-            **{k: options[k] for k in ("ratios", "method", "solver", "solver_options",
-                                       "resolution") if k in options}))
-    return keys
+    with its ``options`` (:class:`InterpOptions`, as :func:`bake_options` gives them),
+    exactly as :func:`interpolate_range` prunes to them."""
+    options = InterpOptions.of(options)
+    return set(segment_keys(mesh, *segment_plan(mesh, keyframes, options), options))
 
 
 def prune_layers(mesh, layers):
-    """Trim each cache folder of ``layers`` [(keyframes, options)] (wrinkle layers of one
-    object share its folder) to its budget, never an entry of the layers' current segments
-    (:func:`cwf_addon.bake.cache_rules.keep`)."""
+    """Trim each cache folder of ``layers`` [(keyframes, InterpOptions)] (wrinkle layers of
+    one object share its folder) to its budget, never an entry of the layers' current
+    segments (:func:`cwf_addon.bake.cache_rules.keep`)."""
     by_folder = {}
     for keyframes, options in layers:
-        cache = options.get("cache")
-        if cache is None or options.get("prune") is False or len(keyframes) < 2:
+        options = InterpOptions.of(options)
+        if options.cache is None or options.prune is False or len(keyframes) < 2:
             continue
-        by_folder.setdefault(cache, set()).update(layer_keys(mesh, keyframes, options))
+        by_folder.setdefault(options.cache, set()).update(layer_keys(mesh, keyframes, options))
     for cache, keep in by_folder.items():
         cache_rules.keep(cache, keep)
 
@@ -291,15 +286,16 @@ def forget(name=None):
 
 # ------------------------------------------------------------------ Blender side
 def bake_options(obj, mesh, options, layer=None):
-    """The add-on's interpolation options for ``layer`` (default the active one) of ``obj``
+    """The add-on's :class:`InterpOptions` for ``layer`` (default the active one) of ``obj``
     (main thread): the layer's regions, Solve Every N Frames, resolution-independent ratios
     (layer setting, unless ``options`` says), the artist solver preset
-    (:data:`SOLVER_OPTIONS`), the object's cache folder; ``options`` (explicit keyword
-    arguments) win."""
+    (:data:`SOLVER_OPTIONS`), the object's cache folder; ``options`` (a mapping of explicit
+    keyword arguments, :meth:`InterpOptions.from_mapping`; a given ``region`` leaves the
+    layer's regions unread) win."""
     from ..authoring import regions as _regions
     s = obj.cwf.layer if layer is None else layer
-    out = dict(options)
-    if "region" not in out:
+    out = dict(options or {})
+    if "region" not in out and "region_labels" not in out and "edit_regions" not in out:
         out.setdefault("regions", [_regions.region_of(obj, r, mesh) for r in s.regions])
     out.setdefault("every", int(getattr(s, "solve_every", 1)))
     out.setdefault("resolution", bool(getattr(s, "use_resolution_ratios", True)))
@@ -311,37 +307,33 @@ def bake_options(obj, mesh, options, layer=None):
     if "workers" not in out:
         from ..preferences import segment_workers
         out["workers"] = segment_workers()
-    return out
-
-
-_RUN_OPTIONS = ("cache", "parallel", "workers", "progress", "should_cancel", "prune", "name",
-                "rate")
+    return InterpOptions.from_mapping(out)
 
 
 def segment_tasks_of(inp):
     """The segment solves of ``inp``'s interpolation, exactly as :func:`compute` runs them.
 
-    Built on ``core.interpolation.segment_tasks`` with the keyframes and ``interp_options``
-    that :func:`cwf_addon.bake.bake.interpolate_sequence` hands to ``interpolate_keyframes``
-    (which derives its own tasks the same way), so a farm's per-segment solves and the bake
-    agree on every segment key.
+    Built on ``core.interpolation.segment_tasks`` with the keyframes and the
+    :class:`InterpOptions` that :func:`cwf_addon.bake.bake.interpolate_sequence` hands to
+    ``interpolate_keyframes`` (which derives its own tasks the same way), so a farm's
+    per-segment solves and the bake agree on every segment key.
 
     Returns
     -------
-    (mesh, tasks, keys) : TriMesh, list of S keyword dicts for
-        ``core.interpolation.solve_segment``, list of S hex keys
-        (``core.interpolation.segment_key``): every baked layer's segments that the bake's
-        frames overlap, layer after layer; a layer with fewer than two keyframes has none
+    (mesh, tasks, keys) : TriMesh, list of S :class:`SegmentTask`
+        (``SegmentTask.kwargs()`` for ``core.interpolation.solve_segment``), list of S hex
+        keys (``core.interpolation.segment_key``): every baked layer's segments that the
+        bake's frames overlap, layer after layer; a layer with fewer than two keyframes has
+        none
     """
     mesh = core.TriMesh(inp.V, inp.F)
     all_tasks, all_keys = [], []
-    # every baked layer in turn (issue 14): the farm's tasks are object × layer × segment
-    for keyframes, interp_options, sequence in (
-            (list(x.keyframes), x.interp_options, x.sequence) for x in inp.layers):
-        if sequence is not None or len(keyframes) < 2:
+    # every baked layer in turn: the farm's tasks are object × layer × segment
+    for layer in inp.layers:
+        keyframes, options = list(layer.keyframes), InterpOptions.of(layer.interp_options)
+        if layer.sequence is not None or len(keyframes) < 2:
             continue
-        options = {k: v for k, v in interp_options.items() if k not in _RUN_OPTIONS}
-        kfs, labels, guides, options = segment_plan(mesh, keyframes, **options)
+        kfs, labels, guides = segment_plan(mesh, keyframes, options)
         # only the segments the bake's frames overlap, sliced as interpolate_range does
         kf_frames = np.array([f for f, _ in keyframes], dtype=np.int64)
         need = overlapping(kf_frames, np.min(inp.frames), np.max(inp.frames))
@@ -351,8 +343,8 @@ def segment_tasks_of(inp):
         kfs, labels, guides = kfs[i0:i1 + 1], labels[i0:i1], guides[i0:i1]
         interp = core.interpolation
         _, tasks = interp.segment_tasks(mesh, kfs, region=labels, guide_frames=guides,
-                                        **options)
+                                        **options.key_kwargs())
+        tasks = [SegmentTask.from_core(t) for t in tasks]
         all_tasks += tasks
-        all_keys += [interp.segment_key(mesh, **{k: v for k, v in t.items() if k != "weights"})
-                     for t in tasks]
+        all_keys += [interp.segment_key(mesh, **t.key_kwargs()) for t in tasks]
     return mesh, all_tasks, all_keys

@@ -22,6 +22,7 @@ from ..data import layers, profile, strength
 from ..mesh import bridge, modifiers
 from . import checks, cost, segments
 from .collider import collider_frames
+from .interp_options import InterpOptions
 
 
 @dataclass(frozen=True, eq=False)
@@ -33,8 +34,9 @@ class LayerSpec:
     keyframes : tuple of (frame, core.cwf.CWF), sorted by frame
     scale : displacement scale s_l (scene units per unit of a·P(φ)): a float, or (k,) per
         baked frame when it is keyframed or driven (:func:`cwf_addon.data.strength.scales_at`)
-    interp_options : keyword arguments of ``core.interpolation.interpolate_keyframes`` and
-        :func:`cwf_addon.bake.segments.interpolate_range` (never mutated; replace it)
+    interp_options : :class:`cwf_addon.bake.interp_options.InterpOptions` of
+        :func:`cwf_addon.bake.segments.interpolate_range` (frozen; ``dataclasses.replace``
+        it); a mapping given here is read by ``InterpOptions.from_mapping``
     profiles : tuple of k ``core.profiles.Profile`` (one per baked frame), or None (Sine)
     sequence : tuple of k CWFs replacing the interpolation, or None
     follow_below : heights × the amplitude of the layer below / its largest over the bake
@@ -44,12 +46,15 @@ class LayerSpec:
     name: str
     keyframes: tuple = ()
     scale: float = 1.0
-    interp_options: dict = field(default_factory=dict)
+    interp_options: InterpOptions = field(default_factory=InterpOptions)
     profiles: tuple | None = None
     sequence: tuple | None = None
     key: str = ""
     follow_below: bool = False
     bounded: tuple = ()
+
+    def __post_init__(self):
+        object.__setattr__(self, "interp_options", InterpOptions.of(self.interp_options))
 
 
 @dataclass(frozen=True, eq=False)
@@ -107,8 +112,8 @@ def read_layer(obj, layer, mesh, frames, keyframes=True, sequence=None, interp_o
 
     keyframes : False reads only the scale, profiles and key (the preview, the scrub)
     sequence : per-frame CWFs replacing the interpolation (no keyframes are read)
-    interp_options : explicit interpolation options; the layer's own fill the rest
-        (:func:`cwf_addon.bake.segments.bake_options`) when it has two keyframes or more
+    interp_options : mapping of explicit interpolation options; the layer's own fill the
+        rest (:func:`cwf_addon.bake.segments.bake_options`) when it has two keyframes or more
     named : the object has several layers, so a missing keyframe names the layer
     required : a layer without keyframes is refused (False: read as having none)
     """
@@ -121,8 +126,8 @@ def read_layer(obj, layer, mesh, frames, keyframes=True, sequence=None, interp_o
                      else f"object '{obj.name}'")
             raise core.CWFError(f"{where}: has no wrinkle keyframes (add one first"
                                  f"{', or mute the layer' if named else ''})")
-        if len(kfs) > 1:
-            options = segments.bake_options(obj, mesh, options, layer)
+    options = (segments.bake_options(obj, mesh, options, layer) if len(kfs) > 1
+               else InterpOptions.from_mapping(options))
     return LayerSpec(name=layer.name, keyframes=kfs,
                      scale=strength.scales_at(obj, layer, frames) if keyframes
                      else float(layer.displacement_scale),
@@ -146,10 +151,10 @@ def gather(obj, scene=None, frames=None, levels=None, pc2_path=None, use_pc2=Non
     pc2_path : path or None; ``use_pc2`` None means the object's setting
     sequence : optional list of per-frame CWFs replacing the interpolation (one layer)
     deform : 'AUTO' | 'ON' | 'OFF' or None (object setting)
-    interp_options : dict of keyword arguments for core.interpolation.interpolate_keyframes
+    interp_options : mapping of keyword arguments for core.interpolation.interpolate_keyframes
         (``ratios``, ``solver``, ``resolution``, ``region`` for one region on every
         segment, …) and of :func:`cwf_addon.bake.segments.interpolate_range` (``every``,
-        ``cache``, ``regions``); each layer's defaults from
+        ``cache``, ``regions``), read by ``InterpOptions.from_mapping``; each layer's defaults from
         :func:`cwf_addon.bake.segments.bake_options` (per-segment regions, the cache folder)
     precision : 'double' | 'single' or None (object setting ``use_single_precision``):
         arithmetic of the per-frame upsampling (core.subdivision.Upsampler)

@@ -28,8 +28,6 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-import numpy as np
-
 from ... import core
 from ...core import atomic
 from ...core.cli import _common
@@ -92,15 +90,12 @@ def find_object(name, option="--object"):
 
 
 def object_segments(obj, frames=None):
-    """(WrinkleSpec, mesh, tasks, keys) of ``obj`` as its bake sees them (levels irrelevant)."""
+    """(WrinkleSpec, mesh, tasks, keys) of ``obj`` as its bake sees them (levels irrelevant;
+    tasks: :class:`cwf_addon.bake.interp_options.SegmentTask`)."""
     from ..bake import bake, segments
     inp = bake.gather(obj, frames=frames, deform='OFF', use_pc2=False)
     mesh, tasks, keys = segments.segment_tasks_of(inp)
     return inp, mesh, tasks, keys
-
-
-def _segment_frames(task):
-    return np.arange(task["kf_a"].frame, task["kf_b"].frame + 1, dtype=np.int64)
 
 
 def solve_task(blend, cache, name, segment, frames=None, log=print):
@@ -115,13 +110,13 @@ def solve_task(blend, cache, name, segment, frames=None, log=print):
                              f"bundle after changing keyframes")
     s = int(segment)
     store = core.interpolation.SegmentCache(cache)
-    fr = _segment_frames(tasks[s])
+    fr = tasks[s].frames
     label = f"object '{name}' segment {s} (frames {fr[0]}..{fr[-1]}, key {keys[s][:12]})"
     if store.load(keys[s], fr, mesh.n_vertices) is not None:
         log(f"{label}: already in the cache, nothing to do", flush=True)
         return "cached"
     t0 = time.perf_counter()
-    sol = core.interpolation.solve_segment(mesh, **tasks[s])
+    sol = core.interpolation.solve_segment(mesh, **tasks[s].kwargs())
     sol.stats["cached"] = False
     if not store.store(keys[s], sol.frames, sol.z, sol.stats):
         raise core.CWFError(f"--cache: {store.errors[-1]}")
@@ -134,8 +129,8 @@ def require_cached(name, mesh, tasks, keys, cache):
     """CWFError naming the first segment of ``name`` that the cache lacks (or holds invalid)."""
     store = core.interpolation.SegmentCache(cache)
     for s, (t, k) in enumerate(zip(tasks, keys)):
-        if store.load(k, _segment_frames(t), mesh.n_vertices) is None:
-            fr = _segment_frames(t)
+        if store.load(k, t.frames, mesh.n_vertices) is None:
+            fr = t.frames
             raise core.CWFError(f"--cache: segment {s} of object '{name}' (frames {fr[0]}.."
                                  f"{fr[-1]}, key {k[:12]}) is not in {cache}; run its Solve "
                                  f"task first")
@@ -165,7 +160,7 @@ def bake_task(blend, cache, out, name, frames=None, levels=None, pc2=False, log=
     if tasks:
         # the farm's cache folder is shared by every object of the job: never prune it
         inp = replace(inp, layers=tuple(
-            replace(x, interp_options=dict(x.interp_options, cache=str(cache), prune=False))
+            replace(x, interp_options=replace(x.interp_options, cache=str(cache), prune=False))
             for x in inp.layers))
     t0 = time.perf_counter()
     progress = (lambda f, m="": None) if progress is None else progress

@@ -16,6 +16,8 @@ any thread) that the modal operator runs like the bake (progress, Esc).
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from ... import core
@@ -129,7 +131,7 @@ def unregister():
 # ------------------------------------------------------------------ the preview solve
 def gather_solve(obj, scene=None, every=None):
     """Read what the preview solve needs (main thread): a list of (mesh, keyframes, frames,
-    options), one per baked layer with two or more wrinkle keyframes (a layer with one is
+    InterpOptions), one per baked layer with two or more wrinkle keyframes (a layer with one is
     constant: nothing to solve). CWFError when no layer has two.
 
     every : int or None   Solve Every N Frames for this solve (None: each layer's)."""
@@ -166,8 +168,8 @@ def solve_job(gathered):
             def sub(f, msg="", a=j / n, b=(j + 1) / n):
                 progress(a + (b - a) * f, msg)
             bake.interpolate_sequence(mesh, keyframes, frames, sub, should_cancel,
-                                      **dict(opts, prune=False) if n > 1 else dict(opts))
-            stats = segments.last_stats(opts["name"])
+                                      replace(opts, prune=False) if n > 1 else opts)
+            stats = segments.last_stats(opts.name)
         if n > 1:
             segments.prune_layers(gathered[0][0], [(k, o) for _, k, _, o in gathered])
         return stats

@@ -1,6 +1,8 @@
 """Keyframes from the deformation with DEFAULT settings on animated scenes built as a user
 would (bench/scenes_animated.py): bounded folds, coherent in time, zero keyframes at rest,
 refusals that name the frame and change nothing."""
+import dataclasses
+
 import bpy
 import numpy as np
 import pytest
@@ -139,15 +141,15 @@ def test_interpolated_frames_of_generated_keyframes_are_rate_limited(ext):
     api, seg = ext.cwf_addon.api, ext.cwf_addon.bake.segments
     api.keyframes_from_deformation(ob)
     spec = ext.cwf_addon.bake.spec.gather(ob)
-    opts = dict(spec.layers[0].interp_options)
-    assert opts["rate"] == ext.core.temporal_filter.AMPLITUDE_RATE
+    opts = spec.layers[0].interp_options
+    assert opts.rate == ext.core.temporal_filter.AMPLITUDE_RATE
     mesh = ext.core.TriMesh(spec.V, spec.F)
     kfs = list(spec.layers[0].keyframes)
     frames = np.arange(1, 31)
 
     def run(frames, **over):
         return seg.interpolate_range(mesh, kfs, frames, None, lambda: False,
-                                     **{**opts, "name": None, **over})
+                                     dataclasses.replace(opts, name=None, **over))
     limited, free = run(frames), run(frames, rate=None)
     keys = {f for f, _ in kfs}
     for f, a, b in zip(frames, limited, free, strict=True):
@@ -173,4 +175,4 @@ def test_interpolated_frames_of_generated_keyframes_are_rate_limited(ext):
     ob.cwf.layer.keyframes[0].kind = 'IMPORTED'
     for k in ob.cwf.layer.keyframes:
         k.kind = 'IMPORTED'
-    assert "rate" not in ext.cwf_addon.bake.spec.gather(ob).layers[0].interp_options
+    assert ext.cwf_addon.bake.spec.gather(ob).layers[0].interp_options.rate is None

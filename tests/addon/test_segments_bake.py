@@ -303,6 +303,7 @@ def test_auto_parallel_picks_processes_for_big_segments_only(ext, monkeypatch):
     ob, mesh = _scene(ext)
     inp = ext.cwf_addon.bake.bake.gather(ob)
     _, tasks, _ = segs.segment_tasks_of(inp)
+    tasks = [t.kwargs() for t in tasks]                         # the core's keyword dicts
     work = mesh.n_vertices * (FRAMES[1] - FRAMES[0] + 1)        # 5 frames per segment
     assert work < par.AUTO_MIN_WORK
     assert par.auto_mode(mesh, tasks, 2) == "serial"            # too small to repay start-up
