@@ -1,4 +1,4 @@
-"""Cost control before the work (issue 12 §5): memory and time of a bake or preview from its
+"""Cost control before the work: memory and time of a bake or preview from its
 sizes, checked against the memory budget BEFORE anything is allocated.
 
 bpy-free except :func:`max_memory` (the add-on preference). The memory figures are
@@ -15,13 +15,12 @@ fine vertex. With several worker processes the wall time is shorter than the CPU
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from ... import core
-from . import cost_model, cost_segments
+from . import cost_model, cost_segments, segments
 
 BYTES_PER_BAKED_VALUE = 20 + 12       # BakeResult arrays + Blender's shape-key copy
 BYTES_PER_LAYER_VALUE = 4 + 4 + 8     # each layer's amplitude, phase (float32), height (f64)
@@ -65,30 +64,25 @@ def format_seconds(t):
 
 
 def solved_frames(keyframe_frames, solve_every=1):
-    """Frames of the space-time solve: the span first..last keyframe, every ``solve_every``-th
-    one (guide frames, both ends kept); 0 with fewer than two keyframes."""
+    """Frames of the space-time solve: between each two consecutive keyframes the frames its
+    segment solves under Solve Every N Frames (:func:`cwf_addon.bake.segments.guide_count`,
+    the solve's own rule; every frame when exact), a keyframe shared by two segments counted
+    once; 0 with fewer than two keyframes."""
     fr = sorted({int(f) for f in keyframe_frames})
     if len(fr) < 2:
         return 0
-    span = fr[-1] - fr[0] + 1
-    n = max(1, int(solve_every))
-    return span if n == 1 else min(span, math.ceil((span - 1) / n) + 1)
-
-
-def guide_frames(keyframe_frames, solve_every=1):
-    """``guide_frames`` option of ``core.interpolation.interpolate_keyframes`` for
-    Solve Every N Frames, or None (every frame solved)."""
-    n = solved_frames(keyframe_frames, solve_every)
-    fr = sorted({int(f) for f in keyframe_frames})
-    if n == 0 or n >= fr[-1] - fr[0] + 1:
-        return None
-    return max(n, len(fr))
+    every = max(1, int(solve_every))
+    total = 1
+    for a, b in zip(fr[:-1], fr[1:]):
+        g = segments.guide_count(b - a, every)
+        total += b - a if g is None else g - 1
+    return total
 
 
 def estimate_bake(n_vertices, levels, n_frames, n_solved, deforming=False, segments=None):
     """:class:`Estimate` of a bake: interpolation, upsampler, the baked frames.
 
-    n_solved : int, or one int per baked wrinkle layer (issue 14). Layers are interpolated
+    n_solved : int, or one int per baked wrinkle layer. Layers are interpolated
         one after the other (the peak is the largest layer's), each keeps its amplitudes,
         phases and float64 heights of every baked frame until they are summed
         (:data:`BYTES_PER_LAYER_VALUE`), and the times add up.

@@ -1,6 +1,7 @@
 """Typed interpolation options (cwf_addon.bake.interp_options): frozen values whose core
 keyword arguments and segment-cache keys are those of the keyword dict the bake threaded
-from ``segments.bake_options`` before them (computed here by hand, the old way)."""
+from ``segments.bake_options`` before them (computed here by hand, the old way), and the
+estimate's solved-frame count by the solve's own guide-frame rule."""
 import dataclasses
 import inspect
 
@@ -177,3 +178,14 @@ def test_core_tasks_round_trip_through_segment_task(ext):
         assert all(t.kwargs()[k] is d[k] for k in d)
         np.testing.assert_array_equal(t.frames, np.arange(d["kf_a"].frame, d["kf_b"].frame + 1))
 
+
+def test_the_estimate_counts_the_frames_the_solve_solves(ext):
+    """cost.solved_frames uses segments.guide_count per segment: with keyframes 1, 4, 13
+    solved every 4th frame the solve solves 2 + 4 frames sharing frame 4 (the whole-range
+    count ⌈12/4⌉ + 1 = 4 missed the short segment's own keyframes)."""
+    cost, seg = ext.cwf_addon.bake.cost, ext.cwf_addon.bake.segments
+    assert [seg.guide_count(3, 4), seg.guide_count(9, 4)] == [2, 4]
+    assert cost.solved_frames(FRAMES, 4) == 5
+    assert cost.solved_frames(FRAMES, 1) == 13 and cost.solved_frames([7], 3) == 0
+    assert cost.solved_frames([1, 120], 8) == 16 and cost.solved_frames([1, 3, 5], 2) == 3
+    assert not hasattr(cost, "guide_frames")
