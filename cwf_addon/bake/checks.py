@@ -7,7 +7,7 @@ memory budget is :mod:`cwf_addon.bake.cost`'s one estimate.
 * :func:`check_settings` — the numbers a .blend or data.json hands the bake (levels,
   displacement scale, frames) are finite and in range; nothing is clamped silently.
 * :func:`check_inside` — a path a .blend names lies inside the folders a command line
-  named (issue 11 §7).
+  named.
 * :func:`parse_frames`, :func:`check_workers` — the ``--frames`` and ``workers`` arguments.
 """
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Which object is a bake result of which base: the mark the bake deletes or replaces by.
 
-The bake deletes or replaces only an object it made itself (issue 11 §1). When it creates
+The bake deletes or replaces only an object it made itself. When it creates
 ``<name>_wrinkles`` it stores a random token on both objects:
 
     base["cwf_result_token"]  : str     32 hex digits, made once per base
@@ -15,7 +15,7 @@ while they do, only a result parented to the base counts as its own). A result m
 marks existed (no mark, parented to the base, its mesh carrying ``cwf_levels`` and
 ``cwf_frames``) is still recognised, so old files re-bake in place.
 
-After a bake the base hides behind its result (issue 12 §6): :func:`hide_base` hides it in
+After a bake the base hides behind its result: :func:`hide_base` hides it in
 the viewport (``hide_set``) and in renders (``hide_render``) unless
 ``obj.cwf.keep_base_visible``, remembering what *it* hid (``base_hidden_viewport`` /
 ``base_hidden_render``), so :func:`clear_bake` shows again only what the bake hid.
