@@ -80,12 +80,12 @@ def overlapping(kf_frames, first, last):
             if kf_frames[s] < b and kf_frames[s + 1] > a]
 
 
-def segment_regions(mesh, kfs, regions):
-    """One RegionLabels (or None: a global edit) per segment: the ``regions`` (list of
+def segment_regions(mesh, kfs, edit_regions):
+    """One RegionLabels (or None: a global edit) per segment: the ``edit_regions`` (list of
     core.regions.Region) where the segment's two keyframes differ."""
-    if not regions:
+    if not edit_regions:
         return [None] * (len(kfs) - 1)
-    return [core.interpolation.changed_region_labels(mesh, kfs[s], kfs[s + 1], regions)
+    return [core.interpolation.changed_region_labels(mesh, kfs[s], kfs[s + 1], edit_regions)
             for s in range(len(kfs) - 1)]
 
 
