@@ -13,13 +13,13 @@ from __future__ import annotations
 
 import atexit
 import contextlib
-import hashlib
 import os
 import shutil
 import tempfile
 from pathlib import Path
 
 from ... import core
+from ..data.names import file_stem
 
 CACHE_DIR = "cwf_cache"
 _state = {"session_root": None, "blend_root": None}
@@ -46,10 +46,7 @@ def new_session():
 
 def folder_name(name):
     """A file-system-safe folder name for an object name (a hash suffix keeps it unique)."""
-    safe = "".join(c if c.isalnum() or c in "-_." else "_" for c in name).strip(".") or "_"
-    if safe != name:
-        safe += "-" + hashlib.sha1(name.encode("utf-8")).hexdigest()[:8]
-    return safe
+    return file_stem(name, unique=True)
 
 
 def file_key(blend_path):

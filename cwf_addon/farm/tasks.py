@@ -23,7 +23,6 @@ object, a changed topology) leaves the cache and every other task's output as th
 from __future__ import annotations
 
 import json
-import re
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -34,13 +33,7 @@ from ... import core
 from ...core import atomic
 from ...core.cli import _common
 from ..blendfile import open_blend, save_blend
-
-_UNSAFE = re.compile(r"[^A-Za-z0-9._-]")
-
-
-def safe_name(name):
-    """File-name stem for an object name: characters outside ``[A-Za-z0-9._-]`` become '_'."""
-    return _UNSAFE.sub("_", str(name))
+from ..data.names import file_stem as safe_name  # the object-name -> file-name rule
 
 
 def output_paths(out, name, pc2=False):
