@@ -65,7 +65,7 @@ def main(argv=None):
     omega0 = core.io.read_omega(DATA / "optOmega" / "omega_0.txt", mesh.n_edges)
     z0 = core.io.read_zvals(DATA / "optZvals" / "zvals_0.txt", mesh.n_vertices)
     base = core.cwf.CWF.from_full_z(mesh, omega0, z0)
-    addon.data.storage.add_keyframe(ob, 1, base, kind='DESIGNED', mesh=mesh)
+    addon.data.storage.store_keyframe(ob, 1, base, kind='DESIGNED', mesh=mesh)
     ob.cwf.levels = args.levels
     api = addon.api
     api.create_region_group(ob, "Region", seed_face=532, seed_rings=7, mesh=mesh)

@@ -40,7 +40,9 @@ import numpy as np
 from .. import core
 from .mesh import bridge
 from .authoring import keyframes
+from .authoring.keyframes import add_keyframe  # noqa: F401  (the one add_keyframe)
 from .data import storage
+from .data.storage import make_cwf  # noqa: F401  (re-export)
 from .authoring.sources import add_source, remove_source, set_source  # noqa: F401  (re-exports)
 from .authoring.strokes import (add_stroke, add_strokes_from_annotations,  # noqa: F401
                                 add_strokes_from_object, remove_stroke)
@@ -87,40 +89,11 @@ def set_keyframe_arrays(obj, index, cwf, mesh=None):
     storage.set_keyframe_arrays(obj, index, cwf, mesh=mesh)
 
 
-def make_cwf(omega, amp, z):
-    """A ``core.cwf.CWF`` (z is the unit phase z̃; use :func:`cwf_from_full_z` for a·z̃)."""
-    return core.cwf.CWF(np.asarray(omega, np.float64), np.asarray(amp, np.float64),
-                         np.asarray(z, np.complex128))
-
-
 def cwf_from_full_z(obj_or_mesh, omega, zfull):
     """CWF from the reference's full z = a·z̃ on the object's rest mesh (a TriMesh or object)."""
     mesh = obj_or_mesh if isinstance(obj_or_mesh, core.TriMesh) \
         else bridge.mesh_to_trimesh(obj_or_mesh)
     return core.cwf.CWF.from_full_z(mesh, omega, zfull)
-
-
-def add_keyframe(obj, frame, cwf=None, *, omega=None, amp=None, z=None, kind=None,
-                 mesh=None, replace=True, scene=None, layer=None):
-    """Store a keyframe at ``frame`` and sync the markers; returns its index.
-
-    Parameters
-    ----------
-    cwf : core.cwf.CWF or None   the arrays (or give ``omega`` (e,) per edge in
-        ``TriMesh.E`` order, ``amp`` (n,), ``z`` (n,) unit phase); kind defaults to
-        'IMPORTED'. Without arrays the keyframe is computed: kind 'DESIGNED' (default) from
-        the sources (§6.1), 'EDIT' the edit of the previous base keyframe (§6.2).
-    kind : 'DESIGNED' | 'EDIT' | 'IMPORTED' or None
-    replace : bool    False refuses a frame that already has a keyframe
-    layer : CWFLayer or None   the layer that gets it (None: the active one)
-    """
-    given = [x is not None for x in (omega, amp, z)]
-    if any(given):
-        if cwf is not None or not all(given):
-            raise core.CWFError("add_keyframe: give a CWF or all of omega, amp, z")
-        cwf = make_cwf(omega, amp, z)
-    return keyframes.add_keyframe(obj, frame, cwf, kind=kind, scene=scene, mesh=mesh,
-                                  replace=replace, layer=layer)
 
 
 def remove_layer(obj, index, scene=None):
@@ -137,6 +110,6 @@ def set_active_layer(obj, layer):
     from .data import layers
     layers.ensure(obj)
     i = layers.find(obj, layer) if isinstance(layer, str) else int(layer)
-    layers.check_index(obj, i)
+    layers.check_layer(obj, i)
     obj.cwf.active_layer = i
     return i

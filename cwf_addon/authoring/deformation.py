@@ -1,4 +1,4 @@
-"""Wrinkle keyframes generated from the animation of the base (issue 15).
+"""Wrinkle keyframes generated from the animation of the base.
 
 The evaluated base (armature, Simple Deform, lattice, shape keys, …: every deforming
 modifier, sampled as the bake samples it, :func:`sample_positions`) is compared per
@@ -325,7 +325,7 @@ def apply(obj, inputs, results, scene=None):
                                               if k.uid == uid))
             done.removed.append(frame)
         for f, c in new.items():
-            i = storage.add_keyframe(obj, f, c, kind=KIND, mesh=mesh)
+            i = storage.store_keyframe(obj, f, c, kind=KIND, mesh=mesh)
             s.keyframes[i][SETTINGS_KEY] = st.as_dict()
             set_bound(s.keyframes[i], patches.get(f, 0), bounded.get(f, 0))
             done.written.append(f)

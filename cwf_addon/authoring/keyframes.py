@@ -11,10 +11,10 @@ An ``EDIT`` keyframe keeps what the artist set: when it is added, each region's 
 in force (rotate angle, frequency scale, amplitude scale) are recorded on the keyframe
 (``item.edit_values``), so moving a region slider later changes only keyframes added later.
 The recorded values are used unless the parameter is keyed (animated): a keyed parameter
-takes the F-curve's value at the keyframe's frame, as before (docs/authoring.md). Edit the
+takes the F-curve's value at the keyframe's frame (docs/authoring.md). Edit the
 active keyframe's values in the Keyframes panel, or re-record the current sliders with
-:func:`record_edit_values`. Keyframes saved before this version have no recorded values and
-use the regions' current values. Every function reads and computes first and writes
+:func:`record_edit_values`. A keyframe without recorded values (saved before they were
+recorded) uses the regions' current values. Every function reads and computes first and writes
 after success, so an error leaves the scene untouched.
 """
 from __future__ import annotations
@@ -26,20 +26,25 @@ from ...core.amplitude_bound import bound_amplitude, limited_patches
 from . import regions, sources, strokes
 from ..mesh import bridge
 from ..data import storage
+from ..data.layers import check_index
 from .markers import scene_or_context, sync_markers
 from .planners import EDIT_PARAMS, plan_wrinkle_keyframes
 
 
 # ---------------------------------------------------------------- the keyframe list
 def add_keyframe(obj, frame, cwf=None, kind=None, scene=None, mesh=None, replace=True,
-                 layer=None):
-    """Add (or replace) the keyframe at ``frame`` and sync the markers.
+                 layer=None, *, omega=None, amp=None, z=None):
+    """Add (or replace) the keyframe at ``frame`` and sync the markers: the add-on's one
+    ``add_keyframe`` (``cwf_addon.api.add_keyframe`` is this function; the arrays are stored
+    by :func:`cwf_addon.data.storage.store_keyframe`).
 
     Parameters
     ----------
-    cwf : core.cwf.CWF or None   the arrays to store (kind defaults to 'IMPORTED'); None
-        computes them: kind 'DESIGNED' (the default) from the layer's sources (§6.1),
-        'EDIT' the edit of the previous base keyframe by the regions at ``frame`` (§6.2)
+    cwf : core.cwf.CWF or None   the arrays to store (or give ``omega`` (e,) per edge in
+        ``TriMesh.E`` order, ``amp`` (n,), ``z`` (n,) unit phase); kind defaults to
+        'IMPORTED'. None computes them: kind 'DESIGNED' (the default) from the layer's
+        sources (§6.1), 'EDIT' the edit of the previous base keyframe by the regions at
+        ``frame`` (§6.2)
     kind : 'DESIGNED' | 'EDIT' | 'IMPORTED' or None
     scene : the scene whose markers are synced (default: the context's)
     mesh : core.TriMesh or None  the rest mesh (read from ``obj`` if None)
@@ -50,6 +55,11 @@ def add_keyframe(obj, frame, cwf=None, kind=None, scene=None, mesh=None, replace
     -------
     int   the keyframe's index (the list stays sorted by frame)
     """
+    given = [x is not None for x in (omega, amp, z)]
+    if any(given):
+        if cwf is not None or not all(given):
+            raise core.CWFError("add_keyframe: give a CWF or all of omega, amp, z")
+        cwf = storage.make_cwf(omega, amp, z)
     mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
     layer = storage.layer_of(obj, layer)
     values, drawn, note = None, [], ""
@@ -73,7 +83,7 @@ def add_keyframe(obj, frame, cwf=None, kind=None, scene=None, mesh=None, replace
     else:
         bound = (0, 0)
     kind = 'IMPORTED' if kind is None else kind
-    i = storage.add_keyframe(obj, frame, cwf, kind=kind, mesh=mesh, replace=replace,
+    i = storage.store_keyframe(obj, frame, cwf, kind=kind, mesh=mesh, replace=replace,
                              layer=layer)
     set_bound(layer.keyframes[i], *bound)
     _store_edit_values(layer, layer.keyframes[i],
@@ -132,7 +142,7 @@ def record_edit_values(obj, index, frame=None, layer=None):
     """Record the regions' current values (keyed ones at the keyframe's frame) on the EDIT
     keyframe ``index``: what the artist sees on the sliders becomes this keyframe's edit."""
     s = storage.layer_of(obj, layer)
-    _check_index(s, index)
+    check_index(s.keyframes, index, "keyframe")
     item = s.keyframes[index]
     if item.kind != 'EDIT':
         raise core.CWFError(f"keyframe at frame {item.frame}: only an Edit keyframe has edit "
@@ -181,7 +191,7 @@ def duplicate_keyframe(obj, index, frame=None, scene=None, layer=None):
     """Copy keyframe ``index`` to ``frame`` (default: the first free frame after it);
     returns the new keyframe's index."""
     s = storage.layer_of(obj, layer)
-    _check_index(s, index)
+    check_index(s.keyframes, index, "keyframe")
     used = {k.frame for k in s.keyframes}
     if frame is None:
         frame = s.keyframes[index].frame + 1
@@ -211,7 +221,7 @@ def move_keyframe(obj, index, frame, scene=None, layer=None):
     """Move keyframe ``index`` to ``frame`` (refused if another keyframe is there); returns
     its new index."""
     s = storage.layer_of(obj, layer)
-    _check_index(s, index)
+    check_index(s.keyframes, index, "keyframe")
     if any(k.frame == int(frame) for j, k in enumerate(s.keyframes) if j != index):
         raise core.CWFError(f"frame: object '{obj.name}' already has a keyframe at frame {frame}")
     uid = s.keyframes[index].uid
@@ -225,7 +235,7 @@ def move_keyframe(obj, index, frame, scene=None, layer=None):
 def jump_to_keyframe(obj, index, scene=None, layer=None):
     """Make keyframe ``index`` active and set the scene's current frame to it."""
     s = storage.layer_of(obj, layer)
-    _check_index(s, index)
+    check_index(s.keyframes, index, "keyframe")
     s.active_keyframe = index
     scene_or_context(scene).frame_set(s.keyframes[index].frame)
 
@@ -234,12 +244,6 @@ def sort_and_sync(obj, scene=None):
     """Sort the keyframe list by frame and sync the markers (the ``keyframe_sync`` button)."""
     storage.sort_keyframes(obj)
     return sync_markers(obj, scene)
-
-
-def _check_index(s, index):
-    if not 0 <= index < len(s.keyframes):
-        raise core.CWFError(f"index: keyframe {index} out of range for "
-                             f"{len(s.keyframes)} keyframes")
 
 
 # ---------------------------------------------------------------- designed and edited

@@ -25,6 +25,7 @@ import math
 from dataclasses import dataclass, field
 
 from ... import core
+from ..data.layers import layer_path, parse_layer_path
 
 MARKER_PREFIX = "cwf:"
 EDIT_PARAMS = ("rotate_angle", "frequency_scale", "amplitude_scale")
@@ -186,7 +187,10 @@ def plan_wrinkle_keyframes(keyframes, param_key_frames):
 
 # ---------------------------------------------------------------- region edits
 def region_edit_args(operation, rotate_angle, frequency_scale, amplitude_scale, coupled):
-    """Keyword arguments of ``core.edit.RegionEdit`` for one region's operation.
+    """Keyword arguments of ``core.edit.RegionEdit`` for one region's operation: the one
+    translation of the add-on's names (:data:`EDIT_PARAMS`, ``coupled`` — stored as
+    ``CWFRegion.amp_omega_coupling``) into the core's (``rotate_deg``, ``freq_scale``,
+    ``amp_scale``, ``coupled``).
 
     ``operation`` 'ROTATE' uses ``rotate_angle`` (radians, CCW about the normal; the core
     takes degrees), 'ENLARGE' the frequency scale, 'NONE' neither; the amplitude scale
@@ -199,24 +203,21 @@ def region_edit_args(operation, rotate_angle, frequency_scale, amplitude_scale, 
                 amp_scale=float(amplitude_scale), coupled=bool(coupled))
 
 
-def _region_prefix(layer):
-    return f"cwf.layers[{int(layer)}].regions["
-
-
 def region_param_path(index, param, layer=0):
     """The F-curve data path ``cwf.layers[<layer>].regions[<index>].<param>`` of a region
-    edit parameter (files made before layers used ``cwf.regions[…]``: cwf_addon.data.migrate)."""
-    return f"{_region_prefix(layer)}{int(index)}].{param}"
+    edit parameter (:func:`cwf_addon.data.layers.layer_path`; files made before layers used
+    ``cwf.regions[…]``: cwf_addon.data.migrate)."""
+    return layer_path(layer, f".regions[{int(index)}].{param}")
 
 
 def parse_region_param_path(data_path, layer=0):
     """(region index, parameter) of an F-curve path ``cwf.layers[<layer>].regions[i].<param>``
     whose parameter is one of :data:`EDIT_PARAMS`, or None for any other path (another
     layer's too)."""
-    prefix = _region_prefix(layer)
-    if not data_path.startswith(prefix):
+    parsed = parse_layer_path(data_path)
+    if parsed is None or parsed[0] != int(layer) or not parsed[1].startswith(".regions["):
         return None
-    idx, _, prop = data_path[len(prefix):].partition("].")
+    idx, _, prop = parsed[1][len(".regions["):].partition("].")
     if not idx.isdigit() or prop not in EDIT_PARAMS:
         return None
     return int(idx), prop

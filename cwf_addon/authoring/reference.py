@@ -72,8 +72,8 @@ def import_reference(data_json, name=None, scene=None, allow_outside=False):
     layer = storage.layer_of(ob)          # the object's first layer
     layer.displacement_scale = float(cfg["wrinkle_amp_ratio"])
     layer.use_resolution_ratios = False   # the authors' literal objective (reproduce them)
-    storage.add_keyframe(ob, 1, kf0, kind='IMPORTED', mesh=mesh)
-    storage.add_keyframe(ob, K, kf1, kind='IMPORTED', mesh=mesh)
+    storage.store_keyframe(ob, 1, kf0, kind='IMPORTED', mesh=mesh)
+    storage.store_keyframe(ob, K, kf1, kind='IMPORTED', mesh=mesh)
     for i, (ent, reg) in enumerate(zip(cfg.get("region_local_details") or [], regions)):
         vg = f"cwf_region_{i}"
         bridge.set_vertex_group(ob, vg, reg.vertices(mesh).astype(np.float64))

@@ -18,6 +18,7 @@ from ... import core
 from ..mesh import bridge
 from ..bake import fcurves
 from ..data import storage
+from ..data.layers import check_index
 from .planners import EDIT_PARAMS, parse_region_param_path, region_edit_args, region_param_path
 
 
@@ -122,7 +123,7 @@ def remove_region(obj, index, layer=None):
     parameters pointing at the right regions: the removed region's curves are deleted, the
     later regions' curves are renumbered."""
     s = storage.layer_of(obj, layer)
-    _check_index(s, index)
+    check_index(s.regions, index, "region")
     li = storage.layer_index(s)
     for curves, fc in fcurves.id_fcurve_owners(obj):
         key = parse_region_param_path(fc.data_path, li)
@@ -135,11 +136,6 @@ def remove_region(obj, index, layer=None):
             fc.data_path = region_param_path(j - 1, prop, li)
     s.regions.remove(index)
     s.active_region = min(s.active_region, max(len(s.regions) - 1, 0))
-
-
-def _check_index(s, index):
-    if not 0 <= index < len(s.regions):
-        raise core.CWFError(f"index: region {index} out of range for {len(s.regions)} regions")
 
 
 # ---------------------------------------------------------------- animated edit parameters
@@ -188,7 +184,7 @@ def region_parameters(obj, index, frame=None, layer=None):
     """{rotate_angle (radians), frequency_scale, amplitude_scale} of region ``index`` at
     ``frame`` (:func:`region_values_at`)."""
     s = storage.layer_of(obj, layer)
-    _check_index(s, index)
+    check_index(s.regions, index, "region")
     return region_values_at(obj, frame, layer=s)[index]
 
 
@@ -201,8 +197,8 @@ def region_edits(obj, mesh, frame, curves=None, values=None, layer=None):
     values = region_values_at(obj, frame, curves, s) if values is None else values
     out = []
     for r, vals in zip(s.regions, values):
-        args = region_edit_args(r.operation, vals["rotate_angle"], vals["frequency_scale"],
-                                vals["amplitude_scale"], r.amp_omega_coupling)
+        args = region_edit_args(r.operation, coupled=r.amp_omega_coupling,
+                                **{p: vals[p] for p in EDIT_PARAMS})
         out.append(core.edit.RegionEdit(region=region_of(obj, r, mesh), **args))
     return out
 

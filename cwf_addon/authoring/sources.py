@@ -22,6 +22,7 @@ import numpy as np
 
 from ... import core
 from ..data import storage
+from ..data.layers import check_index
 from ..viewport import picking as _arrows
 
 
@@ -136,8 +137,7 @@ def set_source(obj, index, location=None, direction=None, wavelength=None, ampli
     keeps its value."""
     from ..mesh import bridge
     s = storage.layer_of(obj, layer)
-    if not 0 <= index < len(s.sources):
-        raise core.CWFError(f"index: source {index} out of range for {len(s.sources)} sources")
+    check_index(s.sources, index, "source")
     src = s.sources[index]
     mesh = bridge.mesh_to_trimesh(obj) if mesh is None else mesh
     check_source_values(wavelength, amplitude, radius)
@@ -161,8 +161,7 @@ def remove_source(obj, index, follow=True, mesh=None, layer=None):
     designed keyframe, or no source left, in which case the keyframe keeps its design)."""
     from ..mesh import bridge
     s = storage.layer_of(obj, layer)
-    if not 0 <= index < len(s.sources):
-        raise core.CWFError(f"index: source {index} out of range for {len(s.sources)} sources")
+    check_index(s.sources, index, "source")
     item = None
     if follow and len(s.sources) > 1 and 0 <= s.active_keyframe < len(s.keyframes) \
             and s.keyframes[s.active_keyframe].kind == 'DESIGNED':

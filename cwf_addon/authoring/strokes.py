@@ -21,6 +21,7 @@ import numpy as np
 from ... import core
 from ...core import stroke_design, strokes as core_strokes
 from ..data import storage
+from ..data.layers import check_index
 from ..mesh import bridge
 from ..viewport import picking
 from . import sources, stroke_input
@@ -206,8 +207,7 @@ def add_strokes_from_annotations(obj, role='CREST', wavelength=None, amplitude=N
 def remove_stroke(obj, index, layer=None):
     """Remove the layer's stroke ``index`` (the keyframes keep their own copies)."""
     s = storage.layer_of(obj, layer)
-    if not 0 <= index < len(s.strokes):
-        raise core.CWFError(f"index: stroke {index} out of range for {len(s.strokes)} strokes")
+    check_index(s.strokes, index, "stroke")
     s.strokes.remove(index)
     s.active_stroke = min(s.active_stroke, max(len(s.strokes) - 1, 0))
 

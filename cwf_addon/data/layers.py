@@ -1,4 +1,4 @@
-"""Wrinkle layers of an object (issue 14): add, remove, reorder, solo/mute, which ones bake.
+"""Wrinkle layers of an object: add, remove, reorder, solo/mute, which ones bake.
 
 ``obj.cwf.layers`` (:class:`~cwf_addon.data.props.CWFLayer`) is an ordered list (drawn top first);
 each layer has its own sources, regions, keyframes, interpolation settings and profile. The
@@ -19,9 +19,33 @@ DEFAULT_NAME = "Wrinkles"
 PATH = "cwf.layers["
 
 
-def layer_path(index):
-    """The data-path prefix ``cwf.layers[<index>]`` of one layer."""
-    return f"{PATH}{int(index)}]"
+def layer_path(index, rest=""):
+    """The data path ``cwf.layers[<index>]<rest>`` (``rest`` is ``""`` or starts with ``.``):
+    the one builder of the add-on's layer animation paths (:func:`parse_layer_path` reads
+    them)."""
+    return f"{PATH}{int(index)}]{rest}"
+
+
+def parse_layer_path(path):
+    """``(layer index, rest)`` of a data path ``cwf.layers[<index>]<rest>`` (also the
+    ``path_from_id()`` of a layer or of one of its items), or None for any other path."""
+    if not path.startswith(PATH):
+        return None
+    num, sep, rest = path[len(PATH):].partition("]")
+    if not sep or not num.isdigit():
+        return None
+    return int(num), rest
+
+
+def check_index(items, index, what, obj=None):
+    """``index`` as an int; CWFError unless it is an index of the collection ``items``.
+    ``what`` names one item ('keyframe', 'source', 'region', 'stroke', 'layer'), ``obj``
+    (optional) the object the message names."""
+    n = len(items)
+    if not 0 <= int(index) < n:
+        on = "" if obj is None else f" on '{obj.name}'"
+        raise core.CWFError(f"index: {what} {index} out of range for {n} {what}s{on}")
+    return int(index)
 
 
 def layer_name(obj, layer=None):
@@ -66,13 +90,9 @@ def try_ensure(obj):
         pass
 
 
-def check_index(obj, index):
-    """``index`` as an int; CWFError unless it is a layer of ``obj``."""
-    n = len(obj.cwf.layers)
-    if not 0 <= int(index) < n:
-        raise core.CWFError(f"layer: index {index} out of range for {n} layers on "
-                             f"'{obj.name}'")
-    return int(index)
+def check_layer(obj, index):
+    """``index`` as an int; CWFError unless it is a layer of ``obj`` (:func:`check_index`)."""
+    return check_index(obj.cwf.layers, index, "layer", obj)
 
 
 def find(obj, name):
@@ -132,7 +152,7 @@ def remove_layer(obj, index):
     object always keeps one). Its timeline markers go with :func:`cwf_addon.api.remove_layer`
     (which syncs them)."""
     s = obj.cwf
-    index = check_index(obj, index)
+    index = check_layer(obj, index)
     if len(s.layers) == 1:
         raise core.CWFError(f"layer: '{s.layers[0].name}' is the only layer of "
                              f"'{obj.name}' (an object keeps one layer)")
@@ -148,7 +168,7 @@ def move_layer(obj, index, direction):
     """Move layer ``index`` one place 'UP' (later in the list, drawn above) or 'DOWN';
     the active layer follows it. Returns the new index (unchanged at either end)."""
     s = obj.cwf
-    index = check_index(obj, index)
+    index = check_layer(obj, index)
     if direction not in ("UP", "DOWN"):
         raise core.CWFError(f"direction: expected 'UP' or 'DOWN', got {direction!r}")
     # The list is drawn top first like Blender's layer lists: UP moves towards index 0.
@@ -164,12 +184,12 @@ def move_layer(obj, index, direction):
 
 def set_mute(obj, index, mute=True):
     """Mute (leave out of the bake and the preview) or unmute layer ``index``."""
-    obj.cwf.layers[check_index(obj, index)].mute = bool(mute)
+    obj.cwf.layers[check_layer(obj, index)].mute = bool(mute)
 
 
 def set_solo(obj, index, solo=True):
     """Solo or unsolo layer ``index`` (while any layer is soloed only soloed ones bake)."""
-    obj.cwf.layers[check_index(obj, index)].solo = bool(solo)
+    obj.cwf.layers[check_layer(obj, index)].solo = bool(solo)
 
 
 def plan_baked(states):
@@ -214,19 +234,16 @@ def repoint_fcurves(obj, mapping):
     # collect first, then rewrite: swapping i <-> j must not see its own rewrites
     todo = []
     for coll, fc in owners:
-        path = fc.data_path
-        if not path.startswith(PATH):
+        parsed = parse_layer_path(fc.data_path)
+        if parsed is None or parsed[0] not in mapping:
             continue
-        num, sep, rest = path[len(PATH):].partition("]")
-        if not sep or not num.isdigit() or int(num) not in mapping:
-            continue
-        todo.append((coll, fc, mapping[int(num)], rest))
+        todo.append((coll, fc, mapping[parsed[0]], parsed[1]))
     for coll, fc, new, rest in todo:
         if new is None:
             coll.remove(fc)
     for coll, fc, new, rest in todo:
         if new is not None:
-            fc.data_path = f"{layer_path(new)}{rest}"
+            fc.data_path = layer_path(new, rest)
             fc.is_valid = True
     if todo:
         obj.update_tag(refresh={'TIME'})   # re-evaluate the animation with the new paths

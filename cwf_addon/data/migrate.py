@@ -1,6 +1,6 @@
 """Settings saved by older versions of the add-on, brought up to date when a file loads.
 
-* Wrinkle layers (issue 14): files made before layers keep the object's sources, regions,
+* Wrinkle layers: files made before layers keep the object's sources, regions,
   keyframes (with their ID-property arrays ``_omega``/``_amp``/``_z``), their active indices,
   ``next_uid`` and the per-layer settings (displacement scale, profile, …) as raw ID
   properties on ``Object.cwf``, since those are no longer properties of
@@ -17,6 +17,8 @@
 Both run on every load and are idempotent: a migrated file has nothing left to move.
 """
 from __future__ import annotations
+
+from . import layers
 
 #: old ID-property name -> property of ``CWFLayer`` (formerly of ``CWFObjectSettings``)
 RENAMED_OBJECT_SETTINGS = {"amplitude_scale": "displacement_scale"}
@@ -39,7 +41,6 @@ def move_into_layer(settings):
     (``ob.cwf["displacement_scale"] = 2``) after the layer: it wins over the layer's value,
     and the bake's checks see it. Collections (sources, regions, keyframes) found there
     never replace the layer's."""
-    from . import layers
     keys = set(settings.keys())
     old = [k for k in _layer_settings() if k in keys]
     if not old:
@@ -58,13 +59,12 @@ def move_into_layer(settings):
 def migrate_settings(settings):
     """Bring one ``CWFObjectSettings`` up to date; returns the names moved or renamed.
 
-    A value under the new name (set by this version) wins; the old one is then dropped."""
+    A value under the new name wins; the old one is then dropped."""
     moved = move_into_layer(settings)
     keys = set(settings.keys())
     for old, new in RENAMED_OBJECT_SETTINGS.items():
         if old not in keys:
             continue
-        from . import layers
         first = settings.layers[0] if len(settings.layers) else layers.ensure_settings(settings)
         if new not in first.keys():
             setattr(first, new, float(settings[old]))
@@ -83,7 +83,7 @@ def old_path(path):
     head = rest.split("[", 1)[0].split(".", 1)[0]
     if head not in _layer_settings():
         return None
-    return f"cwf.layers[0].{rest}"
+    return layers.layer_path(0, f".{rest}")
 
 
 def repoint_animation(obj):

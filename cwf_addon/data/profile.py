@@ -24,6 +24,7 @@ import numpy as np
 from ... import core
 from ...core.displace import shaped
 from ..bake import fcurves
+from . import layers
 
 CUSTOM_SAMPLES = 64
 CURVE_NODE = "Profile"
@@ -96,7 +97,7 @@ def custom_samples(settings, n=CUSTOM_SAMPLES):
 
 def sharpness_path(layer=0):
     """The F-curve path of a layer's Sharpness, ``cwf.layers[<layer>].profile_sharpness``."""
-    return f"cwf.layers[{int(layer)}].profile_sharpness"
+    return layers.layer_path(layer, ".profile_sharpness")
 
 
 def sharpness_at(obj, frames, layer=None):

@@ -1,7 +1,7 @@
 """Keyframe arrays on the object, saved in the .blend, with a topology check.
 
-A keyframe (``obj.cwf.keyframes[i]``: the active layer's, ``obj.cwf.layers[l].keyframes[i]``; :class:`~cwf_addon.data.props.CWFKeyframe`) carries its
-CWF arrays as ID-property double arrays on the collection item itself, so they move with
+A keyframe (``obj.cwf.layers[l].keyframes[i]``; ``obj.cwf.keyframes[i]`` is the active
+layer's; :class:`~cwf_addon.data.props.CWFKeyframe`) carries its CWF arrays as ID-property double arrays on the collection item itself, so they move with
 the item when the list is reordered and are saved, undone and copied with the object:
 
     item["_omega"] : (e,) float64     one-form per edge, core TriMesh.E order
@@ -19,12 +19,11 @@ within the core readers' bounds (``core.io.MAX_OMEGA``, ``MAX_AMPLITUDE``; ampli
 """
 from __future__ import annotations
 
-import re
-
 import numpy as np
 
 from ... import core
 from ..mesh import bridge
+from . import layers
 
 _KEYS = ("_omega", "_amp", "_z")
 
@@ -32,12 +31,11 @@ _KEYS = ("_omega", "_amp", "_z")
 def settings(obj):
     """``obj.cwf``; CWFError unless ``obj`` is a mesh object. The object gets its first
     wrinkle layer here where Blender allows writing (:func:`cwf_addon.data.layers.try_ensure`),
-    so ``settings(obj).keyframes`` … are the active layer's (issue 14)."""
+    so ``settings(obj).keyframes`` … are the active layer's."""
     if obj is None or getattr(obj, "type", None) != 'MESH':
         raise core.CWFError(f"object: expected a mesh object, got "
                              f"{'None' if obj is None else obj.type}")
     if not len(obj.cwf.layers):
-        from . import layers
         layers.try_ensure(obj)
     return obj.cwf
 
@@ -51,8 +49,8 @@ def layer_of(obj, layer=None):
 def layer_index(layer):
     """Index of ``layer`` in its object's ``cwf.layers`` (0 for the read-only defaults of an
     object without layers): the ``<i>`` of the F-curve paths ``cwf.layers[<i>].…``."""
-    head, sep, rest = layer.path_from_id().partition("layers[")
-    return int(rest.partition("]")[0]) if sep else 0
+    parsed = layers.parse_layer_path(layer.path_from_id())
+    return 0 if parsed is None else parsed[0]
 
 
 def _resolve(obj, keyframe, layer=None):
@@ -60,10 +58,7 @@ def _resolve(obj, keyframe, layer=None):
     frame)."""
     kfs = layer_of(obj, layer).keyframes
     if isinstance(keyframe, (int, np.integer)):
-        if not 0 <= int(keyframe) < len(kfs):
-            raise core.CWFError(f"keyframe: index {keyframe} out of range for "
-                                 f"{len(kfs)} keyframes on '{obj.name}'")
-        return kfs[int(keyframe)]
+        return kfs[layers.check_index(kfs, keyframe, "keyframe", obj)]
     return keyframe
 
 
@@ -72,14 +67,11 @@ def _describe(item):
     ("layer 'Fine' keyframe at frame 10")."""
     text = f"keyframe at frame {item.frame}"
     try:
-        layers = item.id_data.cwf.layers
-        m = _LAYER_PATH.match(item.path_from_id()) if len(layers) > 1 else None
+        items = item.id_data.cwf.layers
+        parsed = layers.parse_layer_path(item.path_from_id()) if len(items) > 1 else None
     except (AttributeError, ValueError, RuntimeError):
         return text
-    return f"layer '{layers[int(m.group(1))].name}' {text}" if m else text
-
-
-_LAYER_PATH = re.compile(r"cwf\.layers\[(\d+)\]")
+    return f"layer '{items[parsed[0]].name}' {text}" if parsed else text
 
 
 def check_topology(obj, item, mesh):
@@ -181,8 +173,17 @@ def find_keyframe(obj, frame, layer=None):
     return -1
 
 
-def add_keyframe(obj, frame, cwf, kind='IMPORTED', mesh=None, replace=True, layer=None):
-    """Store ``cwf`` as the keyframe at ``frame`` (replacing one there if ``replace``).
+def make_cwf(omega, amp, z):
+    """A ``core.cwf.CWF`` of float64 / complex128 arrays (z is the unit phase z̃;
+    ``core.cwf.CWF.from_full_z`` takes a·z̃)."""
+    return core.cwf.CWF(np.asarray(omega, np.float64), np.asarray(amp, np.float64),
+                         np.asarray(z, np.complex128))
+
+
+def store_keyframe(obj, frame, cwf, kind='IMPORTED', mesh=None, replace=True, layer=None):
+    """Store ``cwf`` as the keyframe at ``frame`` (replacing one there if ``replace``): the
+    arrays only, no marker sync and no fold-height bound (the add-on's one ``add_keyframe``,
+    :func:`cwf_addon.authoring.keyframes.add_keyframe`, calls this).
 
     Parameters
     ----------

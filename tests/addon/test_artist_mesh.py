@@ -341,7 +341,7 @@ def test_region_and_keyframe_removals_refused_change_nothing(ext):
     with ctx(ob):
         with pytest.raises(RuntimeError, match="region 3 out of range"):
             bpy.ops.cwf.region_remove(index=3)
-        with pytest.raises(RuntimeError, match="index 4 out of range"):
+        with pytest.raises(RuntimeError, match="index: keyframe 4 out of range"):
             bpy.ops.cwf.keyframe_remove(index=4)
     assert state == (len(ob.cwf.regions), len(ob.cwf.keyframes),
                      len(ext.cwf_addon.authoring.regions.edit_param_fcurves(ob)))

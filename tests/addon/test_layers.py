@@ -149,7 +149,7 @@ def test_layer_add_remove_move_keep_data_and_animation(ext):
     with pytest.raises(ext.core.CWFError, match="layer: object 'Grid' has no layer 'Nope' "
                                                 r"\(layers: 'Fine'\)"):
         ext.cwf_addon.api.find_layer(ob, "Nope")
-    with pytest.raises(ext.core.CWFError, match="layer: index 3 out of range for 1 layers"):
+    with pytest.raises(ext.core.CWFError, match="index: layer 3 out of range for 1 layers"):
         ext.cwf_addon.api.set_layer_mute(ob, 3)
 
 
