@@ -1,7 +1,7 @@
 """The wrinkle profile of a layer for the bake and the preview.
 
 Settings of each wrinkle layer (``obj.cwf.layers[i]``, :class:`~cwf_addon.data.props.CWFLayer`):
-``profile`` (SINE, FOLD, CREASE, RIDGE, CUSTOM), ``profile_sharpness``
+``profile`` (a ``core.profiles.PRESETS`` name: :data:`ENUM_ITEMS`), ``profile_sharpness``
 (animatable: the bake evaluates it at every baked frame) and, for CUSTOM, ``profile_curve``: a
 node group the add-on owns (``CWF Profile <object>``, fake user) holding one *Float Curve*
 node. Its curve is one wave: x from 0 to 1 is the phase φ/2π from one crest to the next
@@ -32,6 +32,18 @@ CURVE_NODE = "Profile"
 DEFAULT_POINTS = tuple((j / 8, round(math.cos(math.pi * j / 4), 6)) for j in range(9))
 _warnings: dict = {}
 
+#: label and tooltip of each ``core.profiles.PRESETS`` name in the layer's Profile menu
+_LABELS = {
+    "SINE": ("Sine", "Smooth, symmetric waves (the classic wrinkle shape)"),
+    "FOLD": ("Fold", "Sharp crests and wide, soft valleys, like cloth folds"),
+    "CREASE": ("Crease", "Narrow, sharp valleys and flat crests, like skin lines or paper "
+                         "creases"),
+    "RIDGE": ("Ridge", "Narrow, sharp crests and flat valleys"),
+    "CUSTOM": ("Custom", "One wave drawn as a curve (Profile Curve)"),
+}
+#: the items of ``CWFLayer.profile``: one per ``core.profiles.PRESETS`` name, in its order
+ENUM_ITEMS = tuple((name, *_LABELS[name]) for name in core.profiles.PRESETS)
+
 
 def curve_name(obj_name):
     return f"CWF Profile {obj_name}"
@@ -39,7 +51,7 @@ def curve_name(obj_name):
 
 def ensure_curve(settings, reset=False):
     """The Float Curve node of ``settings.profile_curve``, creating the node group (fake
-    user, so it is saved) if the object has none; ``reset`` restores the default cosine."""
+    user, so it is saved) if the layer has none; ``reset`` restores the default cosine."""
     import bpy
     nt = settings.profile_curve
     if nt is None:
@@ -132,14 +144,6 @@ def profiles_at(obj, frames, layer=None):
             made[k] = Profile(s.profile, float(k))
         out.append(made[k])
     return out
-
-
-def profile_at(obj, frame=None, layer=None):
-    """The Profile of ``layer`` at ``frame`` (default: the scene's current frame)."""
-    if frame is None:
-        import bpy
-        frame = bpy.context.scene.frame_current
-    return profiles_at(obj, [frame], layer)[0]
 
 
 def resolution_message(profile, upsample_result):

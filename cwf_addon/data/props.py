@@ -9,7 +9,7 @@ Layout on an object::
 
     obj.cwf : CWFObjectSettings
         levels, frame range, deforming base, PC2 settings, preview, ...
-        layers[]    : CWFLayer      wrinkle layers, summed by the bake (issue 14)
+        layers[]    : CWFLayer      wrinkle layers, summed by the bake
             name, mute, solo, wavelength, amplitude, displacement_scale, solve_every,
             use_resolution_ratios, profile, profile_sharpness, profile_curve
             sources[]   : CWFSource     sources for designed keyframes (paper §6.1)
@@ -30,6 +30,7 @@ from bpy.props import (BoolProperty, CollectionProperty, EnumProperty, FloatProp
                        FloatVectorProperty, IntProperty, PointerProperty, StringProperty)
 
 from ...core.amplitude_bound import MAX_FOLD_HEIGHT
+from .profile import ENUM_ITEMS
 from .stroke_props import CWFStroke
 
 # Blender 4.5+ warns on "//" paths unless the property says it supports them.
@@ -49,14 +50,7 @@ REGION_OPERATIONS = (
     ("NONE", "None", "Change only the wrinkle height (Amplitude Scale)"),
 )
 
-PROFILES = (
-    ("SINE", "Sine", "Smooth, symmetric waves (the classic wrinkle shape)"),
-    ("FOLD", "Fold", "Sharp crests and wide, soft valleys, like cloth folds"),
-    ("CREASE", "Crease", "Narrow, sharp valleys and flat crests, like skin lines or paper "
-                         "creases"),
-    ("RIDGE", "Ridge", "Narrow, sharp crests and flat valleys"),
-    ("CUSTOM", "Custom", "One wave drawn as a curve (Profile Curve)"),
-)
+PROFILES = ENUM_ITEMS   # one item per core.profiles.PRESETS name (cwf_addon.data.profile)
 
 
 def _profile_changed(settings, context):
@@ -182,7 +176,7 @@ def _layer_name_update(item, context):
 
 
 class CWFLayer(bpy.types.PropertyGroup):
-    """One wrinkle layer (issue 14): its own sources, regions, keyframes, interpolation and
+    """One wrinkle layer: its own sources, regions, keyframes, interpolation and
     look. The bake sums the layers' displacements ``s_l·a_l·P_l(φ_l)·n`` on the object's one
     Loop mesh (the layers share the levels, the frame range and the deforming base)."""
     name: StringProperty(name="Name", default="Wrinkles",

@@ -29,16 +29,6 @@ from . import modifiers
 from .modifiers import check_time_invariant, evaluated_mesh, rest_evaluation, topology_modifiers
 
 
-def _mesh_of(obj_or_mesh):
-    import bpy
-    if isinstance(obj_or_mesh, bpy.types.Object):
-        if obj_or_mesh.type != 'MESH':
-            raise core.CWFError(f"object '{obj_or_mesh.name}': expected a mesh object, "
-                                 f"got {obj_or_mesh.type}")
-        return obj_or_mesh.data
-    return obj_or_mesh
-
-
 def mesh_positions(mesh):
     """(n, 3) float64 vertex positions of a ``bpy.types.Mesh``."""
     n = len(mesh.vertices)

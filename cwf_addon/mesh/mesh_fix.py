@@ -1,4 +1,4 @@
-"""Mesh problems the artist can act on (issue 12): select the elements a
+"""Mesh problems the artist can act on: select the elements a
 :class:`core.errors.MeshError` names, and remove loose / merge duplicate vertices.
 
 :func:`cwf_addon.mesh.bridge.wrinkle_mesh` remembers the last refused mesh of an object
