@@ -1,4 +1,4 @@
-"""Shared helpers of the add-on CLI's hostile-input and fault suites (issue 11): a scene
+"""Shared helpers of the add-on CLI's hostile-input and fault suites: a scene
 .blend to tamper with, ``python -m cwf_addon`` in a subprocess, folder snapshots, and the
 exact promise (exit 2, one ``error:`` line naming the file or object, nothing changed;
 exit 0 with finite results and nothing changed but the outputs named)."""
@@ -38,7 +38,7 @@ def assert_promise(r, folder, before, outputs, names):
         assert after == before, sorted(set(after.items()) ^ set(before.items()))
         return lines[0]
     changed = {k for k in set(after) | set(before) if after.get(k) != before.get(k)}
-    # the bake's segment cache beside the .blend (//cwf_cache/<object>/, issue 13) is ours too
+    # the bake's segment cache beside the .blend (//cwf_cache/<object>/) is ours too
     changed = {k for k in changed if not k.startswith("cwf_cache" + os.sep)}
     assert changed <= set(outputs), (changed, outputs)
     assert not [k for k in after if ".cwf-tmp." in k or ".cwf_tmp" in k], after

@@ -1,4 +1,4 @@
-"""An artist's first hour (issue 12 §4–7) and profiles in the add-on (issue 14 §1): recorded
+"""An artist's first hour and profiles in the add-on: recorded
 edit keyframes, cost control before the work, the base after a bake, tooltips, profiles."""
 import math
 
@@ -258,7 +258,7 @@ def test_sine_and_sharpness_zero_bake_bit_for_bit_as_before(ext):
     ob, mesh, c = _profile_object(ext)
     up = ext.core.subdivision.Upsampler(mesh, 1)
     r = up(c.omega, None, c.amp * c.z)
-    before = (r.V + (1.5 * r.z.real)[:, None] * r.N).astype(np.float32)   # today's formula
+    before = (r.V + (1.5 * r.z.real)[:, None] * r.N).astype(np.float32)   # Sine: s·Re(z')·n
     sine = _profile_bake(ext, ob)
     assert all(np.array_equal(p, before) for p in sine.positions)
     ob.cwf.profile, ob.cwf.profile_sharpness = 'CREASE', 0.0

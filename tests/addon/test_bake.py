@@ -197,7 +197,7 @@ def test_pc2_bake_round_trip_and_mesh_cache(ext, tmp_path):
 
 
 def test_pc2_path_is_blend_relative_and_survives_moving_the_folder(ext, tmp_path):
-    # issue 12: a PC2 bake in a saved file stores //wr.pc2, so the folder can move
+    # a PC2 bake in a saved file stores //wr.pc2, so the folder can move
     import shutil
     api = ext.cwf_addon.api
     a, b = tmp_path / "a", tmp_path / "b"

@@ -1,4 +1,4 @@
-"""Keyframes from the deformation (issue 15) in Blender: real shape keys, lattices, Simple
+"""Keyframes from the deformation in Blender: real shape keys, lattices, Simple
 Deform and a two-bone armature sampled per frame, analytic expectations, and the
 regenerate / atomic-write rules."""
 import math

@@ -1,4 +1,4 @@
-"""Render-farm job bundles (issue 16): ``farm-job`` writes an OpenJD bundle that the real
+"""Render-farm job bundles: ``farm-job`` writes an OpenJD bundle that the real
 runner (``openjd check`` / ``openjd run`` of openjd-cli) accepts and runs locally; the
 result is bit-identical to a single-process ``python -m cwf_addon bake``; Solve tasks are
 idempotent; a killed run completes on re-run; a bad object fails only its own tasks."""

@@ -1,4 +1,4 @@
-"""Faults while ``python -m cwf_addon bake-data`` saves (issue 11 §6): SIGKILL in Blender's
+"""Faults while ``python -m cwf_addon bake-data`` saves: SIGKILL in Blender's
 write or just before the rename, two concurrent writers of one output, and the cleanup of
 an interrupted run's leftovers by the next (ours only). The visible target is always the
 complete old or the complete new file."""

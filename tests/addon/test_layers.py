@@ -1,4 +1,4 @@
-"""Wrinkle layers (issue 14 part 2): data model, operators on the active layer, compatibility
+"""Wrinkle layers: data model, operators on the active layer, compatibility
 properties, the summed bake, solo/mute, the migration of files made before layers, the CLI."""
 import math
 import shutil
@@ -352,7 +352,7 @@ def test_fixture_rebakes_bit_for_bit(ext, tmp_path):
     """A one-layer object bakes exactly as before layers: the re-bake of the migrated fixture
     with the solver settings of that code (the objective without the energy scale and the
     exact Newton stops, both added in the same session as layers) equals the bake stored in
-    it by the pre-layer code (bpy 4.5), in bpy 4.5 and 5.3; with today's defaults (the
+    it by the pre-layer code (bpy 4.5), in bpy 4.5 and 5.3; with the current defaults (the
     artist stop, resolution_scale) it stays within 1e-3 of the wrinkle displacement
     (measured 3.9e-7 at most)."""
     copy = tmp_path / "prelayers.blend"          # the bake's cache goes beside the copy

@@ -264,7 +264,7 @@ def test_preview_solve_operator_reuses_the_cache(ext):
 
 
 def test_a_failed_bake_leaves_the_cache_as_it_was(ext, tmp_blend, monkeypatch):
-    # a refusal changes nothing (issue 11): segments solved by a bake that then fails (here
+    # a refusal changes nothing: segments solved by a bake that then fails (here
     # its write step) are removed again, and so are the folders it created
     ob, _ = _scene(ext)
     bpy.ops.wm.save_as_mainfile(filepath=str(tmp_blend))
@@ -328,7 +328,7 @@ def test_auto_parallel_picks_processes_for_big_segments_only(ext, monkeypatch):
 
 def test_cancel_during_a_process_bake_leaves_no_worker_and_no_cache_entry(ext, monkeypatch):
     """Esc while worker processes solve: the bake raises Cancelled, every worker is gone,
-    the cache folder is as before (no entry, no temporary file) and no result was made."""
+    the cache folder is unchanged (no entry, no temporary file) and no result was made."""
     segs, par = ext.cwf_addon.bake.segments, ext.core.interpolation.parallel
     monkeypatch.setattr(par, "AUTO_MIN_WORK", 1)
     monkeypatch.setattr(par, "default_workers", lambda: 2)

@@ -1,4 +1,4 @@
-"""Write ``prelayers.blend``: a scene saved by the add-on before wrinkle layers (issue 14).
+"""Write ``prelayers.blend``: a scene saved by the add-on before wrinkle layers.
 
 Run once, with the code of commit adb4108 (the last one before layers), under bpy 4.5::
 
