@@ -7,7 +7,7 @@ Use as a library from Python inside Blender (or with the ``bpy`` module)::
     api.bake_object(obj, frames=(1, 50), levels=2)
 
 ``register()`` here registers only the property groups, the load_post handler (cache reset,
-settings migration; :mod:`cwf_addon.registration`) and the ``cwf`` command-line command; operators and panels are
+settings migration) and the ``cwf`` command-line command; operators and panels are
 registered by the extension root with :func:`class_registrar`.
 
 Layout: ``data/`` (property groups, storage, migration, layers, profile settings, UI state),
@@ -15,7 +15,7 @@ Layout: ``data/`` (property groups, storage, migration, layers, profile settings
 reference import), ``bake/`` (gather/compute/write, checks, segments, caches, shape keys,
 PC2, result, cost, jobs), ``viewport/`` (preview, scrub, overlay, picking), ``mesh/``
 (bridge, modifiers, mesh fixes), ``farm/`` (bundle, tasks, CLI); ``api``, ``cli``,
-``registration`` (:func:`register`'s data part), ``preferences`` at the top. Every module reaches the core as the extension's sibling
+``preferences`` at the top. Every module reaches the core as the extension's sibling
 package (``from ... import core``).
 
 Imported as a top-level package (``python -m cwf_addon``, scripts with the repository root
@@ -83,15 +83,33 @@ if "." not in __name__:   # top-level cwf_addon: become the extension's (see the
     _sys.modules[__name__] = _as_extension_package()
 
 
-from . import registration  # noqa: E402  (after the top-level alias above)
-from .registration import class_registrar, is_registered  # noqa: E402,F401  (re-exports)
+def class_registrar(classes):
+    """(register, unregister) functions for a tuple of bpy classes (unregistered in reverse
+    order): the one registration loop of the add-on's packages."""
+    import bpy
+    return bpy.utils.register_classes_factory(tuple(classes))
 
-_on_load_post = registration.on_load_post
+
+def is_registered():
+    import bpy
+    return hasattr(bpy.types.Object, "cwf") and "cwf" in bpy.types.Object.bl_rna.properties
 
 
 def register(cli=True):
     import bpy
-    registration.register_data()
+    from . import api, preferences
+    from .bake import cache
+    from .data import migrate, props  # noqa: F401  (api imports the rest)
+    class_registrar(props.CLASSES + preferences.CLASSES)[0]()
+    bpy.types.Object.cwf = bpy.props.PointerProperty(type=props.CWFObjectSettings)
+    bpy.types.Scene.cwf = bpy.props.PointerProperty(type=props.CWFSceneSettings)
+    bpy.app.handlers.load_post.append(_on_load_post)
+    from .bake import cache_files
+    from .viewport import scrub
+    cache_files.register()
+    scrub.register()
+    cache.clear()
+    migrate.migrate_objects(bpy.data.objects)     # a file opened before the add-on was enabled
     if cli and hasattr(bpy.utils, "register_cli_command"):
         from . import cli as _cli
         _state["cli"] = bpy.utils.register_cli_command("cwf", _cli.cli_command)
@@ -99,7 +117,43 @@ def register(cli=True):
 
 def unregister():
     import bpy
+    from .bake import cache
+    from . import preferences
+    from .data import props
     if _state["cli"] is not None:
         bpy.utils.unregister_cli_command(_state["cli"])
         _state["cli"] = None
-    registration.unregister_data()
+    if _on_load_post in bpy.app.handlers.load_post:
+        bpy.app.handlers.load_post.remove(_on_load_post)
+    from .bake import cache_files, segments
+    from .viewport import scrub
+    scrub.unregister()
+    cache_files.unregister()
+    segments.forget()
+    del bpy.types.Scene.cwf
+    del bpy.types.Object.cwf
+    class_registrar(props.CLASSES + preferences.CLASSES)[1]()
+    cache.clear()
+
+
+def _make_load_post():
+    import bpy
+
+    @bpy.app.handlers.persistent
+    def cwf_load_post(*_args):
+        # bpy is imported here, not taken from the enclosing scope: a handler whose closure
+        # holds the bpy module keeps bpy 4.5's Python alive at exit (the process hangs).
+        import bpy as _bpy
+        from .bake import cache, cache_files, segments
+        from .data import migrate
+        cache.clear()
+        segments.forget()            # scrub data of the previous file
+        cache_files.new_session()    # an unsaved file's cache never follows another file
+        migrate.migrate_objects(_bpy.data.objects)
+    return cwf_load_post
+
+
+try:  # the handler must be one stable object for append/remove
+    _on_load_post = _make_load_post()
+except ImportError:  # pragma: no cover - imported without bpy (python -m cwf_addon --help)
+    _on_load_post = None
