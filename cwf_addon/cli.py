@@ -26,7 +26,7 @@ Exit codes: 0 success; 2 bad input or failure (one line ``error: …`` on stderr
 file or object, no file written); 130 interrupted. Progress lines ``[ 42%] …`` and
 ``note: …`` lines go to stdout.
 
-The promise (issue 11): an output never replaces an input or another output (``--out``
+The promise: an output never replaces an input or another output (``--out``
 equal to ``--blend`` is refused: omit ``--out`` to save in place); the .blend is saved
 atomically under a unique temporary name (core.atomic); a PC2 path the .blend names is
 resolved against it and must lie inside the folders of the command line's files or the
