@@ -84,7 +84,7 @@ def add_keyframe(obj, frame, cwf=None, kind=None, scene=None, mesh=None, replace
         bound = (0, 0)
     kind = 'IMPORTED' if kind is None else kind
     i = storage.store_keyframe(obj, frame, cwf, kind=kind, mesh=mesh, replace=replace,
-                             layer=layer)
+                               layer=layer)
     set_bound(layer.keyframes[i], *bound)
     _store_edit_values(layer, layer.keyframes[i],
                        values if kind == 'EDIT' and values is not None else None)
