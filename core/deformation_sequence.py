@@ -1,7 +1,7 @@
 """Sequences of keyframes generated from a deformation: placement, seeding, checks.
 
 :func:`keyframes_from_deformation` generates a keyframe at each given frame, each seeded
-from the one before (:meth:`core.deformation.DeformationKeyframer.keyframe`), then gives
+from the one before (:meth:`core.deformation_keyframer.DeformationKeyframer.keyframe`), then gives
 the zero keyframes (nothing compressed) the ω and z̃ of their nearest wrinkled keyframe
 (:func:`core.keyframe_checks.fill_zero_keyframes`) and checks every keyframe against the
 stored ranges (:func:`core.keyframe_checks.check_storable`): a refusal names the frame.
@@ -15,6 +15,7 @@ from dataclasses import replace
 import numpy as np
 
 from .cwf import CWF
+from .deformation_keyframer import DeformationKeyframer
 from .errors import Cancelled, CWFError
 from .keyframe_checks import (check_positions, check_storable, fill_zero_keyframes,
                               require_increasing)
@@ -32,7 +33,6 @@ def keyframe_from_deformation(V0, F, V, wavelength, *, previous=None, frame=0,
                               amplitude=None, **options):
     """One-off form of :meth:`DeformationKeyframer.keyframe` (``options``: smoothing,
     critical_strain, seed_weight, max_fold_height, curvature_fraction)."""
-    from .deformation import DeformationKeyframer
     return DeformationKeyframer(V0, F, **options).keyframe(
         V, wavelength, frame=frame, wavelength_scale=wavelength_scale, mask=mask,
         amplitude_mode=amplitude_mode, amplitude=amplitude, previous=previous)
@@ -91,7 +91,6 @@ def keyframes_from_deformation(V0, F, frames, positions, wavelength, *, waveleng
     and z̃ of their nearest wrinkled keyframe. CWFError naming the frame if a deformed
     position or a keyframe value is beyond the stored ranges (nothing is returned).
     """
-    from .deformation import DeformationKeyframer
     fr = require_increasing(frames)
     if len(positions) != fr.size:
         raise CWFError(f"positions: expected {fr.size} frames of positions, got {len(positions)}")
