@@ -13,7 +13,8 @@ Modules, in dependency order:
 * :mod:`.segments` — one segment between two keyframes: :func:`solve_segment`,
   :func:`segment_key`, :func:`changed_region_labels`;
 * :mod:`.segment_cache`, :mod:`.parallel` — the on-disk segment cache and concurrent solves
-  (worker processes: :mod:`.processes` in the parent, :mod:`.worker` in the child);
+  (worker processes: :mod:`.processes` in the parent, :mod:`.worker` in the child,
+  :mod:`.wire` their protocol);
 * :mod:`.interpolate` — the entry points :func:`interpolate_keyframes` and
   :func:`interpolate_reference`.
 """

@@ -19,23 +19,17 @@ import json
 import os
 import pickle
 import queue
-import struct
 import subprocess
 import sys
 import threading
 import time
 from collections import deque
-from dataclasses import asdict
 from pathlib import Path
 
-import numpy as np
-
 from .. import errors
-from ..cwf import CWF, Keyframe
 from ..errors import Cancelled, CWFError
-from ..mesh import TriMesh
-from .options import NewtonOptions
-from .segments import SegmentSolution, solve_segment
+from .segments import SegmentSolution
+from .wire import payload, recv, send
 from .worker import BOOT
 
 __all__ = ["run_in_processes", "find_python", "WorkersUnavailable", "live_workers"]
@@ -45,7 +39,6 @@ BLAS_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
 ROOT = str(Path(__file__).resolve().parents[2])      # the folder holding this ``core``
 START_TIMEOUT = 120.0
 """Seconds a worker may take to import numpy/scipy and report ready."""
-_HEADER = struct.Struct("<Q")
 _LIVE: set = set()
 
 
@@ -56,25 +49,6 @@ class WorkersUnavailable(CWFError):
 def live_workers():
     """Worker processes of this module still running (for tests and diagnostics)."""
     return [p for p in list(_LIVE) if p.poll() is None]
-
-
-def send(stream, obj):
-    """Write one message: 8-byte length, pickle."""
-    data = pickle.dumps(obj, protocol=4)
-    stream.write(_HEADER.pack(len(data)) + data)
-    stream.flush()
-
-
-def recv(stream):
-    """Read one message (EOFError at the end of the stream)."""
-    head = stream.read(_HEADER.size)
-    if len(head) < _HEADER.size:
-        raise EOFError
-    n = _HEADER.unpack(head)[0]
-    data = stream.read(n)
-    if len(data) < n:
-        raise EOFError
-    return pickle.loads(data)
 
 
 def _is_python(path):
@@ -103,29 +77,6 @@ def find_python():
                 if os.path.isfile(p) and os.access(p, os.X_OK):
                     return p
     return None
-
-
-def payload(mesh, task):
-    """A segment task as plain arrays and values (unpickled without this package)."""
-    t = dict(task)
-    kfs = [(int(k.frame), np.asarray(k.cwf.omega), np.asarray(k.cwf.amp), np.asarray(k.cwf.z))
-           for k in (t.pop("kf_a"), t.pop("kf_b"))]
-    region = t.pop("region", None)
-    if region is not None:
-        region = np.asarray(getattr(region, "face_labels", region))
-    opts = t.pop("solver_options", None)
-    if isinstance(opts, NewtonOptions):
-        opts = asdict(opts)
-    return {"V": np.asarray(mesh.V), "F": np.asarray(mesh.F), "kfs": kfs, "region": region,
-            "solver_options": opts, "weights": t.pop("weights", None), "kwargs": t}
-
-
-def run_payload(p, progress):
-    """Solve one :func:`payload` (in the worker)."""
-    mesh = TriMesh(p["V"], p["F"], validate=False)
-    ka, kb = (Keyframe(f, CWF(o, a, z)) for f, o, a, z in p["kfs"])
-    return solve_segment(mesh, ka, kb, region=p["region"], solver_options=p["solver_options"],
-                         weights=p["weights"], progress=progress, **p["kwargs"])
 
 
 class _Worker:

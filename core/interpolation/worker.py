@@ -6,7 +6,7 @@ folders (e.g. Blender's extension wheels) after the child's own, and calls :func
 The child imports only this ``core`` package, numpy and scipy: a parent running inside
 Blender, or a top-level script without ``if __name__ == "__main__"``, is never re-imported.
 
-Protocol (:func:`.processes.send` / :func:`.processes.recv`: an 8-byte little-endian length,
+Protocol (:func:`.wire.send` / :func:`.wire.recv`: an 8-byte little-endian length,
 then a pickle of plain values and numpy arrays): the child sends ``("ready", pid, None)``
 once its imports succeed, then answers each ``(i, payload)`` received with any number of
 ``("progress", i, (fraction, message))`` and one ``("done", i, (frames, z, stats))`` or
@@ -33,7 +33,7 @@ def main():
     os.dup2(2, 1)
     sys.stdout = sys.stderr
     inp = sys.stdin.buffer
-    from .processes import recv, run_payload, send
+    from .wire import recv, run_payload, send
     send(out, ("ready", os.getpid(), None))
     while True:
         msg = recv(inp)
