@@ -28,7 +28,7 @@ from .regions import Region, labels_from_regions, region_from_faces, region_from
 from .stripes import StripeSolver
 
 __all__ = ["VertexOps", "RegionEdit", "edited_omega_amp", "blend_omega",
-           "blend_amp", "target_z", "edit_keyframe", "REG"]
+           "blend_amp", "target_z", "edit_keyframe", "run_edit", "REG"]
 
 REG = 1e-3
 """Weight of the ‖x − x⁰‖² regulariser of the interface blends (A §3.4, §3.5)."""
@@ -283,8 +283,8 @@ def target_z(mesh, labels, omega1, amp1, z0_full, solver=None):
 
 
 # ------------------------------------------------------------------ drivers
-def _run(mesh, omega0, amp0, z0_unit, z0_full, ops, labels, whole_mesh, solver):
-    """Shared pipeline; returns (CWF with unit z, full z¹)."""
+def run_edit(mesh, omega0, amp0, z0_unit, z0_full, ops, labels, whole_mesh, solver):
+    """Edit pipeline: ω0 (e,), amp0 (n,), z0 (n,) -> (CWF with unit z̃, full z¹ (n,) complex)."""
     omega_edit, amp_edit = edited_omega_amp(mesh, omega0, amp0, ops)
     if whole_mesh:
         solver = solver or StripeSolver(mesh)
@@ -358,5 +358,5 @@ def edit_keyframe(mesh, omega, amp, z, regions, *, solver=None):
         w = np.ones(int(vm.sum())) if reg.strength is None else reg.strength[vm]
         ops.set(vm, w * np.deg2rad(r.rotate_deg), r.freq_scale ** w, r.amp_scale ** w,
                 r.coupled)
-    kf, _ = _run(mesh, omega, amp, z, amp * z, ops, labels, not local, solver)
+    kf, _ = run_edit(mesh, omega, amp, z, amp * z, ops, labels, not local, solver)
     return kf

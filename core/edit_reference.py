@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from .cwf import unit_phase, validate_cwf
-from .edit import VertexOps, _run
+from .edit import VertexOps, run_edit
 from .errors import CWFError
 from .regions import labels_from_reference
 
@@ -87,5 +87,5 @@ def edit_from_reference(mesh, omega0, z0_full, config, *, solver=None):
     ops, labels, whole = ops_from_reference(mesh, config)
     amp0 = np.abs(z0_full)
     z0_unit = unit_phase(z0_full)
-    kf, z1 = _run(mesh, omega0, amp0, z0_unit, z0_full, ops, labels, whole, solver)
+    kf, z1 = run_edit(mesh, omega0, amp0, z0_unit, z0_full, ops, labels, whole, solver)
     return kf.omega, kf.amp, z1

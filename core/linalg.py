@@ -12,7 +12,7 @@ import scipy.sparse.linalg as spla
 
 from .errors import Cancelled, SolverError
 
-__all__ = ["factorize", "Factor", "pcg", "PCGResult"]
+__all__ = ["factorize", "Factor", "pcg", "PCGResult", "dot", "norm"]
 
 
 class Factor:
@@ -71,12 +71,13 @@ class PCGResult:
         self.residual = residual
 
 
-def _dot(a, b):
-    """Inner product without BLAS (multi-threaded BLAS level-1 calls are slow on busy machines)."""
+def dot(a, b):
+    """a·b of two (k,) float64 vectors, a float, without BLAS (slow level 1 on busy machines)."""
     return float(np.einsum("i,i->", a, b))
 
 
-def _norm(a):
+def norm(a):
+    """Euclidean norm of a (k,) float64 vector, a float, without BLAS (as :func:`dot`)."""
     return float(np.sqrt(np.einsum("i,i->", a, a)))
 
 
@@ -112,27 +113,27 @@ def pcg(A, b, x0=None, *, rtol=1e-5, maxiter=None, M=None, should_cancel=None):
 
     x = np.zeros_like(b) if x0 is None else np.array(x0, dtype=np.float64)
     r = b - A @ x if x0 is not None else b.copy()
-    nb = _norm(b)
+    nb = norm(b)
     if nb == 0:
         return PCGResult(x, 0, True, False, 0.0)
     zv = precond(r)
     p = zv.copy()
-    rz = _dot(r, zv)
+    rz = dot(r, zv)
     for k in range(1, maxiter + 1):
         if should_cancel is not None and should_cancel():
             raise Cancelled("interpolation cancelled")
         Ap = A @ p
-        pAp = _dot(p, Ap)
+        pAp = dot(p, Ap)
         if not pAp > 0:
-            return PCGResult(x if k > 1 else None, k, False, True, _norm(r) / nb)
+            return PCGResult(x if k > 1 else None, k, False, True, norm(r) / nb)
         a = rz / pAp
         x += a * p
         r -= a * Ap
-        res = _norm(r) / nb
+        res = norm(r) / nb
         if res <= rtol:
             return PCGResult(x, k, True, False, res)
         zv = precond(r)
-        rz_new = _dot(r, zv)
+        rz_new = dot(r, zv)
         p = zv + (rz_new / rz) * p
         rz = rz_new
-    return PCGResult(x, maxiter, False, False, _norm(r) / nb)
+    return PCGResult(x, maxiter, False, False, norm(r) / nb)

@@ -15,10 +15,11 @@ import scipy.sparse as sp
 from .errors import MeshError
 from .mesh_validation import validate_mesh
 
-__all__ = ["TriMesh", "validate_mesh"]
+__all__ = ["TriMesh", "validate_mesh", "readonly_array"]
 
 
-def _readonly(a):
+def readonly_array(a):
+    """A C-contiguous, read-only ndarray of ``a`` (any shape and dtype; a view when possible)."""
     a = np.ascontiguousarray(a)
     a.flags.writeable = False
     return a
@@ -47,8 +48,8 @@ class TriMesh:
         else:
             V = np.asarray(V, dtype=np.float64)
             F = np.asarray(F, dtype=np.int64)
-        self.V = _readonly(V)
-        self.F = _readonly(F)
+        self.V = readonly_array(V)
+        self.F = readonly_array(F)
 
     # ------------------------------------------------------------------ sizes
     @property
@@ -69,7 +70,7 @@ class TriMesh:
         if V.shape != self.V.shape:
             raise MeshError(f"vertices: expected shape {self.V.shape}, got {V.shape}")
         other = TriMesh.__new__(TriMesh)
-        other.V = _readonly(V)
+        other.V = readonly_array(V)
         other.F = self.F
         for name in ("_topology", "fingerprint", "components"):
             if name in self.__dict__:
@@ -95,7 +96,7 @@ class TriMesh:
         fwd = sign.ravel() > 0
         EF[inv[fwd], 0] = faces[fwd]
         EF[inv[~fwd], 1] = faces[~fwd]
-        return _readonly(E), _readonly(FE), _readonly(sign), _readonly(EF)
+        return readonly_array(E), readonly_array(FE), readonly_array(sign), readonly_array(EF)
 
     @property
     def E(self):
@@ -119,19 +120,19 @@ class TriMesh:
     @cached_property
     def face_edges_ccw(self):
         """(m, 3) int64: edge (F[f,k], F[f,k+1]) — the subdivision convention (B.0)."""
-        return _readonly(self.face_edges[:, [2, 0, 1]])
+        return readonly_array(self.face_edges[:, [2, 0, 1]])
 
     @cached_property
     def boundary_edges(self):
         """(e,) bool: edge lies in exactly one face."""
-        return _readonly(np.any(self.edge_faces < 0, axis=1))
+        return readonly_array(np.any(self.edge_faces < 0, axis=1))
 
     @cached_property
     def boundary_vertices(self):
         """(n,) bool: vertex touches a boundary edge."""
         b = np.zeros(self.n_vertices, dtype=bool)
         b[self.E[self.boundary_edges].ravel()] = True
-        return _readonly(b)
+        return readonly_array(b)
 
     @cached_property
     def components(self):
@@ -147,7 +148,7 @@ class TriMesh:
         np.minimum.at(first, lab, np.arange(n))
         rank = np.empty_like(first)
         rank[np.argsort(first)] = np.arange(first.size)
-        return _readonly(rank[lab].astype(np.int64))
+        return readonly_array(rank[lab].astype(np.int64))
 
     @property
     def n_components(self):
@@ -191,7 +192,7 @@ class TriMesh:
         FE = self.face_edges
         f = np.arange(self.n_faces)[:, None]
         other = np.where(EF[FE, 0] == f, EF[FE, 1], EF[FE, 0])
-        return _readonly(other)
+        return readonly_array(other)
 
     # --------------------------------------------------------------- geometry
     @cached_property
@@ -202,24 +203,24 @@ class TriMesh:
     @cached_property
     def face_areas(self):
         """(m,) float64: triangle areas A_f."""
-        return _readonly(0.5 * np.linalg.norm(self._face_cross, axis=1))
+        return readonly_array(0.5 * np.linalg.norm(self._face_cross, axis=1))
 
     @cached_property
     def face_normals(self):
         """(m, 3) float64: unit normals of (p1-p0)×(p2-p0)."""
         c = self._face_cross
-        return _readonly(c / np.linalg.norm(c, axis=1, keepdims=True))
+        return readonly_array(c / np.linalg.norm(c, axis=1, keepdims=True))
 
     @cached_property
     def vertex_areas(self):
         """(n,) float64: barycentric areas A_v = Σ_{f∋v} A_f / 3."""
-        return _readonly(np.bincount(self.F.ravel(), np.repeat(self.face_areas / 3.0, 3),
+        return readonly_array(np.bincount(self.F.ravel(), np.repeat(self.face_areas / 3.0, 3),
                                      minlength=self.n_vertices))
 
     @cached_property
     def edge_areas(self):
         """(e,) float64: A_e = ½ Σ_{f∋e} A_f (ALGORITHMS.md A §1.4; not a third)."""
-        return _readonly(0.5 * np.bincount(self.face_edges.ravel(),
+        return readonly_array(0.5 * np.bincount(self.face_edges.ravel(),
                                            np.repeat(self.face_areas, 3),
                                            minlength=self.n_edges))
 
@@ -230,13 +231,13 @@ class TriMesh:
         c = self._face_cross
         for k in range(3):
             np.add.at(acc, self.F[:, k], c)
-        return _readonly(acc / np.linalg.norm(acc, axis=1, keepdims=True))
+        return readonly_array(acc / np.linalg.norm(acc, axis=1, keepdims=True))
 
     @cached_property
     def edge_lengths(self):
         """(e,) float64."""
         d = self.V[self.E[:, 1]] - self.V[self.E[:, 0]]
-        return _readonly(np.linalg.norm(d, axis=1))
+        return readonly_array(np.linalg.norm(d, axis=1))
 
     @cached_property
     def mean_edge_length(self):
@@ -251,13 +252,14 @@ class TriMesh:
             u = V[F[:, (j + 1) % 3]] - V[F[:, j]]
             w = V[F[:, (j + 2) % 3]] - V[F[:, j]]
             out[:, j] = np.sum(u * w, 1) / np.linalg.norm(np.cross(u, w), axis=1)
-        return _readonly(out)
+        return readonly_array(out)
 
     @cached_property
     def cot_weights(self):
         """(e,) float64: c_e = Σ_{f∋e} ½ cot(angle opposite e in f) (A §1.4)."""
-        return _readonly(np.bincount(self.face_edges.ravel(), 0.5 * self.corner_cotangents.ravel(),
-                                     minlength=self.n_edges))
+        return readonly_array(np.bincount(self.face_edges.ravel(),
+                                          0.5 * self.corner_cotangents.ravel(),
+                                          minlength=self.n_edges))
 
     @cached_property
     def cotan_laplacian(self):
@@ -275,7 +277,7 @@ class TriMesh:
         import igl
         M = igl.massmatrix(np.ascontiguousarray(self.V), np.ascontiguousarray(self.F),
                            igl.MASSMATRIX_TYPE_VORONOI)
-        return _readonly(np.asarray(M.diagonal()))
+        return readonly_array(np.asarray(M.diagonal()))
 
     def corner_frames(self):
         """Per-corner edge data of ALGORITHMS.md A §1.5, all arrays (m, 3[, 3]).
@@ -295,7 +297,7 @@ class TriMesh:
         r1 = V[F[:, [1, 2, 0]]] - V[F]
         s0 = np.where(E[e0, 0] == F, 1.0, -1.0)
         s1 = np.where(E[e1, 0] == F, 1.0, -1.0)
-        return tuple(_readonly(x) for x in (e0, e1, r0, r1, s0, s1))
+        return tuple(readonly_array(x) for x in (e0, e1, r0, r1, s0, s1))
 
     def __repr__(self):
         return (f"TriMesh({self.n_vertices} vertices, {self.n_faces} faces, "

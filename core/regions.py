@@ -40,7 +40,7 @@ from typing import Optional
 import numpy as np
 
 from .errors import CWFError
-from .mesh import _readonly
+from .mesh import readonly_array
 
 __all__ = ["FIXED", "INTERFACE", "SELECTED", "Region", "RegionLabels", "grow_faces",
            "region_from_seed", "region_from_faces", "region_from_vertices",
@@ -139,7 +139,7 @@ def _region(mesh, selected, interface_width, name, why="select at least one face
         raise CWFError(f"{name}: empty region: {why}")
     width = _int_arg(interface_width, "interface_width")
     big = grow_faces(mesh, selected, width)
-    return Region(_readonly(selected), _readonly(big & ~selected))
+    return Region(readonly_array(selected), readonly_array(big & ~selected))
 
 
 def region_from_seed(mesh, face_id, effective_radius, interface_dilation):
@@ -228,8 +228,8 @@ def region_from_weights(mesh, weights, threshold=0.5, interface_width=3):
                 f"no face has all its corners painted with weight >= {threshold:g}; paint a "
                 f"wider area")
     soft = np.any(w[mesh.F] > 0, axis=1) & ~r.selected
-    return Region(r.selected, _readonly(r.interface | soft),
-                  _readonly(np.where(painted, w, 0.0)))
+    return Region(r.selected, readonly_array(r.interface | soft),
+                  readonly_array(np.where(painted, w, 0.0)))
 
 
 class RegionLabels:
@@ -256,7 +256,7 @@ class RegionLabels:
         if bad.size:
             raise CWFError(f"face_labels: expected 0, 1 or 2, got {lab[bad[0]]} at face {bad[0]}")
         self.mesh = mesh
-        self.face_labels = _readonly(lab.astype(np.int8))
+        self.face_labels = readonly_array(lab.astype(np.int8))
 
     @property
     def selected_faces(self):
@@ -278,7 +278,7 @@ class RegionLabels:
         fix = np.zeros(n, dtype=bool)
         fix[F[self.fixed_faces].ravel()] = True
         fix &= ~sel
-        return _readonly(sel), _readonly(~sel & ~fix), _readonly(fix)
+        return readonly_array(sel), readonly_array(~sel & ~fix), readonly_array(fix)
 
     @cached_property
     def _esets(self):
@@ -288,7 +288,7 @@ class RegionLabels:
         fix = np.zeros(e, dtype=bool)
         fix[FE[self.fixed_faces].ravel()] = True
         fix &= ~sel
-        return _readonly(sel), _readonly(~sel & ~fix), _readonly(fix)
+        return readonly_array(sel), readonly_array(~sel & ~fix), readonly_array(fix)
 
     V_sel = property(lambda self: self._vsets[0])
     V_int = property(lambda self: self._vsets[1])

@@ -30,7 +30,7 @@ from .displace import displace, layer_heights
 from .errors import CWFError
 from .loop_stencils import LevelTopology, sec_edges
 from .mesh import TriMesh
-from .zstep import ZGeometry, ZPlan, _index_dtype, zstep
+from .zstep import ZGeometry, ZPlan, index_dtype, zstep
 
 __all__ = ["Upsampler", "UpsampleResult", "upsample", "vertex_normals", "vertex_face_incidence"]
 
@@ -58,7 +58,7 @@ def vertex_normals(V, F, incidence=None):
 def vertex_face_incidence(F, n):
     """(n, m) CSC 0/1 matrix: vertex v is a corner of face f (built without sorting)."""
     m = F.shape[0]
-    idx = _index_dtype(3 * m + 1)
+    idx = index_dtype(3 * m + 1)
     return sp.csc_matrix((np.ones(3 * m), F.ravel().astype(idx),
                           np.arange(0, 3 * m + 1, 3, dtype=idx)), shape=(n, m))
 

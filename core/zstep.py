@@ -15,17 +15,17 @@ import scipy.sparse as sp
 
 from .loop_stencils import LevelTopology, loop_alpha
 
-__all__ = ["ZPlan", "ZGeometry", "zstep", "zstep_single"]
+__all__ = ["ZPlan", "ZGeometry", "zstep", "zstep_single", "index_dtype"]
 
 
-def _index_dtype(n):
-    """int32 when every index and pointer fits (scipy would convert otherwise), else int64."""
+def index_dtype(n):
+    """np.int32 if an index or pointer count n (int) fits (else scipy converts), else np.int64."""
     return np.int32 if n < 2**31 - 1 else np.int64
 
 
 def _csr_rows(rows, cols, vals, shape):
     """CSR from triplets whose rows are already non-decreasing (no sort, duplicates kept)."""
-    idx = _index_dtype(max(cols.size, shape[1]))
+    idx = index_dtype(max(cols.size, shape[1]))
     indptr = np.zeros(shape[0] + 1, dtype=idx)
     np.cumsum(np.bincount(rows, minlength=shape[0]), out=indptr[1:])
     return sp.csr_matrix((vals, cols.astype(idx, copy=False), indptr), shape=shape)
@@ -100,7 +100,7 @@ class ZPlan:
         self.B = _csr_rows(np.repeat(s_P, 3), slot.ravel(), wb.ravel(), (nv + ne, 3 * m))
         # θ_s = Ḡ_{P_s} · d_s with d_s = P − p_s: D's pattern (values from the geometry)
         # and the barycentric map p_s = Bary @ x
-        idx = _index_dtype(3 * max(3 * ns + 3 * m, 3 * (nv + ne)))
+        idx = index_dtype(3 * max(3 * ns + 3 * m, 3 * (nv + ne)))
         self.idx = idx
         self.D_cols = (3 * s_P[:, None] + np.arange(3)[None, :]).astype(idx).ravel()
         self.D_ptr = np.arange(0, 3 * ns + 1, 3, dtype=idx)

@@ -10,7 +10,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..errors import CWFError
-from ..mesh import _readonly
+from ..mesh import readonly_array
 
 __all__ = ["HessianStructure", "unit_block_hessian"]
 
@@ -127,7 +127,7 @@ class HessianStructure:
         M.sort_indices()
         self.const = M
         # position of each diagonal-block entry inside M.data (entries 00, 01, 10, 11)
-        self._dpos = _readonly(_csr_positions(M, dr, dc))
+        self._dpos = readonly_array(_csr_positions(M, dr, dc))
         del dr, dc
         self.kin_coupling = None if not cons.size else (cons, kap[fr[cons]][:, var])
         self._const_diag_vals = np.concatenate([self.diag_const.ravel(), np.zeros(P * q),
@@ -136,7 +136,7 @@ class HessianStructure:
         M.data[self._dpos] += self._const_diag_vals
         self._base_data = M.data
         for name in ("var", "pos", "frames", "diag_kin", "diag_const", "_const_diag_vals"):
-            object.__setattr__(self, name, _readonly(getattr(self, name)))
+            object.__setattr__(self, name, readonly_array(getattr(self, name)))
         self._sealed = True
 
     @property

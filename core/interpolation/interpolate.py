@@ -30,8 +30,8 @@ from ..regions import labels_from_reference
 from .omega_interp import KeyframeTrack
 from .parallel import solve_segments
 from .segment_cache import SegmentCache
-from .segments import (METHODS, SegmentSolution, _labels, _options, segment_key,
-                       zero_segment_kind)
+from .segments import (METHODS, SegmentSolution, as_newton_options, as_region_labels,
+                       segment_key, zero_segment_kind)
 from .weights import kinetic_vertex_weights
 
 __all__ = ["Sequence", "interpolate_keyframes", "interpolate_reference", "segment_tasks",
@@ -103,8 +103,8 @@ def _segment_regions(mesh, region, n_seg):
         if len(region) != n_seg:
             raise CWFError(f"region: expected one region per segment ({n_seg}), got "
                            f"{len(region)}")
-        return [_labels(mesh, r) for r in region]
-    lab = _labels(mesh, region)
+        return [as_region_labels(mesh, r) for r in region]
+    lab = as_region_labels(mesh, region)
     return [lab] * n_seg
 
 
@@ -120,7 +120,7 @@ def segment_tasks(mesh, keyframes, *, region=None, ratios=(1000.0, 1000.0), meth
         raise CWFError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
     if solver not in ("pcg", "direct"):
         raise CWFError(f"solver: expected 'pcg' or 'direct', got {solver!r}")
-    options = _options(solver_options)
+    options = as_newton_options(solver_options)
     kfs = _check_keyframes(mesh, keyframes)
     frames = np.array([k.frame for k in kfs], dtype=np.int64)
     if np.any(np.diff(frames) == 0):

@@ -23,7 +23,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..errors import Cancelled, SolverError
-from ..linalg import Factor, _dot, _norm, pcg
+from ..linalg import Factor, dot, norm, pcg
 from .options import NewtonOptions
 from .preconditioner_choice import preconditioner_class
 from .preconditioners import SpaceTimePreconditioner
@@ -190,12 +190,12 @@ def newton_reference(obj, Z0, hs=None, options=None, *, progress=None, should_ca
     Z = Z0.copy()
     f = obj.energy(Z)
     g = hs.to_vector(obj.gradient(Z))
-    _check_finite(f, float(_norm(g)), 0)
+    _check_finite(f, float(norm(g)), 0)
     projected, reg, perturb = True, REG_START, False
     N = hs.N
     eye = sp.identity(N, format="csr")
     hist = []
-    report = _Progress(progress, float(_norm(g)))
+    report = _Progress(progress, float(norm(g)))
     reason = "max_iter"
     it = 0
     for it in range(1, o.max_iter + 1):
@@ -212,13 +212,13 @@ def newton_reference(obj, Z0, hs=None, options=None, *, progress=None, should_ca
                 projected = True
                 fac = Factor(hs.matrix(Z, True))
         dx = -fac.solve(g)
-        gdx = _dot(g, dx)
+        gdx = dot(g, dx)
         alpha, Zn, fn = _line_search(obj, hs, Z, f, gdx, dx)
         reg = _next_reg(reg, 2, not projected)
         gn_vec = hs.to_vector(obj.gradient(Zn))
-        gn = float(_norm(gn_vec))
+        gn = float(norm(gn_vec))
         _check_finite(fn, gn, it)
-        ndx = float(_norm(dx))
+        ndx = float(norm(dx))
         hist.append({"energy": fn, "grad_norm": gn, "step": ndx, "alpha": alpha,
                      "projected": projected})
         if _leaves_projected(f - fn, REFERENCE_SWITCH_TOL, f, ndx, gn):
@@ -238,7 +238,7 @@ def newton_reference(obj, Z0, hs=None, options=None, *, progress=None, should_ca
         if f_old - fn < o.f_tol:
             reason = "f tolerance"
             break
-    return NewtonResult(Z, f, float(_norm(g)), it, reason,
+    return NewtonResult(Z, f, float(norm(g)), it, reason,
                         time.perf_counter() - t0, hist)
 
 
@@ -275,7 +275,7 @@ def newton_pcg(obj, Z0, hs=None, options=None, *, active=None, progress=None,
     o = NewtonOptions() if options is None else options
     t0 = time.perf_counter()
     hs = obj.hessian_structure() if hs is None else hs
-    _check_finite(obj.energy(Z0), float(_norm(hs.to_vector(obj.gradient(Z0)))), 0)
+    _check_finite(obj.energy(Z0), float(norm(hs.to_vector(obj.gradient(Z0)))), 0)
     choice = preconditioner_class(o.preconditioner)
     prec = choice.for_newton(obj, hs, active, Z0, o)
     block_vertices = prec.block_vertices
@@ -283,7 +283,7 @@ def newton_pcg(obj, Z0, hs=None, options=None, *, active=None, progress=None,
     Z = Z0.copy()
     f = obj.energy(Z)
     g = hs.to_vector(obj.gradient(Z))
-    gn = float(_norm(g))
+    gn = float(norm(g))
     hist, total_cg = [], 0
     report = _Progress(progress, gn)
     reason, it = "max_iter", 0
@@ -351,16 +351,16 @@ def newton_pcg(obj, Z0, hs=None, options=None, *, active=None, progress=None,
                 raise SolverError("newton: projected Hessian is not positive definite")
         reg = _next_reg(reg, o.reg_shrink, used_exact)
         dx = res.x
-        gdx = _dot(g, dx)
+        gdx = dot(g, dx)
         if not gdx < 0:
-            dx, gdx = -g, -_dot(g, g)                    # safeguard: steepest descent
+            dx, gdx = -g, -dot(g, g)                    # safeguard: steepest descent
         dx_prev = dx
         alpha, Zn, fn = _line_search(obj, hs, Z, f, gdx, dx,
                                      max_alpha=o.expand_exact if used_exact else o.expand)
         gvec = hs.to_vector(obj.gradient(Zn))
-        gn_new = float(_norm(gvec))
+        gn_new = float(norm(gvec))
         _check_finite(fn, gn_new, it)
-        ndx = float(_norm(dx))
+        ndx = float(norm(dx))
         hist.append({"energy": fn, "grad_norm": gn_new, "step": ndx, "alpha": alpha,
                      "projected": not used_exact, "cg": cg_it,
                      "shifts": shifts, "reg": reg_used if used_exact else 0.0,

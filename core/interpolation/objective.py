@@ -31,7 +31,7 @@ from ..cwf import vertex_a_omega2
 from ..errors import CWFError
 from .hessian import HessianStructure
 
-__all__ = ["SpaceTimeObjective", "MAX_RATIO"]
+__all__ = ["SpaceTimeObjective", "MAX_RATIO", "check_ratios"]
 
 MAX_RATIO = 1e12
 """Largest accepted R_amp, R_kn. The ratios weigh the space terms against the kinetic one
@@ -41,7 +41,7 @@ Newton only crawls (a knoppel_ratio of 1e308 iterated for minutes with E ≈ 9e1
 ratios are refused instead."""
 
 
-def _check_ratios(ratios):
+def check_ratios(ratios):
     """(R_amp, R_kn) as floats in (0, MAX_RATIO]; CWFError naming the ratio otherwise."""
     try:
         r = [float(x) for x in ratios]
@@ -89,7 +89,7 @@ class SpaceTimeObjective:
                            f"{energy_scale!r}")
         self.track = track
         K, n, e = track.n_frames, mesh.n_vertices, mesh.n_edges
-        r_amp, r_kn = _check_ratios(ratios)
+        r_amp, r_kn = check_ratios(ratios)
         w = np.ones(n) if vertex_weight is None else np.asarray(vertex_weight, dtype=np.float64)
         if w.shape != (n,):
             raise CWFError(f"vertex_weight: expected shape ({n},), got {w.shape}")

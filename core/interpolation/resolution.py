@@ -28,7 +28,7 @@ the bunny's magnitudes at any scale (1 on the bunny, ≈ constant under refineme
 from __future__ import annotations
 
 from ..errors import CWFError
-from .objective import _check_ratios
+from .objective import check_ratios
 
 __all__ = ["resolution_factor", "resolution_ratios", "resolution_scale",
            "REFERENCE_EDGE_DENSITY", "REFERENCE_AREA"]
@@ -51,7 +51,7 @@ def resolution_factor(mesh):
 def resolution_ratios(mesh, ratios):
     """(R_amp, R_kn · :func:`resolution_factor`): the ratios that keep the bunny's balance of
     the Knöppel term against the kinetic and unit terms on any resolution and scale."""
-    r_amp, r_kn = _check_ratios(ratios)
+    r_amp, r_kn = check_ratios(ratios)
     return r_amp, r_kn * resolution_factor(mesh)
 
 

@@ -34,7 +34,8 @@ from .resolution import resolution_ratios, resolution_scale
 from .weights import kinetic_vertex_weights
 
 __all__ = ["solve_segment", "segment_key", "changed_region_labels", "SegmentSolution",
-           "SEGMENT_KEY_VERSION", "METHODS", "is_zero_keyframe", "zero_segment_kind"]
+           "SEGMENT_KEY_VERSION", "METHODS", "is_zero_keyframe", "zero_segment_kind",
+           "as_region_labels", "as_newton_options"]
 
 METHODS = ("cwf", "linear", "knoppel")
 SEGMENT_KEY_VERSION = b"cwf-segment-v3"
@@ -59,7 +60,8 @@ class SegmentSolution:
         self.stats = dict(stats)
 
 
-def _labels(mesh, region):
+def as_region_labels(mesh, region):
+    """``region`` (None, RegionLabels or (m,) face labels) as RegionLabels of mesh, or None."""
     if region is None:
         return None
     if isinstance(region, RegionLabels):
@@ -70,7 +72,8 @@ def _labels(mesh, region):
     return RegionLabels(mesh, region)
 
 
-def _options(solver_options):
+def as_newton_options(solver_options):
+    """``solver_options`` (None, NewtonOptions or a mapping of its fields) as NewtonOptions."""
     if solver_options is None:
         return NewtonOptions()
     if isinstance(solver_options, NewtonOptions):
@@ -122,7 +125,7 @@ def solve_segment(mesh, kf_a, kf_b, *, region=None, ratios=(1000.0, 1000.0), met
     if solver not in ("pcg", "direct"):
         raise CWFError(f"solver: expected 'pcg' or 'direct', got {solver!r}")
     t0 = time.perf_counter()
-    options = _options(solver_options)
+    options = as_newton_options(solver_options)
     track = _segment_track(mesh, kf_a, kf_b)
     K = track.n_frames
     stats = {"method": method, "frames": int(K), "keyframes": [kf_a.frame, kf_b.frame]}
@@ -136,7 +139,7 @@ def solve_segment(mesh, kf_a, kf_b, *, region=None, ratios=(1000.0, 1000.0), met
     elif method == "knoppel":
         Z = _knoppel_frames(mesh, track, progress, should_cancel)
     else:
-        labels = _labels(mesh, region)
+        labels = as_region_labels(mesh, region)
         w = kinetic_vertex_weights(mesh, labels) if weights is None else np.asarray(weights)
         scale = 1.0
         if resolution:
@@ -315,12 +318,12 @@ def segment_key(mesh, kf_a, kf_b, *, region=None, ratios=(1000.0, 1000.0), metho
         _put(h, name + ".amp", k.cwf.amp, np.float64)
         _put(h, name + ".z", k.cwf.z, np.complex128)
     _put(h, "ratios", [float(r) for r in ratios], np.float64)
-    labels = _labels(mesh, region)
+    labels = as_region_labels(mesh, region)
     if labels is None:
         h.update(b"region:none")
     else:
         _put(h, "region", labels.face_labels, np.int8)
-    opts = _options(solver_options)
+    opts = as_newton_options(solver_options)
     text = [f"method={method}", f"guide={None if guide_frames is None else int(guide_frames)}",
             f"solver={solver}", f"resolution={bool(resolution)}"]
     text += [f"{f.name}={getattr(opts, f.name)!r}" for f in fields(opts)]
