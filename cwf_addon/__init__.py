@@ -95,6 +95,13 @@ def is_registered():
     return hasattr(bpy.types.Object, "cwf") and "cwf" in bpy.types.Object.bl_rna.properties
 
 
+def ensure_registered():
+    """Register the property groups once, without Blender's ``cwf`` command (``python -m
+    cwf_addon`` with the bpy module hands this to :func:`cwf_addon.cli.main`)."""
+    if not is_registered():
+        register(cli=False)
+
+
 def register(cli=True):
     import bpy
     from . import api, preferences

@@ -318,11 +318,14 @@ def _count_vertices(obj_path):
     return sum(1 for line in text.splitlines() if line.startswith("v "))
 
 
-def main(argv=None, standalone=False):
+def main(argv=None, standalone=False, register=None):
     """Parse ``argv`` (without the program name) and run; returns the exit code.
 
-    Every failure is one line ``error: …`` on stderr and exit code 2 (130 when
-    interrupted); RuntimeWarnings are silenced (every result is checked instead)."""
+    ``register``: called once the command line is parsed, before a command runs
+    (``python -m cwf_addon`` registers the property groups with it; inside Blender the
+    extension is registered already). Every failure is one line ``error: …`` on stderr and
+    exit code 2 (130 when interrupted); RuntimeWarnings are silenced (every result is
+    checked instead)."""
     argv = list(sys.argv[1:] if argv is None else argv)
     prog = "python -m cwf_addon" if standalone else "blender -c cwf"
     try:
@@ -335,8 +338,8 @@ def main(argv=None, standalone=False):
             args = parser.parse_args(argv)
         except SystemExit as done:  # --help
             return int(done.code or 0)
-        if standalone:
-            _ensure_registered()
+        if register is not None:
+            register()
         from .farm.cli import HANDLERS as farm_handlers
         run = {"bake": _run_bake, "bake-data": _run_bake_data, **farm_handlers}[args.command]
         with warnings.catch_warnings():
@@ -363,13 +366,6 @@ def main(argv=None, standalone=False):
 
 def _one_line(err):
     return " ".join(str(err).split())
-
-
-def _ensure_registered():
-    """With the bpy module (python -m cwf_addon) register the property groups once."""
-    from . import is_registered, register
-    if not is_registered():
-        register(cli=False)
 
 
 def cli_command(argv):

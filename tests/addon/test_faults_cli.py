@@ -21,6 +21,7 @@ KILLER = f"""
 import os, signal, sys
 sys.path.insert(0, {str(ROOT)!r})
 import bpy
+import cwf_addon
 import cwf_addon.cli as cli
 where = sys.argv.pop(1)
 if where == "in_save":        # Blender killed half-way through writing <tmp>@
@@ -40,7 +41,7 @@ else:                          # killed between Blender's write and the rename
             os.kill(os.getpid(), signal.SIGKILL)
         return real(a, b)
     os.replace = replace
-sys.exit(cli.main(sys.argv[1:], standalone=True))
+sys.exit(cli.main(sys.argv[1:], standalone=True, register=cwf_addon.ensure_registered))
 """
 
 BAKE = ["bake-data", "ds/data.json", "--out", "out.blend", "--quiet"]

@@ -29,15 +29,11 @@ def test_the_import_graph_sees_function_local_imports(tmp_path):
     assert graph.private_uses(tmp_path) == [("cwf_addon.c", 1, "cwf_addon.a._hidden")]
 
 
-# cwf_addon/__init__ registers the ``cwf`` command (cli.cli_command) and cli registers the
-# property groups with the bpy module (python -m cwf_addon); moving that registration into
-# its own module made bpy 4.5's process hang at exit, so this one cycle stays (known).
-KNOWN_CYCLES = [["cwf_addon", "cwf_addon.cli"]]
-
-
 def test_no_import_cycle_in_the_add_on():
-    bad = [c for c in graph.cycles(graph.graph()) if any(_ours(m) for m in c)]
-    assert [c for c in bad if c not in KNOWN_CYCLES] == []
+    # cwf_addon/__init__ registers Blender's ``cwf`` command (cli.cli_command); the CLI is
+    # handed the registration of the property groups by python -m cwf_addon (__main__), so
+    # it never imports the package back.
+    assert [c for c in graph.cycles(graph.graph()) if any(_ours(m) for m in c)] == []
 
 
 def test_no_private_name_used_across_add_on_modules():
