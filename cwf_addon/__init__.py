@@ -6,9 +6,9 @@ Use as a library from Python inside Blender (or with the ``bpy`` module)::
     api.add_keyframe(obj, 1, cwf)        # core.cwf.CWF on obj's rest mesh
     api.bake_object(obj, frames=(1, 50), levels=2)
 
-``register()`` here registers only the property groups, the load_post handler (cache reset,
-settings migration) and the ``cwf`` command-line command; operators and panels are
-registered by the extension root with :func:`class_registrar`.
+``register()`` here installs only the add-on's part (property groups, pointers, handlers,
+the ``cwf`` command: :mod:`cwf_addon.install`); the extension root installs it with the
+operators, the panels and the UI state, in one table.
 
 Layout: ``data/`` (property groups, storage, migration, layers, profile settings, UI state),
 ``authoring/`` (sources, regions, keyframes, markers, planners, deformation keyframes,
@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import sys as _sys
 
-_state = {"cli": None}
 EXTENSION_ID = "complex_wrinkle_fields"
 
 
@@ -84,10 +83,10 @@ if "." not in __name__:   # top-level cwf_addon: become the extension's (see the
 
 
 def class_registrar(classes):
-    """(register, unregister) functions for a tuple of bpy classes (unregistered in reverse
-    order): the one registration loop of the add-on's packages."""
-    import bpy
-    return bpy.utils.register_classes_factory(tuple(classes))
+    """(register, unregister) of a tuple of bpy classes
+    (:func:`cwf_addon.install.class_registrar`)."""
+    from .install import class_registrar as make
+    return make(classes)
 
 
 def is_registered():
@@ -103,44 +102,16 @@ def ensure_registered():
 
 
 def register(cli=True):
-    import bpy
-    from . import api, preferences
-    from .bake import cache
-    from .data import migrate, props  # noqa: F401  (api imports the rest)
-    class_registrar(props.CLASSES + preferences.CLASSES)[0]()
-    bpy.types.Object.cwf = bpy.props.PointerProperty(type=props.CWFObjectSettings)
-    bpy.types.Scene.cwf = bpy.props.PointerProperty(type=props.CWFSceneSettings)
-    bpy.app.handlers.load_post.append(_on_load_post)
-    from .bake import cache_files
-    from .viewport import scrub
-    cache_files.register()
-    scrub.register()
-    cache.clear()
-    migrate.migrate_objects(bpy.data.objects)     # a file opened before the add-on was enabled
-    if cli and hasattr(bpy.utils, "register_cli_command"):
-        from . import cli as _cli
-        _state["cli"] = bpy.utils.register_cli_command("cwf", _cli.cli_command)
+    """Install the add-on's part (:func:`cwf_addon.install.data_steps`): property groups,
+    pointers, handlers, Blender's ``cwf`` command (``cli``)."""
+    from . import install
+    install.install(install.data_steps(on_load_post, cli))
 
 
 def unregister():
-    import bpy
-    from .bake import cache
-    from . import preferences
-    from .data import props
-    if _state["cli"] is not None:
-        bpy.utils.unregister_cli_command(_state["cli"])
-        _state["cli"] = None
-    if _on_load_post in bpy.app.handlers.load_post:
-        bpy.app.handlers.load_post.remove(_on_load_post)
-    from .bake import cache_files, segments
-    from .viewport import scrub
-    scrub.unregister()
-    cache_files.unregister()
-    segments.forget()
-    del bpy.types.Scene.cwf
-    del bpy.types.Object.cwf
-    class_registrar(props.CLASSES + preferences.CLASSES)[1]()
-    cache.clear()
+    """Undo everything :func:`register` (or the extension root) installed, last first."""
+    from . import install
+    install.uninstall()
 
 
 def _make_load_post():
@@ -161,6 +132,6 @@ def _make_load_post():
 
 
 try:  # the handler must be one stable object for append/remove
-    _on_load_post = _make_load_post()
+    on_load_post = _make_load_post()
 except ImportError:  # pragma: no cover - imported without bpy (python -m cwf_addon --help)
-    _on_load_post = None
+    on_load_post = None

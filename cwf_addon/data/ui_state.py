@@ -1,6 +1,7 @@
 """UI-only state (``WindowManager.cwf_ui``, not saved) and the authoring handlers.
 
-Registering :class:`CWFUIState` (its ``register`` classmethod) also installs:
+:func:`install_hooks` (a step of :mod:`cwf_addon.install`'s table, after the class is
+registered) installs ``WindowManager.cwf_ui`` and:
 
 * a ``depsgraph_update_post`` handler that keeps keyframes and timeline markers in sync
   (:func:`cwf_addon.authoring.markers.sync_all`) and, in the UI, re-designs the active designed
@@ -41,34 +42,38 @@ class CWFUIState(bpy.types.PropertyGroup):
                                subtype='PIXEL',
                                description="How close to a source a click picks it, in pixels")
 
-    @classmethod
-    def register(cls):
-        bpy.types.WindowManager.cwf_ui = bpy.props.PointerProperty(type=cls)
-        if on_depsgraph_update not in bpy.app.handlers.depsgraph_update_post:
-            bpy.app.handlers.depsgraph_update_post.append(on_depsgraph_update)
-        for hs in _RESET_HANDLERS:
-            if on_data_replaced not in hs():
-                hs().append(on_data_replaced)
-        if not bpy.app.background:
-            from ..viewport import overlay
-            overlay.add()
-            if not bpy.app.timers.is_registered(_sync_timer):
-                bpy.app.timers.register(_sync_timer, first_interval=SYNC_INTERVAL,
-                                        persistent=True)
 
-    @classmethod
-    def unregister(cls):
-        if not bpy.app.background:
-            from ..viewport import overlay
-            overlay.remove()
-            if bpy.app.timers.is_registered(_sync_timer):
-                bpy.app.timers.unregister(_sync_timer)
-        if on_depsgraph_update in bpy.app.handlers.depsgraph_update_post:
-            bpy.app.handlers.depsgraph_update_post.remove(on_depsgraph_update)
-        for hs in _RESET_HANDLERS:
-            if on_data_replaced in hs():
-                hs().remove(on_data_replaced)
-        del bpy.types.WindowManager.cwf_ui
+def install_hooks():
+    """``WindowManager.cwf_ui`` (after :class:`CWFUIState` is registered) and the authoring
+    handlers: depsgraph, undo/redo/load reset, in the UI the marker-sync timer and the
+    overlay (module docstring). A step of :mod:`cwf_addon.install`'s table."""
+    bpy.types.WindowManager.cwf_ui = bpy.props.PointerProperty(type=CWFUIState)
+    if on_depsgraph_update not in bpy.app.handlers.depsgraph_update_post:
+        bpy.app.handlers.depsgraph_update_post.append(on_depsgraph_update)
+    for hs in _RESET_HANDLERS:
+        if on_data_replaced not in hs():
+            hs().append(on_data_replaced)
+    if not bpy.app.background:
+        from ..viewport import overlay
+        overlay.add()
+        if not bpy.app.timers.is_registered(_sync_timer):
+            bpy.app.timers.register(_sync_timer, first_interval=SYNC_INTERVAL,
+                                    persistent=True)
+
+
+def remove_hooks():
+    """Undo :func:`install_hooks`, last first."""
+    if not bpy.app.background:
+        from ..viewport import overlay
+        if bpy.app.timers.is_registered(_sync_timer):
+            bpy.app.timers.unregister(_sync_timer)
+        overlay.remove()
+    for hs in _RESET_HANDLERS:
+        if on_data_replaced in hs():
+            hs().remove(on_data_replaced)
+    if on_depsgraph_update in bpy.app.handlers.depsgraph_update_post:
+        bpy.app.handlers.depsgraph_update_post.remove(on_depsgraph_update)
+    del bpy.types.WindowManager.cwf_ui
 
 
 _RESET_HANDLERS = (lambda: bpy.app.handlers.undo_post, lambda: bpy.app.handlers.redo_post,

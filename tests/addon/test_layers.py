@@ -295,7 +295,7 @@ def test_fixture_opens_as_one_layer_with_nothing_lost(ext, tmp_path):
     fixture = tmp_path / "prelayers.blend"        # a copy: nothing is ever written beside
     shutil.copy(FIXTURE, fixture)                 # the repository's file
     handlers = bpy.app.handlers.load_post
-    ours = ext.cwf_addon._on_load_post
+    ours = ext.cwf_addon.on_load_post
     handlers.remove(ours)
     try:
         bpy.ops.wm.open_mainfile(filepath=str(fixture))
