@@ -116,6 +116,13 @@ def _check_workers(args):
         check_workers(args.workers, "--workers")
 
 
+def _bake_args(args):
+    """(out, pc2, frames, memory limit) of the options bake and bake-data share, checked
+    before anything is read (--workers too)."""
+    _check_workers(args)
+    return _check_out(args.out), _check_pc2(args.pc2), _frames(args), _limit(args)
+
+
 def _check_out(out, what="--out"):
     if out is None:
         return None
@@ -202,11 +209,7 @@ def _report(ob, res, target, pc2_path, t0):
 def _run_bake(args):
     import bpy
     from .bake import bake, jobs
-    _check_workers(args)
-    out = _check_out(args.out)
-    pc2_arg = _check_pc2(args.pc2)
-    frames = _frames(args)
-    limit = _limit(args)
+    out, pc2_arg, frames, limit = _bake_args(args)
     blend = Path(args.blend) if args.blend else None
     if blend is not None:
         if not blend.exists():
@@ -272,11 +275,7 @@ def _run_bake_data(args):
     import bpy
     from . import api
     from .bake import bake, jobs
-    _check_workers(args)
-    out = _check_out(args.out)
-    pc2_arg = _check_pc2(args.pc2)
-    frames = _frames(args)
-    limit = _limit(args)
+    out, pc2_arg, frames, limit = _bake_args(args)
     data = Path(args.data_json)
     if not data.is_file():
         raise core.CWFError(f"DATA.json: no such file {data}")
