@@ -321,9 +321,12 @@ def main(argv=None, standalone=False, register=None):
     """Parse ``argv`` (without the program name) and run; returns the exit code.
 
     ``register``: called once the command line is parsed, before a command runs
-    (``python -m cwf_addon`` registers the property groups with it; inside Blender the
-    extension is registered already). Every failure is one line ``error: …`` on stderr and
-    exit code 2 (130 when interrupted); RuntimeWarnings are silenced (every result is
+    (``python -m cwf_addon`` passes ``cwf_addon.ensure_registered``; inside Blender the
+    extension is registered already). With ``standalone`` and no ``register``, the
+    package's ``ensure_registered`` is used (scripts calling ``main(argv,
+    standalone=True)``): the package is loaded before any of its modules, so it is read
+    from ``sys.modules``, not imported back. Every failure is one line ``error: …`` on stderr
+    and exit code 2 (130 when interrupted); RuntimeWarnings are silenced (every result is
     checked instead)."""
     argv = list(sys.argv[1:] if argv is None else argv)
     prog = "python -m cwf_addon" if standalone else "blender -c cwf"
@@ -337,6 +340,8 @@ def main(argv=None, standalone=False, register=None):
             args = parser.parse_args(argv)
         except SystemExit as done:  # --help
             return int(done.code or 0)
+        if register is None and standalone:
+            register = sys.modules[__package__].ensure_registered
         if register is not None:
             register()
         from .farm.cli import HANDLERS as farm_handlers

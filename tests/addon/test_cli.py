@@ -201,3 +201,18 @@ def test_bake_data_bunny_frame_mapping(ext, tmp_path, capsys):
         return b.reshape(-1, 3)
     assert np.max(np.abs(key("frame_0011") - want)) < 5e-7       # measured 4.0e-8
     assert np.max(np.abs(key("frame_0010") - want)) > 1e-5
+
+
+def test_a_script_calling_main_standalone_gets_the_property_groups(tmp_path):
+    """``cli.main(argv, standalone=True)`` from a script (tools/demo.py's way) registers the
+    property groups itself, as ``python -m cwf_addon`` does."""
+    from tests.core.fixtures import BUNNY
+    out = tmp_path / "bunny.blend"
+    code = ("import sys\nimport cwf_addon.cli as cli\n"
+            f"sys.exit(cli.main(['bake-data', {str(BUNNY / 'data.json')!r}, '--out', "
+            f"{str(out)!r}, '--frames', '1:2', '--levels', '0', '--quiet'], "
+            "standalone=True))\n")
+    r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
+                       text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert out.exists()
