@@ -41,8 +41,8 @@ from tests.core.hostile import make_dataset, snapshot  # noqa: E402
 TAMPER = r"""
 import sys, json, numpy as np, bpy
 sys.path.insert(0, sys.argv[1])
-import cwf_addon.cli as cli
-cli._ensure_registered()
+import cwf_addon
+cwf_addon.ensure_registered()
 src, dst, kind = sys.argv[2:5]
 bpy.ops.wm.open_mainfile(filepath=src)
 ob = bpy.data.objects["ds"]
