@@ -70,22 +70,11 @@ def capture(levels, n_builds=2):
 
 
 def corrected(blocks, diag2, coupling):
-    """The P permuted frame matrices S̃_p (CSC) that the preconditioner factorises."""
+    """The P permuted frame matrices S̃_p (CSC) that the preconditioner factorises, and the
+    permutation (core.interpolation.preconditioners.corrected_frames)."""
     from core.interpolation import preconditioners as P
-    Pn, q = diag2.shape[:2]
-    Bt, corr = diag2.copy(), np.zeros_like(diag2)
-    for p in range(1, Pn):
-        corr[p] = (coupling[p] ** 2)[:, None, None] * P._inv2(Bt[p - 1])
-        Bt[p] = diag2[p] - corr[p]
-    data = blocks.data.copy()
-    dp = blocks.diag_pos
-    for a in (0, 1):
-        for b in (0, 1):
-            data[1:, dp[:, a, b]] -= corr[1:, :, a, b]
-    perm, src, pind, pptr, _ = blocks.ordering
-    data = np.ascontiguousarray(data[:, src])
-    n = 2 * q
-    return [sp.csc_matrix((data[p], pind, pptr), shape=(n, n)) for p in range(Pn)], perm
+    mats, perm, _ = P.corrected_frames(blocks, diag2, coupling)
+    return mats, perm
 
 
 class Sweeps:

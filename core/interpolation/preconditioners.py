@@ -19,10 +19,11 @@ import scipy.sparse.linalg as spla
 
 from ..errors import SolverError
 from . import frame_factor
-from .time_chains import ChainPreconditioner, inv2 as _inv2   # _inv2: bench/factor.py
+from .time_chains import ChainPreconditioner, inv2
 
 __all__ = ["FrameOrdering", "frame_ordering", "FramePattern", "FrameLayout",
-           "BlockTridiagonalPreconditioner", "ChainPreconditioner", "SpaceTimePreconditioner"]
+           "corrected_frames", "BlockTridiagonalPreconditioner", "ChainPreconditioner",
+           "SpaceTimePreconditioner"]
 
 
 class FrameOrdering(NamedTuple):
@@ -122,6 +123,43 @@ class FrameLayout:
                               shape=(n2, n2)) for p in range(self.P)]
 
 
+def corrected_frames(blocks, diag2, coupling):
+    """The frame matrices the block-tridiagonal preconditioner factorises.
+
+    S̃_p = B_p − c_p²·B̃_{p−1}⁻¹ (the 2×2 pivots B̃_0 = D_0, B̃_p = D_p − c_p²·B̃_{p−1}⁻¹ of the
+    per-vertex diagonal blocks D = ``diag2``, (P, q, 2, 2); ``coupling`` (P, q)).
+    Returns (mats, perm, pivots): P CSC (2q, 2q) matrices — permuted by ``perm`` (2q,) when
+    ``blocks`` is a :class:`FramePattern` (one shared pattern), else perm None — and the
+    pivots B̃ (P, q, 2, 2)."""
+    P, q = diag2.shape[:2]
+    n = 2 * q
+    Bt = diag2.copy()
+    corr = np.zeros_like(Bt)
+    for p in range(1, P):
+        inv = inv2(Bt[p - 1])
+        corr[p] = (coupling[p] ** 2)[:, None, None] * inv
+        Bt[p] = diag2[p] - corr[p]
+    if isinstance(blocks, FramePattern):
+        # all frames share one symmetric pattern: CSR arrays are CSC arrays; subtract the
+        # 2×2 corrections from all frames at once
+        data = blocks.data.copy()
+        dp = blocks.diag_pos
+        for a in (0, 1):
+            for b in (0, 1):
+                data[1:, dp[:, a, b]] -= corr[1:, :, a, b]
+        perm, src, pind, pptr, _ = blocks.ordering
+        data = np.ascontiguousarray(data[:, src])     # fancy indexing may return F order
+        return [sp.csc_matrix((data[p], pind, pptr), shape=(n, n)) for p in range(P)], perm, Bt
+    idx = 2 * np.arange(q)
+    mats = []
+    for p in range(P):
+        S = sp.csc_matrix(blocks[p], copy=True)
+        if p > 0 and np.any(corr[p]):
+            S = S - sp.csc_matrix(_blockdiag(corr[p], idx, n))
+        mats.append(S)
+    return mats, None, Bt
+
+
 class BlockTridiagonalPreconditioner:
     """Incomplete block LDLᵀ of a block-tridiagonal SPD matrix with diagonal off-blocks.
 
@@ -155,35 +193,9 @@ class BlockTridiagonalPreconditioner:
         q = diag2.shape[1]
         self.P, self.n = P, 2 * q
         self.c = np.repeat(coupling, 2, axis=1)                        # (P, n)
-        self.perm = None
-        Bt = diag2.copy()
-        corr = np.zeros_like(Bt)
-        for p in range(1, P):
-            inv = _inv2(Bt[p - 1])
-            corr[p] = (coupling[p] ** 2)[:, None, None] * inv
-            Bt[p] = diag2[p] - corr[p]
-        if isinstance(blocks, FramePattern):
-            # all frames share one symmetric pattern: CSR arrays are CSC arrays; subtract the
-            # 2×2 corrections from all frames at once
-            data = blocks.data.copy()
-            dp = blocks.diag_pos
-            for a in (0, 1):
-                for b in (0, 1):
-                    data[1:, dp[:, a, b]] -= corr[1:, :, a, b]
-            perm, src, pind, pptr, _ = blocks.ordering
-            self.perm = perm
-            data = np.ascontiguousarray(data[:, src])     # fancy indexing may return F order
-            mats = [sp.csc_matrix((data[p], pind, pptr), shape=(self.n, self.n))
-                    for p in range(P)]
-            self.c = self.c[:, perm]
-        else:
-            idx = 2 * np.arange(q)
-            mats = []
-            for p in range(P):
-                S = sp.csc_matrix(blocks[p], copy=True)
-                if p > 0 and np.any(corr[p]):
-                    S = S - sp.csc_matrix(_blockdiag(corr[p], idx, self.n))
-                mats.append(S)
+        mats, self.perm, Bt = corrected_frames(blocks, diag2, coupling)
+        if self.perm is not None:
+            self.c = self.c[:, self.perm]
         spec = "MMD_AT_PLUS_A" if self.perm is None else "NATURAL"
         pivots_pd = bool(np.all(np.linalg.det(Bt) > 0) and np.all(Bt[..., 0, 0] > 0))
         self._solvers, pd = _factor_frames(mats, spec, probe, pivots_pd)
